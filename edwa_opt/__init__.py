@@ -1,0 +1,31 @@
+"""edwa-opt: DWA, EDWA and NMPC local planners as optimisation problems, on equal footing.
+
+The public API::
+
+    from edwa_opt import make_planner, simulate, get_fixture, RobotLimits
+    scene = get_fixture("paper_scene_1")
+    log = simulate(make_planner("edwa"), scene)
+"""
+
+from .errors import (ConfigurationError, InputError, OptionalDependencyError, ScenarioFileError,
+                     UnknownNameError)
+from .fixtures import FIXTURES, classic, get_fixture, paper_scene_1, paper_scene_2, random_scene
+from .obstacles import BouncingObstacle, ObstacleField, StaticObstacle, WaypointObstacle
+from .protocol import Observation, Planner, PlanResult, PlanStatus
+from .registry import (PlannerSpec, available_planners, make_config, make_planner, planner_spec,
+                       register_planner, unregister_planner)
+from .robot import PAPER_ROBOT, RobotLimits
+from .scenario import Scenario, load_scenario, save_scenario
+from .simulator import EpisodeLog, observe, simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConfigurationError", "InputError", "OptionalDependencyError", "ScenarioFileError",
+    "UnknownNameError", "FIXTURES", "classic", "get_fixture", "paper_scene_1", "paper_scene_2",
+    "random_scene", "BouncingObstacle", "ObstacleField", "StaticObstacle", "WaypointObstacle",
+    "Observation", "Planner", "PlanResult", "PlanStatus", "PlannerSpec", "available_planners",
+    "make_config", "make_planner", "planner_spec", "register_planner", "unregister_planner",
+    "PAPER_ROBOT", "RobotLimits", "Scenario", "load_scenario", "save_scenario", "EpisodeLog",
+    "observe", "simulate",
+]

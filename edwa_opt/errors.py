@@ -1,0 +1,34 @@
+"""Exceptions of edwa-opt. Each subclasses the built-in a caller would expect to catch."""
+
+from __future__ import annotations
+
+__all__ = [
+    "ConfigurationError",
+    "InputError",
+    "UnknownNameError",
+    "ScenarioFileError",
+    "OptionalDependencyError",
+]
+
+
+class ConfigurationError(ValueError):
+    """Invalid configuration: a field outside its allowed range, an unknown option."""
+
+
+class InputError(ValueError):
+    """Malformed runtime input to a planner or the simulator (NaN state, negative radius, ...)."""
+
+
+class UnknownNameError(KeyError):
+    """A planner or fixture name that is not registered; the message lists valid names."""
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0]) if self.args else ""
+
+
+class ScenarioFileError(ValueError):
+    """A scenario file that cannot be read; the message names the file and the field."""
+
+
+class OptionalDependencyError(ImportError):
+    """An optional dependency is missing; the message says how to install it."""

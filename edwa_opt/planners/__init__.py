@@ -1,0 +1,21 @@
+"""Built-in planners, registered in the factory when this package is imported.
+
+Each spec names its class and configuration by import path, so importing this package is
+cheap and imports no solver.
+"""
+
+from __future__ import annotations
+
+from ..registry import PlannerSpec, register_planner
+
+BUILTIN_SPECS = (
+    PlannerSpec(
+        name="goal-seeking",
+        entry_point="edwa_opt.planners.goal_seeking:GoalSeekingPlanner",
+        config="edwa_opt.planners.goal_seeking:GoalSeekingConfig",
+        description="proportional goal seeking, no obstacle avoidance (baseline)",
+    ),
+)
+
+for _spec in BUILTIN_SPECS:
+    register_planner(_spec)

@@ -1,0 +1,179 @@
+"""Scenarios: map bounds, start, goal, obstacles, control period and step cap; TOML/JSON files."""
+
+from __future__ import annotations
+
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from .errors import ConfigurationError, ScenarioFileError
+from .obstacles import ObstacleField, obstacle_from_dict
+from .validation import require_int, require_number
+
+__all__ = ["Scenario", "load_scenario", "save_scenario"]
+
+
+def _floats(name: str, value, n: int) -> tuple[float, ...]:
+    try:
+        out = tuple(float(c) for c in value)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{name} must be {n} numbers, got {value!r}") from None
+    if len(out) != n or not all(math.isfinite(c) for c in out):
+        raise ConfigurationError(f"{name} must be {n} finite numbers, got {value!r}")
+    return out
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    """One closed-loop episode's world.
+
+    Parameters
+    ----------
+    name : str
+        Identifier (fixture name or file stem).
+    bounds : (xmin, xmax, ymin, ymax)
+        Map extent, m. Moving obstacles stay inside it; the robot is not confined to it.
+    start : (x, y, θ)
+        Initial pose, m, m, rad.
+    goal : (x, y)
+        Goal position, m.
+    obstacles : ObstacleField or sequence of Obstacle
+    start_velocity : (v, ω)
+        Initial linear and angular velocity, m/s and rad/s.
+    goal_tolerance : float
+        The goal counts as reached within this distance, m (> 0).
+    dt : float
+        Control period, s (> 0).
+    max_steps : int
+        Step cap (≥ 1): the episode is truncated after this many control periods.
+    description : str
+        Free text: how the scene was built and why.
+    """
+
+    name: str
+    bounds: tuple[float, float, float, float]
+    start: tuple[float, float, float]
+    goal: tuple[float, float]
+    obstacles: ObstacleField = field(default_factory=ObstacleField)
+    start_velocity: tuple[float, float] = (0.0, 0.0)
+    goal_tolerance: float = 0.5
+    dt: float = 0.1
+    max_steps: int = 1000
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigurationError(f"name must be a non-empty string, got {self.name!r}")
+        b = _floats("bounds", self.bounds, 4)
+        if not (b[0] < b[1] and b[2] < b[3]):
+            raise ConfigurationError(f"bounds must satisfy xmin < xmax and ymin < ymax, got {b}")
+        object.__setattr__(self, "bounds", b)
+        object.__setattr__(self, "start", _floats("start", self.start, 3))
+        object.__setattr__(self, "goal", _floats("goal", self.goal, 2))
+        object.__setattr__(self, "start_velocity", _floats("start_velocity", self.start_velocity, 2))
+        if not isinstance(self.obstacles, ObstacleField):
+            object.__setattr__(self, "obstacles", ObstacleField(self.obstacles))
+        require_number("goal_tolerance", self.goal_tolerance, lo=0.0, lo_open=True)
+        require_number("dt", self.dt, lo=0.0, lo_open=True, hi=10.0)
+        require_int("max_steps", self.max_steps, lo=1)
+
+    @property
+    def start_xy(self) -> np.ndarray:
+        return np.array(self.start[:2])
+
+    @property
+    def goal_xy(self) -> np.ndarray:
+        return np.array(self.goal)
+
+    @property
+    def start_state(self) -> np.ndarray:
+        """Initial (x, y, θ, v, ω)."""
+        return np.array(self.start + self.start_velocity)
+
+    def replace(self, **changes) -> "Scenario":
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    # -- files ----------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {
+            "name": self.name,
+            "description": self.description,
+            "bounds": list(self.bounds),
+            "start": list(self.start),
+            "start_velocity": list(self.start_velocity),
+            "goal": list(self.goal),
+            "goal_tolerance": self.goal_tolerance,
+            "dt": self.dt,
+            "max_steps": self.max_steps,
+            "obstacles": self.obstacles.to_list(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict, *, source: str = "<dict>") -> "Scenario":
+        """Build a scenario from :meth:`to_dict` output; errors name ``source`` and the field."""
+        if not isinstance(data, dict):
+            raise ScenarioFileError(f"{source}: expected a table of scenario fields")
+        allowed = set(cls.__dataclass_fields__)
+        unknown = sorted(set(data) - allowed)
+        if unknown:
+            raise ScenarioFileError(f"{source}: unknown field(s) {unknown}; valid: {sorted(allowed)}")
+        missing = sorted({"name", "bounds", "start", "goal"} - set(data))
+        if missing:
+            raise ScenarioFileError(f"{source}: missing field(s) {missing}")
+        kwargs = dict(data)
+        raw_obs = kwargs.pop("obstacles", [])
+        if not isinstance(raw_obs, list):
+            raise ScenarioFileError(f"{source}: field 'obstacles' must be a list of tables")
+        obs = []
+        for i, item in enumerate(raw_obs):
+            try:
+                obs.append(obstacle_from_dict(item))
+            except ConfigurationError as exc:
+                raise ScenarioFileError(f"{source}: field 'obstacles[{i}]': {exc}") from None
+        try:
+            return cls(obstacles=ObstacleField(obs), **kwargs)
+        except ConfigurationError as exc:
+            raise ScenarioFileError(f"{source}: {exc}") from None
+
+
+def save_scenario(scenario: Scenario, path) -> Path:
+    """Write a scenario to ``path`` as TOML (``.toml``) or JSON (``.json``)."""
+    path = Path(path)
+    data = scenario.to_dict()
+    if path.suffix == ".toml":
+        import tomli_w
+
+        path.write_text(tomli_w.dumps(data))
+    elif path.suffix == ".json":
+        path.write_text(json.dumps(data, indent=2) + "\n")
+    else:
+        raise ScenarioFileError(f"{path}: scenario files must end in .toml or .json")
+    return path
+
+
+def load_scenario(path) -> Scenario:
+    """Read a scenario written by :func:`save_scenario` (or by hand).
+
+    Raises
+    ------
+    ScenarioFileError
+        When the file is missing, cannot be parsed, or a field is missing or invalid; the
+        message names the file and the field.
+    """
+    path = Path(path)
+    if path.suffix not in (".toml", ".json"):
+        raise ScenarioFileError(f"{path}: scenario files must end in .toml or .json")
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ScenarioFileError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
+    except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:
+        raise ScenarioFileError(f"{path}: not valid {path.suffix[1:].upper()}: {exc}") from None
+    return Scenario.from_dict(data, source=str(path))

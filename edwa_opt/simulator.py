@@ -1,0 +1,243 @@
+"""The closed loop: observe, plan, saturate, integrate, move obstacles, check collision.
+
+An episode always ends: the goal is reached or a collision happens (``terminated``), or the
+step cap is hit (``truncated``); a planner that raises ends its episode with outcome
+``"planner_error"`` instead of crashing a sweep. Loops count integer steps.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from formulations.dynamics import rollout, unicycle_step
+from formulations.geometry import surface_distance
+from formulations.window import clip_to_window
+
+from .errors import ConfigurationError
+from .protocol import Observation, PlanResult
+from .robot import PAPER_ROBOT, RobotLimits
+from .scenario import Scenario
+from .validation import require_number
+
+__all__ = ["OUTCOMES", "EpisodeLog", "simulate", "swept_clearance", "observe"]
+
+OUTCOMES = ("goal", "collision", "timeout", "planner_error")
+_TOL = 1e-9  # numerical slack when counting limit violations
+
+
+@dataclass(frozen=True, slots=True)
+class EpisodeLog:
+    """Everything recorded about one closed-loop episode.
+
+    With n control steps taken:
+
+    Attributes
+    ----------
+    scenario, planner : str
+        Names.
+    times : ndarray (n + 1,)
+        t_k = k·dt, s.
+    states : ndarray (n + 1, 5)
+        ``[x, y, θ, v, ω]`` at t_k; v and ω are the velocities applied during the step that ended
+        at t_k (the start velocities at k = 0).
+    commands : ndarray (n, 2)
+        Commands applied over [t_k, t_{k+1}] (after saturation).
+    requested : ndarray (n, 2)
+        Commands the planner asked for.
+    violations : ndarray (n,) of bool
+        True where the request left V_c ∩ V_d and was saturated.
+    statuses : tuple of str (n,)
+        Planner status per step.
+    compute_times : ndarray (n,)
+        Wall-clock seconds of each ``plan`` call.
+    objectives : ndarray (n,)
+        Objective of the chosen plan per step.
+    clearance : ndarray (n,)
+        Smallest robot-to-obstacle gap over each step, checked continuously, m (inf without
+        obstacles).
+    obstacle_positions : ndarray (n + 1, m, 2)
+        Obstacle centres at t_k.
+    obstacle_radii : ndarray (m,)
+    predictions : tuple of ndarray
+        The predicted trajectory of each step (kept when ``record_predictions``).
+    outcome : str
+        One of ``"goal"``, ``"collision"``, ``"timeout"``, ``"planner_error"``.
+    terminated, truncated : bool
+        Terminated by goal, collision or planner error / truncated by the step cap.
+    message : str
+        Why the episode ended (the planner's traceback for ``planner_error``).
+    dt, goal_tolerance, goal, start : as in the scenario.
+    """
+
+    scenario: str
+    planner: str
+    times: np.ndarray
+    states: np.ndarray
+    commands: np.ndarray
+    requested: np.ndarray
+    violations: np.ndarray
+    statuses: tuple
+    compute_times: np.ndarray
+    objectives: np.ndarray
+    clearance: np.ndarray
+    obstacle_positions: np.ndarray
+    obstacle_radii: np.ndarray
+    outcome: str
+    terminated: bool
+    truncated: bool
+    message: str
+    dt: float
+    goal: np.ndarray
+    start: np.ndarray
+    goal_tolerance: float
+    robot_radius: float
+    predictions: tuple = field(default=())
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.commands.shape[0])
+
+    @property
+    def success(self) -> bool:
+        return self.outcome == "goal"
+
+    @property
+    def n_violations(self) -> int:
+        return int(np.count_nonzero(self.violations))
+
+
+def observe(scenario: Scenario, state: np.ndarray, t: float) -> Observation:
+    """The observation of ``scenario`` at time ``t`` with the robot in ``state``."""
+    centers, velocities = scenario.obstacles.state([t])
+    return Observation(state=state, goal=scenario.goal, start=scenario.start[:2],
+                       obstacle_centers=centers[0], obstacle_radii=scenario.obstacles.radii,
+                       obstacle_velocities=velocities[0], time=t)
+
+
+def swept_clearance(pose, command, t0: float, dt: float, scenario: Scenario,
+                    robot_radius: float, resolution: float = 1e-3) -> float:
+    """Smallest gap between the robot and any obstacle while ``command`` is held over
+    [t0, t0 + dt], checked continuously to within ``resolution`` metres.
+
+    The gap is sampled at M + 1 instants with M chosen from the largest possible relative
+    speed (robot speed + obstacle speed, a Lipschitz bound on the gap), so that the true
+    minimum lies at most ``resolution`` below the smallest sampled gap; that bound is
+    subtracted, which makes the check conservative: a pass cuts no corner between samples.
+    """
+    n = len(scenario.obstacles)
+    if n == 0:
+        return math.inf
+    obstacle_speed = np.abs(scenario.obstacles.velocities([t0])[0]).sum(axis=1).max()
+    lipschitz = abs(float(command[0])) + float(obstacle_speed) + 1e-12
+    m = max(8, int(math.ceil(lipschitz * dt / (2 * resolution))))
+    h = dt / m
+    poses = rollout(pose, np.asarray(command, dtype=float)[None], h, m)[0]       # (m+1, 3)
+    centers = scenario.obstacles.positions(t0 + h * np.arange(m + 1))            # (m+1, n, 2)
+    gaps = surface_distance(poses[:, :2], centers, scenario.obstacles.radii, robot_radius)
+    return float(gaps.min()) - lipschitz * h / 2
+
+
+def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
+             max_steps: int | None = None, record_predictions: bool = False,
+             collision_resolution: float = 1e-3) -> EpisodeLog:
+    """Run ``planner`` on ``scenario`` in closed loop until goal, collision or the step cap.
+
+    Parameters
+    ----------
+    planner : Planner
+        Any object with ``reset`` and ``plan``. If it has a ``dt`` it must equal the scenario's.
+    scenario : Scenario
+    robot : RobotLimits, optional
+        Limits enforced on every command; the planner's own (``planner.robot``) or the paper's
+        when omitted.
+    max_steps : int, optional
+        Overrides ``scenario.max_steps``.
+    record_predictions : bool
+        Keep each step's predicted trajectory in the log (for animations).
+    collision_resolution : float
+        Distance resolution of the continuous collision check, m.
+
+    Returns
+    -------
+    EpisodeLog
+    """
+    robot = robot or getattr(planner, "robot", None) or PAPER_ROBOT
+    dt = scenario.dt
+    planner_dt = getattr(planner, "dt", dt)
+    if not math.isclose(planner_dt, dt, rel_tol=1e-12, abs_tol=1e-15):
+        raise ConfigurationError(
+            f"planner {getattr(planner, 'name', planner)!r} has dt={planner_dt} but scenario "
+            f"{scenario.name!r} has dt={dt}; they must match (equal footing)")
+    cap = scenario.max_steps if max_steps is None else max_steps
+    cap = int(require_number("max_steps", cap, lo=1))
+    require_number("collision_resolution", collision_resolution, lo=0.0, lo_open=True)
+
+    state = scenario.start_state.astype(float)
+    states, commands, requested, violations = [state.copy()], [], [], []
+    statuses, compute, objectives, clearance, predictions = [], [], [], [], []
+    outcome, message = "timeout", f"step cap of {cap} steps reached"
+    name = getattr(planner, "name", type(planner).__name__)
+
+    def goal_distance(s):
+        return float(np.hypot(*(s[:2] - np.asarray(scenario.goal))))
+
+    planner.reset(observe(scenario, state, 0.0))
+    if goal_distance(state) <= scenario.goal_tolerance:
+        outcome, message, cap = "goal", "started within the goal tolerance", 0
+    for k in range(cap):
+        t = k * dt
+        obs = observe(scenario, state, t)
+        t_start = time.perf_counter()
+        try:
+            result = planner.plan(obs)
+            if not isinstance(result, PlanResult):
+                raise TypeError(f"plan() returned {type(result).__name__}, not PlanResult")
+        except Exception:  # a planner bug ends this episode, not the sweep
+            outcome, message = "planner_error", traceback.format_exc(limit=8)
+            break
+        elapsed = time.perf_counter() - t_start
+        req = np.asarray(result.command, dtype=float)
+        if not np.all(np.isfinite(req)):
+            outcome, message = "planner_error", f"planner returned a non-finite command {req}"
+            break
+        cmd = clip_to_window(req, state[3], state[4], robot, dt)
+        requested.append(req)
+        commands.append(cmd)
+        violations.append(bool(np.any(np.abs(cmd - req) > _TOL)))
+        statuses.append(result.status.value)
+        compute.append(result.compute_time if result.compute_time > 0 else elapsed)
+        objectives.append(result.objective)
+        if record_predictions:
+            predictions.append(np.array(result.trajectory))
+        gap = swept_clearance(state[:3], cmd, t, dt, scenario, robot.radius, collision_resolution)
+        clearance.append(gap)
+        pose = unicycle_step(state[:3], cmd, dt)
+        state = np.concatenate((pose, cmd))
+        states.append(state.copy())
+        if gap < 0:
+            outcome, message = "collision", f"contact during step {k} (t = {t:.2f} s)"
+            break
+        if goal_distance(state) <= scenario.goal_tolerance:
+            outcome, message = "goal", f"goal reached after {k + 1} steps"
+            break
+
+    n = len(commands)
+    times = dt * np.arange(n + 1)
+    obstacle_positions = scenario.obstacles.positions(times) if len(scenario.obstacles) \
+        else np.zeros((n + 1, 0, 2))
+    return EpisodeLog(
+        scenario=scenario.name, planner=name, times=times, states=np.array(states),
+        commands=np.array(commands).reshape(n, 2), requested=np.array(requested).reshape(n, 2),
+        violations=np.array(violations, dtype=bool), statuses=tuple(statuses),
+        compute_times=np.array(compute), objectives=np.array(objectives, dtype=float),
+        clearance=np.array(clearance, dtype=float), obstacle_positions=obstacle_positions,
+        obstacle_radii=np.array(scenario.obstacles.radii), outcome=outcome,
+        terminated=outcome != "timeout", truncated=outcome == "timeout", message=message,
+        dt=dt, goal=np.array(scenario.goal), start=np.array(scenario.start[:2]),
+        goal_tolerance=scenario.goal_tolerance, robot_radius=robot.radius,
+        predictions=tuple(predictions))
