@@ -29,6 +29,7 @@ __all__ = [
     "WaypointObstacle",
     "ObstacleField",
     "obstacle_from_dict",
+    "register_obstacle_kind",
 ]
 
 
@@ -203,6 +204,24 @@ class WaypointObstacle(Obstacle):
 
 
 _KINDS = {"static": StaticObstacle, "bouncing": BouncingObstacle, "waypoints": WaypointObstacle}
+_BUILTIN = tuple(_KINDS.values())
+
+
+def register_obstacle_kind(cls: type) -> type:
+    """Make an obstacle kind defined in another module usable in an :class:`ObstacleField` and
+    in scenario files (usable as a class decorator).
+
+    ``cls`` must subclass :class:`Obstacle`, be a dataclass whose ``kind`` field defaults to a
+    new name, and provide ``batch_state(members, t) -> (positions, velocities)``, a classmethod
+    returning arrays of shape (len(t), len(members), 2) vectorised over its instances.
+    """
+    if not (isinstance(cls, type) and issubclass(cls, Obstacle) and hasattr(cls, "batch_state")):
+        raise ConfigurationError(f"{cls!r} must subclass Obstacle and define batch_state")
+    kind = cls.__dataclass_fields__["kind"].default
+    if kind in _KINDS:
+        raise ConfigurationError(f"an obstacle kind named {kind!r} is already registered")
+    _KINDS[kind] = cls
+    return cls
 
 
 def obstacle_from_dict(data: dict) -> Obstacle:
@@ -285,6 +304,12 @@ class ObstacleField:
             speed = np.array([obs[i].speed for i in idx])
             phase = np.array([obs[i].phase for i in idx])
             groups["waypoints"] = (np.array(idx), verts, seg, seg_len, cum, speed, phase)
+        # Kinds added by register_obstacle_kind, keyed by class: each evaluates its members.
+        for cls in {type(o) for o in obs if not isinstance(o, _BUILTIN)}:
+            if not hasattr(cls, "batch_state"):
+                raise ConfigurationError(f"obstacle kind {cls.__name__} has no batch_state")
+            idx = [i for i, o in enumerate(obs) if type(o) is cls]
+            groups[cls] = (np.array(idx), tuple(obs[i] for i in idx))
         return groups
 
     # -- container protocol -------------------------------------------------------------
@@ -348,6 +373,9 @@ class ObstacleField:
             pos[:, idx] = verts[k, j] + frac[..., None] * d
             unit = np.where(L[..., None] > 0, d / np.where(L > 0, L, 1.0)[..., None], 0.0)
             vel[:, idx] = unit * speed[None, :, None]
+        for cls in (key for key in g if isinstance(key, type)):
+            idx, members = g[cls]
+            pos[:, idx], vel[:, idx] = cls.batch_state(members, t)
         return pos, vel
 
     def positions(self, t) -> np.ndarray:

@@ -144,7 +144,8 @@ def swept_clearance(pose, command, t0: float, dt: float, scenario: Scenario,
 
 def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
              max_steps: int | None = None, record_predictions: bool = False,
-             collision_resolution: float = 1e-3) -> EpisodeLog:
+             collision_resolution: float = 1e-3, observer=None,
+             extra_clearance=None) -> EpisodeLog:
     """Run ``planner`` on ``scenario`` in closed loop until goal, collision or the step cap.
 
     Parameters
@@ -161,6 +162,13 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         Keep each step's predicted trajectory in the log (for animations).
     collision_resolution : float
         Distance resolution of the continuous collision check, m.
+    observer : callable, optional
+        ``observer(scenario, state, t) -> Observation``: what the planner is given (e.g. a range
+        sensor's readings only); the ground truth :func:`observe` when omitted.
+    extra_clearance : callable, optional
+        ``extra_clearance(pose, command, t0, dt, robot_radius, resolution) -> float``: the gap
+        to ground-truth obstacles the scenario does not hold (e.g. an occupancy grid's walls),
+        checked continuously like :func:`swept_clearance`; a step's clearance is the smaller.
 
     Returns
     -------
@@ -182,16 +190,17 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     statuses, compute, objectives, clearance, predictions = [], [], [], [], []
     outcome, message = "timeout", f"step cap of {cap} steps reached"
     name = getattr(planner, "name", type(planner).__name__)
+    observer = observe if observer is None else observer
 
     def goal_distance(s):
         return float(np.hypot(*(s[:2] - np.asarray(scenario.goal))))
 
-    planner.reset(observe(scenario, state, 0.0))
+    planner.reset(observer(scenario, state, 0.0))
     if goal_distance(state) <= scenario.goal_tolerance:
         outcome, message, cap = "goal", "started within the goal tolerance", 0
     for k in range(cap):
         t = k * dt
-        obs = observe(scenario, state, t)
+        obs = observer(scenario, state, t)
         t_start = time.perf_counter()
         try:
             result = planner.plan(obs)
@@ -215,6 +224,9 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         if record_predictions:
             predictions.append(np.array(result.trajectory))
         gap = swept_clearance(state[:3], cmd, t, dt, scenario, robot.radius, collision_resolution)
+        if extra_clearance is not None:
+            gap = min(gap, float(extra_clearance(state[:3], cmd, t, dt, robot.radius,
+                                                 collision_resolution)))
         clearance.append(gap)
         pose = unicycle_step(state[:3], cmd, dt)
         state = np.concatenate((pose, cmd))
