@@ -1,0 +1,395 @@
+"""The ``edwa-opt`` command line: ``paper``, ``run``, ``sweep``, ``bench`` and ``list``.
+
+Every subcommand has ``--help`` and defaults that work with no arguments. Invalid input (an
+unknown planner or fixture, a malformed scenario file, a negative count, an option outside its
+range) ends the command with exit status 2 and a one-line message on stderr, never a
+traceback; an interrupt (Ctrl-C) ends it with status 130 after the finished episodes are saved.
+
+Examples
+--------
+::
+
+    edwa-opt paper                                   # Tables 1-2, eq. 15, Figures 4-7
+    edwa-opt run --planner edwa --scenario paper_scene_2
+    edwa-opt run --planner dwa --scenario my_scene.toml --set dv=0.02
+    edwa-opt sweep -K 30 --densities 10,20,30 --workers 2
+    edwa-opt sweep --scheduler tcp://10.0.0.5:8786   # on a Dask cluster
+    edwa-opt bench --quick
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import importlib
+import inspect
+import sys
+import time
+from pathlib import Path
+from typing import Sequence
+
+from edwa_opt.errors import (ConfigurationError, InputError, OptionalDependencyError,
+                             ScenarioFileError, UnknownNameError)
+
+__all__ = ["main", "build_parser", "parse_options", "load_scene"]
+
+USER_ERRORS = (ConfigurationError, UnknownNameError, ScenarioFileError, InputError,
+               OptionalDependencyError)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error (no usage block) and exit status 2."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Shows a default only when it says something (not None, False, [] or already told)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        d = action.default
+        if d is None or d is False or d == [] or d is argparse.SUPPRESS or "default" in text:
+            return text
+        return super()._get_help_string(action)
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+def _nonnegative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {value}")
+    return value
+
+
+def _names(text: str) -> tuple[str, ...]:
+    names = tuple(s.strip() for s in text.split(",") if s.strip())
+    if not names:
+        raise argparse.ArgumentTypeError("expected a comma-separated list of names")
+    return names
+
+
+def _ints(text: str) -> tuple[int, ...]:
+    return tuple(_positive_int(s) for s in _names(text))
+
+
+def _value(text: str):
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text  # a bare word such as a reading name ("paper", "error")
+
+
+def parse_options(items: Sequence[str], planners: Sequence[str], *,
+                  allow_bare: bool = False) -> dict[str, dict]:
+    """Parse ``--set`` items ``PLANNER.OPTION=VALUE`` (or ``OPTION=VALUE`` when ``allow_bare``
+    and there is one planner) into ``{planner: {option: value}}``; values are Python literals
+    or bare words.
+
+    Raises
+    ------
+    ConfigurationError
+        For an item without ``=`` or naming a planner that is not being run.
+    """
+    out: dict[str, dict] = {}
+    for item in items or ():
+        key, sep, text = item.partition("=")
+        if not sep or not key:
+            raise ConfigurationError(f"--set expects PLANNER.OPTION=VALUE, got {item!r}")
+        planner, dot, option = key.rpartition(".")
+        if not dot:
+            if not (allow_bare and len(planners) == 1):
+                raise ConfigurationError(f"--set {item!r}: name the planner, as in "
+                                         f"{planners[0]}.{key}={text}")
+            planner = planners[0]
+        if planner not in planners:
+            raise ConfigurationError(f"--set {item!r}: planner {planner!r} is not being run "
+                                     f"({', '.join(planners)})")
+        out.setdefault(planner, {})[option] = _value(text)
+    return out
+
+
+def load_scene(text: str):
+    """A fixture name, or the path of a scenario file (``.toml`` or ``.json``)."""
+    from edwa_opt.fixtures import FIXTURES, get_fixture
+    from edwa_opt.scenario import load_scenario
+
+    if text in FIXTURES or not Path(text).suffix:
+        return get_fixture(text)
+    return load_scenario(text)
+
+
+def _executor(args):
+    from .executors import make_executor
+
+    return make_executor(args.workers, args.scheduler)
+
+
+def _add_execution(p: argparse.ArgumentParser, default_workers: int = 1) -> None:
+    g = p.add_argument_group("execution")
+    g.add_argument("--workers", type=_positive_int, default=default_workers, metavar="N",
+                   help="local worker processes (1 runs in-process)")
+    g.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run on the Dask distributed scheduler at ADDRESS, e.g. "
+                        "tcp://host:8786 (needs the [dask] extra); overrides --workers")
+    g.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+
+
+def _say(*parts) -> None:
+    print(*parts, flush=True)
+
+
+# -- paper ----------------------------------------------------------------------------------
+def _cmd_paper(args) -> int:
+    from .paper import PaperConfig, run_paper
+
+    options = parse_options(args.set, args.planners)
+    config = PaperConfig(planners=args.planners, scenes=args.scenes, max_steps=args.max_steps,
+                         options=options, figures=not args.no_figures, baseline=args.baseline)
+    t0 = time.perf_counter()
+    with _executor(args) as ex:
+        result = run_paper(config, args.out, ex, progress=not args.no_progress)
+    for table in result.tables:
+        _say(table.to_text())
+        _say()
+    _say(f"wrote {len(result.files)} files to {Path(args.out)}/ "
+         f"({', '.join(sorted(p.name for p in result.files.values()))}) "
+         f"in {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+# -- run ------------------------------------------------------------------------------------
+def _cmd_run(args) -> int:
+    from edwa_opt.metrics import METRICS
+
+    from .episodes import EpisodeTask, run_episode
+
+    scenario = load_scene(args.scenario)
+    options = parse_options(args.set, (args.planner,), allow_bare=True).get(args.planner, {})
+    task = EpisodeTask(scene_id=scenario.name, planner=args.planner, scene=scenario,
+                       options=tuple(sorted(options.items())), max_steps=args.max_steps,
+                       keep_log=True, record_predictions=not args.no_gif)
+    result = run_episode(task)
+    row = {k: v for k, v in result.row.items() if k != "scene_id"}  # scene_id == scenario
+    width = max(len(k) for k in row)
+    for key, value in row.items():
+        unit = METRICS.get(key, "")
+        text = f"{value:.6g}" if isinstance(value, float) else str(value)
+        _say(f"{key:<{width}}  {text:<14}  {unit}".rstrip())
+    if args.no_plots:
+        return 0
+    from edwa_opt.plotting import animate_episode, save_figure
+
+    from .figures import run_figure
+
+    out = Path(args.out)
+    stem = f"{scenario.name}_{args.planner}"
+    png = save_figure(run_figure(scenario, result.log), out / f"{stem}.png")
+    _say(f"wrote {png}")
+    if not args.no_gif:
+        gif = out / f"{stem}.gif"
+        animate_episode(result.log, scenario, gif, max_frames=args.frames)
+        _say(f"wrote {gif}")
+    return 0
+
+
+# -- sweep ----------------------------------------------------------------------------------
+def _cmd_sweep(args) -> int:
+    from .sweep import SweepConfig, run_sweep
+
+    config = SweepConfig(planners=args.planners, n_scenes=args.n_scenes,
+                         densities=args.densities, motions=args.motions,
+                         moving_fraction=args.moving_fraction, base_seed=args.seed,
+                         max_steps=args.max_steps, options=parse_options(args.set, args.planners))
+    t0 = time.perf_counter()
+    with _executor(args) as ex:
+        _say(f"sweep: {config.n_scenes} scenes × {len(config.families())} families × "
+             f"{len(config.planners)} planners on {ex.description}")
+        result = run_sweep(config, args.out, ex, progress=not args.no_progress, log=_say)
+    for table in result.tables[:3]:  # all scenes; the per-family tables are in summary.md
+        _say(table.to_text())
+        _say()
+    _say(f"ran {result.ran} episodes, skipped {result.skipped} already done, in "
+         f"{time.perf_counter() - t0:.1f} s; results in {Path(args.out)}/ "
+         f"({', '.join(sorted(p.name for p in result.files.values()))})")
+    return 0
+
+
+# -- bench ----------------------------------------------------------------------------------
+BENCH_MODULES = ("comparisons.bench_window", "comparisons.bench_nmpc")
+
+
+def _call_run(module, quick: bool):
+    run = module.run
+    params = inspect.signature(run).parameters
+    return run(quick=quick) if "quick" in params else run()
+
+
+def _cmd_bench(args) -> int:
+    from .tables import Column, Table
+
+    rows, missing = [], []
+    for name in BENCH_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name != name:
+                raise
+            missing.append(name)
+            continue
+        result = _call_run(module, args.quick)
+        for row in (result if isinstance(result, list) else list(result)):
+            rows.append({"benchmark": name.rpartition(".")[2].removeprefix("bench_"),
+                         **dict(row)})
+    if not rows:
+        raise ConfigurationError(f"no benchmark module is installed ({', '.join(missing)})")
+    keys = list(dict.fromkeys(k for r in rows for k in r))
+    numeric = {k for k in keys if all(isinstance(r.get(k), (int, float)) or r.get(k) is None
+                                      for r in rows) and k != "benchmark"}
+    table = Table("Per-step compute time benchmarks" + (" (quick)" if args.quick else ""),
+                  tuple(Column(k, k, ".4g" if k in numeric else "") for k in keys), tuple(rows),
+                  note=("not installed: " + ", ".join(missing)) if missing else "")
+    _say(table.to_text())
+    out = Path(args.out)
+    path = table.write_csv(out / "bench.csv")
+    (out / "bench.md").write_text(table.to_markdown() + "\n")
+    _say(f"wrote {path} and {out / 'bench.md'}")
+    return 0
+
+
+# -- list -----------------------------------------------------------------------------------
+def _cmd_list(args) -> int:
+    from edwa_opt.fixtures import FIXTURES
+    from edwa_opt.registry import available_planners, planner_spec
+
+    _say("planners:")
+    for name in available_planners():
+        _say(f"  {name:<14} {planner_spec(name).description}")
+    _say("fixtures:")
+    for name, factory in FIXTURES.items():
+        doc = (factory.__doc__ or "").strip().splitlines()[0]
+        _say(f"  {name:<14} {doc}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``edwa-opt`` (exposed for documentation and tests)."""
+    from .paper import PAPER_DEFAULT_PLANNERS
+    from .paper_values import PAPER_SCENES
+    from .sweep import MOTIONS, SweepConfig
+
+    parser = _Parser(prog="edwa-opt", description="DWA, EDWA and NMPC local planners compared "
+                     "on equal footing: the paper's experiment, single runs, Monte Carlo sweeps "
+                     "and timing benchmarks.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    fmt = _Formatter
+
+    p = sub.add_parser("paper", formatter_class=fmt, help="the paper's Tables 1-2, eq. 15 and "
+                       "Figures 4-7 on paper_scene_1 and paper_scene_2",
+                       description="Run every planner on the paper's scenes and print Table 1 "
+                       "(σ(ω), running time), eq. 15's ξ over DWA and Table 2 (dramatic changes) "
+                       "beside the paper's values; write CSV, Markdown and Figures 4-7.")
+    p.add_argument("--planners", type=_names, default=",".join(PAPER_DEFAULT_PLANNERS),
+                   help="comma-separated planner names")
+    p.add_argument("--scenes", type=_names, default=",".join(PAPER_SCENES),
+                   help="comma-separated fixture names")
+    p.add_argument("--baseline", default=None,
+                   help="σ1 of eq. 15 (default dwa if run, else the first planner)")
+    p.add_argument("--max-steps", type=_positive_int, default=None,
+                   help="step cap per episode (default: the fixtures' own, 1500)")
+    p.add_argument("--set", action="append", default=[], metavar="PLANNER.OPTION=VALUE",
+                   help="planner option (repeatable)")
+    p.add_argument("--no-figures", action="store_true", help="skip Figures 4-7")
+    p.add_argument("--out", default="results/paper", help="output directory")
+    _add_execution(p)
+    p.set_defaults(func=_cmd_paper)
+
+    p = sub.add_parser("run", formatter_class=fmt, help="one planner on one scenario",
+                       description="Run one planner on a fixture or a scenario file, print "
+                       "every metric, and write the trajectory plot and an animated GIF.")
+    p.add_argument("--planner", default="edwa", help="planner name (edwa-opt list)")
+    p.add_argument("--scenario", default="paper_scene_1",
+                   help="fixture name or scenario file (.toml or .json)")
+    p.add_argument("--max-steps", type=_positive_int, default=None,
+                   help="step cap (default: the scenario's own)")
+    p.add_argument("--set", action="append", default=[], metavar="OPTION=VALUE",
+                   help="planner option (repeatable)")
+    p.add_argument("--frames", type=_positive_int, default=60, help="frames of the GIF")
+    p.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
+    p.add_argument("--no-plots", action="store_true", help="write no file at all")
+    p.add_argument("--out", default="results/run", help="output directory")
+    p.set_defaults(func=_cmd_run)
+
+    d = SweepConfig.__dataclass_fields__
+    p = sub.add_parser("sweep", formatter_class=fmt, help="Monte Carlo comparison on seeded "
+                       "random scenes, with statistics",
+                       description="K seeded random scenes per (density, motion) family, every "
+                       "planner on every scene; one CSV row per episode, per-planner means with "
+                       "95% t intervals, Wilson intervals for outcome rates, paired Wilcoxon "
+                       "tests. Resumable: rerun the same command after an interrupt.")
+    p.add_argument("--planners", type=_names, default=",".join(d["planners"].default),
+                   help="comma-separated planner names")
+    p.add_argument("-K", "--n-scenes", type=_positive_int, default=d["n_scenes"].default,
+                   help="scenes per family")
+    p.add_argument("--densities", type=_ints, default=",".join(map(str, d["densities"].default)),
+                   help="comma-separated numbers of obstacles per scene")
+    p.add_argument("--motions", type=_names, default=",".join(d["motions"].default),
+                   help=f"comma-separated families among {', '.join(MOTIONS)}")
+    p.add_argument("--moving-fraction", type=float, default=d["moving_fraction"].default,
+                   help="share of a moving family's obstacles that move")
+    p.add_argument("--seed", type=_nonnegative_int, default=d["base_seed"].default,
+                   help="base seed of every scene")
+    p.add_argument("--max-steps", type=_positive_int, default=None,
+                   help="step cap per episode (default: the scenes' own, 1500)")
+    p.add_argument("--set", action="append", default=[], metavar="PLANNER.OPTION=VALUE",
+                   help="planner option (repeatable)")
+    p.add_argument("--out", default="results/sweep", help="output directory (resumed if it "
+                   "holds a sweep with the same settings)")
+    _add_execution(p, default_workers=1)
+    p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("bench", formatter_class=fmt, help="per-step compute time of the window "
+                       "search and the NMPC, in one table",
+                       description="Run the window-search and NMPC timing benchmarks "
+                       "(comparisons.bench_window, comparisons.bench_nmpc) and print one table.")
+    p.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke test)")
+    p.add_argument("--out", default="results/bench", help="output directory")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("list", help="registered planners and fixtures")
+    p.set_defaults(func=_cmd_list)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``edwa-opt`` console script; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except USER_ERRORS as exc:
+        message = " ".join(str(exc).split()) or type(exc).__name__
+        print(f"edwa-opt {args.command}: error: {message}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"edwa-opt {args.command}: interrupted; finished episodes are saved, rerun the "
+              "same command to resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

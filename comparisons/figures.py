@@ -1,0 +1,122 @@
+"""The paper's figures rebuilt from our runs: Figures 4/5 (scene, trajectories, velocities) and
+6/7 (bar charts of stability, running time and dramatic changes, ours beside the paper's).
+
+Scene and velocity panels are drawn by :mod:`edwa_opt.plotting`; this module only arranges
+them and draws the bar charts. Figures are built on :class:`matplotlib.figure.Figure` without
+pyplot, so nothing needs a display.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from edwa_opt.plotting import plot_scene, plot_velocities, save_figure
+from edwa_opt.scenario import Scenario
+from edwa_opt.simulator import EpisodeLog
+
+from .paper_values import paper_value
+from .stats import as_float
+
+__all__ = ["episode_figure", "comparison_figures", "bar_chart_figure", "run_figure"]
+
+
+def _figure(figsize):
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=figsize, layout="constrained")
+
+
+def episode_figure(scenario: Scenario, logs: Sequence[EpisodeLog], title: str = ""):
+    """Figure 4/5 layout: (a) the scene at t = 0, then one column per planner with its
+    trajectory on top and its v and ω against time below; the first column's lower panels
+    overlay every planner's velocities for a direct comparison."""
+    n = len(logs)
+    fig = _figure((3.6 * (n + 1), 8.4))
+    grid = fig.add_gridspec(3, n + 1, height_ratios=(3.2, 1.1, 1.1))
+    letters = "abcdefghijklmnopqrstuvwxyz"
+    ax0 = fig.add_subplot(grid[0, 0])
+    plot_scene(scenario, [], ax=ax0, title=f"(a) {scenario.name}: initial state",
+               duration=max((float(log.times[-1]) for log in logs), default=None))
+    overlay = (fig.add_subplot(grid[1, 0]), None)
+    overlay = (overlay[0], fig.add_subplot(grid[2, 0], sharex=overlay[0]))
+    for j, log in enumerate(logs, start=1):
+        ax = fig.add_subplot(grid[0, j])
+        plot_scene(scenario, [log], ax=ax, legend=False,
+                   title=f"({letters[j]}) {log.planner}: {log.outcome}, {log.n_steps} steps")
+        ax_v = fig.add_subplot(grid[1, j])
+        ax_w = fig.add_subplot(grid[2, j], sharex=ax_v)
+        plot_velocities(log, axes=(ax_v, ax_w), x="step")
+        ax_v.set_title(f"{log.planner}: v and ω", fontsize="medium")
+        plot_velocities(log, axes=overlay, x="step")
+    overlay[0].set_title("all planners: v and ω", fontsize="medium")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def bar_chart_figure(rows: Sequence[Mapping], planners: Sequence[str], scenes: Sequence[str],
+                     quantities: Sequence[tuple[str, str, str]], title: str):
+    """Grouped bars per scene: one bar per planner (ours), and hatched bars of the paper's
+    values where it has them.
+
+    Parameters
+    ----------
+    rows : sequence of mapping
+        Episode rows with ``scenario``, ``planner`` and the quantities' metric keys.
+    quantities : sequence of (metric key, paper quantity, axis label)
+    """
+    fig = _figure((5.2 * len(quantities), 4.2))
+    axes = fig.subplots(1, len(quantities), squeeze=False)[0]
+    by = {(str(r["planner"]), str(r["scenario"])): r for r in rows}
+    series = [(p, False) for p in planners]
+    series += [(p, True) for p in planners
+               if any(paper_value(p, s, q[1]) is not None for s in scenes for q in quantities)]
+    width = 0.8 / max(len(series), 1)
+    x = np.arange(len(scenes))
+    colors = {p: f"C{i}" for i, p in enumerate(planners)}
+    for ax, (metric, paper_key, label) in zip(axes, quantities):
+        for i, (planner, is_paper) in enumerate(series):
+            if is_paper:
+                vals = [paper_value(planner, s, paper_key) for s in scenes]
+                vals = [np.nan if v is None else float(v) for v in vals]
+            else:
+                vals = [as_float(by.get((planner, s), {}).get(metric)) for s in scenes]
+            ax.bar(x + (i - (len(series) - 1) / 2) * width, vals, width,
+                   color=colors[planner], alpha=0.45 if is_paper else 0.9,
+                   hatch="//" if is_paper else None, edgecolor="black", lw=0.5,
+                   label=f"{planner} (paper)" if is_paper else f"{planner} (ours)")
+        ax.set_xticks(x, scenes)
+        ax.set_ylabel(label)
+        ax.grid(True, axis="y", alpha=0.3)
+    axes[0].legend(fontsize="small")
+    fig.suptitle(title)
+    return fig
+
+
+def comparison_figures(rows: Sequence[Mapping], planners: Sequence[str], scenes: Sequence[str],
+                       out: Path) -> dict[str, Path]:
+    """Figures 6 (stability and running time) and 7 (dramatic changes) as PNG files."""
+    fig6 = bar_chart_figure(rows, planners, scenes,
+                            (("omega_std", "omega_std", "σ(ω) (rad/s)"),
+                             ("steps", "running_time", "running time (steps)")),
+                            "Figure 6: motion stability and running time")
+    fig7 = bar_chart_figure(rows, planners, scenes,
+                            (("omega_changes", "omega_changes", "dramatic changes of ω"),
+                             ("v_changes", "v_changes", "dramatic changes of v")),
+                            "Figure 7: number of dramatic changes (threshold 0.005)")
+    return {"figure6": save_figure(fig6, out / "figure6_stability_time.png"),
+            "figure7": save_figure(fig7, out / "figure7_changes.png")}
+
+
+def run_figure(scenario: Scenario, log: EpisodeLog):
+    """One episode: the scene with its trajectory beside v and ω against time."""
+    fig = _figure((11.0, 5.0))
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.3))
+    plot_scene(scenario, [log], ax=fig.add_subplot(grid[:, 0]),
+               title=f"{scenario.name}: {log.planner} ({log.outcome}, {log.n_steps} steps)")
+    ax_v = fig.add_subplot(grid[0, 1])
+    plot_velocities(log, axes=(ax_v, fig.add_subplot(grid[1, 1], sharex=ax_v)))
+    return fig

@@ -1,0 +1,168 @@
+"""Sweeps: seeds, determinism whatever the executor, resuming after an interrupt or a kill."""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from comparisons import sweep as sweep_module
+from comparisons.episodes import WALL_CLOCK_COLUMNS
+from comparisons.executors import ProcessPoolExecutor, SerialExecutor
+from comparisons.sweep import SweepConfig, run_sweep, scene_seed, sweep_tasks
+from edwa_opt.errors import ConfigurationError, UnknownNameError
+
+PLANNERS = ("goal-seeking",)
+# Small scenes and a short cap keep every episode to a few tens of milliseconds.
+SMALL = dict(planners=PLANNERS, n_scenes=2, densities=(4, 8), max_steps=60)
+
+
+def deterministic(path):
+    """The CSV's rows without the wall-clock columns (the only ones that vary between runs)."""
+    rows = list(csv.reader(io.StringIO(path.read_text())))
+    keep = [i for i, name in enumerate(rows[0]) if name not in WALL_CLOCK_COLUMNS]
+    return [[r[i] for i in keep] for r in rows]
+
+
+def test_scene_seeds_depend_only_on_base_seed_and_scene():
+    a = sweep_tasks(SweepConfig(**SMALL))
+    b = sweep_tasks(SweepConfig(**{**SMALL, "n_scenes": 3, "densities": (8, 4)}))
+    seeds_a = {t.scene_id: t.scene.seed for t in a}
+    seeds_b = {t.scene_id: t.scene.seed for t in b}
+    assert all(seeds_b[k] == v for k, v in seeds_a.items())
+    assert len(set(seeds_b.values())) == len(seeds_b)            # every scene its own seed
+    assert scene_seed(1, 4, "static", 0) != scene_seed(0, 4, "static", 0)
+    assert [t.scene_id for t in a[:2]] == ["n04-static-k0000", "n04-static-k0001"]
+    moving = [t for t in a if t.scene_id.startswith("n08-moving")][0]
+    assert (moving.scene.n_static, moving.scene.n_moving) == (6, 2)
+
+
+def test_identical_results_with_one_and_two_workers_and_dask(tmp_path):
+    config = SweepConfig(**SMALL)
+    serial = run_sweep(config, tmp_path / "serial", SerialExecutor(), progress=False)
+    with ProcessPoolExecutor(2) as pool:
+        run_sweep(config, tmp_path / "pool", pool, progress=False)
+    assert serial.ran == len(sweep_tasks(config)) == 8
+    assert deterministic(tmp_path / "serial/episodes.csv") == \
+        deterministic(tmp_path / "pool/episodes.csv")
+    for name in ("rates.csv", "paired.csv"):
+        assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "pool" / name).read_bytes()
+
+    distributed = pytest.importorskip(
+        "distributed", reason="dask[distributed] is not installed (pip install 'edwa-opt[dask]')")
+    from comparisons.executors import DaskExecutor
+
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None, host="127.0.0.1",
+                                  protocol="tcp") as cluster:
+        with DaskExecutor(cluster.scheduler_address) as dask:
+            run_sweep(config, tmp_path / "dask", dask, progress=False)
+    assert deterministic(tmp_path / "serial/episodes.csv") == \
+        deterministic(tmp_path / "dask/episodes.csv")
+
+
+class _InterruptAfter:
+    """An executor that raises KeyboardInterrupt after ``n`` results (Ctrl-C mid-sweep)."""
+
+    description = "interrupting"
+
+    def __init__(self, n):
+        self.n = n
+
+    def map_unordered(self, fn, items):
+        for i, item in enumerate(items):
+            if i == self.n:
+                raise KeyboardInterrupt
+            yield i, fn(item)
+
+    def close(self):
+        pass
+
+
+def test_interrupted_sweep_resumes_to_the_uninterrupted_result(tmp_path):
+    config = SweepConfig(**SMALL)
+    run_sweep(config, tmp_path / "whole", progress=False)
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(config, tmp_path / "cut", _InterruptAfter(3), progress=False)
+    assert len((tmp_path / "cut/episodes.csv").read_text().splitlines()) == 1 + 3
+    messages = []
+    resumed = run_sweep(config, tmp_path / "cut", progress=False, log=messages.append)
+    assert (resumed.ran, resumed.skipped) == (5, 3)
+    assert any("resuming: 3 of 8" in m for m in messages)
+    assert deterministic(tmp_path / "cut/episodes.csv") == \
+        deterministic(tmp_path / "whole/episodes.csv")
+    again = run_sweep(config, tmp_path / "cut", progress=False)   # nothing left to do
+    assert (again.ran, again.skipped) == (0, 8)
+
+
+def test_sweep_killed_with_sigkill_resumes_without_loss_or_duplicates(tmp_path):
+    # Each plan call rolls out a long horizon so that an episode takes ~0.1-0.2 s and the
+    # process can be killed between episodes.
+    args = ["sweep", "--planners", ",".join(PLANNERS), "-K", "3", "--densities", "4",
+            "--max-steps", "100", "--set", "goal-seeking.horizon_steps=4000", "--no-progress"]
+    killed, whole = tmp_path / "killed", tmp_path / "whole"
+    proc = subprocess.Popen([sys.executable, "-m", "comparisons.cli", *args, "--out", str(killed)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    episodes = killed / "episodes.csv"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None:
+        if episodes.exists() and episodes.read_text().count("\n") >= 1 + 2:
+            break
+        time.sleep(0.005)
+    assert proc.poll() is None, f"the sweep ended before it could be killed: {proc.stderr.read()}"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    n_before = episodes.read_text().count("\n") - 1
+    assert 2 <= n_before < 6
+    with open(episodes, "a") as fh:       # as if the kill had come in the middle of a write
+        fh.write("n04-moving-k0002,goal-seek")
+
+    from comparisons.cli import main
+
+    assert main([*args, "--out", str(killed)]) == 0
+    assert main([*args, "--out", str(whole)]) == 0
+    assert deterministic(episodes) == deterministic(whole / "episodes.csv")
+    keys = [tuple(r[:2]) for r in deterministic(episodes)[1:]]
+    assert len(keys) == len(set(keys)) == 6
+
+
+def test_a_different_base_seed_in_the_same_directory_is_refused(tmp_path):
+    run_sweep(SweepConfig(**{**SMALL, "n_scenes": 1}), tmp_path, progress=False)
+    with pytest.raises(ConfigurationError, match="other settings.*base_seed"):
+        run_sweep(SweepConfig(**{**SMALL, "n_scenes": 1, "base_seed": 5}), tmp_path,
+                  progress=False)
+
+
+def test_summary_files_are_written(tmp_path):
+    result = run_sweep(SweepConfig(**{**SMALL, "n_scenes": 1}), tmp_path, progress=False)
+    for name in ("episodes", "summary", "rates", "paired", "markdown"):
+        assert result.files[name].exists()
+    text = (tmp_path / "summary.md").read_text()
+    assert "Outcomes (all scenes)" in text and "95% Wilson" in text
+    groups = {r["group"] for r in csv.DictReader(open(tmp_path / "rates.csv"))}
+    assert groups == {"all", "n04-static", "n04-moving", "n08-static", "n08-moving"}
+
+
+@pytest.mark.parametrize("changes, error, match", [
+    (dict(n_scenes=-1), ConfigurationError, "n_scenes must be an integer >= 1"),
+    (dict(densities=()), ConfigurationError, "densities must not be empty"),
+    (dict(motions=("flying",)), ConfigurationError, "motions must be among"),
+    (dict(moving_fraction=0.0), ConfigurationError, "moving_fraction"),
+    (dict(planners=("dwaa",)), UnknownNameError, "unknown planner 'dwaa'"),
+    (dict(options={"goal-seeking": {"k_vv": 1}}), ConfigurationError, "unknown option"),
+    (dict(options={"other": {}}), ConfigurationError, "not in the sweep"),
+])
+def test_invalid_sweep_configuration(changes, error, match):
+    with pytest.raises(error, match=match):
+        SweepConfig(**{**SMALL, **changes})
+
+
+def test_too_dense_a_family_is_a_configuration_error():
+    with pytest.raises(ConfigurationError, match="density 400"):
+        sweep_tasks(SweepConfig(**{**SMALL, "densities": (400,)}))
