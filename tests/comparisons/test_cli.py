@@ -1,0 +1,141 @@
+"""The edwa-opt command line: help, working defaults, outputs, and one-line errors."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+
+import pytest
+
+from comparisons.cli import main, parse_options
+from edwa_opt.errors import ConfigurationError
+from edwa_opt.fixtures import get_fixture
+from edwa_opt.scenario import save_scenario
+
+
+def run_cli(args, capsys):
+    """Exit status, stdout and stderr of ``main(args)`` (argparse errors exit via SystemExit)."""
+    try:
+        code = main(args)
+    except SystemExit as exc:
+        code = exc.code
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize("command", ["paper", "run", "sweep", "bench", "list"])
+def test_every_subcommand_has_help(command, capsys):
+    code, out, _ = run_cli([command, "--help"], capsys)
+    assert code == 0 and f"usage: edwa-opt {command}" in out
+
+
+def _bad_files(tmp_path):
+    garbage = tmp_path / "garbage.toml"
+    garbage.write_text("bounds = [0, 10\n")
+    missing_field = tmp_path / "missing.json"
+    missing_field.write_text(json.dumps({"name": "x", "bounds": [0, 10, 0, 10]}))
+    bad_value = tmp_path / "bad_value.json"
+    data = get_fixture("classic").to_dict()
+    data["goal_tolerance"] = -1
+    bad_value.write_text(json.dumps(data))
+    return {"garbage": garbage, "missing": missing_field, "bad_value": bad_value,
+            "absent": tmp_path / "absent.toml", "suffix": tmp_path / "scene.yaml"}
+
+
+BAD_ARGUMENTS = [
+    (["run", "--planner", "dwaa", "--no-plots"], "unknown planner 'dwaa'"),
+    (["run", "--planner", "goal-seeking", "--scenario", "paper_scene_3"],
+     "unknown fixture 'paper_scene_3'. Did you mean"),
+    (["run", "--planner", "goal-seeking", "--scenario", "{garbage}"], "not valid TOML"),
+    (["run", "--planner", "goal-seeking", "--scenario", "{missing}"], "missing field"),
+    (["run", "--planner", "goal-seeking", "--scenario", "{bad_value}"], "goal_tolerance"),
+    (["run", "--planner", "goal-seeking", "--scenario", "{absent}"], "cannot read"),
+    (["run", "--planner", "goal-seeking", "--scenario", "{suffix}"], "must end in .toml"),
+    (["run", "--planner", "goal-seeking", "--set", "k_v=-1", "--no-plots"], "k_v must be in"),
+    (["run", "--planner", "goal-seeking", "--set", "gain", "--no-plots"], "--set expects"),
+    (["sweep", "-K", "-3"], "-K/--n-scenes: expected an integer >= 1, got -3"),
+    (["sweep", "-K", "three"], "expected an integer >= 1, got 'three'"),
+    (["sweep", "--planners", "goal-seeking,nope"], "unknown planner 'nope'"),
+    (["sweep", "--planners", "goal-seeking", "--densities", "4,0"], "expected an integer >= 1"),
+    (["sweep", "--planners", "goal-seeking", "--motions", "flying"], "motions must be among"),
+    (["sweep", "--planners", "goal-seeking", "--workers", "0"], "--workers"),
+    (["paper", "--planners", "goal-seeking", "--scenes", "nowhere"], "unknown fixture 'nowhere'"),
+    (["paper", "--planners", "goal-seeking", "--set", "dwa.dv=0.1"], "is not being run"),
+    (["frobnicate"], "invalid choice"),
+]
+
+
+@pytest.mark.parametrize("args, message", BAD_ARGUMENTS, ids=lambda v: " ".join(v)
+                         if isinstance(v, list) else None)
+def test_bad_arguments_exit_nonzero_with_one_line(args, message, tmp_path, capsys):
+    files = _bad_files(tmp_path)
+    args = [a.format(**files) for a in args] + ["--out", str(tmp_path / "out")] \
+        if args[0] != "frobnicate" else args
+    code, out, err = run_cli(args, capsys)
+    assert code == 2
+    assert "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1, err
+    assert message in err
+    assert err.startswith("edwa-opt")
+
+
+def test_console_script_reports_errors_in_one_line(tmp_path):
+    exe = shutil.which("edwa-opt")
+    if exe is None:
+        pytest.skip("the edwa-opt console script is not installed (pip install -e .)")
+    proc = subprocess.run([exe, "run", "--planner", "goal-seeking", "--scenario", "paper_scene_9",
+                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in proc.stderr
+    assert lines[0].startswith("edwa-opt run: error: unknown fixture 'paper_scene_9'.")
+    assert "Valid fixtures: " in lines[0] and "paper_scene_1" in lines[0]
+
+
+def test_run_prints_metrics_and_writes_plot_and_gif(tmp_path, capsys):
+    scene = save_scenario(get_fixture("classic").replace(name="mine"), tmp_path / "mine.toml")
+    code, out, _ = run_cli(["run", "--planner", "goal-seeking", "--scenario", str(scene),
+                            "--max-steps", "40", "--frames", "5", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    lines = {line.split()[0]: line.split()[1] for line in out.splitlines() if line.strip()}
+    assert lines["scenario"] == "mine" and lines["planner"] == "goal-seeking"
+    assert lines["outcome"] in ("goal", "collision", "timeout")
+    assert int(lines["steps"]) <= 40 and "omega_std" in lines
+    assert (tmp_path / "mine_goal-seeking.png").stat().st_size > 0
+    assert (tmp_path / "mine_goal-seeking.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+
+
+def test_sweep_command_prints_the_summary(tmp_path, capsys):
+    code, out, _ = run_cli(["sweep", "--planners", "goal-seeking", "-K", "1", "--densities", "4",
+                            "--max-steps", "30", "--no-progress", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    assert "Outcomes (all scenes)" in out and "ran 2 episodes, skipped 0" in out
+    code, out, _ = run_cli(["sweep", "--planners", "goal-seeking", "-K", "1", "--densities", "4",
+                            "--max-steps", "30", "--no-progress", "--out", str(tmp_path)], capsys)
+    assert "ran 0 episodes, skipped 2" in out
+
+
+def test_interrupt_exits_130_with_a_resume_hint(tmp_path, capsys, monkeypatch):
+    import comparisons.sweep as sweep
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(sweep, "run_tasks", interrupted)
+    code, _, err = run_cli(["sweep", "--planners", "goal-seeking", "-K", "1", "--densities", "4",
+                            "--out", str(tmp_path)], capsys)
+    assert code == 130 and "rerun the same command to resume" in err
+
+
+def test_list_names_planners_and_fixtures(capsys):
+    code, out, _ = run_cli(["list"], capsys)
+    assert code == 0 and "goal-seeking" in out and "paper_scene_1" in out
+
+
+def test_parse_options():
+    assert parse_options(["dwa.dv=0.05", "dwa.reading=error", "edwa.n=3"], ("dwa", "edwa")) == \
+        {"dwa": {"dv": 0.05, "reading": "error"}, "edwa": {"n": 3}}
+    assert parse_options(["dv=0.1"], ("dwa",), allow_bare=True) == {"dwa": {"dv": 0.1}}
+    with pytest.raises(ConfigurationError, match="name the planner"):
+        parse_options(["dv=0.1"], ("dwa", "edwa"))

@@ -1,0 +1,119 @@
+"""The paper experiment: every table and figure written, the paper's columns printed."""
+
+from __future__ import annotations
+
+import csv
+import math
+import shutil
+import subprocess
+
+import pytest
+
+from comparisons.cli import main
+from comparisons.paper import PAPER_DEFAULT_PLANNERS, PaperConfig, paper_tables
+from comparisons.paper_values import (PAPER_TABLE_1, PAPER_TABLE_2, PAPER_TIME_INCREASE,
+                                      PAPER_XI, paper_value)
+from edwa_opt import available_planners
+from edwa_opt.errors import ConfigurationError
+
+# The real default planners once they are all registered; meanwhile those that are.
+REGISTERED = [p for p in PAPER_DEFAULT_PLANNERS if p in available_planners()]
+PLANNER_ARGS = [] if len(REGISTERED) == len(PAPER_DEFAULT_PLANNERS) else \
+    ["--planners", ",".join(REGISTERED or ["goal-seeking"])]
+PLANNERS = REGISTERED or ["goal-seeking"]
+
+TABLE_FILES = ("episodes.csv", "table1.csv", "xi.csv", "table2.csv", "results.md")
+FIGURES = ("figure4_paper_scene_1.png", "figure5_paper_scene_2.png",
+           "figure6_stability_time.png", "figure7_changes.png")
+PAPER_HEADERS = ("σ(ω) paper", "steps paper", "ξ paper", "time increase paper",
+                 "ω changes paper", "v changes paper")
+
+
+def test_paper_values_are_consistent_with_the_papers_own_arithmetic():
+    # Section 4's ξ and time increases follow from Table 1 (eq. 15).
+    for scene, xi in PAPER_XI.items():
+        d, e = PAPER_TABLE_1[("dwa", scene)], PAPER_TABLE_1[("edwa", scene)]
+        assert (d["omega_std"] - e["omega_std"]) / d["omega_std"] == pytest.approx(xi, abs=5e-4)
+        assert (e["running_time"] - d["running_time"]) / d["running_time"] == \
+            pytest.approx(PAPER_TIME_INCREASE[scene], abs=5e-4)
+    # Section 4: ω changes fall by 14.3 % and 50 %, v changes by 16.7 % and 60 %.
+    for scene, dw, dv in (("paper_scene_1", 0.143, 0.167), ("paper_scene_2", 0.5, 0.6)):
+        d, e = PAPER_TABLE_2[("dwa", scene)], PAPER_TABLE_2[("edwa", scene)]
+        assert 1 - e["omega_changes"] / d["omega_changes"] == pytest.approx(dw, abs=5e-4)
+        assert 1 - e["v_changes"] / d["v_changes"] == pytest.approx(dv, abs=5e-4)
+    assert paper_value("nmpc", "paper_scene_1", "omega_std") is None
+    assert paper_value("edwa", "paper_scene_2", "xi") == 0.219
+
+
+def test_paper_command_writes_every_table_and_figure(tmp_path, capsys):
+    code = main(["paper", *PLANNER_ARGS, "--max-steps", "25", "--out", str(tmp_path),
+                 "--no-progress"])
+    out = capsys.readouterr().out
+    assert code == 0
+    for name in TABLE_FILES + FIGURES:
+        assert (tmp_path / name).stat().st_size > 0, name
+    for header in ("Table 1", "Eq. 15", "Table 2") + PAPER_HEADERS:
+        assert header in out
+    if "dwa" in PLANNERS:
+        assert "0.1123" in out and "31.7%" in out   # the paper's numbers, in their columns
+    rows = list(csv.DictReader(open(tmp_path / "episodes.csv")))
+    assert [(r["scene_id"], r["planner"]) for r in rows] == \
+        [(s, p) for s in ("paper_scene_1", "paper_scene_2") for p in PLANNERS]
+    assert all(int(r["steps"]) <= 25 for r in rows)
+    table1 = list(csv.DictReader(open(tmp_path / "table1.csv")))
+    assert {"omega_std", "paper_omega_std", "steps", "paper_running_time"} <= set(table1[0])
+    markdown = (tmp_path / "results.md").read_text()
+    assert "| scene | planner |" in markdown and "σ(ω) paper" in markdown
+
+
+def test_console_script_paper_runs(tmp_path):
+    exe = shutil.which("edwa-opt")
+    if exe is None:
+        pytest.skip("the edwa-opt console script is not installed (pip install -e .)")
+    proc = subprocess.run([exe, "paper", *PLANNER_ARGS, "--max-steps", "10", "--no-figures",
+                           "--no-progress", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "σ(ω) paper" in proc.stdout and "ω changes paper" in proc.stdout
+    assert (tmp_path / "table2.csv").exists() and not (tmp_path / FIGURES[0]).exists()
+
+
+def _row(scene, planner, omega_std, steps, outcome="goal", wc=3, vc=2):
+    return {"scene_id": scene, "planner": planner, "outcome": outcome, "omega_std": omega_std,
+            "steps": steps, "omega_changes": wc, "v_changes": vc}
+
+
+def test_xi_and_claims_are_computed_from_our_rows():
+    rows = [_row("paper_scene_1", "dwa", 0.2, 300, wc=5, vc=4),
+            _row("paper_scene_1", "edwa", 0.15, 330, wc=5, vc=6),
+            _row("paper_scene_1", "nmpc", 0.25, 280),
+            _row("paper_scene_2", "dwa", 0.0, 100), _row("paper_scene_2", "edwa", 0.1, 120,
+                                                          outcome="collision"),
+            _row("paper_scene_2", "nmpc", 0.1, 120)]
+    t1, t_xi, t2, claims = paper_tables(rows, ("dwa", "edwa", "nmpc"),
+                                        ("paper_scene_1", "paper_scene_2"), "dwa")
+    xi = {(r["scene"], r["planner"]): r for r in t_xi.rows}
+    assert xi[("paper_scene_1", "edwa")]["xi"] == pytest.approx(0.25)
+    assert xi[("paper_scene_1", "nmpc")]["xi"] == pytest.approx(-0.25)
+    assert xi[("paper_scene_1", "edwa")]["time_increase"] == pytest.approx(0.1)
+    assert xi[("paper_scene_1", "edwa")]["paper_xi"] == 0.317
+    assert xi[("paper_scene_1", "nmpc")]["paper_xi"] is None
+    assert math.isnan(xi[("paper_scene_2", "edwa")]["xi"])      # σ1 = 0: ξ undefined
+    scene1 = [r["ours"] for r in claims.rows if r["scene"] == "paper_scene_1"]
+    # σ lower, more steps, ω changes equal (not fewer), v changes more.
+    assert scene1 == ["holds", "holds", "does not hold", "does not hold"]
+    scene2 = [r["ours"] for r in claims.rows if r["scene"] == "paper_scene_2"]
+    assert all(v.startswith("— (outcomes edwa collision") for v in scene2)
+    assert {r["paper_omega_std"] for r in t1.rows if r["planner"] == "nmpc"} == {None}
+    assert [r["paper_v_changes"] for r in t2.rows if r["planner"] == "dwa"] == [6, 5]
+
+
+@pytest.mark.parametrize("changes, match", [
+    (dict(scenes=("paper_scene_7",)), "unknown fixture"),
+    (dict(planners=()), "planners must be a non-empty list"),
+    (dict(baseline="edwa"), "baseline must be one of"),
+    (dict(max_steps=0), "max_steps must be an integer >= 1"),
+])
+def test_invalid_paper_configuration(changes, match):
+    with pytest.raises((ConfigurationError, KeyError), match=match):
+        PaperConfig(**{"planners": ("goal-seeking",), **changes})
