@@ -9,6 +9,9 @@ The public API::
 
 from .errors import (ConfigurationError, InputError, OptionalDependencyError, ScenarioFileError,
                      UnknownNameError)
+from .metrics import (METRICS, OMEGA_CHANGE_THRESHOLD, V_CHANGE_THRESHOLD, EnergyModel,
+                      compute_time_stats, dramatic_changes, energy, episode_metrics,
+                      mean_abs_change, min_clearance, omega_std, path_length, xi)
 from .fixtures import FIXTURES, classic, get_fixture, paper_scene_1, paper_scene_2, random_scene
 from .obstacles import BouncingObstacle, ObstacleField, StaticObstacle, WaypointObstacle
 from .protocol import Observation, Planner, PlanResult, PlanStatus
@@ -27,5 +30,7 @@ __all__ = [
     "Observation", "Planner", "PlanResult", "PlanStatus", "PlannerSpec", "available_planners",
     "make_config", "make_planner", "planner_spec", "register_planner", "unregister_planner",
     "PAPER_ROBOT", "RobotLimits", "Scenario", "load_scenario", "save_scenario", "EpisodeLog",
-    "observe", "simulate",
+    "observe", "simulate", "METRICS", "OMEGA_CHANGE_THRESHOLD", "V_CHANGE_THRESHOLD",
+    "EnergyModel", "compute_time_stats", "dramatic_changes", "energy", "episode_metrics",
+    "mean_abs_change", "min_clearance", "omega_std", "path_length", "xi",
 ]

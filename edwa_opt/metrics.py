@@ -1,0 +1,474 @@
+"""Episode metrics, defined once: the paper's stability measures and the comparison's extras.
+
+The paper's measures (Section 4):
+
+- :func:`omega_std`: σ(ω), the standard deviation of the applied angular velocity (Table 1);
+- :func:`xi`: the stability improvement ξ = (σ1 − σ2)/σ1 of eq. 15;
+- :func:`dramatic_changes`: the "dramatic changes" of ω and v counted in Table 2, i.e. the peaks
+  plus troughs of the signal whose prominence reaches a threshold (0.005 rad/s, 0.005 m/s);
+- running time: steps to the goal and simulated seconds.
+
+The extras used to compare planners on equal footing: wall-clock compute time per planning step
+(:func:`compute_time_stats`), path length, minimum clearance, mean |Δv| and |Δω| per step, and
+the energy of a documented differential-drive model (:class:`EnergyModel`, :func:`energy`).
+
+:func:`episode_metrics` gathers all of them into one flat dict of plain Python scalars, the row
+format every sweep and paper table builds on; its keys are documented in :data:`METRICS`.
+Signals are the *applied* commands (``log.commands``, after saturation), not the requests.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Mapping
+
+import numpy as np
+
+from .errors import ConfigurationError, InputError
+from .protocol import PlanStatus
+from .validation import require_number
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .simulator import EpisodeLog
+
+__all__ = [
+    "OMEGA_CHANGE_THRESHOLD",
+    "V_CHANGE_THRESHOLD",
+    "METRICS",
+    "EnergyModel",
+    "omega_std",
+    "xi",
+    "dramatic_changes",
+    "compute_time_stats",
+    "path_length",
+    "min_clearance",
+    "mean_abs_change",
+    "energy",
+    "episode_metrics",
+]
+
+#: Threshold of a dramatic change of ω, rad/s (the paper, Section 4, Table 2).
+OMEGA_CHANGE_THRESHOLD = 0.005
+#: Threshold of a dramatic change of v, m/s (the paper, Section 4, Table 2).
+V_CHANGE_THRESHOLD = 0.005
+
+
+def _signal(name: str, values) -> np.ndarray:
+    arr = np.asarray(values, dtype=float)
+    if arr.ndim != 1:
+        raise InputError(f"{name} must be a 1-D signal, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name} must be finite")
+    return arr
+
+
+def omega_std(omega) -> float:
+    """σ(ω): standard deviation (ddof = 0) of the applied angular velocity (Table 1).
+
+    Parameters
+    ----------
+    omega : array_like, shape (n,)
+        Applied angular velocity per control step, rad/s.
+
+    Returns
+    -------
+    float
+        σ(ω) in rad/s; NaN for an empty signal.
+
+    Examples
+    --------
+    >>> omega_std([0.1, -0.1, 0.1, -0.1])
+    0.1
+    """
+    w = _signal("omega", omega)
+    return float(np.std(w)) if w.size else math.nan
+
+
+def xi(sigma_baseline: float, sigma_new: float) -> float:
+    """Stability improvement ξ = (σ1 − σ2)/σ1 of eq. 15.
+
+    Parameters
+    ----------
+    sigma_baseline : float
+        σ1, the baseline's (the paper: DWA's) σ(ω), > 0.
+    sigma_new : float
+        σ2, the compared planner's (the paper: EDWA's) σ(ω), ≥ 0.
+
+    Returns
+    -------
+    float
+        ξ as a fraction (0.317 is the paper's 31.7 % in Scene 1); positive when the new planner
+        is steadier, negative when it is less steady.
+
+    Raises
+    ------
+    InputError
+        When σ1 ≤ 0 (ξ is undefined for a baseline that never turns) or σ2 < 0, or either is
+        not a finite number.
+
+    Examples
+    --------
+    >>> round(xi(0.1123, 0.0767), 3)   # Table 1, Scene 1
+    0.317
+    """
+    s1, s2 = float(sigma_baseline), float(sigma_new)
+    if not math.isfinite(s1) or s1 <= 0:
+        raise InputError(f"sigma_baseline must be a finite number > 0, got {sigma_baseline!r}")
+    if not math.isfinite(s2) or s2 < 0:
+        raise InputError(f"sigma_new must be a finite number >= 0, got {sigma_new!r}")
+    return (s1 - s2) / s1
+
+
+def dramatic_changes(signal, threshold: float) -> int:
+    """Number of dramatic changes of a signal (Table 2): its peaks plus its troughs whose
+    prominence is at least ``threshold``.
+
+    A reversal of direction counts when the signal swings by at least ``threshold`` on both
+    sides of it before rising above (for a trough: falling below) it again, which is the
+    prominence of :func:`scipy.signal.find_peaks`. Flat extrema (plateaus) count once; the
+    end points of the signal never count, since no reversal is seen there.
+
+    Parameters
+    ----------
+    signal : array_like, shape (n,)
+        The applied ω (rad/s) or v (m/s) per control step.
+    threshold : float
+        Smallest prominence that counts, in the signal's units (> 0); the paper uses
+        :data:`OMEGA_CHANGE_THRESHOLD` and :data:`V_CHANGE_THRESHOLD`.
+
+    Returns
+    -------
+    int
+
+    Examples
+    --------
+    Two full periods of a square wave of amplitude 0.1 reverse three times inside the record:
+
+    >>> dramatic_changes([0, 0, 0.1, 0.1, 0, 0, 0.1, 0.1, 0, 0], 0.005)
+    3
+    """
+    x = _signal("signal", signal)
+    threshold = require_number("threshold", threshold, lo=0.0, lo_open=True)
+    if x.size < 3:
+        return 0
+    from scipy.signal import find_peaks  # scipy.signal takes ~0.7 s to import: only when used
+
+    peaks, _ = find_peaks(x, prominence=threshold)
+    troughs, _ = find_peaks(-x, prominence=threshold)
+    return int(peaks.size + troughs.size)
+
+
+def compute_time_stats(compute_times) -> dict[str, float]:
+    """Median, 95th percentile and maximum of the per-step compute times.
+
+    Parameters
+    ----------
+    compute_times : array_like, shape (n,)
+        Wall-clock seconds of each ``plan`` call.
+
+    Returns
+    -------
+    dict
+        ``{"median": ..., "p95": ..., "max": ...}`` in seconds (the percentile interpolates
+        linearly, numpy's default); NaN for an empty record.
+    """
+    t = _signal("compute_times", compute_times)
+    if t.size == 0:
+        return {"median": math.nan, "p95": math.nan, "max": math.nan}
+    return {"median": float(np.median(t)), "p95": float(np.percentile(t, 95)),
+            "max": float(t.max())}
+
+
+def path_length(v, dt: float) -> float:
+    """Length of the path driven: Σ |v_k|·dt.
+
+    With each command held over a period and integrated exactly (arcs), this is the exact arc
+    length of the robot's path, not the length of the polyline through the sampled poses
+    (which cuts every arc's chord and is shorter by a factor sinc(ω·dt/2) per step).
+
+    Parameters
+    ----------
+    v : array_like, shape (n,)
+        Applied linear velocity per step, m/s.
+    dt : float
+        Control period, s (> 0).
+
+    Returns
+    -------
+    float
+        Metres.
+    """
+    v = _signal("v", v)
+    dt = require_number("dt", dt, lo=0.0, lo_open=True)
+    return float(np.abs(v).sum() * dt)
+
+
+def min_clearance(clearance) -> float:
+    """Smallest robot-to-obstacle gap over the episode, m (inf when nothing was near).
+
+    Parameters
+    ----------
+    clearance : array_like, shape (n,)
+        Per-step swept clearance recorded by the simulator (inf entries without obstacles).
+    """
+    c = np.asarray(clearance, dtype=float).reshape(-1)
+    if np.any(np.isnan(c)):
+        raise InputError("clearance must not contain NaN")
+    return float(c.min()) if c.size else math.inf
+
+
+def mean_abs_change(signal) -> float:
+    """Mean absolute change per step, mean |x_k − x_{k−1}| (NaN with fewer than 2 samples).
+
+    :func:`episode_metrics` applies it to the velocity sequence that starts with the episode's
+    initial velocity, so that an n-step episode has n changes.
+    """
+    x = _signal("signal", signal)
+    return float(np.mean(np.abs(np.diff(x)))) if x.size >= 2 else math.nan
+
+
+@dataclass(frozen=True, slots=True)
+class EnergyModel:
+    """Parameters of the differential-drive energy model of :func:`energy`.
+
+    The robot is a rigid body of mass m and yaw inertia I on two driven wheels a track width b
+    apart, each carrying half the weight; the wheels' speeds are v_r,l = v ± ω·b/2. Each
+    control period holds a command (v, ω) (the simulator's model), and the change from one
+    command to the next is made at constant acceleration.
+
+    *Acceleration.* During a change from (v, ω) to (v', ω') the wheel forces are constant,
+    F_r,l = m·v̇/2 ± I·ω̇/b, with the impulses J_r,l = ∫F dt = m·Δv/2 ± I·Δω/b, and each
+    wheel's motor does the work
+
+        W = J·(u + u')/2            (wheel speed u → u', not changing sign),
+
+    whose sum over both wheels is the change of kinetic energy ½·m·v² + ½·I·ω². When the wheel
+    reverses (u·u' < 0) the change splits at u = 0 into a braking and a driving part,
+    W₁ = J·u·|u| / (2(|u| + |u'|)) and W₂ = J·u'·|u'| / (2(|u| + |u'|)). The result does not
+    depend on how long the change takes.
+
+    *Braking.* Negative motor work is recovered with the efficiency ``regeneration``; the
+    default 0 means none. That is the usual case for small mobile robots, whose motor drivers
+    dump back-EMF into a brake resistor, and the reading the paper's energy claim rests on
+    (fewer dramatic velocity changes, less energy): with full regeneration the kinetic terms
+    would telescope to the final minus the initial kinetic energy, and jitter would cost
+    nothing but rolling losses. Each motor recovers (or wastes) its own braking work: a braking
+    wheel does not power the accelerating one.
+
+    *Rolling resistance.* Over a period dt at the commanded speeds each wheel loses
+    C_rr·(m·g/2)·|u|·dt, which is C_rr·m·g·|v|·dt when driving straight and
+    C_rr·m·g·max(|v|, |ω|·b/2)·dt in general (turning on the spot costs energy too).
+
+    Parameters
+    ----------
+    mass : float
+        m, kg (> 0). Default 10 kg, a small indoor robot.
+    inertia : float
+        I, yaw moment of inertia, kg·m² (≥ 0). Default 0.3 kg·m², about a uniform disc of
+        10 kg and radius 0.25 m (½·m·r² = 0.3125).
+    rolling_coefficient : float
+        C_rr, dimensionless (≥ 0). Default 0.02, rubber wheels on an indoor floor.
+    gravity : float
+        g, m/s² (> 0).
+    track_width : float
+        b, distance between the wheels, m (> 0). Default 0.4 m.
+    regeneration : float
+        Fraction of negative motor work recovered, in [0, 1]. Default 0.
+
+    Examples
+    --------
+    >>> EnergyModel(mass=-1.0)
+    Traceback (most recent call last):
+    ...
+    edwa_opt.errors.ConfigurationError: mass must be in (0, inf], got -1.0
+    """
+
+    mass: float = 10.0
+    inertia: float = 0.3
+    rolling_coefficient: float = 0.02
+    gravity: float = 9.81
+    track_width: float = 0.4
+    regeneration: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name, kwargs in (("mass", dict(lo=0.0, lo_open=True)), ("inertia", dict(lo=0.0)),
+                             ("rolling_coefficient", dict(lo=0.0)),
+                             ("gravity", dict(lo=0.0, lo_open=True)),
+                             ("track_width", dict(lo=0.0, lo_open=True)),
+                             ("regeneration", dict(lo=0.0, hi=1.0))):
+            value = require_number(name, getattr(self, name), **kwargs)
+            if math.isinf(value):
+                raise ConfigurationError(f"{name} must be finite, got {value!r}")
+            object.__setattr__(self, name, value)
+
+
+DEFAULT_ENERGY_MODEL = EnergyModel()
+
+
+def _wheel_work(impulse: np.ndarray, before: np.ndarray, after: np.ndarray):
+    """Driving and braking work of one wheel for each change (see :class:`EnergyModel`)."""
+    reverses = before * after < 0
+    total = np.abs(before) + np.abs(after)
+    safe = np.where(reverses, total, 1.0)
+    first = np.where(reverses, impulse * before * np.abs(before) / (2 * safe),
+                     impulse * (before + after) / 2)
+    second = np.where(reverses, impulse * after * np.abs(after) / (2 * safe), 0.0)
+    pieces = np.stack((first, second))
+    return np.maximum(pieces, 0.0).sum(), np.minimum(pieces, 0.0).sum()
+
+
+def energy(log_or_v, omega=None, dt: float | None = None, *,
+           model: EnergyModel = DEFAULT_ENERGY_MODEL, initial=(0.0, 0.0)) -> float:
+    """Energy drawn by the drive over an episode, J, under :class:`EnergyModel`.
+
+    E = Σ_k Σ_wheels [W⁺ + η·W⁻]_k + Σ_k C_rr·(m·g/2)·(|v_r| + |v_l|)_k·dt
+
+    where W⁺ and W⁻ are the driving and braking work of the change from the velocity of
+    step k − 1 (the initial velocity for k = 0) to the command of step k, and η is
+    ``regeneration``.
+
+    Parameters
+    ----------
+    log_or_v : EpisodeLog or array_like, shape (n,)
+        An episode log (its applied commands, dt and initial velocity are used), or the
+        applied linear velocity per step, m/s.
+    omega : array_like, shape (n,), optional
+        Applied angular velocity per step, rad/s (with arrays only).
+    dt : float, optional
+        Control period, s (with arrays only).
+    model : EnergyModel
+    initial : (float, float)
+        Velocity (v, ω) before the first step (with arrays only), m/s and rad/s.
+
+    Returns
+    -------
+    float
+        Joules.
+
+    Examples
+    --------
+    Accelerating 10 kg from rest to 1 m/s and holding it for 1 s, without rolling losses:
+
+    >>> energy([1.0] * 10, [0.0] * 10, 0.1, model=EnergyModel(rolling_coefficient=0.0))
+    5.0
+    """
+    if hasattr(log_or_v, "commands"):
+        if omega is not None or dt is not None:
+            raise InputError("pass either an EpisodeLog or arrays (v, omega, dt), not both")
+        log = log_or_v
+        v, w = log.commands[:, 0], log.commands[:, 1]
+        dt, initial = log.dt, log.states[0, 3:5]
+    elif omega is None or dt is None:
+        raise InputError("energy(v, omega, dt) needs omega and dt with array input")
+    else:
+        v, w = log_or_v, omega
+    v, w = _signal("v", v), _signal("omega", w)
+    if v.shape != w.shape:
+        raise InputError(f"v and omega must have the same length, got {v.size} and {w.size}")
+    dt = require_number("dt", dt, lo=0.0, lo_open=True)
+    v0, w0 = (float(c) for c in np.asarray(initial, dtype=float).reshape(2))
+    m, inertia, half_b = model.mass, model.inertia, model.track_width / 2
+    v_prev = np.concatenate(([v0], v[:-1]))
+    w_prev = np.concatenate(([w0], w[:-1]))
+    drive = rolling = 0.0
+    for sign in (1.0, -1.0):  # right wheel, left wheel
+        impulse = m * (v - v_prev) / 2 + sign * inertia * (w - w_prev) / model.track_width
+        after = v + sign * half_b * w
+        positive, negative = _wheel_work(impulse, v_prev + sign * half_b * w_prev, after)
+        drive += positive + model.regeneration * negative
+        rolling += np.abs(after).sum()
+    rolling *= model.rolling_coefficient * m * model.gravity / 2 * dt
+    return float(drive + rolling)
+
+
+_STATUS_KEYS = tuple(f"n_{s.value}" for s in PlanStatus)
+
+#: Every key of :func:`episode_metrics`, with its meaning and unit, in the order returned.
+METRICS: Mapping[str, str] = MappingProxyType({
+    "scenario": "scenario name (str)",
+    "planner": "planner name (str)",
+    "outcome": "why the episode ended: goal, collision, timeout or planner_error (str)",
+    "success": "the goal was reached (bool)",
+    "collision": "the robot touched an obstacle (bool)",
+    "timeout": "the step cap was reached (bool; the episode was truncated)",
+    "planner_error": "the planner raised or returned a non-finite command (bool)",
+    "steps": "control steps taken; the paper's running time when success (int)",
+    "sim_time": "simulated time, steps·dt, s",
+    "final_goal_distance": "distance from the final position to the goal, m",
+    "omega_std": "σ(ω) of the applied angular velocity, ddof 0, rad/s (Table 1)",
+    "v_std": "σ(v) of the applied linear velocity, ddof 0, m/s",
+    "omega_changes": "dramatic changes of ω, prominence ≥ 0.005 rad/s (Table 2) (int)",
+    "v_changes": "dramatic changes of v, prominence ≥ 0.005 m/s (Table 2) (int)",
+    "path_length": "length of the driven path, Σ|v|·dt, m",
+    "min_clearance": "smallest swept robot-to-obstacle gap, m (inf without obstacles)",
+    "mean_abs_dv": "mean |Δv| per step, from the initial velocity on, m/s",
+    "mean_abs_domega": "mean |Δω| per step, from the initial velocity on, rad/s",
+    "energy": "drive energy of the default EnergyModel, J",
+    "compute_median_ms": "median wall-clock compute time per planning step, ms",
+    "compute_p95_ms": "95th percentile of the compute time per planning step, ms",
+    "compute_max_ms": "largest compute time of a planning step, ms",
+    "n_violations": "steps whose requested command left V_c ∩ V_d and was saturated (int)",
+    **{key: f"steps with planner status {key[2:]!r} (int)" for key in _STATUS_KEYS},
+})
+
+
+def episode_metrics(log: "EpisodeLog", *, energy_model: EnergyModel = DEFAULT_ENERGY_MODEL
+                    ) -> dict:
+    """Every metric of one episode as one flat dict of plain Python scalars.
+
+    Parameters
+    ----------
+    log : EpisodeLog
+        The result of :func:`edwa_opt.simulator.simulate`.
+    energy_model : EnergyModel
+        Parameters of the ``energy`` entry.
+
+    Returns
+    -------
+    dict
+        The keys of :data:`METRICS`, in that order, with str, int, float or bool values.
+        Signal statistics of an episode without steps are NaN (``steps`` is 0).
+
+    Examples
+    --------
+    >>> from edwa_opt import get_fixture, make_planner, simulate
+    >>> scene = get_fixture("classic").replace(obstacles=[], max_steps=400)
+    >>> row = episode_metrics(simulate(make_planner("goal-seeking"), scene))
+    >>> row["outcome"], row["success"], row["n_violations"]
+    ('goal', True, 0)
+    """
+    v, w = log.commands[:, 0], log.commands[:, 1]
+    velocities = log.states[:, 3:5]  # initial velocity, then the applied commands
+    times = compute_time_stats(log.compute_times)
+    n = log.n_steps
+    statuses = [PlanStatus(s).value for s in log.statuses]
+    counts = {f"n_{s.value}": statuses.count(s.value) for s in PlanStatus}
+    row = {
+        "scenario": str(log.scenario),
+        "planner": str(log.planner),
+        "outcome": str(log.outcome),
+        "success": log.outcome == "goal",
+        "collision": log.outcome == "collision",
+        "timeout": log.outcome == "timeout",
+        "planner_error": log.outcome == "planner_error",
+        "steps": int(n),
+        "sim_time": float(n * log.dt),
+        "final_goal_distance": float(np.hypot(*(log.states[-1, :2] - np.asarray(log.goal)))),
+        "omega_std": omega_std(w),
+        "v_std": float(np.std(v)) if n else math.nan,
+        "omega_changes": dramatic_changes(w, OMEGA_CHANGE_THRESHOLD),
+        "v_changes": dramatic_changes(v, V_CHANGE_THRESHOLD),
+        "path_length": path_length(v, log.dt),
+        "min_clearance": min_clearance(log.clearance),
+        "mean_abs_dv": mean_abs_change(velocities[:, 0]),
+        "mean_abs_domega": mean_abs_change(velocities[:, 1]),
+        "energy": energy(log, model=energy_model),
+        "compute_median_ms": 1e3 * times["median"],
+        "compute_p95_ms": 1e3 * times["p95"],
+        "compute_max_ms": 1e3 * times["max"],
+        "n_violations": int(log.n_violations),
+        **counts,
+    }
+    return row
