@@ -136,10 +136,11 @@ class BouncingObstacle(Obstacle):
         require_number("radius", self.radius, lo=0.0, lo_open=True)
         try:
             b = tuple(float(c) for c in self.bounds)
-            assert len(b) == 4
-        except (TypeError, ValueError, AssertionError):
+        except (TypeError, ValueError):
+            b = ()
+        if len(b) != 4:  # an explicit check: asserts vanish under python -O
             raise ConfigurationError(
-                f"bounds must be (xmin, xmax, ymin, ymax), got {self.bounds!r}") from None
+                f"bounds must be (xmin, xmax, ymin, ymax), got {self.bounds!r}")
         object.__setattr__(self, "bounds", b)
         xmin, xmax, ymin, ymax = b
         r = self.radius
@@ -147,6 +148,10 @@ class BouncingObstacle(Obstacle):
         if not (xmin + r <= cx <= xmax - r and ymin + r <= cy <= ymax - r):
             raise ConfigurationError(
                 f"center {self.center} with radius {r} must lie inside bounds {b}")
+
+    @property
+    def is_moving(self) -> bool:
+        return self.velocity != (0.0, 0.0)
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "center": list(self.center), "velocity": list(self.velocity),

@@ -81,6 +81,8 @@ def register_planner(spec: PlannerSpec) -> PlannerSpec:
     """Add a planner to the registry; registering a name twice raises."""
     if not isinstance(spec, PlannerSpec):
         raise TypeError(f"register_planner expects a PlannerSpec, got {type(spec).__name__}")
+    # Load the built-ins first, so that a clash with one is reported here, not later.
+    _ensure_builtins()
     if spec.name in _REGISTRY:
         raise ConfigurationError(f"a planner named {spec.name!r} is already registered")
     _REGISTRY[spec.name] = spec

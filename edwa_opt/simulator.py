@@ -195,8 +195,12 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     def goal_distance(s):
         return float(np.hypot(*(s[:2] - np.asarray(scenario.goal))))
 
-    planner.reset(observer(scenario, state, 0.0))
-    if goal_distance(state) <= scenario.goal_tolerance:
+    first = observer(scenario, state, 0.0)
+    try:
+        planner.reset(first)
+    except Exception:  # a failing reset is the planner's failure too, not the sweep's
+        outcome, message, cap = "planner_error", traceback.format_exc(limit=8), 0
+    if cap and goal_distance(state) <= scenario.goal_tolerance:
         outcome, message, cap = "goal", "started within the goal tolerance", 0
     for k in range(cap):
         t = k * dt
