@@ -1,0 +1,149 @@
+"""Scenarios: validation naming the field, TOML/JSON round-trips, malformed files."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from edwa_opt import (FIXTURES, BouncingObstacle, ConfigurationError, ObstacleField, Scenario,
+                      ScenarioFileError, StaticObstacle, WaypointObstacle, load_scenario,
+                      save_scenario)
+
+
+@pytest.mark.parametrize("changes, match", [
+    (dict(name=""), r"name must be a non-empty string"),
+    (dict(name=3), r"name must be a non-empty string"),
+    (dict(bounds=(0, 10, 0)), r"bounds must be 4 finite numbers"),
+    (dict(bounds="abcd"), r"bounds must be 4 numbers"),
+    (dict(bounds=(10, 0, 0, 10)), r"bounds must satisfy xmin < xmax and ymin < ymax"),
+    (dict(bounds=(0, 10, 5, 5)), r"bounds must satisfy xmin < xmax and ymin < ymax"),
+    (dict(start=(0, 0)), r"start must be 3 finite numbers"),
+    (dict(start=(0, 0, math.nan)), r"start must be 3 finite numbers"),
+    (dict(goal=(1, 2, 3)), r"goal must be 2 finite numbers"),
+    (dict(goal=None), r"goal must be 2 numbers"),
+    (dict(start_velocity=(0.0,)), r"start_velocity must be 2 finite numbers"),
+    (dict(goal_tolerance=0.0), r"goal_tolerance must be in \(0, inf\]"),
+    (dict(goal_tolerance="big"), r"goal_tolerance must be a number"),
+    (dict(dt=0.0), r"dt must be in \(0, 10\]"),
+    (dict(dt=11.0), r"dt must be in \(0, 10\]"),
+    (dict(max_steps=0), r"max_steps must be an integer >= 1"),
+    (dict(max_steps=10.5), r"max_steps must be an integer >= 1"),
+    (dict(obstacles=[(1, 2)]), r"obstacles\[0\] must be an Obstacle"),
+])
+def test_bad_scenarios_are_rejected_naming_the_field(make_scenario, changes, match):
+    with pytest.raises(ConfigurationError, match=match):
+        make_scenario(**changes)
+
+
+def test_scenario_normalises_and_derives(make_scenario):
+    s = make_scenario(start=[1, 2, 0.5], goal=[3, 4], start_velocity=[0.2, 0.1],
+                      obstacles=[StaticObstacle((5, 5))])
+    assert s.start == (1.0, 2.0, 0.5) and s.goal == (3.0, 4.0)
+    assert isinstance(s.obstacles, ObstacleField) and len(s.obstacles) == 1
+    np.testing.assert_array_equal(s.start_state, [1, 2, 0.5, 0.2, 0.1])
+    np.testing.assert_array_equal(s.start_xy, [1, 2])
+    np.testing.assert_array_equal(s.goal_xy, [3, 4])
+    with pytest.raises(ConfigurationError, match="dt"):
+        s.replace(dt=-1.0)
+    assert s.replace(max_steps=7).max_steps == 7 and s.max_steps == 500
+
+
+def _rich_scenario(make_scenario):
+    return make_scenario(
+        name="rich", description="every obstacle kind, \"quotes\" and ünïcode",
+        start=(0.5, 0.25, 0.1 * math.pi), start_velocity=(0.3, -0.2), goal_tolerance=0.25,
+        dt=0.05, max_steps=321,
+        obstacles=[StaticObstacle((1.0, 2.0), 0.5),
+                   BouncingObstacle((5.0, 5.0), (0.1, -0.3), 0.4, (0, 10, 0, 10)),
+                   WaypointObstacle([(1, 1), (4, 1), (4, 3)], 0.3, 0.6, 1.5)])
+
+
+@pytest.mark.parametrize("suffix", [".toml", ".json"])
+def test_file_round_trip_of_every_obstacle_kind(tmp_path, make_scenario, suffix):
+    s = _rich_scenario(make_scenario)
+    path = save_scenario(s, tmp_path / f"rich{suffix}")
+    assert path.exists() and path.stat().st_size > 0
+    assert load_scenario(path) == s
+
+
+@pytest.mark.parametrize("name", sorted(FIXTURES))
+@pytest.mark.parametrize("suffix", [".toml", ".json"])
+def test_file_round_trip_of_every_fixture(tmp_path, name, suffix):
+    s = FIXTURES[name]()
+    back = load_scenario(save_scenario(s, tmp_path / f"{name}{suffix}"))
+    assert back == s
+    # Same obstacle motion after the round trip, not just equal fields.
+    t = np.linspace(0, 30, 7)
+    np.testing.assert_array_equal(back.obstacles.positions(t), s.obstacles.positions(t))
+
+
+def test_dict_round_trip(make_scenario):
+    s = _rich_scenario(make_scenario)
+    assert Scenario.from_dict(s.to_dict()) == s
+    # to_dict is plain data (JSON-serialisable).
+    json.dumps(s.to_dict())
+
+
+def _write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+GOOD_TOML = """
+name = "ok"
+bounds = [0, 10, 0, 10]
+start = [0, 0, 0]
+goal = [10, 10]
+"""
+
+
+@pytest.mark.parametrize("filename, text, match", [
+    ("bad.toml", "name = \"x\"\nbounds = [0, 10", r"bad\.toml: not valid TOML"),
+    ("bad.json", "{\"name\": \"x\",", r"bad\.json: not valid JSON"),
+    ("missing.toml", "name = \"x\"\nbounds = [0, 10, 0, 10]\nstart = [0, 0, 0]\n",
+     r"missing\.toml: missing field\(s\) \['goal'\]"),
+    ("unknown.toml", GOOD_TOML + "speed_limit = 3\n",
+     r"unknown\.toml: unknown field\(s\) \['speed_limit'\]"),
+    ("badfield.toml", GOOD_TOML.replace("[10, 10]", "[10, \"far\"]"),
+     r"badfield\.toml: goal must be 2 numbers"),
+    ("badstep.toml", GOOD_TOML + "max_steps = -3\n",
+     r"badstep\.toml: max_steps must be an integer >= 1"),
+    ("badobs.toml", GOOD_TOML + "[[obstacles]]\nkind = \"static\"\ncenter = [1, 2]\nradius = -1\n",
+     r"badobs\.toml: field 'obstacles\[0\]': radius must be in \(0, inf\]"),
+    ("badkind.toml", GOOD_TOML + "[[obstacles]]\nkind = \"ghost\"\ncenter = [1, 2]\n",
+     r"badkind\.toml: field 'obstacles\[0\]': obstacle kind must be one of"),
+    ("obsfield.toml", GOOD_TOML + "[[obstacles]]\ncenter = [1, 2]\nsize = 3\n",
+     r"obsfield\.toml: field 'obstacles\[0\]': unknown field\(s\) \['size'\]"),
+    ("obslist.json", json.dumps({"name": "x", "bounds": [0, 10, 0, 10], "start": [0, 0, 0],
+                                 "goal": [1, 1], "obstacles": {"center": [1, 1]}}),
+     r"obslist\.json: field 'obstacles' must be a list of tables"),
+    ("array.json", "[1, 2, 3]", r"array\.json: expected a table of scenario fields"),
+])
+def test_malformed_files_name_the_file_and_the_field(tmp_path, filename, text, match):
+    path = _write(tmp_path, filename, text)
+    with pytest.raises(ScenarioFileError, match=match):
+        load_scenario(path)
+
+
+def test_good_minimal_file_loads_with_defaults(tmp_path):
+    s = load_scenario(_write(tmp_path, "ok.toml", GOOD_TOML))
+    assert s.name == "ok" and s.dt == 0.1 and len(s.obstacles) == 0
+    assert s.start_velocity == (0.0, 0.0)
+
+
+def test_missing_file_and_bad_suffix(tmp_path, make_scenario):
+    with pytest.raises(ScenarioFileError, match=r"nowhere\.toml: cannot read"):
+        load_scenario(tmp_path / "nowhere.toml")
+    with pytest.raises(ScenarioFileError, match=r"scene\.yaml: scenario files must end in"):
+        load_scenario(_write(tmp_path, "scene.yaml", "name: x"))
+    with pytest.raises(ScenarioFileError, match=r"scene\.txt: scenario files must end in"):
+        save_scenario(make_scenario(), tmp_path / "scene.txt")
+
+
+def test_scenario_file_error_is_a_value_error(tmp_path):
+    with pytest.raises(ValueError):
+        load_scenario(_write(tmp_path, "bad.json", "{"))

@@ -1,0 +1,262 @@
+"""The closed loop: continuous collision, termination vs truncation, planner failures,
+limit saturation, and the log's consistency with the shared dynamics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from edwa_opt import (ConfigurationError, PlanStatus, RobotLimits, Scenario, StaticObstacle,
+                      WaypointObstacle, make_planner, observe, simulate)
+from edwa_opt.simulator import OUTCOMES, swept_clearance
+from formulations.dynamics import unicycle_step
+
+finite = dict(allow_nan=False, allow_infinity=False)
+
+
+def _sample_gaps(log):
+    """Robot-obstacle gaps at the sample instants only (what a discrete check would see)."""
+    diff = log.states[:, None, :2] - log.obstacle_positions
+    return np.hypot(diff[..., 0], diff[..., 1]) - log.obstacle_radii - log.robot_radius
+
+
+# -- collision ---------------------------------------------------------------------------------
+
+def test_thin_static_obstacle_between_sample_instants_is_caught(make_scenario,
+                                                                scripted_planner):
+    # At 1 m/s the robot is at x = 0.5 and x = 0.6 at t = 0.5 s and 0.6 s; a 2 cm obstacle
+    # at x = 0.55 lies between those instants, 3 cm from both.
+    scene = make_scenario(start_velocity=(1.0, 0.0), goal=(5.0, 0.0),
+                          obstacles=[StaticObstacle((0.55, 0.0), 0.02)])
+    log = simulate(scripted_planner([(1.0, 0.0)]), scene)
+    assert log.outcome == "collision" and log.terminated and not log.truncated
+    assert log.n_steps == 6 and "step 5" in log.message
+    assert np.all(_sample_gaps(log) > 0.029)         # every sample instant is clear
+    assert log.clearance[-1] < 0 and np.all(log.clearance[:-1] > 0)
+
+
+def test_fast_obstacle_crossing_between_instants_is_caught(make_scenario, scripted_planner):
+    # The robot stands still at (5, 5); a 5 cm obstacle at 10 m/s crosses it at t = 0.05 s,
+    # 0.45 m away at both t = 0 and t = 0.1 s.
+    crossing = WaypointObstacle([(4.5, 5.0), (9.5, 5.0)], speed=10.0, radius=0.05)
+    scene = make_scenario(start=(5.0, 5.0, 0.0), bounds=(0, 10, 0, 10), obstacles=[crossing])
+    log = simulate(scripted_planner([(0.0, 0.0)]), scene)
+    assert log.outcome == "collision" and log.n_steps == 1
+    assert np.all(_sample_gaps(log) > 0.4)
+
+
+@given(offset=st.floats(0.0, 0.5, **finite), v=st.floats(0.05, 1.0, **finite),
+       x_obs=st.floats(-0.2, 0.3, **finite))
+def test_swept_clearance_brackets_the_true_minimum(offset, v, x_obs):
+    """Driving straight along y = 0 past a point obstacle at (x_obs, offset): the true
+    minimum gap over the step is known in closed form."""
+    r, dt, res = 0.1, 0.1, 1e-3
+    scene = Scenario(name="pass-by", bounds=(-1, 1, -1, 1), start=(0, 0, 0), goal=(1, 0),
+                     obstacles=[StaticObstacle((x_obs, offset), r)])
+    closest_x = min(max(x_obs, 0.0), v * dt)          # nearest point of the segment
+    true_min = math.hypot(x_obs - closest_x, offset) - r
+    got = swept_clearance(np.zeros(3), np.array([v, 0.0]), 0.0, dt, scene, 0.0, res)
+    assert true_min - res - 1e-12 <= got <= true_min + 1e-12
+
+
+def test_swept_clearance_without_obstacles_is_infinite(make_scenario):
+    assert swept_clearance(np.zeros(3), np.array([1.0, 0.0]), 0.0, 0.1, make_scenario(), 0.0) \
+        == math.inf
+
+
+def test_robot_radius_counts(make_scenario, scripted_planner):
+    scene = make_scenario(start_velocity=(0.5, 0.0), goal=(9.0, 0.0),
+                          obstacles=[StaticObstacle((2.0, 0.6), 0.5)])
+    point = simulate(scripted_planner([(0.5, 0.0)]), scene, max_steps=60)
+    assert point.outcome == "timeout"
+    assert point.clearance.min() == pytest.approx(0.1, abs=1.1e-3)
+    disc = simulate(scripted_planner([(0.5, 0.0)]), scene, RobotLimits(radius=0.2), max_steps=60)
+    assert disc.outcome == "collision" and disc.robot_radius == 0.2
+
+
+# -- how episodes end ------------------------------------------------------------------------
+
+def test_step_cap_truncates(make_scenario, scripted_planner):
+    log = simulate(scripted_planner([(0.5, 0.0)]), make_scenario(max_steps=7))
+    assert log.outcome == "timeout" and log.truncated and not log.terminated
+    assert log.n_steps == 7 and "step cap of 7" in log.message
+    assert simulate(scripted_planner([(0.5, 0.0)]), make_scenario(), max_steps=3).n_steps == 3
+
+
+def test_goal_terminates(make_scenario, scripted_planner):
+    scene = make_scenario(goal=(1.0, 0.0), goal_tolerance=0.25)
+    log = simulate(scripted_planner([(0.5, 0.0)]), scene)
+    # v = 0.3, 0.5, 0.5, ...: x = 0.03, 0.08, 0.13, ... reaches 0.75 after 16 steps.
+    x = np.cumsum(np.r_[0.3, np.full(30, 0.5)] * 0.1)
+    expected = int(np.argmax(x >= 0.75)) + 1
+    assert log.outcome == "goal" and log.success and log.terminated and not log.truncated
+    assert log.n_steps == expected
+    assert math.hypot(*(log.states[-1, :2] - [1.0, 0.0])) <= 0.25
+    assert math.hypot(*(log.states[-2, :2] - [1.0, 0.0])) > 0.25
+
+
+def test_start_inside_the_goal_takes_no_step(make_scenario, scripted_planner):
+    log = simulate(scripted_planner([(1.0, 0.0)]), make_scenario(goal=(0.1, 0.0)))
+    assert log.outcome == "goal" and log.n_steps == 0 and log.states.shape == (1, 5)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(raise_at=3), "RuntimeError: scripted failure"),
+    (dict(raise_at=0, error=ValueError("bad state")), "ValueError: bad state"),
+])
+def test_planner_exception_ends_the_episode_not_the_sweep(make_scenario, scripted_planner,
+                                                          kwargs, match):
+    planner = scripted_planner([(0.5, 0.0)], **kwargs)
+    log = simulate(planner, make_scenario())
+    assert log.outcome == "planner_error" and log.terminated and not log.success
+    assert match in log.message
+    n = kwargs["raise_at"]
+    assert log.n_steps == n and log.states.shape == (n + 1, 5) and len(log.statuses) == n
+    assert log.compute_times.shape == log.clearance.shape == (n,)
+
+
+def test_non_finite_command_and_wrong_return_type_are_planner_errors(make_scenario,
+                                                                     scripted_planner):
+    log = simulate(scripted_planner([(0.5, 0.0), (math.nan, 0.0)]), make_scenario())
+    assert log.outcome == "planner_error" and log.n_steps == 1 and "non-finite" in log.message
+
+    class Sloppy:
+        name = "sloppy"
+
+        def reset(self, observation=None):
+            pass
+
+        def plan(self, observation):
+            return (0.5, 0.0)
+
+    log = simulate(Sloppy(), make_scenario())
+    assert log.outcome == "planner_error" and "not PlanResult" in log.message
+
+
+def test_reset_failure_is_a_planner_error(make_scenario, scripted_planner):
+    class BrokenReset:
+        name = "broken-reset"
+
+        def reset(self, observation=None):
+            raise RuntimeError("cannot reset")
+
+        def plan(self, observation):  # pragma: no cover - never reached
+            raise AssertionError
+
+    log = simulate(BrokenReset(), make_scenario())
+    assert log.outcome == "planner_error" and log.n_steps == 0 and "cannot reset" in log.message
+
+
+def test_outcomes_are_the_documented_ones():
+    assert OUTCOMES == ("goal", "collision", "timeout", "planner_error")
+
+
+# -- limits ------------------------------------------------------------------------------------
+
+def test_out_of_window_requests_are_saturated_and_counted(make_scenario, scripted_planner,
+                                                          robot):
+    # From rest with a = 3 m/s², δ = 4 rad/s², dt = 0.1: |Δv| ≤ 0.3, |Δω| ≤ 0.4 per step.
+    requests = [(0.2, 0.0), (0.5, 0.0), (0.5, 0.0), (0.5, -0.5), (0.5, -0.5), (2.0, 0.0)]
+    log = simulate(scripted_planner(requests), make_scenario(max_steps=6), robot)
+    np.testing.assert_array_equal(log.requested, requests)
+    np.testing.assert_allclose(log.commands, [(0.2, 0.0), (0.5, 0.0), (0.5, 0.0), (0.5, -0.4),
+                                              (0.5, -0.5), (0.8, -0.1)], atol=1e-12)
+    np.testing.assert_array_equal(log.violations, [False, False, False, True, False, True])
+    assert log.n_violations == 2
+
+
+def test_velocity_box_is_enforced(make_scenario, scripted_planner, robot):
+    log = simulate(scripted_planner([(5.0, 9.0)]), make_scenario(max_steps=40), robot)
+    assert log.n_violations == 40
+    assert np.all(log.commands[:, 0] <= robot.v_max) and np.all(log.commands[:, 0] >= 0)
+    assert np.all(np.abs(log.commands[:, 1]) <= robot.omega_max)
+    dv = np.abs(np.diff(log.states[:, 3:5], axis=0))
+    assert np.all(dv[:, 0] <= robot.linear_accel * 0.1 + 1e-12)
+    assert np.all(dv[:, 1] <= robot.angular_accel * 0.1 + 1e-12)
+    np.testing.assert_allclose(log.commands[-1], [1.0, 2.0])
+
+
+def test_dt_mismatch_raises(make_scenario, scripted_planner):
+    with pytest.raises(ConfigurationError, match=r"has dt=0.2 but scenario 'test' has dt=0.1"):
+        simulate(scripted_planner([(0.5, 0.0)], dt=0.2), make_scenario())
+    with pytest.raises(ConfigurationError, match="must match"):
+        simulate(make_planner("goal-seeking", dt=0.05), make_scenario())
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(max_steps=0), r"max_steps must be in \[1, inf\]"),
+    (dict(collision_resolution=0.0), r"collision_resolution must be in \(0, inf\]"),
+])
+def test_bad_simulate_arguments(make_scenario, scripted_planner, kwargs, match):
+    with pytest.raises(ConfigurationError, match=match):
+        simulate(scripted_planner([(0.5, 0.0)]), make_scenario(), **kwargs)
+
+
+# -- the log and the observations ---------------------------------------------------------------
+
+def test_goal_seeking_reaches_the_goal_in_a_free_scene(make_scenario):
+    scene = make_scenario(start=(0.0, 0.0, 0.1 * math.pi))
+    log = simulate(make_planner("goal-seeking"), scene)
+    assert log.outcome == "goal" and log.planner == "goal-seeking"
+    assert log.n_violations == 0 and set(log.statuses) == {"ok"}
+    assert math.hypot(*(log.states[-1, :2] - scene.goal_xy)) <= scene.goal_tolerance
+    # The straight-line distance 14.1 m at ≤ 1 m/s takes at least 141 steps.
+    assert 136 <= log.n_steps <= 250
+
+
+def test_log_is_consistent_with_the_shared_dynamics(make_scenario, scripted_planner):
+    scene = make_scenario(obstacles=[StaticObstacle((8.0, 2.0), 0.4),
+                                     WaypointObstacle([(6, 6), (9, 6), (9, 9)], 0.3, 0.3)])
+    requests = [(0.4, 0.3), (0.7, 0.5), (0.9, -0.2), (1.0, 0.0)]
+    log = simulate(scripted_planner(requests), scene, max_steps=30, record_predictions=True)
+    n = log.n_steps
+    assert n == 30 and log.times.shape == (31,) and log.states.shape == (31, 5)
+    np.testing.assert_allclose(log.times, 0.1 * np.arange(31))
+    for k in range(n):
+        np.testing.assert_allclose(log.states[k + 1, :3],
+                                   unicycle_step(log.states[k, :3], log.commands[k], 0.1),
+                                   atol=1e-14)
+    np.testing.assert_array_equal(log.states[1:, 3:], log.commands)
+    np.testing.assert_array_equal(log.states[0], scene.start_state)
+    np.testing.assert_allclose(log.obstacle_positions, scene.obstacles.positions(log.times))
+    np.testing.assert_array_equal(log.obstacle_radii, [0.4, 0.3])
+    np.testing.assert_allclose(log.compute_times, 1e-3 * np.arange(1, n + 1))  # planner's own
+    np.testing.assert_array_equal(log.objectives, np.arange(n))
+    assert len(log.predictions) == n and log.predictions[0].shape == (1, 3)
+    assert log.statuses == ("ok",) * n
+    assert simulate(scripted_planner(requests), scene, max_steps=3).predictions == ()
+
+
+def test_observations_hold_the_state_obstacles_and_time(make_scenario, scripted_planner):
+    scene = make_scenario(start=(1.0, 2.0, 0.3), start_velocity=(0.2, 0.1),
+                          obstacles=[WaypointObstacle([(6, 6), (9, 6)], 0.5, 0.3)])
+    planner = scripted_planner([(0.4, 0.2)])
+    log = simulate(planner, scene, max_steps=5)
+    assert len(planner.observations) == 5 and planner.resets == 1
+    for k, obs in enumerate(planner.observations):
+        np.testing.assert_array_equal(obs.state, log.states[k])
+        assert obs.time == pytest.approx(0.1 * k)
+        np.testing.assert_array_equal(obs.goal, scene.goal_xy)
+        np.testing.assert_array_equal(obs.start, [1.0, 2.0])
+        pos, vel = scene.obstacles.state([0.1 * k])
+        np.testing.assert_allclose(obs.obstacle_centers, pos[0])
+        np.testing.assert_allclose(obs.obstacle_velocities, vel[0])
+        np.testing.assert_array_equal(obs.obstacle_radii, [0.3])
+    direct = observe(scene, scene.start_state, 0.0)
+    np.testing.assert_array_equal(direct.state, planner.observations[0].state)
+
+
+def test_statuses_are_recorded(make_scenario, scripted_planner):
+    planner = scripted_planner([(0.3, 0.0)], status=PlanStatus.INFEASIBLE)
+    log = simulate(planner, make_scenario(max_steps=4))
+    assert log.statuses == ("infeasible",) * 4
+
+
+def test_a_sweep_survives_a_failing_planner(make_scenario, scripted_planner):
+    planners = [scripted_planner([(0.5, 0.0)], raise_at=2), make_planner("goal-seeking")]
+    outcomes = [simulate(p, make_scenario()).outcome for p in planners]
+    assert outcomes == ["planner_error", "goal"]
