@@ -8,6 +8,7 @@ __all__ = [
     "UnknownNameError",
     "ScenarioFileError",
     "OptionalDependencyError",
+    "PathPlanningError",
 ]
 
 
@@ -32,3 +33,8 @@ class ScenarioFileError(ValueError):
 
 class OptionalDependencyError(ImportError):
     """An optional dependency is missing; the message says how to install it."""
+
+
+class PathPlanningError(ValueError):
+    """No global path: the start or goal lies in an obstacle or off the map, or the goal is
+    unreachable; raised before a navigation episode starts."""

@@ -1,0 +1,477 @@
+"""Global path plus local planner: the paper's Section 5 set-up.
+
+A global planner finds the shortest path on the occupancy grid inflated by the robot's radius
+(Dijkstra on the 8-connected grid, then line-of-sight shortcutting, see
+:mod:`formulations.grid_paths`); any registered local planner follows it through a *moving
+sub-goal* ``lookahead`` metres ahead of the robot along the path; the global path is planned
+again from where the robot is when it is blocked (no progress, or the local planner reports no
+admissible command for several steps) or when an avoidance manoeuvre has taken it off the path.
+
+In sensor mode the local planner's only obstacle information is a range sensor's returns
+(:class:`~edwa_opt.sensor.SensorObserver`), while the simulator checks collisions against the
+ground truth: the grid's cells and the scenario's (moving) obstacles.
+
+Entry points: :func:`navigate` (full record: episode log, global paths, re-plans, sub-goals) and
+:func:`run_navigation` (the :class:`~edwa_opt.simulator.EpisodeLog` only, for the CLI).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from formulations.grid_paths import (cumulative_length, point_at_length, project_onto_polyline,
+                                     shortcut_path, shortest_grid_path)
+
+from .errors import ConfigurationError, PathPlanningError
+from .occupancy import OccupancyGrid
+from .protocol import Observation, PlanResult, PlanStatus
+from .registry import make_planner
+from .robot import RobotLimits
+from .scenario import Scenario
+from .sensor import RangeSensor, SensorObserver
+from .simulator import EpisodeLog, observe, simulate
+from .validation import require_int, require_number
+
+__all__ = [
+    "NavigationConfig",
+    "GlobalPlanner",
+    "ReplanEvent",
+    "PathFollowingPlanner",
+    "NavigationExperiment",
+    "NavigationResult",
+    "navigate",
+    "run_navigation",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class NavigationConfig:
+    """How the local planner follows the global path and when the path is planned again.
+
+    Parameters
+    ----------
+    lookahead : float
+        Distance of the sub-goal ahead of the robot's projection on the path, m (> 0); longer
+        than the window planners' predicted arcs (v_max·T). The local planner's "start" is the
+        path point ``lookahead`` behind the sub-goal, so max dist of eq. 11 is the lookahead
+        (under eq. 12-14's sum normalisation its scale cancels anyway).
+    extend_past_goal : bool
+        Continue the path straight beyond the goal, so that the sub-goal stays ``lookahead``
+        ahead to the end and the robot drives through the goal tolerance. Without it the
+        sub-goal stops at the goal, and EDWA with eq. 10 as printed (Dh = Dist·heading
+        rewards trajectory ends far from the goal) can park short of a goal it approaches
+        slowly.
+    inflation_margin : float
+        Extra inflation beyond the robot's radius for the global path, m (≥ 0).
+    smooth : bool
+        Shortcut the grid path by line of sight on the inflated grid.
+    max_deviation : float
+        Re-plan when the robot is farther than this from the path (an avoidance manoeuvre has
+        taken it off the path), m (> 0).
+    stall_time, min_progress : float
+        Re-plan when the robot advanced less than ``min_progress`` m along the path in the last
+        ``stall_time`` s (it is blocked).
+    infeasible_steps : int
+        Re-plan after this many consecutive steps without an admissible command (≥ 1).
+    min_replan_interval : float
+        Shortest time between two re-plans, s (≥ 0).
+    replan_with_sensor : bool
+        Mark the current sensor returns as occupied when re-planning (falls back to the static
+        map when that leaves no path).
+    max_obstacles : int or None
+        Sensor returns passed to the local planner, nearest first (all when None). The same for
+        every planner, so that they compare on equal footing.
+    map_obstacles : bool
+        Also give the local planner the map's occupied cells within ``map_range`` (as circles
+        circumscribing the cells). Always on without a sensor.
+    map_range : float
+        Radius of the map obstacles given to the local planner, m (> 0).
+    """
+
+    lookahead: float = 3.0
+    extend_past_goal: bool = True
+    inflation_margin: float = 0.05
+    smooth: bool = True
+    max_deviation: float = 0.5
+    stall_time: float = 3.0
+    min_progress: float = 0.1
+    infeasible_steps: int = 5
+    min_replan_interval: float = 1.0
+    replan_with_sensor: bool = True
+    max_obstacles: int | None = 60
+    map_obstacles: bool = False
+    map_range: float = 3.0
+
+    def __post_init__(self) -> None:
+        require_number("lookahead", self.lookahead, lo=0.0, lo_open=True)
+        require_number("inflation_margin", self.inflation_margin, lo=0.0)
+        require_number("max_deviation", self.max_deviation, lo=0.0, lo_open=True)
+        require_number("stall_time", self.stall_time, lo=0.0, lo_open=True)
+        require_number("min_progress", self.min_progress, lo=0.0)
+        require_int("infeasible_steps", self.infeasible_steps, lo=1)
+        require_number("min_replan_interval", self.min_replan_interval, lo=0.0)
+        if self.max_obstacles is not None:
+            require_int("max_obstacles", self.max_obstacles, lo=1)
+        require_number("map_range", self.map_range, lo=0.0, lo_open=True)
+
+
+def _fmt(p) -> str:
+    return f"({float(p[0]):.3g}, {float(p[1]):.3g})"
+
+
+class GlobalPlanner:
+    """Shortest collision-free path on an occupancy grid for a disc robot.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+        The static map.
+    robot_radius : float
+        m; the grid is inflated by ``robot_radius + margin`` (see :meth:`OccupancyGrid.inflate`).
+    margin : float
+        Extra clearance, m.
+    smooth : bool
+        Line-of-sight shortcutting of the grid path.
+
+    Examples
+    --------
+    >>> grid = OccupancyGrid.from_rectangles((0, 4, 0, 2), 0.1, [(1.9, 2.1, 0.0, 1.4)])
+    >>> path = GlobalPlanner(grid, robot_radius=0.2).plan((0.5, 0.5), (3.5, 0.5))
+    >>> bool(path[1:-1, 1].min() > 1.4 + 0.2)      # goes over the wall's top, clear of it
+    True
+    """
+
+    def __init__(self, grid: OccupancyGrid, robot_radius: float, *, margin: float = 0.0,
+                 smooth: bool = True):
+        self.grid = grid
+        self.inflation = require_number("robot_radius", robot_radius, lo=0.0) \
+            + require_number("margin", margin, lo=0.0)
+        self.smooth = bool(smooth)
+        self.inflated = grid.inflate(self.inflation)
+
+    def check_goal(self, goal) -> None:
+        """Raise :class:`PathPlanningError` when the goal is off the map, inside an obstacle or
+        closer to one than the inflation radius."""
+        goal = np.asarray(goal, dtype=float)
+        if not self.grid.contains(goal):
+            raise PathPlanningError(f"goal {_fmt(goal)} is outside the map {self.grid.bounds}")
+        if self.grid.is_occupied(goal):
+            raise PathPlanningError(f"goal {_fmt(goal)} is inside an obstacle of the map")
+        if self.inflated.is_occupied(goal):
+            raise PathPlanningError(
+                f"goal {_fmt(goal)} is closer than {self.inflation:g} m (robot radius + margin) "
+                "to an obstacle: the robot cannot stand there without contact")
+
+    def check_start(self, start) -> None:
+        """Raise :class:`PathPlanningError` when the start is off the map or in an obstacle."""
+        start = np.asarray(start, dtype=float)
+        if not self.grid.contains(start):
+            raise PathPlanningError(f"start {_fmt(start)} is outside the map {self.grid.bounds}")
+        if self.grid.is_occupied(start):
+            raise PathPlanningError(f"start {_fmt(start)} is inside an obstacle of the map")
+
+    def plan(self, start, goal, *, blocked_points=None) -> np.ndarray:
+        """The path from ``start`` to ``goal`` as world points (k, 2), m, both ends included.
+
+        A start inside the inflated margin (the robot pushed near a wall) leaves through the
+        nearest free cell.
+
+        Parameters
+        ----------
+        start, goal : (float, float)
+        blocked_points : array_like (n, 2), optional
+            Extra occupied points (sensor returns), inflated like the map.
+
+        Raises
+        ------
+        PathPlanningError
+            Start or goal invalid (see :meth:`check_start`, :meth:`check_goal`), or no path.
+        """
+        start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+        self.check_start(start)
+        self.check_goal(goal)
+        free_map = self.inflated
+        if blocked_points is not None and len(blocked_points):
+            free_map = self.grid.with_points(blocked_points).inflate(self.inflation)
+            if free_map.is_occupied(goal):
+                raise PathPlanningError(f"goal {_fmt(goal)} is blocked by sensed obstacles")
+        s_cell = free_map.nearest_free_cell(free_map.cell_of(start))
+        if s_cell is None:
+            raise PathPlanningError("the inflated map has no free cell")
+        g_cell = tuple(int(c) for c in free_map.cell_of(goal))
+        cells, length = shortest_grid_path(free_map.free, s_cell, g_cell)
+        if not math.isfinite(length):
+            raise PathPlanningError(
+                f"no collision-free path from {_fmt(start)} to {_fmt(goal)} on the map inflated "
+                f"by {self.inflation:g} m: the goal is unreachable (enclosed, or behind a gap "
+                "narrower than the robot)")
+        uv = np.vstack((free_map.to_grid(start), cells[:, ::-1] + 0.5, free_map.to_grid(goal)))
+        if self.smooth:
+            uv = shortcut_path(free_map.free, uv)
+        path = free_map.to_world(uv)
+        keep = np.concatenate(([True], np.hypot(*np.diff(path, axis=0).T) > 1e-9))
+        return path[keep]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class ReplanEvent:
+    """One global (re-)plan: when, from where, why, and the path it produced (the old path
+    is kept when planning failed)."""
+
+    time: float
+    position: np.ndarray
+    reason: str
+    path: np.ndarray
+    succeeded: bool = True
+
+
+_NO_COMMAND = (PlanStatus.INFEASIBLE, PlanStatus.SOLVER_FAILURE)
+
+
+class PathFollowingPlanner:
+    """A planner that wraps a local planner: it tracks the global path and feeds the local
+    planner an observation whose goal is the moving sub-goal.
+
+    Parameters
+    ----------
+    local : Planner
+        Any registered planner (or object with ``reset``/``plan``).
+    global_planner : GlobalPlanner
+    config : NavigationConfig
+    path : ndarray (k, 2), optional
+        The initial global path; planned at :meth:`reset` when omitted.
+    """
+
+    def __init__(self, local, global_planner: GlobalPlanner, config: NavigationConfig,
+                 path=None):
+        self.local, self.global_planner, self.config = local, global_planner, config
+        self.name = getattr(local, "name", type(local).__name__)
+        if hasattr(local, "dt"):  # the simulator checks it against the scenario's
+            self.dt = local.dt
+        self._initial_path = None if path is None else np.asarray(path, dtype=float)
+        self.events: list[ReplanEvent] = []
+        self.subgoals: list[np.ndarray] = []
+
+    @property
+    def robot(self) -> RobotLimits | None:
+        return getattr(self.local, "robot", None)
+
+    @property
+    def path(self) -> np.ndarray:
+        return self.events[-1].path
+
+    # -- bookkeeping -------------------------------------------------------------------------
+    def _set_path(self, t: float, position, reason: str, path, ok: bool = True) -> None:
+        self.events.append(ReplanEvent(t, np.array(position, dtype=float), reason,
+                                       np.array(path, dtype=float), ok))
+        self._cum = cumulative_length(self.path)
+        self._progress: deque = deque()
+        self._last_replan = t
+
+    def _replan(self, obs: Observation, reason: str) -> None:
+        pos, goal = obs.state[:2], obs.goal
+        sensed = obs.obstacle_centers if self.config.replan_with_sensor else None
+        for blocked in ((sensed, None) if sensed is not None and len(sensed) else (None,)):
+            try:
+                path = self.global_planner.plan(pos, goal, blocked_points=blocked)
+            except PathPlanningError:
+                continue
+            self._set_path(obs.time, pos, reason, path)
+            return
+        # No path from here: keep following the old one and try again after the interval.
+        self._set_path(obs.time, pos, f"{reason} (failed)", self.path, ok=False)
+
+    def _trigger(self, obs: Observation, s: float, deviation: float) -> str | None:
+        cfg, t = self.config, obs.time
+        self._progress.append((t, s))
+        while t - self._progress[0][0] > cfg.stall_time + 1e-9:
+            self._progress.popleft()
+        span = t - self._progress[0][0]
+        if t - self._last_replan < cfg.min_replan_interval:
+            return None
+        if deviation > cfg.max_deviation:
+            return "deviation"
+        if self._infeasible >= cfg.infeasible_steps:
+            return "infeasible"
+        if span >= cfg.stall_time - 1e-9 and s - self._progress[0][1] < cfg.min_progress:
+            return "blocked"
+        return None
+
+    def _point_at(self, s: float) -> np.ndarray:
+        """The point at arc length ``s`` of the path, continued straight beyond both ends
+        (along the first and last segments) for s < 0 and s > length."""
+        path, total = self.path, float(self._cum[-1])
+        if 0.0 <= s <= total or len(path) < 2:
+            return point_at_length(path, s)
+        a, b = (path[0], path[1]) if s < 0 else (path[-2], path[-1])
+        end = path[0] if s < 0 else path[-1]
+        u = (b - a) / max(float(np.hypot(*(b - a))), 1e-12)
+        return end + (s if s < 0 else s - total) * u
+
+    def local_observation(self, obs: Observation) -> Observation:
+        """The observation the local planner is given: the sub-goal as goal, the path point
+        ``lookahead`` behind it as start, the same obstacles (plus the map's, if configured)."""
+        cfg = self.config
+        s, _ = project_onto_polyline(self.path, obs.state[:2])
+        s_sub = s + cfg.lookahead
+        if not cfg.extend_past_goal:
+            s_sub = min(s_sub, float(self._cum[-1]))
+        sub, back = self._point_at(s_sub), self._point_at(s_sub - cfg.lookahead)
+        centers, radii = obs.obstacle_centers, obs.obstacle_radii
+        velocities = obs.obstacle_velocities
+        if cfg.map_obstacles:
+            mc, mr = self.global_planner.grid.obstacles_near(obs.state[:2], cfg.map_range)
+            centers, radii = np.vstack((centers, mc)), np.concatenate((radii, mr))
+            velocities = np.vstack((velocities, np.zeros_like(mc)))
+        return Observation(state=obs.state, goal=sub, start=back, obstacle_centers=centers,
+                           obstacle_radii=radii, obstacle_velocities=velocities, time=obs.time)
+
+    # -- planner protocol --------------------------------------------------------------------
+    def reset(self, observation: Observation | None = None) -> None:
+        self.events, self.subgoals, self._infeasible = [], [], 0
+        if observation is None:
+            if self._initial_path is None:
+                raise ConfigurationError("reset needs an observation when no path was given")
+            start = self._initial_path[0]
+            self._set_path(0.0, start, "initial", self._initial_path)
+            self.local.reset(None)
+            return
+        path = self._initial_path if self._initial_path is not None else \
+            self.global_planner.plan(observation.state[:2], observation.goal)
+        self._set_path(observation.time, observation.state[:2], "initial", path)
+        self.local.reset(self.local_observation(observation))
+
+    def plan(self, observation: Observation) -> PlanResult:
+        s, deviation = project_onto_polyline(self.path, observation.state[:2])
+        reason = self._trigger(observation, s, deviation)
+        if reason is not None:
+            self._replan(observation, reason)
+            self._infeasible = 0
+        local_obs = self.local_observation(observation)
+        self.subgoals.append(np.array(local_obs.goal))
+        result = self.local.plan(local_obs)
+        self._infeasible = self._infeasible + 1 if result.status in _NO_COMMAND else 0
+        info = {**result.info, "subgoal": local_obs.goal.tolist(), "replanned": reason or ""}
+        return replace(result, info=info)
+
+
+# -- experiments ------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True, eq=False)
+class NavigationExperiment:
+    """A map-based navigation episode.
+
+    Parameters
+    ----------
+    name : str
+    grid : OccupancyGrid
+        The static world: the ground truth for collisions and the robot's map.
+    scenario : Scenario
+        Start, goal, control period, step cap and the (moving) obstacles the map does not hold.
+    robot : RobotLimits
+    sensor : RangeSensor or None
+        The local planner's only obstacle information; without one it is given the map's
+        cells near the robot and the scenario's obstacles as they are.
+    navigation : NavigationConfig
+    description : str
+    """
+
+    name: str
+    grid: OccupancyGrid
+    scenario: Scenario
+    robot: RobotLimits
+    sensor: RangeSensor | None = field(default_factory=RangeSensor)
+    navigation: NavigationConfig = field(default_factory=NavigationConfig)
+    description: str = ""
+
+    def global_planner(self) -> GlobalPlanner:
+        return GlobalPlanner(self.grid, self.robot.radius, margin=self.navigation.inflation_margin,
+                             smooth=self.navigation.smooth)
+
+    def observer(self):
+        """What the robot observes: the sensor's returns, or the ground truth without one."""
+        if self.sensor is None:
+            return observe
+        return SensorObserver(self.grid, self.sensor, self.navigation.max_obstacles)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class NavigationResult:
+    """A navigation episode: the simulator's log, every global (re-)plan, and the sub-goal
+    given to the local planner at each step (shape (n, 2))."""
+
+    log: EpisodeLog
+    events: tuple[ReplanEvent, ...]
+    subgoals: np.ndarray
+
+    @property
+    def initial_path(self) -> np.ndarray:
+        return self.events[0].path
+
+    @property
+    def n_replans(self) -> int:
+        return sum(1 for e in self.events[1:] if e.succeeded)
+
+
+def _experiment(experiment) -> NavigationExperiment:
+    if isinstance(experiment, str):
+        from .navigation_fixtures import get_navigation_fixture
+
+        return get_navigation_fixture(experiment)
+    if not isinstance(experiment, NavigationExperiment):
+        raise ConfigurationError(
+            f"experiment must be a NavigationExperiment or a fixture name, got {experiment!r}")
+    return experiment
+
+
+def navigate(planner, experiment, *, max_steps: int | None = None,
+             record_predictions: bool = False, **planner_options) -> NavigationResult:
+    """Run a local planner along a global path on a navigation experiment.
+
+    Parameters
+    ----------
+    planner : str or Planner
+        A registered planner's name (built with the experiment's robot and
+        ``planner_options``) or a planner object.
+    experiment : NavigationExperiment or str
+        An experiment or the name of one in :data:`~edwa_opt.navigation_fixtures.NAVIGATION_FIXTURES`.
+    max_steps : int, optional
+        Overrides the scenario's step cap.
+    record_predictions : bool
+        Keep each step's predicted trajectory in the log.
+
+    Returns
+    -------
+    NavigationResult
+
+    Raises
+    ------
+    PathPlanningError
+        Before any simulation, when the start or goal lies in an obstacle or off the map or
+        the goal is unreachable.
+    """
+    exp = _experiment(experiment)
+    scenario = exp.scenario
+    gp = exp.global_planner()
+    path = gp.plan(scenario.start[:2], scenario.goal)
+    if isinstance(planner, str):
+        local = make_planner(planner, robot=exp.robot, **planner_options)
+    elif planner_options:
+        raise ConfigurationError("planner options apply only when the planner is given by name")
+    else:
+        local = planner
+    cfg = exp.navigation if exp.sensor is not None else replace(exp.navigation, map_obstacles=True)
+    follower = PathFollowingPlanner(local, gp, cfg, path=path)
+    log = simulate(follower, scenario, exp.robot, max_steps=max_steps,
+                   record_predictions=record_predictions, observer=exp.observer(),
+                   extra_clearance=exp.grid.swept_clearance)
+    return NavigationResult(log=log, events=tuple(follower.events),
+                            subgoals=np.array(follower.subgoals).reshape(-1, 2))
+
+
+def run_navigation(planner, experiment, **options) -> EpisodeLog:
+    """:func:`navigate`'s episode log only (what ``edwa-opt run`` needs)."""
+    return navigate(planner, experiment, **options).log

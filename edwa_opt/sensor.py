@@ -1,0 +1,142 @@
+"""A 2-D range sensor (a planar LiDAR) and the observations built from its readings only.
+
+The sensor casts ``n_beams`` rays over its field of view, centred on the robot's heading, from
+the robot's centre; each ray returns the distance to the first thing it meets, the occupancy
+grid's cells or a moving obstacle's disc at time t, when that is within ``max_range``. In
+sensor mode a local planner is told nothing else: each return becomes a small circle of
+``point_radius`` metres, with zero velocity (a single scan measures no velocity).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from formulations.grid_paths import ray_cast_circles, ray_cast_grid
+
+from .occupancy import OccupancyGrid
+from .protocol import Observation
+from .validation import require_int, require_number
+
+__all__ = ["RangeSensor", "SensorObserver"]
+
+
+@dataclass(frozen=True, slots=True)
+class RangeSensor:
+    """A planar range sensor.
+
+    Parameters
+    ----------
+    max_range : float
+        Longest distance returned, m (> 0).
+    field_of_view : float
+        Angular width of the scan, rad, in (0, 2π], centred on the robot's heading.
+    n_beams : int
+        Number of rays (≥ 1), evenly spread over the field of view (a 2π scan does not repeat
+        its first ray).
+    point_radius : float
+        Radius of the circle each return becomes for the local planner, m (> 0). 0.05 m: a
+        return's footprint is about one cell of the 5 cm maps used here, and beams 2° apart
+        at 4 m leave gaps far narrower than the robot.
+
+    Examples
+    --------
+    >>> RangeSensor(n_beams=4).angles(0.0).round(3).tolist()
+    [-3.142, -1.571, 0.0, 1.571]
+    """
+
+    max_range: float = 4.0
+    field_of_view: float = 2 * math.pi
+    n_beams: int = 180
+    point_radius: float = 0.05
+
+    def __post_init__(self) -> None:
+        require_number("max_range", self.max_range, lo=0.0, lo_open=True)
+        require_number("field_of_view", self.field_of_view, lo=0.0, lo_open=True,
+                       hi=2 * math.pi + 1e-12)
+        require_int("n_beams", self.n_beams, lo=1)
+        require_number("point_radius", self.point_radius, lo=0.0, lo_open=True)
+
+    def angles(self, heading: float) -> np.ndarray:
+        """World angle of every beam, rad, shape (n_beams,)."""
+        full = self.field_of_view >= 2 * math.pi - 1e-9
+        if self.n_beams == 1:
+            offsets = np.zeros(1)
+        else:
+            offsets = np.linspace(-self.field_of_view / 2, self.field_of_view / 2,
+                                  self.n_beams, endpoint=not full)
+        return heading + offsets
+
+    def scan(self, grid: OccupancyGrid, pose, centers=(), radii=()) -> np.ndarray:
+        """Range of every beam from ``pose = (x, y, θ)``, m (inf: no return within range).
+
+        Parameters
+        ----------
+        grid : OccupancyGrid
+            The static world.
+        pose : (float, float, float)
+        centers : array_like (m, 2), optional
+            Moving obstacles' centres at the scan time, m.
+        radii : array_like (m,), optional
+        """
+        x, y, th = (float(c) for c in np.asarray(pose, dtype=float)[:3])
+        a = self.angles(th)
+        directions = np.stack((np.cos(a), np.sin(a)), axis=1)
+        walls = ray_cast_grid(grid.occupied, grid.to_grid((x, y)), directions,
+                              self.max_range / grid.resolution) * grid.resolution
+        discs = ray_cast_circles((x, y), directions, centers, radii)
+        ranges = np.minimum(walls, discs)
+        return np.where(ranges <= self.max_range, ranges, np.inf)
+
+    def points(self, grid: OccupancyGrid, pose, centers=(), radii=()) -> np.ndarray:
+        """World positions of the returns of one scan, shape (k, 2), m (k ≤ n_beams)."""
+        ranges = self.scan(grid, pose, centers, radii)
+        hit = np.isfinite(ranges)
+        a = self.angles(float(np.asarray(pose, dtype=float)[2]))[hit]
+        origin = np.asarray(pose, dtype=float)[:2]
+        return origin + ranges[hit, None] * np.stack((np.cos(a), np.sin(a)), axis=1)
+
+
+class SensorObserver:
+    """``observer(scenario, state, t) -> Observation`` for :func:`edwa_opt.simulator.simulate`
+    whose obstacles are the sensor's returns only.
+
+    The sensor sees the grid and the scenario's obstacles at time t (the ground truth); the
+    observation holds one circle of ``sensor.point_radius`` per grid cell that returned a hit
+    (returns falling in one cell are merged, keeping the nearest), at most ``max_obstacles``
+    of them, nearest first. Goal and start are the scenario's.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+        The static world the sensor sees.
+    sensor : RangeSensor
+    max_obstacles : int, optional
+        Keep only this many returns (nearest first); all when omitted.
+    """
+
+    def __init__(self, grid: OccupancyGrid, sensor: RangeSensor, max_obstacles: int | None = None):
+        if max_obstacles is not None:
+            require_int("max_obstacles", max_obstacles, lo=1)
+        self.grid, self.sensor, self.max_obstacles = grid, sensor, max_obstacles
+
+    def points(self, scenario, state, t: float) -> np.ndarray:
+        """The merged, nearest-first returns at time ``t``, shape (k, 2), m."""
+        centers, _ = scenario.obstacles.state([t])
+        pts = self.sensor.points(self.grid, state[:3], centers[0], scenario.obstacles.radii)
+        if len(pts) == 0:
+            return pts
+        dist = np.hypot(*(pts - np.asarray(state[:2], dtype=float)).T)
+        order = np.argsort(dist, kind="stable")
+        _, first = np.unique(self.grid.cell_of(pts[order]), axis=0, return_index=True)
+        keep = order[np.sort(first)][:self.max_obstacles]
+        return pts[keep]
+
+    def __call__(self, scenario, state, t: float) -> Observation:
+        pts = self.points(scenario, state, t)
+        return Observation(state=state, goal=scenario.goal, start=scenario.start[:2],
+                           obstacle_centers=pts,
+                           obstacle_radii=np.full(len(pts), self.sensor.point_radius),
+                           obstacle_velocities=np.zeros((len(pts), 2)), time=t)

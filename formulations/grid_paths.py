@@ -1,0 +1,352 @@
+"""Geometry on an occupancy grid: shortest 8-connected paths, cell traversal, line of sight,
+path shortcutting, ray casting (grid and circles) and polyline arc length.
+
+Everything works in *grid units*: a point is ``(u, v)`` with ``u`` along the columns and ``v``
+along the rows, and cell ``(row, col)`` covers ``u ∈ [col, col + 1)``, ``v ∈ [row, row + 1)``
+(its centre is ``(col + 0.5, row + 0.5)``). Converting to metres (resolution, origin) belongs to
+the caller. Grids are boolean arrays ``free[row, col]`` or ``occupied[row, col]``.
+
+The shortest path is Dijkstra's algorithm from :mod:`scipy.sparse.csgraph` on the 8-connected
+grid graph (edge costs 1 and √2, so the result is the same optimal length an A* with an
+admissible heuristic would find); a diagonal step is allowed only when both cells it cuts past
+are free, so that a path never squeezes between two occupied cells touching at a corner.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+__all__ = [
+    "grid_graph",
+    "shortest_grid_path",
+    "traverse_cells",
+    "segments_free",
+    "shortcut_path",
+    "ray_cast_grid",
+    "ray_cast_circles",
+    "distance_to_cells",
+    "cumulative_length",
+    "point_at_length",
+    "project_onto_polyline",
+]
+
+SQRT2 = math.sqrt(2.0)
+
+
+# -- shortest path ------------------------------------------------------------------------------
+def grid_graph(free: np.ndarray, diagonal: bool = True) -> csr_matrix:
+    """The grid graph of the free cells: node ``row·W + col``, edges between free neighbours.
+
+    Parameters
+    ----------
+    free : ndarray (H, W) of bool
+        True where the robot's centre may be.
+    diagonal : bool
+        8-connected (edge cost √2 for a diagonal step, allowed only when both orthogonal
+        neighbours it cuts past are free) when True, 4-connected when False.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix (H·W, H·W)
+        Symmetric edge costs in cells.
+    """
+    free = np.asarray(free, dtype=bool)
+    h, w = free.shape
+    ids = np.arange(h * w).reshape(h, w)
+    rows, cols, costs = [], [], []
+
+    def add(mask, a, b, cost):
+        rows.append(a[mask])
+        cols.append(b[mask])
+        costs.append(np.full(int(mask.sum()), cost))
+
+    # Right and up neighbours (each undirected edge once; symmetrised below).
+    add(free[:, :-1] & free[:, 1:], ids[:, :-1], ids[:, 1:], 1.0)
+    add(free[:-1, :] & free[1:, :], ids[:-1, :], ids[1:, :], 1.0)
+    if diagonal:
+        ortho = free[:-1, :-1] & free[1:, 1:] & free[:-1, 1:] & free[1:, :-1]
+        add(ortho, ids[:-1, :-1], ids[1:, 1:], SQRT2)   # ↗
+        add(ortho, ids[:-1, 1:], ids[1:, :-1], SQRT2)   # ↖
+    a, b, c = np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
+    return csr_matrix((np.concatenate((c, c)), (np.concatenate((a, b)), np.concatenate((b, a)))),
+                      shape=(h * w, h * w))
+
+
+def shortest_grid_path(free: np.ndarray, start, goal, diagonal: bool = True
+                       ) -> tuple[np.ndarray, float]:
+    """Shortest path between two free cells of an 8-connected (or 4-connected) grid.
+
+    Parameters
+    ----------
+    free : ndarray (H, W) of bool
+    start, goal : (int, int)
+        ``(row, col)`` of free cells.
+    diagonal : bool
+        See :func:`grid_graph`.
+
+    Returns
+    -------
+    cells : ndarray (k, 2) of int
+        ``(row, col)`` from start to goal inclusive; shape (0, 2) when the goal is unreachable.
+    length : float
+        Path length in cells (inf when unreachable).
+
+    Raises
+    ------
+    ValueError
+        When start or goal is outside the grid or not free.
+
+    Examples
+    --------
+    >>> free = np.ones((3, 3), dtype=bool)
+    >>> cells, length = shortest_grid_path(free, (0, 0), (2, 2))
+    >>> cells.tolist(), round(length, 6)
+    ([[0, 0], [1, 1], [2, 2]], 2.828427)
+    """
+    free = np.asarray(free, dtype=bool)
+    h, w = free.shape
+    for name, (r, c) in (("start", start), ("goal", goal)):
+        if not (0 <= r < h and 0 <= c < w):
+            raise ValueError(f"{name} cell {(r, c)} is outside the {h}×{w} grid")
+        if not free[r, c]:
+            raise ValueError(f"{name} cell {(r, c)} is not free")
+    s, g = start[0] * w + start[1], goal[0] * w + goal[1]
+    dist, pred = dijkstra(grid_graph(free, diagonal), indices=s, return_predecessors=True)
+    if not np.isfinite(dist[g]):
+        return np.zeros((0, 2), dtype=int), math.inf
+    chain = [g]
+    while chain[-1] != s:  # walk the predecessor tree back (path length, not a hot loop)
+        chain.append(int(pred[chain[-1]]))
+    nodes = np.array(chain[::-1])
+    return np.stack((nodes // w, nodes % w), axis=1), float(dist[g])
+
+
+# -- cell traversal, line of sight, shortcutting ------------------------------------------------
+def traverse_cells(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every cell each segment ``a[i] → b[i]`` passes through, in order (exact grid traversal).
+
+    A segment changes cell each time it crosses a grid line ``u = k`` or ``v = k``; the crossing
+    parameters are computed in closed form for all segments at once and merged by sorting, so
+    the sequence is exact (no sampling). At a crossing exactly through a grid vertex, one of the
+    two cells that touch the segment only at that vertex is listed.
+
+    Parameters
+    ----------
+    a, b : ndarray (m, 2)
+        Segment ends in grid units.
+
+    Returns
+    -------
+    cells : ndarray (m, K, 2) of int
+        ``(row, col)`` of the k-th cell entered by each segment (the first is the start cell).
+    t_enter : ndarray (m, K)
+        Segment parameter in [0, 1] at which each cell is entered (0 for the start cell).
+    valid : ndarray (m, K) of bool
+        False for padding beyond a segment's last cell.
+    """
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    b = np.atleast_2d(np.asarray(b, dtype=float))
+    d = b - a
+    start = np.floor(a).astype(int)
+    n_cross = np.abs(np.floor(b).astype(int) - start)                      # (m, 2)
+    k_max = int(n_cross.max(initial=0))
+    j = np.arange(k_max)[None, :, None]                                    # (1, K, 1)
+    step = np.sign(d).astype(int)                                          # (m, 2)
+    # Grid lines crossed, in order: floor(a)+1+j going up, floor(a)-j going down.
+    line = np.where(step[:, None] > 0, start[:, None] + 1 + j, start[:, None] - j)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (line - a[:, None]) / d[:, None]                               # (m, K, 2)
+    t = np.where(j < n_cross[:, None], t, np.inf)
+    t_all = np.concatenate((t[..., 0], t[..., 1]), axis=1)                 # u events, v events
+    axis = np.concatenate((np.zeros((len(a), k_max), int), np.ones((len(a), k_max), int)), axis=1)
+    order = np.argsort(t_all, axis=1, kind="stable")
+    t_sorted = np.take_along_axis(t_all, order, axis=1)
+    ax_sorted = np.take_along_axis(axis, order, axis=1)
+    moves = np.zeros(t_sorted.shape + (2,), dtype=int)                     # (du, dv) per event
+    rows_ = np.arange(len(a))[:, None]
+    moves[..., 0] = np.where(ax_sorted == 0, step[rows_, 0], 0)
+    moves[..., 1] = np.where(ax_sorted == 1, step[rows_, 1], 0)
+    moves = np.where(np.isfinite(t_sorted)[..., None], moves, 0)
+    uv = start[:, None] + np.concatenate((np.zeros((len(a), 1, 2), int),
+                                          np.cumsum(moves, axis=1)), axis=1)
+    t_enter = np.concatenate((np.zeros((len(a), 1)), t_sorted), axis=1)
+    valid = np.isfinite(t_enter)
+    cells = uv[..., ::-1]                                                  # (u, v) -> (row, col)
+    return cells, np.where(valid, t_enter, np.inf), valid
+
+
+def _lookup(grid: np.ndarray, cells: np.ndarray, outside: bool) -> np.ndarray:
+    h, w = grid.shape
+    r, c = cells[..., 0], cells[..., 1]
+    inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
+    return np.where(inside, grid[np.clip(r, 0, h - 1), np.clip(c, 0, w - 1)], outside)
+
+
+def segments_free(free: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """True for each segment ``a[i] → b[i]`` (grid units) that passes through free cells only
+    (cells outside the grid count as occupied)."""
+    cells, _, valid = traverse_cells(a, b)
+    ok = _lookup(np.asarray(free, dtype=bool), cells, outside=False)
+    return np.all(ok | ~valid, axis=1)
+
+
+def shortcut_path(free: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Line-of-sight shortcutting: from each kept vertex, jump to the farthest later vertex
+    whose straight segment crosses free cells only.
+
+    The result keeps the first and last points, is never longer than the input (triangle
+    inequality) and every one of its segments is collision-free on ``free``.
+
+    Parameters
+    ----------
+    free : ndarray (H, W) of bool
+    points : ndarray (k, 2)
+        Path vertices in grid units (e.g. the centres of :func:`shortest_grid_path`'s cells).
+
+    Returns
+    -------
+    ndarray (k', 2), k' ≤ k
+    """
+    points = np.asarray(points, dtype=float)
+    if len(points) <= 2:
+        return points.copy()
+    kept = [0]
+    while kept[-1] < len(points) - 1:  # one iteration per kept vertex; the test is vectorised
+        i = kept[-1]
+        later = np.arange(i + 1, len(points))
+        ok = segments_free(free, np.repeat(points[i][None], later.size, axis=0), points[later])
+        ok[0] = True  # consecutive vertices of a grid path are always connected
+        kept.append(int(later[np.flatnonzero(ok)[-1]]))
+    return points[kept]
+
+
+# -- ray casting --------------------------------------------------------------------------------
+def ray_cast_grid(occupied: np.ndarray, origin, directions: np.ndarray, max_range: float
+                  ) -> np.ndarray:
+    """Distance along each ray to the first occupied cell, in grid units (inf when none is
+    met within ``max_range``; cells outside the grid return nothing).
+
+    Parameters
+    ----------
+    occupied : ndarray (H, W) of bool
+    origin : (float, float)
+        Ray origin, grid units.
+    directions : ndarray (B, 2)
+        Unit direction of each ray.
+    max_range : float
+        Longest distance sensed, grid units.
+
+    Returns
+    -------
+    ndarray (B,)
+        0 when the origin's own cell is occupied.
+    """
+    directions = np.atleast_2d(np.asarray(directions, dtype=float))
+    a = np.broadcast_to(np.asarray(origin, dtype=float), directions.shape)
+    cells, t_enter, valid = traverse_cells(a, a + max_range * directions)
+    hit = _lookup(np.asarray(occupied, dtype=bool), cells, outside=False) & valid
+    first = np.argmax(hit, axis=1)
+    any_hit = hit[np.arange(len(hit)), first]
+    return np.where(any_hit, t_enter[np.arange(len(hit)), first] * max_range, np.inf)
+
+
+def ray_cast_circles(origin, directions: np.ndarray, centers: np.ndarray, radii: np.ndarray
+                     ) -> np.ndarray:
+    """Distance along each ray to the nearest circle it meets (inf when it meets none).
+
+    Solves ``|o + t·d - c|² = r²`` for every ray-circle pair at once and keeps the smallest
+    root ``t ≥ 0``; a ray starting inside a circle hits it at 0.
+
+    Parameters
+    ----------
+    origin : (float, float)
+    directions : ndarray (B, 2)
+        Unit directions.
+    centers : ndarray (M, 2)
+    radii : ndarray (M,)
+
+    Returns
+    -------
+    ndarray (B,)
+    """
+    directions = np.atleast_2d(np.asarray(directions, dtype=float))
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=float).reshape(-1)
+    if centers.shape[0] == 0:
+        return np.full(directions.shape[0], np.inf)
+    rel = centers - np.asarray(origin, dtype=float)                        # (M, 2)
+    proj = directions @ rel.T                                              # (B, M)
+    c = np.sum(rel**2, axis=1) - radii**2                                  # (M,)
+    disc = proj**2 - c[None]
+    with np.errstate(invalid="ignore"):
+        t = proj - np.sqrt(disc)
+    t = np.where(c[None] <= 0, 0.0, t)                                     # origin inside
+    t = np.where((disc >= 0) & (t >= 0), t, np.inf)
+    return t.min(axis=1)
+
+
+def distance_to_cells(points: np.ndarray, cells: np.ndarray) -> np.ndarray:
+    """Euclidean distance from each point to each cell's square, grid units (0 inside).
+
+    Parameters
+    ----------
+    points : ndarray (P, 2)
+        ``(u, v)`` grid units.
+    cells : ndarray (C, 2) of int
+        ``(row, col)``.
+
+    Returns
+    -------
+    ndarray (P, C)
+    """
+    points = np.asarray(points, dtype=float).reshape(-1, 2)
+    centres = np.asarray(cells, dtype=float).reshape(-1, 2)[:, ::-1] + 0.5
+    gap = np.maximum(np.abs(points[:, None] - centres[None]) - 0.5, 0.0)
+    return np.hypot(gap[..., 0], gap[..., 1])
+
+
+# -- polylines ----------------------------------------------------------------------------------
+def cumulative_length(points: np.ndarray) -> np.ndarray:
+    """Arc length at each vertex of a polyline, shape (k,), starting at 0."""
+    points = np.asarray(points, dtype=float)
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    return np.concatenate(([0.0], np.cumsum(seg)))
+
+
+def point_at_length(points: np.ndarray, s) -> np.ndarray:
+    """The point(s) at arc length ``s`` along a polyline (clamped to its ends)."""
+    points = np.asarray(points, dtype=float)
+    cum = cumulative_length(points)
+    s = np.clip(np.asarray(s, dtype=float), 0.0, cum[-1])
+    return np.stack([np.interp(s, cum, points[:, 0]), np.interp(s, cum, points[:, 1])], axis=-1)
+
+
+def project_onto_polyline(points: np.ndarray, p) -> tuple[float, float]:
+    """Closest point of a polyline to ``p``: its arc length and the distance to it.
+
+    Parameters
+    ----------
+    points : ndarray (k, 2), k ≥ 1
+    p : (float, float)
+
+    Returns
+    -------
+    s : float
+        Arc length of the closest point.
+    distance : float
+    """
+    points = np.asarray(points, dtype=float)
+    p = np.asarray(p, dtype=float)
+    if len(points) == 1:
+        return 0.0, float(np.hypot(*(p - points[0])))
+    a, seg = points[:-1], np.diff(points, axis=0)
+    length2 = np.sum(seg**2, axis=1)
+    frac = np.clip(np.sum((p - a) * seg, axis=1) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
+    closest = a + frac[:, None] * seg
+    dist = np.hypot(*(closest - p).T)
+    i = int(np.argmin(dist))
+    return float(cumulative_length(points)[i] + frac[i] * math.sqrt(length2[i])), float(dist[i])
