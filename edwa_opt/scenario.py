@@ -79,7 +79,7 @@ class Scenario:
             object.__setattr__(self, "obstacles", ObstacleField(self.obstacles))
         require_number("goal_tolerance", self.goal_tolerance, lo=0.0, lo_open=True)
         require_number("dt", self.dt, lo=0.0, lo_open=True, hi=10.0)
-        require_int("max_steps", self.max_steps, lo=1)
+        object.__setattr__(self, "max_steps", require_int("max_steps", self.max_steps, lo=1))
 
     @property
     def start_xy(self) -> np.ndarray:

@@ -22,7 +22,7 @@ from .errors import ConfigurationError
 from .protocol import Observation, PlanResult
 from .robot import PAPER_ROBOT, RobotLimits
 from .scenario import Scenario
-from .validation import require_number
+from .validation import require_int, require_number
 
 __all__ = ["OUTCOMES", "EpisodeLog", "simulate", "swept_clearance", "observe"]
 
@@ -182,7 +182,7 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
             f"planner {getattr(planner, 'name', planner)!r} has dt={planner_dt} but scenario "
             f"{scenario.name!r} has dt={dt}; they must match (equal footing)")
     cap = scenario.max_steps if max_steps is None else max_steps
-    cap = int(require_number("max_steps", cap, lo=1))
+    cap = require_int("max_steps", cap, lo=1)  # 2.5 steps is an error, not 2
     require_number("collision_resolution", collision_resolution, lo=0.0, lo_open=True)
 
     state = scenario.start_state.astype(float)

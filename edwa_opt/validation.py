@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import numbers
 from typing import Iterable
 
 from .errors import ConfigurationError, UnknownNameError
@@ -25,9 +26,11 @@ def require_number(name: str, value, *, lo: float = -math.inf, hi: float = math.
 
 
 def require_int(name: str, value, *, lo: int = 0, hi: int | None = None) -> int:
-    """Return ``value`` when it is an integer in [lo, hi]."""
-    if isinstance(value, bool) or not isinstance(value, int):
+    """Return ``value`` as a plain int when it is an integer in [lo, hi] (numpy integers, as
+    drawn by a sweep, are accepted; bools and floats are not)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
         raise ConfigurationError(f"{name} must be an integer >= {lo}, got {value!r}")
+    value = int(value)
     if value < lo or (hi is not None and value > hi):
         rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
         raise ConfigurationError(f"{name} must be an integer {rng}, got {value!r}")

@@ -119,6 +119,11 @@ def test_random_scene_keeps_clear_and_respects_min_gap(seed):
     assert np.all(c - r[:, None] >= 0) and np.all(c + r[:, None] <= 10)
 
 
+def test_random_scene_accepts_numpy_integer_seeds():
+    seeds = np.arange(3)
+    assert random_scene(seeds[2], n_static=np.int64(5)) == random_scene(2, n_static=5)
+
+
 def test_random_scene_too_dense_raises():
     with pytest.raises(ValueError, match="could not place 200 obstacles"):
         random_scene(0, n_static=200, max_tries=500)

@@ -38,6 +38,13 @@ def test_bad_scenarios_are_rejected_naming_the_field(make_scenario, changes, mat
         make_scenario(**changes)
 
 
+def test_numpy_integers_are_stored_as_plain_ints(make_scenario, tmp_path):
+    s = make_scenario(max_steps=np.int64(42))
+    assert s.max_steps == 42 and type(s.max_steps) is int
+    assert load_scenario(save_scenario(s, tmp_path / "n.toml")) == s
+    assert json.dumps(s.to_dict())
+
+
 def test_scenario_normalises_and_derives(make_scenario):
     s = make_scenario(start=[1, 2, 0.5], goal=[3, 4], start_velocity=[0.2, 0.1],
                       obstacles=[StaticObstacle((5, 5))])

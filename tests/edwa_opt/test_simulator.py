@@ -85,6 +85,9 @@ def test_step_cap_truncates(make_scenario, scripted_planner):
     assert log.outcome == "timeout" and log.truncated and not log.terminated
     assert log.n_steps == 7 and "step cap of 7" in log.message
     assert simulate(scripted_planner([(0.5, 0.0)]), make_scenario(), max_steps=3).n_steps == 3
+    # Integers drawn by numpy (as in a sweep) are integers too.
+    assert simulate(scripted_planner([(0.5, 0.0)]), make_scenario(),
+                    max_steps=np.int64(4)).n_steps == 4
 
 
 def test_goal_terminates(make_scenario, scripted_planner):
@@ -188,7 +191,8 @@ def test_dt_mismatch_raises(make_scenario, scripted_planner):
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    (dict(max_steps=0), r"max_steps must be in \[1, inf\]"),
+    (dict(max_steps=0), r"max_steps must be an integer >= 1"),
+    (dict(max_steps=2.5), r"max_steps must be an integer >= 1, got 2.5"),
     (dict(collision_resolution=0.0), r"collision_resolution must be in \(0, inf\]"),
 ])
 def test_bad_simulate_arguments(make_scenario, scripted_planner, kwargs, match):
