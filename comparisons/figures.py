@@ -71,9 +71,12 @@ def bar_chart_figure(rows: Sequence[Mapping], planners: Sequence[str], scenes: S
     fig = _figure((5.2 * len(quantities), 4.2))
     axes = fig.subplots(1, len(quantities), squeeze=False)[0]
     by = {(str(r["planner"]), str(r["scenario"])): r for r in rows}
-    series = [(p, False) for p in planners]
-    series += [(p, True) for p in planners
-               if any(paper_value(p, s, q[1]) is not None for s in scenes for q in quantities)]
+    # Each planner's bar, then the paper's beside it where the paper has the planner.
+    series = []
+    for p in planners:
+        series.append((p, False))
+        if any(paper_value(p, s, q[1]) is not None for s in scenes for q in quantities):
+            series.append((p, True))
     width = 0.8 / max(len(series), 1)
     x = np.arange(len(scenes))
     colors = {p: f"C{i}" for i, p in enumerate(planners)}

@@ -90,3 +90,18 @@ def test_format_value():
 def test_write_rows_csv_unions_columns(tmp_path):
     path = write_rows_csv(tmp_path / "t.csv", [{"a": 1}, {"b": 2.5}])
     assert path.read_text().splitlines() == ["a,b", "1,", ",2.5"]
+
+
+def test_parquet_has_typed_columns(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet", reason="pyarrow is not installed (the "
+                             "[parquet] extra); Parquet output is optional")
+    from comparisons.results import write_parquet
+
+    store = EpisodeStore(tmp_path / "e.csv")
+    store.append({"scene_id": "s0", "planner": "p", "steps": 3, "ok": True, "x": 0.5})
+    store.append({"scene_id": "s1", "planner": "p", "steps": 4, "ok": False, "x": math.nan})
+    table = pq.read_table(write_parquet(tmp_path / "e.parquet", store.rows(), store.columns))
+    assert table.column("steps").to_pylist() == [3, 4]
+    assert table.column("ok").to_pylist() == [True, False]
+    x = table.column("x").to_pylist()
+    assert x[0] == 0.5 and math.isnan(x[1])

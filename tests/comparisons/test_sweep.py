@@ -119,7 +119,7 @@ def test_sweep_killed_with_sigkill_resumes_without_loss_or_duplicates(tmp_path):
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait(timeout=30)
     n_before = episodes.read_text().count("\n") - 1
-    assert 2 <= n_before < 6
+    assert 2 <= n_before < 6, proc.stderr.read()
     with open(episodes, "a") as fh:       # as if the kill had come in the middle of a write
         fh.write("n04-moving-k0002,goal-seek")
 
