@@ -218,7 +218,8 @@ def _cmd_sweep(args) -> int:
     with _executor(args) as ex:
         _say(f"sweep: {config.n_scenes} scenes × {len(config.families())} families × "
              f"{len(config.planners)} planners on {ex.description}")
-        result = run_sweep(config, args.out, ex, progress=not args.no_progress, log=_say)
+        result = run_sweep(config, args.out, ex, progress=not args.no_progress, log=_say,
+                           comparisons=_comparisons(args.compare, config.planners))
     for table in result.tables[:3]:  # all scenes; the per-family tables are in summary.md
         _say(table.to_text())
         _say()
@@ -226,6 +227,24 @@ def _cmd_sweep(args) -> int:
          f"{time.perf_counter() - t0:.1f} s; results in {Path(args.out)}/ "
          f"({', '.join(sorted(p.name for p in result.files.values()))})")
     return 0
+
+
+def _comparisons(items, planners) -> tuple[tuple[str, str], ...]:
+    from .stats import DEFAULT_COMPARISONS
+
+    if not items:
+        return DEFAULT_COMPARISONS
+    pairs = []
+    for item in items:
+        planner, sep, baseline = item.partition(":")
+        if not sep or not planner or not baseline:
+            raise ConfigurationError(f"--compare expects PLANNER:BASELINE, got {item!r}")
+        for name in (planner, baseline):
+            if name not in planners:
+                raise ConfigurationError(f"--compare {item!r}: planner {name!r} is not in the "
+                                         f"sweep ({', '.join(planners)})")
+        pairs.append((planner, baseline))
+    return tuple(pairs)
 
 
 # -- bench ----------------------------------------------------------------------------------
@@ -357,6 +376,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="step cap per episode (default: the scenes' own, 1500)")
     p.add_argument("--set", action="append", default=[], metavar="PLANNER.OPTION=VALUE",
                    help="planner option (repeatable)")
+    p.add_argument("--compare", action="append", default=[], metavar="PLANNER:BASELINE",
+                   help="paired Wilcoxon test of PLANNER − BASELINE (repeatable; default "
+                        "edwa:dwa and nmpc:edwa)")
     p.add_argument("--out", default="results/sweep", help="output directory (resumed if it "
                    "holds a sweep with the same settings)")
     _add_execution(p, default_workers=1)

@@ -266,7 +266,9 @@ def _interval(lo, hi, fmt: str) -> str:
 
 
 def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
-              progress: bool = True, log=print) -> SweepResult:
+              progress: bool = True, log=print,
+              comparisons: Sequence[tuple[str, str]] = stats.DEFAULT_COMPARISONS
+              ) -> SweepResult:
     """Run (or resume) a sweep into directory ``out`` and write its summary.
 
     Parameters
@@ -280,6 +282,8 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
         Show a progress bar (stderr).
     log : callable
         Where one-line status messages go.
+    comparisons : sequence of (planner, baseline)
+        Pairs tested with the Wilcoxon signed-rank test (pairs not in the sweep are skipped).
 
     Returns
     -------
@@ -311,7 +315,7 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
     parquet = write_parquet(out / "episodes.parquet", all_rows, store.columns or [])
     if parquet is not None:
         files["parquet"] = parquet
-    summary = summarise(rows)
+    summary = summarise(rows, comparisons)
     for name, table_rows in summary.items():
         files[name] = write_rows_csv(out / f"{name}.csv", table_rows)
     groups = ["all"] + sorted({r["group"] for r in summary["rates"]} - {"all"})
