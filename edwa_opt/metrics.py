@@ -405,7 +405,7 @@ METRICS: Mapping[str, str] = MappingProxyType({
     "min_clearance": "smallest swept robot-to-obstacle gap, m (inf without obstacles)",
     "mean_abs_dv": "mean |Δv| per step, from the initial velocity on, m/s",
     "mean_abs_domega": "mean |Δω| per step, from the initial velocity on, rad/s",
-    "energy": "drive energy of the default EnergyModel, J",
+    "energy": "drive energy under EnergyModel (the defaults unless energy_model is given), J",
     "compute_median_ms": "median wall-clock compute time per planning step, ms",
     "compute_p95_ms": "95th percentile of the compute time per planning step, ms",
     "compute_max_ms": "largest compute time of a planning step, ms",
