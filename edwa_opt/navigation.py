@@ -83,8 +83,9 @@ class NavigationConfig:
         Mark the current sensor returns as occupied when re-planning (falls back to the static
         map when that leaves no path).
     max_obstacles : int or None
-        Sensor returns passed to the local planner, nearest first (all when None). The same for
-        every planner, so that they compare on equal footing.
+        Sensor returns passed to the local planner: the nearest of each of this many angular
+        sectors (see :class:`~edwa_opt.sensor.SensorObserver`), all returns when None. The same
+        for every planner, so that they compare on equal footing.
     map_obstacles : bool
         Also give the local planner the map's occupied cells within ``map_range`` (as circles
         circumscribing the cells). Always on without a sensor.
@@ -102,7 +103,7 @@ class NavigationConfig:
     infeasible_steps: int = 5
     min_replan_interval: float = 1.0
     replan_with_sensor: bool = True
-    max_obstacles: int | None = 60
+    max_obstacles: int | None = None
     map_obstacles: bool = False
     map_range: float = 3.0
 

@@ -105,8 +105,12 @@ class SensorObserver:
 
     The sensor sees the grid and the scenario's obstacles at time t (the ground truth); the
     observation holds one circle of ``sensor.point_radius`` per grid cell that returned a hit
-    (returns falling in one cell are merged, keeping the nearest), at most ``max_obstacles``
-    of them, nearest first. Goal and start are the scenario's.
+    (returns falling in one cell are merged, keeping the nearest), nearest first. Goal and
+    start are the scenario's.
+
+    With ``max_obstacles`` = K the field of view is cut into K equal angular sectors and only
+    the nearest return of each is kept: unlike the K nearest returns, which a wall close by
+    can fill entirely, this keeps an obstacle farther away in another direction in view.
 
     Parameters
     ----------
@@ -114,7 +118,7 @@ class SensorObserver:
         The static world the sensor sees.
     sensor : RangeSensor
     max_obstacles : int, optional
-        Keep only this many returns (nearest first); all when omitted.
+        Keep at most this many returns, the nearest of each angular sector; all when omitted.
     """
 
     def __init__(self, grid: OccupancyGrid, sensor: RangeSensor, max_obstacles: int | None = None):
@@ -128,10 +132,18 @@ class SensorObserver:
         pts = self.sensor.points(self.grid, state[:3], centers[0], scenario.obstacles.radii)
         if len(pts) == 0:
             return pts
-        dist = np.hypot(*(pts - np.asarray(state[:2], dtype=float)).T)
-        order = np.argsort(dist, kind="stable")
+        rel = pts - np.asarray(state[:2], dtype=float)
+        order = np.argsort(np.hypot(*rel.T), kind="stable")
         _, first = np.unique(self.grid.cell_of(pts[order]), axis=0, return_index=True)
-        keep = order[np.sort(first)][:self.max_obstacles]
+        keep = order[np.sort(first)]                                  # nearest first
+        k = self.max_obstacles
+        if k is not None and keep.size > k:
+            fov = self.sensor.field_of_view
+            offset = np.mod(np.arctan2(rel[keep, 1], rel[keep, 0]) - float(state[2]) + fov / 2,
+                            2 * np.pi)
+            sector = np.minimum((offset / (fov / k)).astype(int), k - 1)
+            _, nearest = np.unique(sector, return_index=True)         # first = nearest
+            keep = keep[np.sort(nearest)]
         return pts[keep]
 
     def __call__(self, scenario, state, t: float) -> Observation:
