@@ -34,7 +34,7 @@ from .robot import RobotLimits
 from .scenario import Scenario
 from .sensor import RangeSensor, SensorObserver
 from .simulator import EpisodeLog, observe, simulate
-from .validation import require_int, require_number
+from .validation import require_choice, require_int, require_number
 
 __all__ = [
     "NavigationConfig",
@@ -55,16 +55,22 @@ class NavigationConfig:
     Parameters
     ----------
     lookahead : float
-        Distance of the sub-goal ahead of the robot's projection on the path, m (> 0); longer
-        than the window planners' predicted arcs (v_max·T). The local planner's "start" is the
-        path point ``lookahead`` behind the sub-goal, so max dist of eq. 11 is the lookahead
-        (under eq. 12-14's sum normalisation its scale cancels anyway).
+        Distance along the path, ahead of the robot's projection on it, of the point the robot
+        steers for (the "carrot"), m (> 0); longer than the window planners' predicted arcs
+        (v_max·T).
     extend_past_goal : bool
-        Continue the path straight beyond the goal, so that the sub-goal stays ``lookahead``
+        Continue the path straight beyond the goal, so that the carrot stays ``lookahead``
         ahead to the end and the robot drives through the goal tolerance. Without it the
-        sub-goal stops at the goal, and EDWA with eq. 10 as printed (Dh = Dist·heading
-        rewards trajectory ends far from the goal) can park short of a goal it approaches
-        slowly.
+        carrot stops at the goal, and EDWA with eq. 10 as printed (Dh = Dist·heading rewards
+        trajectory ends far from the goal) can park short of a goal it approaches slowly.
+    goal_distance : {"carrot", "remaining"}
+        The local planner's goal and start. ``"carrot"``: the goal is the carrot and the start
+        the path point ``lookahead`` behind it, so max dist of eq. 11 is the lookahead.
+        ``"remaining"``: the goal is on the ray from the robot through the carrot, at the
+        distance still to go along the path (the carrot once that is shorter), and the start
+        is the whole trip behind it, so that Dist (eq. 11) is the paper's ratio of distance to
+        go over trip length while heading (eq. 7) aims at the carrot. With "carrot", EDWA's Dh
+        (eq. 10 as printed) keeps rewarding shorter arcs, since the goal is always near.
     inflation_margin : float
         Extra inflation beyond the robot's radius for the global path, m (≥ 0).
     smooth : bool
@@ -95,6 +101,7 @@ class NavigationConfig:
 
     lookahead: float = 3.0
     extend_past_goal: bool = True
+    goal_distance: str = "carrot"
     inflation_margin: float = 0.05
     smooth: bool = True
     max_deviation: float = 0.5
@@ -109,6 +116,7 @@ class NavigationConfig:
 
     def __post_init__(self) -> None:
         require_number("lookahead", self.lookahead, lo=0.0, lo_open=True)
+        require_choice("goal_distance", self.goal_distance, ("carrot", "remaining"))
         require_number("inflation_margin", self.inflation_margin, lo=0.0)
         require_number("max_deviation", self.max_deviation, lo=0.0, lo_open=True)
         require_number("stall_time", self.stall_time, lo=0.0, lo_open=True)
@@ -270,6 +278,8 @@ class PathFollowingPlanner:
         self.events.append(ReplanEvent(t, np.array(position, dtype=float), reason,
                                        np.array(path, dtype=float), ok))
         self._cum = cumulative_length(self.path)
+        if reason == "initial":
+            self._trip = float(self._cum[-1])   # EDWA's max dist (eq. 11): the whole trip
         self._progress: deque = deque()
         self._last_replan = t
 
@@ -314,21 +324,28 @@ class PathFollowingPlanner:
         return end + (s if s < 0 else s - total) * u
 
     def local_observation(self, obs: Observation) -> Observation:
-        """The observation the local planner is given: the sub-goal as goal, the path point
-        ``lookahead`` behind it as start, the same obstacles (plus the map's, if configured)."""
+        """The observation the local planner is given: the local goal and start (see
+        :class:`NavigationConfig`), the same obstacles (plus the map's, if configured)."""
         cfg = self.config
-        s, _ = project_onto_polyline(self.path, obs.state[:2])
-        s_sub = s + cfg.lookahead
-        if not cfg.extend_past_goal:
-            s_sub = min(s_sub, float(self._cum[-1]))
-        sub, back = self._point_at(s_sub), self._point_at(s_sub - cfg.lookahead)
+        pos = obs.state[:2]
+        s, _ = project_onto_polyline(self.path, pos)
+        total = float(self._cum[-1])
+        s_sub = s + cfg.lookahead if cfg.extend_past_goal else min(s + cfg.lookahead, total)
+        goal = self._point_at(s_sub)                        # the carrot
+        start = self._point_at(s_sub - cfg.lookahead)
+        if cfg.goal_distance == "remaining":
+            reach = float(np.hypot(*(goal - pos)))
+            th = obs.state[2]
+            u = (goal - pos) / reach if reach > 1e-9 else np.array([math.cos(th), math.sin(th)])
+            goal = pos + u * max(reach, total - s)
+            start = goal - u * max(self._trip, float(np.hypot(*(goal - pos))))
         centers, radii = obs.obstacle_centers, obs.obstacle_radii
         velocities = obs.obstacle_velocities
         if cfg.map_obstacles:
             mc, mr = self.global_planner.grid.obstacles_near(obs.state[:2], cfg.map_range)
             centers, radii = np.vstack((centers, mc)), np.concatenate((radii, mr))
             velocities = np.vstack((velocities, np.zeros_like(mc)))
-        return Observation(state=obs.state, goal=sub, start=back, obstacle_centers=centers,
+        return Observation(state=obs.state, goal=goal, start=start, obstacle_centers=centers,
                            obstacle_radii=radii, obstacle_velocities=velocities, time=obs.time)
 
     # -- planner protocol --------------------------------------------------------------------

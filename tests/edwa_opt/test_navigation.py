@@ -149,6 +149,20 @@ def test_subgoal_runs_lookahead_ahead_along_the_path(scripted_planner):
     np.testing.assert_allclose(res.subgoals, [o.goal for o in planner.observations])
 
 
+def test_remaining_goal_distance_keeps_the_trip_scale(scripted_planner):
+    """goal_distance="remaining": the goal lies towards the carrot at the distance still to go
+    along the path, and start-to-goal is the trip's length (EDWA's max dist, eq. 11)."""
+    exp = _room(sensor=None, lookahead=1.0, goal_distance="remaining")
+    planner = scripted_planner([[0.3, 0.0]], dt=0.1)
+    navigate(planner, exp, max_steps=10)
+    for obs in planner.observations:
+        to_go = 4.5 - obs.state[0]
+        assert obs.goal[0] == pytest.approx(obs.state[0] + max(to_go, 1.0))
+        assert np.hypot(*(obs.goal - obs.start)) == pytest.approx(4.0)
+    with pytest.raises(ConfigurationError, match="goal_distance"):
+        NavigationConfig(goal_distance="far")
+
+
 def test_map_mode_gives_map_cells_near_the_robot(scripted_planner):
     exp = _room(sensor=None, map_range=0.8)
     planner = scripted_planner([[0.2, 0.0]], dt=0.1)
@@ -228,3 +242,28 @@ def test_sensor_sees_the_ball_only_once_it_has_rolled_out():
 
     assert not sees_ball(0.0)                      # at rest behind the wall
     assert sees_ball(ball.appear_time + 4.0)       # in the corridor
+
+
+# -- navigation metrics --------------------------------------------------------------------------
+
+def test_back_off_and_deviation_on_a_known_trajectory():
+    from edwa_opt.navigation_metrics import (back_off_distance, heading_variation,
+                                             path_deviation, reverse_distance)
+    path = np.array([[0.0, 0.0], [10.0, 0.0]])
+    # Forward to x = 4, back to x = 2.5 (1.5 m of lost progress), then on to 6, 0.5 m aside.
+    xy = np.array([[0, 0], [2, 0], [4, 0], [3, 0.2], [2.5, 0.5], [4, 0.5], [6, 0.5]], float)
+    assert back_off_distance(xy, path) == pytest.approx(1.5)
+    assert path_deviation(xy, path) == pytest.approx(0.5)
+    assert reverse_distance([0.5, -0.2, -0.3, 0.4], 0.1) == pytest.approx(0.05)
+    assert heading_variation([0.0, 3.0, -3.0]) == pytest.approx(3.0 + (2 * math.pi - 6.0))
+
+
+def test_navigation_metrics_row(scripted_planner):
+    from edwa_opt.navigation_metrics import NAVIGATION_METRICS, navigation_metrics
+
+    exp = _room(sensor=None)
+    res = navigate(scripted_planner([[0.4, 0.0]], dt=0.1), exp, max_steps=120)
+    row = navigation_metrics(res)
+    assert set(NAVIGATION_METRICS) <= set(row)
+    assert row["outcome"] == "goal" and row["back_off"] == 0.0 and row["replans"] == 0
+    assert row["max_deviation"] == pytest.approx(0.0, abs=1e-9)

@@ -1,0 +1,162 @@
+"""The paper's Section 5 experiment: DWA, EDWA and NMPC following a global path along a corridor
+when a ball suddenly rolls across the robot's way (Figures 9-11), on sensor readings only.
+
+For each planner: the outcome, how far the robot backs off (loss of progress along the initial
+global path, and distance driven backwards), how far it leaves the path, path smoothness (σ(ω),
+mean |Δω|, dramatic changes of ω and v, total turning), the re-plans, and the ω and v traces.
+One figure: the map with the global path, every trajectory and the ball's track; v and ω
+against time below (Figure 11's panels).
+
+Run it::
+
+    python -m comparisons.section5 --out results/section5
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from edwa_opt.navigation import NavigationResult, navigate
+from edwa_opt.navigation_fixtures import get_navigation_fixture
+from edwa_opt.navigation_metrics import navigation_metrics
+from edwa_opt.plotting import plot_velocities, save_figure
+from edwa_opt.registry import available_planners
+
+__all__ = ["SECTION5_PLANNERS", "SECTION5_COLUMNS", "Section5Result", "run_section5",
+           "section5_figure", "main"]
+
+#: The planners compared, in this order, when registered.
+SECTION5_PLANNERS = ("dwa", "edwa", "nmpc")
+#: The columns of the printed table and the CSV file.
+SECTION5_COLUMNS = ("planner", "outcome", "sim_time", "path_length", "back_off",
+                    "reverse_distance", "max_deviation", "min_moving_gap", "min_clearance",
+                    "omega_std", "mean_abs_domega", "omega_changes", "v_changes",
+                    "heading_variation", "replans", "compute_median_ms")
+
+
+@dataclass(frozen=True)
+class Section5Result:
+    """The runs (by planner), their metric rows, and the files written."""
+
+    experiment: str
+    runs: Mapping[str, NavigationResult]
+    rows: Sequence[dict]
+    files: Mapping[str, Path] = field(default_factory=dict)
+
+    def to_text(self) -> str:
+        """The metric table as aligned text."""
+        def cell(v):
+            return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+        table = [SECTION5_COLUMNS] + [tuple(cell(r[c]) for c in SECTION5_COLUMNS) for r in self.rows]
+        widths = [max(len(row[i]) for row in table) for i in range(len(SECTION5_COLUMNS))]
+        return "\n".join("  ".join(v.rjust(w) for v, w in zip(row, widths)) for row in table)
+
+
+def run_section5(planners: Sequence[str] | None = None, experiment: str = "corridor_sudden_obstacle",
+                 *, options: Mapping[str, Mapping] | None = None, out=None,
+                 max_steps: int | None = None) -> Section5Result:
+    """Run every planner on the experiment and measure it.
+
+    Parameters
+    ----------
+    planners : sequence of str, optional
+        Registered planner names; :data:`SECTION5_PLANNERS` that are registered when omitted.
+    experiment : str
+        A navigation fixture name.
+    options : mapping planner -> options, optional
+        Planner options (``make_planner`` keywords), per planner.
+    out : path, optional
+        Folder for ``section5.csv`` and ``section5.png``; nothing is written when omitted.
+    max_steps : int, optional
+        Step cap override.
+    """
+    names = tuple(p for p in SECTION5_PLANNERS if p in available_planners()) \
+        if planners is None else tuple(planners)
+    options = options or {}
+    runs = {name: navigate(name, get_navigation_fixture(experiment), max_steps=max_steps,
+                           **dict(options.get(name, {})))
+            for name in names}
+    rows = [navigation_metrics(r) for r in runs.values()]
+    files: dict[str, Path] = {}
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        files["csv"] = out / "section5.csv"
+        with open(files["csv"], "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else SECTION5_COLUMNS)
+            writer.writeheader()
+            writer.writerows(rows)
+        files["figure"] = save_figure(section5_figure(experiment, runs), out / "section5.png")
+    return Section5Result(experiment, runs, rows, files)
+
+
+def section5_figure(experiment: str, runs: Mapping[str, NavigationResult]):
+    """The map, the initial global path, each planner's trajectory and re-planned paths, the
+    ball's track; v and ω against time below."""
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Circle
+
+    exp = get_navigation_fixture(experiment)
+    fig = Figure(figsize=(11.0, 8.0), layout="constrained")
+    top, bottom = fig.subfigures(2, 1, height_ratios=(1.1, 1.0))
+    ax = top.subplots()
+    x0, x1, y0, y1 = exp.grid.bounds
+    ax.imshow(exp.grid.occupied, origin="lower", extent=(x0, x1, y0, y1), cmap="Greys",
+              vmin=0, vmax=1.6, interpolation="nearest")
+    first = next(iter(runs.values()), None)
+    if first is not None:
+        p = first.initial_path
+        ax.plot(p[:, 0], p[:, 1], color="tab:blue", lw=1.0, ls="--", label="global path (A*)")
+        ball = first.log.obstacle_positions[:, 0]
+        ax.plot(ball[:, 0], ball[:, 1], color="tab:purple", lw=1.0, label="ball (MO)")
+        ax.add_patch(Circle(ball[-1], first.log.obstacle_radii[0], color="tab:purple", alpha=0.5))
+    for name, res in runs.items():
+        xy = res.log.states[:, :2]
+        line, = ax.plot(xy[:, 0], xy[:, 1], lw=1.6, label=f"{name} ({res.log.outcome})")
+        for event in res.events[1:]:
+            ax.plot(event.path[:, 0], event.path[:, 1], color=line.get_color(), lw=0.6, ls=":")
+    sx, sy, _ = exp.scenario.start
+    ax.plot(sx, sy, "ko", ms=4)
+    ax.add_patch(Circle(exp.scenario.goal, exp.scenario.goal_tolerance, fill=False,
+                        color="tab:green"))
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{experiment}: trajectories (dotted: re-planned global paths)")
+    ax.legend(loc="upper right", fontsize="small", framealpha=0.85)
+    axes = bottom.subplots(2, 1, sharex=True)
+    for res in runs.values():
+        plot_velocities(res.log, axes)
+    axes[0].set_title("v and ω against time (Figure 11)")
+    return fig
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m comparisons.section5``: run, print the table, write CSV and figure."""
+    parser = argparse.ArgumentParser(prog="python -m comparisons.section5",
+                                     description=__doc__.split("\n\n")[0])
+    parser.add_argument("--planners", default=None,
+                        help="comma-separated planner names (default: dwa, edwa, nmpc if "
+                             "registered)")
+    parser.add_argument("--experiment", default="corridor_sudden_obstacle")
+    parser.add_argument("--max-steps", type=int, default=None)
+    parser.add_argument("--out", default="results/section5", help="output folder")
+    args = parser.parse_args(argv)
+    planners = None if args.planners is None else tuple(args.planners.split(","))
+    result = run_section5(planners, args.experiment, out=args.out, max_steps=args.max_steps)
+    print(result.to_text())
+    for path in result.files.values():
+        print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())

@@ -1,0 +1,31 @@
+"""The Section 5 comparison: table, CSV and figure; the full run is marked slow."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from comparisons.section5 import SECTION5_COLUMNS, main, run_section5
+from edwa_opt import available_planners
+
+
+def test_short_run_writes_table_csv_and_figure(tmp_path):
+    result = run_section5(("dwa", "goal-seeking"), out=tmp_path, max_steps=30)
+    assert [r["planner"] for r in result.rows] == ["dwa", "goal-seeking"]
+    text = result.to_text()
+    assert all(c in text.splitlines()[0] for c in SECTION5_COLUMNS)
+    with open(result.files["csv"]) as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 2 and rows[0]["planner"] == "dwa"
+    assert result.files["figure"].stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_full_comparison_every_planner_reaches_the_goal(tmp_path, capsys):
+    assert main(["--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    planners = [p for p in ("dwa", "edwa", "nmpc") if p in available_planners()]
+    for name in planners:
+        line = next(l for l in out.splitlines() if l.split()[:1] == [name])
+        assert line.split()[1] == "goal"
