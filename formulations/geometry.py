@@ -154,9 +154,10 @@ def arc_gap(curvature, length, qx, qy, rho, *, end=None):
 
     Notes
     -----
-    A straight arc (|κ| < 1e-200) is evaluated as a circle of curvature 1e-200 1/m: over any distance
-    below 1e90 m it departs from the line by less than 1e-20 m, and the formulas then need no
-    special case. Contact lengths beyond 1e100 m (going round such a circle) are ``inf``.
+    A straight arc (|κ| < 1e-200) is evaluated as a circle of curvature 1e-200 1/m: over any
+    distance below 1e90 m it departs from the line by less than 1e-20 m, and the formulas then
+    need no special case. Contact lengths beyond 1e100 m (going round such a circle) are
+    ``inf``.
     """
     arrays = [np.asarray(a, dtype=float) for a in (curvature, length, qx, qy, rho)]
     if end is not None:

@@ -1,4 +1,8 @@
-"""The admissible velocity window of DWA: V_c (eq. 1), V_d (eq. 2), and commands on its edge.
+"""The admissible velocity window of DWA: V_c (eq. 1), V_d (eq. 2), V_m (eq. 3), and its grid.
+
+V_r = V_c ∩ V_d ∩ V_m (eq. 4) is searched on a grid over V_c ∩ V_d (:func:`window_samples`);
+V_m needs each sample's arc length to first contact, which :mod:`formulations.geometry`
+computes, and is then tested by :func:`braking_admissible`.
 
 ``limits`` arguments are any object with the attributes of :class:`edwa_opt.robot.RobotLimits`
 (``v_min, v_max, omega_max, linear_accel, angular_accel``); formulations never imports it.
@@ -10,7 +14,8 @@ from typing import Protocol
 
 import numpy as np
 
-__all__ = ["Limits", "velocity_box", "dynamic_window", "clip_to_window", "braking_command"]
+__all__ = ["Limits", "OMEGA_RULES", "velocity_box", "dynamic_window", "clip_to_window",
+           "braking_command", "axis_count", "grid_axis", "window_samples", "braking_admissible"]
 
 
 class Limits(Protocol):
@@ -55,3 +60,163 @@ def braking_command(v: float, omega: float, limits: Limits, dt: float) -> np.nda
     """The hardest braking command inside V_c ∩ V_d: v and ω each driven towards 0 as far as
     the accelerations allow in one period (the safe command when nothing else is admissible)."""
     return clip_to_window((0.0, 0.0), v, omega, limits, dt)
+
+
+# --------------------------------------------------------------------------------------------
+# Sampling V_c ∩ V_d, and the braking admissibility of V_m (eq. 3)
+# --------------------------------------------------------------------------------------------
+
+OMEGA_RULES: tuple[str, ...] = ("printed", "angle", "off")
+
+_MERGE_TOL = 1e-12  # values this close (in m/s or rad/s) are one grid value
+
+
+def axis_count(lo: float, hi: float, resolution: float) -> int:
+    """Number of grid values on ``[lo, hi]`` at spacing no larger than ``resolution``.
+
+    ``ceil((hi - lo) / resolution) + 1`` (1 for an empty width, 2 at least otherwise, so both
+    ends are grid values), computed once from the width so
+    that no float error accumulates as it would in ``arange``; a width that is an exact multiple
+    of the resolution up to rounding (1e-9 relative) gives exactly that multiple plus one.
+    """
+    if not resolution > 0:
+        raise ValueError(f"resolution must be > 0, got {resolution!r}")
+    width = hi - lo
+    if width <= 0:
+        return 1
+    ratio = width / resolution
+    return max(int(np.ceil(ratio - 1e-9 * max(1.0, ratio))), 1) + 1
+
+
+def grid_axis(lo: float, hi: float, *, resolution: float | None = None, count: int | None = None,
+              include=()) -> np.ndarray:
+    """Sorted grid values on ``[lo, hi]``: both ends, evenly spaced values, and ``include``.
+
+    Parameters
+    ----------
+    lo, hi : float
+        Interval ends (``lo <= hi``); both are always in the grid.
+    resolution : float, optional
+        Largest spacing; the count is :func:`axis_count`.
+    count : int, optional
+        Number of evenly spaced values instead (``>= 2``, or 1 when ``lo == hi``).
+    include : iterable of float
+        Extra values added when they lie in ``[lo, hi]`` (values outside are ignored).
+
+    Returns
+    -------
+    numpy.ndarray
+        Strictly increasing; an included value within 1e-12 of a grid value is not added.
+    """
+    if (resolution is None) == (count is None):
+        raise ValueError("give exactly one of resolution and count")
+    if hi < lo:
+        raise ValueError(f"need lo <= hi, got [{lo}, {hi}]")
+    if count is None:
+        count = axis_count(lo, hi, resolution)
+    elif int(count) != count or count < 1:
+        raise ValueError(f"count must be a positive integer, got {count!r}")
+    count = int(count) if hi > lo else 1
+    # lo + i·(hi - lo)/(n - 1) from the integer i, with both ends exact.
+    values = lo + (hi - lo) * (np.arange(count) / max(count - 1, 1))
+    values[-1] = hi
+    for c in include:
+        c = float(c)
+        if not (lo - _MERGE_TOL <= c <= hi + _MERGE_TOL):
+            continue
+        c = min(max(c, lo), hi)
+        i = int(np.searchsorted(values, c))
+        above = i < values.size and values[i] - c <= _MERGE_TOL
+        below = i > 0 and c - values[i - 1] <= _MERGE_TOL
+        if not (above or below):
+            values = np.insert(values, i, c)
+    return values
+
+
+def window_samples(window, *, dv: float | None = None, domega: float | None = None,
+                   n_v: int | None = None, n_omega: int | None = None, include=()) -> np.ndarray:
+    """The tensor grid of commands over a window ``(v_lo, v_hi, ω_lo, ω_hi)`` (V_c ∩ V_d).
+
+    Each axis holds its two ends (so the grid holds the window's four corners), evenly spaced
+    values at spacing at most ``dv`` / ``domega`` (or exactly ``n_v`` / ``n_omega`` values), and
+    the v and ω of every command in ``include`` that lies inside the window, so that those
+    commands (typically the current command and :func:`braking_command`) are grid points.
+
+    Parameters
+    ----------
+    window : (v_lo, v_hi, ω_lo, ω_hi)
+        From :func:`dynamic_window`, m/s and rad/s.
+    dv, domega : float, optional
+        Resolutions, m/s and rad/s (> 0).
+    n_v, n_omega : int, optional
+        Sample counts per axis, used instead of the resolutions.
+    include : sequence of (v, ω)
+        Commands to contain when they lie inside the window.
+
+    Returns
+    -------
+    numpy.ndarray, shape (n_v' · n_ω', 2)
+        ``[v, ω]`` rows, v-major: row ``i·n_ω' + j`` is ``(v_i, ω_j)`` with both axes increasing.
+
+    Examples
+    --------
+    >>> g = window_samples((0.0, 0.3, -0.4, 0.4), dv=0.1, domega=0.4)
+    >>> g.shape, g[0].tolist(), g[-1].tolist()
+    ((12, 2), [0.0, -0.4], [0.3, 0.4])
+    """
+    v_lo, v_hi, w_lo, w_hi = (float(c) for c in window)
+    cmds = np.asarray(include, dtype=float).reshape(-1, 2)
+    inside = ((cmds[:, 0] >= v_lo - _MERGE_TOL) & (cmds[:, 0] <= v_hi + _MERGE_TOL)
+              & (cmds[:, 1] >= w_lo - _MERGE_TOL) & (cmds[:, 1] <= w_hi + _MERGE_TOL))
+    cmds = cmds[inside]
+    vs = grid_axis(v_lo, v_hi, resolution=None if n_v is not None else dv, count=n_v,
+                   include=cmds[:, 0])
+    ws = grid_axis(w_lo, w_hi, resolution=None if n_omega is not None else domega, count=n_omega,
+                   include=cmds[:, 1])
+    out = np.empty((vs.size * ws.size, 2))
+    out[:, 0] = np.repeat(vs, ws.size)
+    out[:, 1] = np.tile(ws, vs.size)
+    return out
+
+
+def braking_admissible(v, omega, contact_length, limits: Limits, omega_rule: str = "printed"):
+    """V_m (eq. 3): can the robot stop before its first contact along the arc of (v, ω)?
+
+    ``v ≤ √(2 · dist(v, ω) · a_max)``, with ``dist`` the arc length travelled before the first
+    contact (Fox et al. 1997; ``inf`` when the arc never meets an obstacle), and a condition on
+    ω chosen by ``omega_rule``:
+
+    ``"printed"`` (default)
+        ``|ω| ≤ √(2 · dist(v, ω) · δ_max)`` exactly as eq. 3 (and Fox et al.) print it, with the
+        arc length in metres used as a number (the units do not match; it is the specification).
+    ``"angle"``
+        The dimensionally consistent reading: the rotation can be stopped within the angle
+        turned before contact, ``ω² / (2 δ_max) ≤ |ω| · dist / v``, i.e. ``|ω| ≤ 2 δ_max t_c``.
+    ``"off"``
+        Only the v condition (a point robot turning in place never collides).
+
+    Notes
+    -----
+    With a prediction horizon T ≥ max(v_max / (2 a_max), ω_max / (2 δ_max)) every sample that
+    fails the v (or "angle") condition already meets an obstacle within the horizon, so V_m
+    only removes samples the horizon collision check keeps when the horizon is short.
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        True where the command is admissible.
+    """
+    if omega_rule not in OMEGA_RULES:
+        raise ValueError(f"omega_rule must be one of {OMEGA_RULES}, got {omega_rule!r}")
+    v = np.asarray(v, dtype=float)
+    omega = np.abs(np.asarray(omega, dtype=float))
+    dist = np.asarray(contact_length, dtype=float)
+    ok = v * v <= 2.0 * dist * limits.linear_accel
+    if omega_rule == "printed":
+        ok &= omega * omega <= 2.0 * dist * limits.angular_accel
+    elif omega_rule == "angle":
+        # t_c = dist / v; a robot that does not translate (v = 0) only meets what it starts in.
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t_c = np.where(v > 0, dist / np.where(v > 0, v, 1.0), np.where(dist > 0, np.inf, 0.0))
+        ok &= omega <= 2.0 * limits.angular_accel * t_c
+    return ok
