@@ -29,12 +29,12 @@ from pathlib import Path
 from typing import Sequence
 
 from edwa_opt.errors import (ConfigurationError, InputError, OptionalDependencyError,
-                             ScenarioFileError, UnknownNameError)
+                             PathPlanningError, ScenarioFileError, UnknownNameError)
 
 __all__ = ["main", "build_parser", "parse_options", "load_scene"]
 
 USER_ERRORS = (ConfigurationError, UnknownNameError, ScenarioFileError, InputError,
-               OptionalDependencyError)
+               OptionalDependencyError, PathPlanningError)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -174,8 +174,12 @@ def _cmd_paper(args) -> int:
 # -- run ------------------------------------------------------------------------------------
 def _cmd_run(args) -> int:
     from edwa_opt.metrics import METRICS
+    from edwa_opt.navigation_fixtures import NAVIGATION_FIXTURES
 
     from .episodes import EpisodeTask, run_episode
+
+    if args.scenario in NAVIGATION_FIXTURES:
+        return _cmd_run_navigation(args)
 
     scenario = load_scene(args.scenario)
     options = parse_options(args.set, (args.planner,), allow_bare=True).get(args.planner, {})
@@ -203,6 +207,32 @@ def _cmd_run(args) -> int:
         gif = out / f"{stem}.gif"
         animate_episode(result.log, scenario, gif, max_frames=args.frames)
         _say(f"wrote {gif}")
+    return 0
+
+
+# -- run: navigation experiments (global path + local planner, the paper's Section 5) --------
+def _cmd_run_navigation(args) -> int:
+    from edwa_opt.metrics import METRICS
+    from edwa_opt.navigation import navigate
+    from edwa_opt.navigation_metrics import NAVIGATION_METRICS, navigation_metrics
+
+    options = parse_options(args.set, (args.planner,), allow_bare=True).get(args.planner, {})
+    result = navigate(args.planner, args.scenario, max_steps=args.max_steps, **options)
+    row = navigation_metrics(result)
+    units = {**METRICS, **NAVIGATION_METRICS}
+    width = max(len(k) for k in row)
+    for key, value in row.items():
+        text = f"{value:.6g}" if isinstance(value, float) else str(value)
+        _say(f"{key:<{width}}  {text:<14}  {units.get(key, '')}".rstrip())
+    if args.no_plots:
+        return 0
+    from edwa_opt.plotting import save_figure
+
+    from .section5 import section5_figure
+
+    png = save_figure(section5_figure(args.scenario, {args.planner: result}),
+                      Path(args.out) / f"{args.scenario}_{args.planner}.png")
+    _say(f"wrote {png} (no GIF for map-based experiments)")
     return 0
 
 
@@ -301,6 +331,11 @@ def _cmd_list(args) -> int:
     for name, factory in FIXTURES.items():
         doc = (factory.__doc__ or "").strip().splitlines()[0]
         _say(f"  {name:<14} {doc}")
+    from edwa_opt.navigation_fixtures import NAVIGATION_FIXTURES
+
+    _say("navigation fixtures (global path + local planner, for run --scenario):")
+    for name, factory in NAVIGATION_FIXTURES.items():
+        _say(f"  {name}: {(factory.__doc__ or '').strip().splitlines()[0]}")
     return 0
 
 
@@ -342,7 +377,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "every metric, and write the trajectory plot and an animated GIF.")
     p.add_argument("--planner", default="edwa", help="planner name (edwa-opt list)")
     p.add_argument("--scenario", default="paper_scene_1",
-                   help="fixture name or scenario file (.toml or .json)")
+                   help="fixture name, navigation fixture name (edwa-opt list) or "
+                        "scenario file (.toml or .json)")
     p.add_argument("--max-steps", type=_positive_int, default=None,
                    help="step cap (default: the scenario's own)")
     p.add_argument("--set", action="append", default=[], metavar="OPTION=VALUE",

@@ -29,3 +29,14 @@ def test_full_comparison_every_planner_reaches_the_goal(tmp_path, capsys):
     for name in planners:
         line = next(l for l in out.splitlines() if l.split()[:1] == [name])
         assert line.split()[1] == "goal"
+
+
+def test_cli_runs_the_navigation_fixture(tmp_path, capsys):
+    from comparisons.cli import main as cli_main
+
+    status = cli_main(["run", "--planner", "dwa", "--scenario", "corridor_sudden_obstacle",
+                       "--max-steps", "20", "--out", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert status == 0
+    assert "back_off" in out and "replans" in out
+    assert (tmp_path / "corridor_sudden_obstacle_dwa.png").exists()
