@@ -19,6 +19,8 @@ __all__ = [
     "cos",
     "sqrt",
     "fabs",
+    "exp",
+    "log1p",
     "atan2",
     "fmin",
     "fmax",
@@ -52,6 +54,15 @@ def sqrt(x):
 
 def fabs(x):
     return _ca().fabs(x) if is_symbolic(x) else np.abs(x)
+
+
+def exp(x):
+    return _ca().exp(x) if is_symbolic(x) else np.exp(x)
+
+
+def log1p(x):
+    """log(1 + x), accurate for small x."""
+    return _ca().log1p(x) if is_symbolic(x) else np.log1p(x)
 
 
 def atan2(y, x):

@@ -25,8 +25,10 @@ __all__ = [
     "heading_error",
     "heading",
     "clearance",
+    "smooth_clearance",
     "velocity",
     "goal_distance_ratio",
+    "running_progress",
     "distance_weighted_heading",
     "normalise",
     "ObjectiveWeights",
@@ -46,19 +48,34 @@ def _xyt(pose):
     return pose[..., 0], pose[..., 1], pose[..., 2]
 
 
-def heading_error(pose, goal):
+def _smooth_abs(x, smoothing: float):
+    # |x| itself, or sqrt(x² + ε²) - ε: smooth, within ε of |x|, and 0 at x = 0.
+    if smoothing == 0:
+        return B.fabs(x)
+    if smoothing < 0:
+        raise ValueError(f"smoothing must be >= 0, got {smoothing!r}")
+    return B.sqrt(x * x + smoothing**2) - smoothing
+
+
+def heading_error(pose, goal, smoothing: float = 0.0):
     """Angle θ between the robot's heading and the bearing of the goal, in [0, π] rad.
 
     This is the "angle difference" of eq. 7, wrapped to [-π, π] before its magnitude is taken.
+    ``smoothing`` ε ≥ 0 (rad) replaces the magnitude's kink at θ = 0, where a heading that
+    points at the goal sits, by sqrt(θ² + ε²) - ε (within ε of |θ|) for gradient-based
+    optimisers; 0, the default, is the paper's definition.
     """
     x, y, th = _xyt(pose)
     bearing = B.atan2(goal[1] - y, goal[0] - x)
-    return B.fabs(B.wrap_angle(bearing - th))
+    return _smooth_abs(B.wrap_angle(bearing - th), smoothing)
 
 
-def heading(pose, goal):
-    """Eq. 7: ``heading = 1 - θ/π`` at the given (trajectory-end) pose; 1 points at the goal."""
-    return 1 - heading_error(pose, goal) / math.pi
+def heading(pose, goal, smoothing: float = 0.0):
+    """Eq. 7: ``heading = 1 - θ/π`` at the given (trajectory-end) pose; 1 points at the goal.
+
+    ``smoothing`` as in :func:`heading_error`.
+    """
+    return 1 - heading_error(pose, goal, smoothing) / math.pi
 
 
 def clearance(distance, safe_distance: float):
@@ -76,6 +93,49 @@ def clearance(distance, safe_distance: float):
     return B.fmin(B.fmax(distance / safe_distance, 0.0), 1.0)
 
 
+def _softplus(a):
+    # log(1 + e^a) written so that it never overflows: max(a, 0) + log1p(e^-|a|). The two
+    # kinks cancel, so value, gradient and Hessian are those of the smooth function.
+    return B.fmax(a, 0.0) + B.log1p(B.exp(-B.fabs(a)))
+
+
+def smooth_clearance(distance, safe_distance: float, sharpness: float = 20.0):
+    """A smooth, strictly increasing clearance that tends to eq. 6 as ``sharpness`` grows.
+
+    With z = l/L and s = ``sharpness``::
+
+        dist_s(l) = (softplus(s·z) - softplus(s·(z - 1))) / s,   softplus(a) = log(1 + e^a)
+
+    Since softplus(s·a)/s differs from max(a, 0) by at most log(2)/s (at a = 0), dist_s tends
+    uniformly to max(z, 0) - max(z - 1, 0) = min(max(z, 0), 1), the clearance of eq. 6, with
+    ``|dist_s - dist| ≤ log(2)/s``. Unlike eq. 6 it has a gradient everywhere, which is what
+    a continuous optimiser (the NMPC) needs; it lies in (0, 1).
+
+    Parameters
+    ----------
+    distance : array_like or symbol
+        l, the smallest surface-to-surface distance along the trajectory, m.
+    safe_distance : float
+        L > 0 of eq. 6, m.
+    sharpness : float
+        s > 0, dimensionless; 20 keeps the error below 0.035 (in units of the term).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> np.round(smooth_clearance([0.0, 0.5, 2.0], 1.0, sharpness=1e4), 4).tolist()
+    [0.0001, 0.5, 1.0]
+    """
+    if safe_distance <= 0:
+        raise ValueError(f"safe_distance must be > 0 m, got {safe_distance!r}")
+    if not sharpness > 0:
+        raise ValueError(f"sharpness must be > 0, got {sharpness!r}")
+    z = distance / safe_distance
+    if not B.is_symbolic(z):
+        z = np.asarray(z, dtype=float)
+    return (_softplus(sharpness * z) - _softplus(sharpness * (z - 1))) / sharpness
+
+
 def velocity(v, v_max: float):
     """Eq. 8: ``vel = v / v_max``."""
     if v_max <= 0:
@@ -83,16 +143,51 @@ def velocity(v, v_max: float):
     return v / v_max
 
 
-def goal_distance_ratio(pose, goal, start):
+def goal_distance_ratio(pose, goal, start, smoothing: float = 0.0):
     """Eq. 11: ``Dist`` = distance from the pose to the goal / distance from start to goal.
 
     ``start`` is the episode's start point (the paper's "max dist" is start-to-goal); the
     denominator is floored at 1e-9 m so that a start on the goal does not divide by zero.
+    ``goal`` and ``start`` may be CasADi symbols (NLP parameters) as well as numbers.
+    ``smoothing`` ε ≥ 0 (m) replaces the distance's kink at the goal by sqrt(d² + ε²) - ε;
+    0, the default, is the paper's definition.
     """
     x, y, _ = _xyt(pose)
-    to_goal = B.sqrt((goal[0] - x) ** 2 + (goal[1] - y) ** 2)
+    if smoothing < 0:
+        raise ValueError(f"smoothing must be >= 0, got {smoothing!r}")
+    to_goal = B.sqrt((goal[0] - x) ** 2 + (goal[1] - y) ** 2 + smoothing**2) - smoothing
+    if B.is_symbolic(goal[0], goal[1], start[0], start[1]):
+        # Goal and start as NLP parameters (the NMPC builds its program once).
+        span = B.sqrt((goal[0] - start[0]) ** 2 + (goal[1] - start[1]) ** 2)
+        return to_goal / B.fmax(span, 1e-9)
     span = math.hypot(float(goal[0]) - float(start[0]), float(goal[1]) - float(start[1]))
     return to_goal / max(span, 1e-9)
+
+
+def running_progress(poses, goal, start, smoothing: float = 0.0):
+    """Goal progress measured along the whole trajectory: ``1 - mean_k Dist(x_k)``.
+
+    Not in the paper. The window search's optional progress reward ``1 - Dist`` looks at the
+    trajectory's end only; a continuous optimiser satisfies an end-only reward by postponing
+    the approach (it parks short of the goal or orbits it, see the NMPC issue), so both
+    planners may instead average eq. 11's Dist over the predicted states.
+
+    Parameters
+    ----------
+    poses : array_like, shape (..., T, 3), or a sequence of CasADi poses
+        The predicted states x_1 … x_T (the current pose excluded).
+    goal, start : sequence of 2 (numbers or symbols)
+    smoothing : float
+        As in :func:`goal_distance_ratio`.
+
+    Returns
+    -------
+    numpy.ndarray of shape (...) or a symbol
+    """
+    if isinstance(poses, (list, tuple)) and poses and B.is_symbolic(poses[0]):
+        return 1 - sum(goal_distance_ratio(q, goal, start, smoothing) for q in poses) / len(poses)
+    poses = np.asarray(poses, dtype=float)
+    return 1 - goal_distance_ratio(poses, goal, start, smoothing).mean(axis=-1)
 
 
 def distance_weighted_heading(heading_value, dist_ratio, reading: str = "paper"):
@@ -186,7 +281,7 @@ class ObjectiveWeights:
 
 
 def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
-                    weights: ObjectiveWeights) -> dict:
+                    weights: ObjectiveWeights, smoothing: float = 0.0) -> dict:
     """Raw (un-normalised) terms of G for trajectories ending at ``end_pose``.
 
     Parameters
@@ -202,6 +297,9 @@ def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
     v_max : float
         Robot's maximum linear velocity, m/s.
     weights : ObjectiveWeights
+    smoothing : float
+        ε ≥ 0 passed to :func:`heading` and :func:`goal_distance_ratio` (0: the paper's
+        definitions; the NMPC uses a small ε so that its objective has gradients everywhere).
 
     Returns
     -------
@@ -210,8 +308,8 @@ def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
         ``dist`` (eq. 6), ``vel`` (eq. 8), ``progress`` (1 - Dist), and ``aim``: the heading-like
         term that G uses (``heading`` for DWA, ``Dh`` for EDWA).
     """
-    h = heading(end_pose, goal)
-    d_ratio = goal_distance_ratio(end_pose, goal, start)
+    h = heading(end_pose, goal, smoothing)
+    d_ratio = goal_distance_ratio(end_pose, goal, start, smoothing)
     dh = distance_weighted_heading(h, d_ratio, weights.reading)
     terms = {
         "heading": h,
