@@ -130,9 +130,9 @@ def smooth_clearance(distance, safe_distance: float, sharpness: float = 20.0):
         raise ValueError(f"safe_distance must be > 0 m, got {safe_distance!r}")
     if not sharpness > 0:
         raise ValueError(f"sharpness must be > 0, got {sharpness!r}")
+    if not B.is_symbolic(distance):
+        distance = np.asarray(distance, dtype=float)
     z = distance / safe_distance
-    if not B.is_symbolic(z):
-        z = np.asarray(z, dtype=float)
     return (_softplus(sharpness * z) - _softplus(sharpness * (z - 1))) / sharpness
 
 
