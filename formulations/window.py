@@ -15,7 +15,8 @@ from typing import Protocol
 import numpy as np
 
 __all__ = ["Limits", "OMEGA_RULES", "velocity_box", "dynamic_window", "clip_to_window",
-           "braking_command", "axis_count", "grid_axis", "window_samples", "braking_admissible"]
+           "braking_command", "axis_count", "grid_axis", "window_samples", "braking_admissible",
+           "braking_length"]
 
 
 class Limits(Protocol):
@@ -220,3 +221,23 @@ def braking_admissible(v, omega, contact_length, limits: Limits, omega_rule: str
             t_c = np.where(v > 0, dist / np.where(v > 0, v, 1.0), np.where(dist > 0, np.inf, 0.0))
         ok &= omega <= 2.0 * limits.angular_accel * t_c
     return ok
+
+
+def braking_length(v, omega, limits: Limits, omega_rule: str = "printed"):
+    """The arc length below which a first contact makes (v, ω) fail V_m (eq. 3), m.
+
+    :func:`braking_admissible` holds exactly when ``contact_length >= braking_length`` (for a
+    robot that translates): ``v² / (2 a_max)``, and with ``"printed"`` also ``ω² / (2 δ_max)``,
+    with ``"angle"`` also ``v |ω| / (2 δ_max)``. Contacts farther along the arc cannot remove
+    the sample, so a search needs them no more exactly than "beyond this length".
+    """
+    if omega_rule not in OMEGA_RULES:
+        raise ValueError(f"omega_rule must be one of {OMEGA_RULES}, got {omega_rule!r}")
+    v = np.asarray(v, dtype=float)
+    omega = np.abs(np.asarray(omega, dtype=float))
+    out = v * v / (2.0 * limits.linear_accel)
+    if omega_rule == "printed":
+        out = np.maximum(out, omega * omega / (2.0 * limits.angular_accel))
+    elif omega_rule == "angle":
+        out = np.maximum(out, v * omega / (2.0 * limits.angular_accel))
+    return out

@@ -10,8 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formulations.window import (axis_count, braking_admissible, braking_command, clip_to_window,
-                                 dynamic_window, grid_axis, velocity_box, window_samples)
+from formulations.window import (axis_count, braking_admissible, braking_command, braking_length,
+                                 clip_to_window, dynamic_window, grid_axis, velocity_box,
+                                 window_samples)
 
 PAPER = SimpleNamespace(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0, angular_accel=4.0)
 
@@ -143,3 +144,13 @@ def test_angle_omega_condition_stops_the_rotation_before_the_contact_angle():
 def test_braking_rule_must_be_known():
     with pytest.raises(ValueError, match=r"omega_rule must be one of \('printed', 'angle'"):
         braking_admissible(0.0, 0.0, 1.0, PAPER, "lenient")
+
+
+@settings(max_examples=200)
+@given(v=st.floats(1e-6, 1.0), w=st.floats(-2.0, 2.0), dist=st.floats(0.0, 1.0),
+       rule=st.sampled_from(["printed", "angle", "off"]))
+def test_braking_length_is_the_threshold_of_braking_admissible(v, w, dist, rule):
+    threshold = float(braking_length(v, w, PAPER, rule))
+    # Away from the threshold itself (rounding), admissible exactly when dist >= threshold.
+    if abs(dist - threshold) > 1e-12:
+        assert bool(braking_admissible(v, w, dist, PAPER, rule)) == (dist >= threshold)

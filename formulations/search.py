@@ -1,0 +1,494 @@
+"""The discrete window search of DWA (Fox et al. 1997) and EDWA: sample V_c ∩ V_d, keep V_r,
+score, pick the maximiser.
+
+One step of the search, for the robot at pose (x, y, θ) moving at (v₀, ω₀):
+
+1. **Window and grid** (eq. 1-2): :func:`~formulations.window.dynamic_window` gives
+   V_c ∩ V_d; :func:`~formulations.window.window_samples` grids it, containing its corners,
+   the current command (when inside) and the hardest braking command.
+2. **Prediction**: each sample (v, ω) is held for the horizon T = ``horizon_steps · dt``. With
+   the ``exact`` dynamics the path is a circular arc and, for static obstacles, its clearance
+   and its arc length to first contact are computed in closed form over the continuous arc
+   (:func:`~formulations.geometry.arc_gap`); obstacles predicted to move
+   (``prediction="constant_velocity"``) and the ``euler`` dynamics are evaluated on the time
+   grid (:func:`~formulations.geometry.polyline_gap`, relative motion linear between
+   instants), with contacts beyond the horizon unknown (treated as none).
+3. **Admissibility** (eq. 3-4): a sample is inadmissible when its trajectory comes within
+   ``collision_margin`` of an obstacle within the horizon (reason *collision*), or when it could
+   not brake before its first contact (V_m, eq. 3, reason *braking*;
+   :func:`~formulations.window.braking_admissible`).
+4. **Scoring** (eq. 5-14): the raw terms of :func:`formulations.costs.objective_terms` at the
+   trajectory end, normalised over the *admissible* samples only (eq. 12-14 with the sum, or
+   ``"none"``), combined by :func:`formulations.costs.objective`.
+5. **Choice**: the admissible maximiser; ties (scores within 1e-12 relative of the best) go to
+   the larger v, then the smaller |ω|, then the lower sample index (so -ω before +ω). With no
+   admissible sample the result holds the hardest braking command inside V_c ∩ V_d and
+   ``feasible = False`` (never the last sample tried).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Mapping
+
+import numpy as np
+
+from .costs import NORMALISATIONS, ObjectiveWeights, normalise, objective, objective_terms
+from .dynamics import METHODS, arc_pose, rollout
+from .geometry import arc_gap, arc_point, local_coordinates, polyline_gap
+from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, braking_length,
+                     dynamic_window, window_samples)
+
+__all__ = ["PREDICTIONS", "TIE_TOLERANCE", "SCORED_TERMS", "SearchSettings", "SampleEvaluation",
+           "SearchResult", "evaluate_samples", "score_samples", "select_sample", "window_search"]
+
+PREDICTIONS: tuple[str, ...] = ("static", "constant_velocity")
+TIE_TOLERANCE = 1e-12
+"""Scores within this fraction of max(1, |best|) of the best count as ties."""
+SCORED_TERMS: tuple[str, ...] = ("aim", "dist", "vel", "progress")
+"""Terms that enter G (``aim`` is heading for DWA, Dh for EDWA); each is normalised."""
+
+_STILL = 1e-12  # m/s: slower samples are treated as standing still
+
+
+def _check(name: str, ok: bool, expected: str, value) -> None:
+    if not ok:
+        raise ValueError(f"{name} must be {expected}, got {value!r}")
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+@dataclass(frozen=True, slots=True)
+class SearchSettings:
+    """How the window is sampled, predicted and checked (everything except the objective).
+
+    Parameters
+    ----------
+    dt : float
+        Control period, s (> 0): the window's reach (eq. 2) and the prediction's time step.
+    horizon_steps : int
+        Prediction horizon in periods (≥ 1); T = horizon_steps · dt.
+    dv, domega : float
+        Largest grid spacing in v (m/s) and ω (rad/s), both > 0.
+    n_v, n_omega : int or None
+        Sample counts per axis (≥ 2) used instead of ``dv`` / ``domega`` when given.
+    normalisation : {"sum", "none"}
+        Eq. 12-14 over the admissible samples, or raw terms.
+    dynamics : {"exact", "euler"}
+        Prediction of the robot (:mod:`formulations.dynamics`).
+    prediction : {"static", "constant_velocity"}
+        Obstacles held at their observed positions, or moved at their observed velocities.
+    omega_rule : {"printed", "angle", "off"}
+        The ω condition of eq. 3 (:func:`formulations.window.braking_admissible`).
+    collision_margin : float
+        A trajectory closer than this to an obstacle counts as a collision, m (≥ 0).
+    """
+
+    dt: float = 0.1
+    horizon_steps: int = 30
+    dv: float = 0.05
+    domega: float = math.pi / 30
+    n_v: int | None = None
+    n_omega: int | None = None
+    normalisation: str = "sum"
+    dynamics: str = "exact"
+    prediction: str = "static"
+    omega_rule: str = "printed"
+    collision_margin: float = 0.01
+
+    def __post_init__(self) -> None:
+        _check("dt", _is_number(self.dt) and self.dt > 0, "a number in (0, inf) s", self.dt)
+        _check("horizon_steps", isinstance(self.horizon_steps, int)
+               and not isinstance(self.horizon_steps, bool) and self.horizon_steps >= 1,
+               "an integer >= 1", self.horizon_steps)
+        for name in ("dv", "domega"):
+            value = getattr(self, name)
+            _check(name, _is_number(value) and value > 0, "a number in (0, inf)", value)
+        for name in ("n_v", "n_omega"):
+            value = getattr(self, name)
+            _check(name, value is None or (isinstance(value, int) and not isinstance(value, bool)
+                                           and value >= 2), "None or an integer >= 2", value)
+        _check("normalisation", self.normalisation in NORMALISATIONS,
+               f"one of {NORMALISATIONS}", self.normalisation)
+        _check("dynamics", self.dynamics in METHODS, f"one of {METHODS}", self.dynamics)
+        _check("prediction", self.prediction in PREDICTIONS, f"one of {PREDICTIONS}",
+               self.prediction)
+        _check("omega_rule", self.omega_rule in OMEGA_RULES, f"one of {OMEGA_RULES}",
+               self.omega_rule)
+        _check("collision_margin", _is_number(self.collision_margin)
+               and self.collision_margin >= 0, "a number in [0, inf) m", self.collision_margin)
+
+    @property
+    def horizon(self) -> float:
+        """Prediction time T, s."""
+        return self.horizon_steps * self.dt
+
+
+def _frozen(array) -> np.ndarray:
+    out = np.asarray(array)
+    out.setflags(write=False)
+    return out
+
+
+def _frozen_terms(terms: Mapping) -> Mapping[str, np.ndarray]:
+    shape = np.shape(terms["vel"])
+    out = {}
+    for key, value in terms.items():
+        value = np.asarray(value, dtype=float)
+        out[key] = _frozen(value if value.shape == shape else np.broadcast_to(value, shape))
+    return MappingProxyType(out)
+
+
+@dataclass(frozen=True, slots=True)
+class SampleEvaluation:
+    """Prediction, admissibility and raw terms of S commands (steps 2-4, before normalising).
+
+    Attributes
+    ----------
+    commands : ndarray (S, 2)
+    end_poses : ndarray (S, 3)
+        Pose at the end of each predicted trajectory.
+    min_gap : ndarray (S,)
+        Smallest robot-to-obstacle gap over the horizon, saturated at the safe distance L,
+        m: ``min(l, L)``, all that eq. 6 uses (pairs that cannot come within L are skipped).
+    contact_length : ndarray (S,)
+        Arc length before the first contact (dist(v, ω) of eq. 3), m; ``inf`` when none.
+        Static obstacles farther than both L beyond the horizon's arc and the braking length
+        (:func:`~formulations.window.braking_length`) are skipped, so contacts that far, which
+        cannot change admissibility, may show as ``inf``.
+    collision : ndarray (S,) of bool
+        ``min_gap <= collision_margin``.
+    braking : ndarray (S,) of bool
+        Fails V_m (eq. 3).
+    terms : Mapping[str, ndarray (S,)]
+        Raw terms of :func:`formulations.costs.objective_terms` (heading, Dist, Dh, dist, vel,
+        progress, aim).
+    """
+
+    commands: np.ndarray
+    end_poses: np.ndarray
+    min_gap: np.ndarray
+    contact_length: np.ndarray
+    collision: np.ndarray
+    braking: np.ndarray
+    terms: Mapping[str, np.ndarray]
+
+    @property
+    def admissible(self) -> np.ndarray:
+        """Samples in V_r: no collision and braking-admissible."""
+        return ~(self.collision | self.braking)
+
+
+def _per_sample_min(values, samples, n_samples: int, fill: float) -> np.ndarray:
+    """Minimum of ``values`` grouped by the sorted sample index ``samples`` (``fill`` if none)."""
+    out = np.full(n_samples, fill)
+    if samples.size:
+        starts = np.flatnonzero(np.concatenate(([True], samples[1:] != samples[:-1])))
+        out[samples[starts]] = np.minimum.reduceat(values, starts)
+    return out
+
+
+def _static_gaps(pose, v, k, length, decide, centers, rho, cap):
+    """(S,) min gap (saturated at ``cap``) and contact length of arcs from static discs.
+
+    The exact :func:`~formulations.geometry.arc_gap` runs only on the (sample, obstacle)
+    pairs where the obstacle's surface lies within ``max(length + cap, decide)`` of the robot,
+    with ``decide`` the braking length of eq. 3; the others can neither score a clearance below
+    ``cap`` nor touch the disc early enough to matter (their contact is reported as ``inf``).
+    """
+    qx, qy = local_coordinates(pose, centers)
+    surface = np.sqrt(qx * qx + qy * qy) - rho
+    reach = np.maximum(length + cap, decide)
+    si, oi = np.nonzero(reach[:, None] > surface[None, :])     # sample-major: si sorted
+    n_samples = v.size
+    if not si.size:
+        return np.full(n_samples, cap), np.full(n_samples, np.inf)
+    ex, ey = arc_point(k, length)
+    gap, contact = arc_gap(k[si], length[si], qx[oi], qy[oi], rho[oi], end=(ex[si], ey[si]))
+    gap = np.minimum(_per_sample_min(gap, si, n_samples, cap), cap)
+    contact = _per_sample_min(contact, si, n_samples, np.inf)
+    still = v <= _STILL
+    if np.any(still):  # standing still: only what it already touches
+        contact = np.where(still & (contact > 0.0), np.inf, contact)
+    return gap, contact
+
+
+def _sampled_gaps(positions, v, dt, centers, velocities, rho):
+    """(S,) min gap and contact length on the time grid (relative motion linear between)."""
+    steps = positions.shape[1] - 1
+    t = dt * np.arange(steps + 1)
+    ox = centers[:, 0:1] + velocities[:, 0:1] * t[None, :]      # (n, K+1)
+    oy = centers[:, 1:2] + velocities[:, 1:2] * t[None, :]
+    rx = positions[None, :, :, 0] - ox[:, None, :]              # (n, S, K+1)
+    ry = positions[None, :, :, 1] - oy[:, None, :]
+    gap, contact_steps = polyline_gap(rx, ry, rho[:, None])
+    contact_steps = contact_steps.min(axis=0)
+    with np.errstate(invalid="ignore"):  # 0 m/s times inf steps: never reached
+        contact = np.where(np.isinf(contact_steps), np.inf, v * dt * contact_steps)
+    return gap.min(axis=0), contact
+
+
+def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits,
+                     weights: ObjectiveWeights, settings: SearchSettings, *,
+                     velocities=None, robot_radius: float = 0.0) -> SampleEvaluation:
+    """Predict S constant commands, test their admissibility and compute their raw terms.
+
+    Parameters
+    ----------
+    commands : array_like, shape (S, 2)
+        ``[v, ω]`` samples, v ≥ 0.
+    pose : array_like, shape (3,)
+        Current pose ``[x, y, θ]``.
+    goal, start : array_like, shape (2,)
+        Goal and episode start (eq. 11).
+    centers : array_like, shape (n, 2)
+        Obstacle centres now, m.
+    radii : array_like, shape (n,)
+        Obstacle radii, m.
+    limits : Limits
+        Robot limits (accelerations for eq. 3, v_max for eq. 8).
+    weights : ObjectiveWeights
+    settings : SearchSettings
+    velocities : array_like, shape (n, 2), optional
+        Obstacle velocities, m/s (used with ``prediction="constant_velocity"``).
+    robot_radius : float
+        Robot radius, m.
+
+    Returns
+    -------
+    SampleEvaluation
+    """
+    cmds = np.asarray(commands, dtype=float).reshape(-1, 2)
+    pose = np.asarray(pose, dtype=float).reshape(3)
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    # Inflating every disc by the margin makes "gap <= margin" the contact of the check.
+    rho = np.asarray(radii, dtype=float).reshape(-1) + (robot_radius + settings.collision_margin)
+    v, omega = cmds[:, 0], cmds[:, 1]
+    T, dt, steps = settings.horizon, settings.dt, settings.horizon_steps
+    n_samples = cmds.shape[0]
+    # Gaps (inflated by the margin) at or above this only ever score dist = 1 (eq. 6).
+    cap = max(weights.safe_distance - settings.collision_margin, 1e-9)
+
+    positions = None
+    if settings.dynamics == "exact":
+        ex, ey, eth = arc_pose(pose[0], pose[1], pose[2], v, omega, T)
+        end_poses = np.stack((ex, ey, eth), axis=-1)
+    else:
+        positions = rollout(pose, cmds, dt, steps, settings.dynamics)
+        end_poses = positions[:, -1]
+
+    gap = np.full(n_samples, np.inf)
+    contact = np.full(n_samples, np.inf)
+    if centers.shape[0]:
+        if settings.prediction == "constant_velocity" and velocities is not None:
+            vel = np.asarray(velocities, dtype=float).reshape(-1, 2)
+            moving = np.any(vel != 0.0, axis=1)
+        else:
+            vel = np.zeros_like(centers)
+            moving = np.zeros(centers.shape[0], dtype=bool)
+        sampled = moving if settings.dynamics == "exact" else np.ones_like(moving)
+        if not np.all(sampled):
+            go = v > _STILL
+            k = np.where(go, omega / np.where(go, v, 1.0), 0.0)
+            decide = braking_length(v, omega, limits, settings.omega_rule)
+            g, c = _static_gaps(pose, v, k, np.where(go, v * T, 0.0), decide,
+                                centers[~sampled], rho[~sampled], cap)
+            gap, contact = np.minimum(gap, g), np.minimum(contact, c)
+        if np.any(sampled):
+            if positions is None:
+                positions = rollout(pose, cmds, dt, steps, settings.dynamics)
+            g, c = _sampled_gaps(positions, v, dt, centers[sampled], vel[sampled], rho[sampled])
+            gap, contact = np.minimum(gap, g), np.minimum(contact, c)
+
+    collision = gap <= 0.0
+    braking = ~braking_admissible(v, omega, contact, limits, settings.omega_rule)
+    min_gap = np.minimum(gap, cap) + settings.collision_margin   # l of eq. 6, saturated at L
+    terms = objective_terms(end_poses, v, min_gap, goal, start, limits.v_max, weights)
+    return SampleEvaluation(commands=_frozen(cmds), end_poses=_frozen(end_poses),
+                            min_gap=_frozen(min_gap), contact_length=_frozen(contact),
+                            collision=_frozen(collision), braking=_frozen(braking),
+                            terms=_frozen_terms(terms))
+
+
+def score_samples(terms: Mapping, admissible, weights: ObjectiveWeights,
+                  normalisation: str = "sum") -> tuple[Mapping[str, np.ndarray], np.ndarray]:
+    """Normalise the scored terms over the admissible samples and combine them into G.
+
+    Parameters
+    ----------
+    terms : Mapping[str, array (S,)]
+        Raw terms, as :func:`formulations.costs.objective_terms` returns them.
+    admissible : array_like of bool, shape (S,)
+    weights : ObjectiveWeights
+    normalisation : {"sum", "none"}
+
+    Returns
+    -------
+    normalised : Mapping[str, ndarray (S,)]
+        ``aim``, ``dist``, ``vel``, ``progress`` after eq. 12-14 (0 outside the admissible set).
+    scores : ndarray (S,)
+        G (eq. 5 or 9) of every admissible sample; NaN for the others (they are not scored).
+    """
+    mask = np.asarray(admissible, dtype=bool)
+    normalised = {key: normalise(terms[key], normalisation, mask) for key in SCORED_TERMS}
+    # G of the normalised terms: eq. 5 / 9 applied to eq. 12-14's output.
+    scores = np.asarray(objective(normalised, weights, "none"), dtype=float)
+    scores = np.where(mask, scores, np.nan)
+    return _frozen_terms(normalised), _frozen(scores)
+
+
+def select_sample(scores, commands) -> int:
+    """Index of the best scored sample, or -1 when none is scored (all NaN).
+
+    Ties, scores within ``TIE_TOLERANCE · max(1, |best|)`` of the best, go to the larger v, then
+    the smaller |ω|, then the lower index.
+    """
+    scores = np.asarray(scores, dtype=float)
+    scored = ~np.isnan(scores)
+    if not np.any(scored):
+        return -1
+    best = scores[scored].max()
+    idx = np.flatnonzero(scored & (scores >= best - TIE_TOLERANCE * max(1.0, abs(best))))
+    if idx.size == 1:
+        return int(idx[0])
+    cmds = np.asarray(commands, dtype=float).reshape(-1, 2)
+    order = np.lexsort((idx, np.abs(cmds[idx, 1]), -cmds[idx, 0]))
+    return int(idx[order[0]])
+
+
+@dataclass(frozen=True, slots=True)
+class SearchResult:
+    """Everything one window search computed; arrays are read-only.
+
+    Attributes
+    ----------
+    commands : ndarray (S, 2)
+        Every sample ``[v, ω]``.
+    window : tuple of 4 floats
+        V_c ∩ V_d as ``(v_lo, v_hi, ω_lo, ω_hi)``.
+    end_poses : ndarray (S, 3)
+    min_gap : ndarray (S,)
+        l of eq. 6 saturated at L, ``min(l, L)``, m.
+    contact_length : ndarray (S,)
+        dist(v, ω) of eq. 3, m.
+    terms : Mapping[str, ndarray (S,)]
+        Raw terms of every sample (heading, Dist, Dh, dist, vel, progress, aim).
+    normalised : Mapping[str, ndarray (S,)]
+        Normalised scored terms (0 for inadmissible samples).
+    scores : ndarray (S,)
+        G of every admissible sample, NaN otherwise.
+    collision, braking : ndarray (S,) of bool
+        Why a sample is inadmissible (both may hold).
+    chosen : int
+        Index of the chosen sample, -1 when none is admissible.
+    command : ndarray (2,)
+        The chosen sample, or the hardest braking command when none is admissible.
+    trajectory : ndarray (T + 1, 3)
+        Predicted poses of ``command`` held over the horizon.
+    """
+
+    commands: np.ndarray
+    window: tuple
+    end_poses: np.ndarray
+    min_gap: np.ndarray
+    contact_length: np.ndarray
+    terms: Mapping[str, np.ndarray]
+    normalised: Mapping[str, np.ndarray]
+    scores: np.ndarray
+    collision: np.ndarray
+    braking: np.ndarray
+    chosen: int
+    command: np.ndarray
+    trajectory: np.ndarray
+    braking_command: np.ndarray = field(default_factory=lambda: np.zeros(2))
+
+    @property
+    def admissible(self) -> np.ndarray:
+        """Samples in V_r = V_c ∩ V_d ∩ V_m (within the grid)."""
+        return ~(self.collision | self.braking)
+
+    @property
+    def feasible(self) -> bool:
+        """True when some sample was admissible (``command`` is then the maximiser)."""
+        return self.chosen >= 0
+
+    @property
+    def n_samples(self) -> int:
+        return int(self.commands.shape[0])
+
+    @property
+    def objective(self) -> float:
+        """G of the chosen sample (NaN when infeasible)."""
+        return float(self.scores[self.chosen]) if self.feasible else math.nan
+
+    def reasons(self) -> tuple[str, ...]:
+        """Per sample: ``""`` (admissible), ``"collision"``, ``"braking"`` or both joined by +."""
+        out = []
+        for c, b in zip(self.collision.tolist(), self.braking.tolist()):
+            out.append("+".join(r for r, on in (("collision", c), ("braking", b)) if on))
+        return tuple(out)
+
+
+def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
+                  weights: ObjectiveWeights, settings: SearchSettings, *, velocities=None,
+                  robot_radius: float = 0.0, commands=None) -> SearchResult:
+    """One step of DWA / EDWA: the admissible maximiser of G over a grid of V_c ∩ V_d.
+
+    Parameters
+    ----------
+    pose : array_like, shape (3,)
+        ``[x, y, θ]``.
+    velocity : array_like, shape (2,)
+        Current ``[v, ω]`` (the window's centre, eq. 2).
+    goal, start : array_like, shape (2,)
+    centers, radii, velocities
+        Obstacles, as in :func:`evaluate_samples`.
+    limits : Limits
+    weights : ObjectiveWeights
+        ``heading_term="heading"`` is DWA (eq. 5), ``"dh"`` EDWA (eq. 9).
+    settings : SearchSettings
+    robot_radius : float
+    commands : array_like, shape (S, 2), optional
+        Search these samples instead of the grid (for teaching and tests; the caller then
+        answers for their lying in V_c ∩ V_d).
+
+    Returns
+    -------
+    SearchResult
+
+    Examples
+    --------
+    An open field: DWA accelerates straight at the goal ahead.
+
+    >>> from types import SimpleNamespace
+    >>> lim = SimpleNamespace(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0,
+    ...                       angular_accel=4.0)
+    >>> r = window_search([0, 0, 0], [0, 0], [10, 0], [0, 0], [], [], lim,
+    ...                   ObjectiveWeights(), SearchSettings())
+    >>> np.round(r.command, 12).tolist(), r.feasible
+    ([0.3, 0.0], True)
+    """
+    v0, w0 = (float(c) for c in np.asarray(velocity, dtype=float).reshape(2))
+    window = dynamic_window(v0, w0, limits, settings.dt)
+    brake = braking_command(v0, w0, limits, settings.dt)
+    if commands is None:
+        commands = window_samples(window, dv=settings.dv, domega=settings.domega,
+                                  n_v=settings.n_v, n_omega=settings.n_omega,
+                                  include=((v0, w0), tuple(brake)))
+    ev = evaluate_samples(commands, pose, goal, start, centers, radii, limits, weights, settings,
+                          velocities=velocities, robot_radius=robot_radius)
+    normalised, scores = score_samples(ev.terms, ev.admissible, weights, settings.normalisation)
+    chosen = select_sample(scores, ev.commands)
+    command = ev.commands[chosen].copy() if chosen >= 0 else brake
+    trajectory = rollout(pose, command[None], settings.dt, settings.horizon_steps,
+                         settings.dynamics)[0]
+    return SearchResult(commands=ev.commands, window=tuple(float(c) for c in window),
+                        end_poses=ev.end_poses, min_gap=ev.min_gap,
+                        contact_length=ev.contact_length, terms=ev.terms, normalised=normalised,
+                        scores=scores, collision=ev.collision, braking=ev.braking, chosen=chosen,
+                        command=_frozen(command), trajectory=_frozen(trajectory),
+                        braking_command=_frozen(brake))
