@@ -92,6 +92,9 @@ class NavigationConfig:
         Sensor returns passed to the local planner: the nearest of each of this many angular
         sectors (see :class:`~edwa_opt.sensor.SensorObserver`), all returns when None. The same
         for every planner, so that they compare on equal footing.
+    track_velocities : bool
+        Sensor returns on a moving obstacle carry its velocity (an ideal tracker), for local
+        planners with constant-velocity prediction; zeros (one scan's information) otherwise.
     map_obstacles : bool
         Also give the local planner the map's occupied cells within ``map_range`` (as circles
         circumscribing the cells). Always on without a sensor.
@@ -111,6 +114,7 @@ class NavigationConfig:
     min_replan_interval: float = 1.0
     replan_with_sensor: bool = True
     max_obstacles: int | None = None
+    track_velocities: bool = False
     map_obstacles: bool = False
     map_range: float = 3.0
 
@@ -413,7 +417,8 @@ class NavigationExperiment:
         """What the robot observes: the sensor's returns, or the ground truth without one."""
         if self.sensor is None:
             return observe
-        return SensorObserver(self.grid, self.sensor, self.navigation.max_obstacles)
+        return SensorObserver(self.grid, self.sensor, self.navigation.max_obstacles,
+                              self.navigation.track_velocities)
 
 
 @dataclass(frozen=True, slots=True, eq=False)

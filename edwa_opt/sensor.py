@@ -69,8 +69,10 @@ class RangeSensor:
                                   self.n_beams, endpoint=not full)
         return heading + offsets
 
-    def scan(self, grid: OccupancyGrid, pose, centers=(), radii=()) -> np.ndarray:
-        """Range of every beam from ``pose = (x, y, θ)``, m (inf: no return within range).
+    def scan(self, grid: OccupancyGrid, pose, centers=(), radii=(), *,
+             return_index: bool = False):
+        """Range of every beam from ``pose = (x, y, θ)``, m (inf: no return within range);
+        with ``return_index`` also the index of the disc each beam hit (-1: a wall or nothing).
 
         Parameters
         ----------
@@ -86,17 +88,23 @@ class RangeSensor:
         directions = np.stack((np.cos(a), np.sin(a)), axis=1)
         walls = ray_cast_grid(grid.occupied, grid.to_grid((x, y)), directions,
                               self.max_range / grid.resolution) * grid.resolution
-        discs = ray_cast_circles((x, y), directions, centers, radii)
+        discs, which = ray_cast_circles((x, y), directions, centers, radii, return_index=True)
         ranges = np.minimum(walls, discs)
-        return np.where(ranges <= self.max_range, ranges, np.inf)
+        ranges = np.where(ranges <= self.max_range, ranges, np.inf)
+        if not return_index:
+            return ranges
+        return ranges, np.where(np.isfinite(ranges) & (discs <= walls), which, -1)
 
-    def points(self, grid: OccupancyGrid, pose, centers=(), radii=()) -> np.ndarray:
-        """World positions of the returns of one scan, shape (k, 2), m (k ≤ n_beams)."""
-        ranges = self.scan(grid, pose, centers, radii)
+    def points(self, grid: OccupancyGrid, pose, centers=(), radii=(), *,
+               return_index: bool = False):
+        """World positions of the returns of one scan, shape (k, 2), m (k ≤ n_beams); with
+        ``return_index`` also the disc each return lies on (-1: a wall)."""
+        ranges, which = self.scan(grid, pose, centers, radii, return_index=True)
         hit = np.isfinite(ranges)
         a = self.angles(float(np.asarray(pose, dtype=float)[2]))[hit]
         origin = np.asarray(pose, dtype=float)[:2]
-        return origin + ranges[hit, None] * np.stack((np.cos(a), np.sin(a)), axis=1)
+        pts = origin + ranges[hit, None] * np.stack((np.cos(a), np.sin(a)), axis=1)
+        return (pts, which[hit]) if return_index else pts
 
 
 class SensorObserver:
@@ -112,6 +120,10 @@ class SensorObserver:
     the nearest return of each is kept: unlike the K nearest returns, which a wall close by
     can fill entirely, this keeps an obstacle farther away in another direction in view.
 
+    Returns carry zero velocity (one scan measures none) unless ``track_velocities``: then a
+    return on a moving obstacle carries that obstacle's true velocity, as an ideal tracker of
+    what the sensor sees would report, for planners with constant-velocity prediction.
+
     Parameters
     ----------
     grid : OccupancyGrid
@@ -119,19 +131,28 @@ class SensorObserver:
     sensor : RangeSensor
     max_obstacles : int, optional
         Keep at most this many returns, the nearest of each angular sector; all when omitted.
+    track_velocities : bool
+        Give returns on moving obstacles their obstacle's velocity (zeros otherwise).
     """
 
-    def __init__(self, grid: OccupancyGrid, sensor: RangeSensor, max_obstacles: int | None = None):
+    def __init__(self, grid: OccupancyGrid, sensor: RangeSensor, max_obstacles: int | None = None,
+                 track_velocities: bool = False):
         if max_obstacles is not None:
             require_int("max_obstacles", max_obstacles, lo=1)
         self.grid, self.sensor, self.max_obstacles = grid, sensor, max_obstacles
+        self.track_velocities = bool(track_velocities)
 
-    def points(self, scenario, state, t: float) -> np.ndarray:
-        """The merged, nearest-first returns at time ``t``, shape (k, 2), m."""
-        centers, _ = scenario.obstacles.state([t])
-        pts = self.sensor.points(self.grid, state[:3], centers[0], scenario.obstacles.radii)
+    def returns(self, scenario, state, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """The merged, nearest-first returns at time ``t`` (k, 2), m, and their velocities
+        (k, 2), m/s."""
+        centers, velocities = scenario.obstacles.state([t])
+        pts, which = self.sensor.points(self.grid, state[:3], centers[0],
+                                        scenario.obstacles.radii, return_index=True)
+        vel = np.zeros_like(pts)
+        if self.track_velocities and len(velocities[0]):
+            vel = np.where((which >= 0)[:, None], velocities[0][np.maximum(which, 0)], 0.0)
         if len(pts) == 0:
-            return pts
+            return pts, vel
         rel = pts - np.asarray(state[:2], dtype=float)
         order = np.argsort(np.hypot(*rel.T), kind="stable")
         _, first = np.unique(self.grid.cell_of(pts[order]), axis=0, return_index=True)
@@ -144,11 +165,11 @@ class SensorObserver:
             sector = np.minimum((offset / (fov / k)).astype(int), k - 1)
             _, nearest = np.unique(sector, return_index=True)         # first = nearest
             keep = keep[np.sort(nearest)]
-        return pts[keep]
+        return pts[keep], vel[keep]
 
     def __call__(self, scenario, state, t: float) -> Observation:
-        pts = self.points(scenario, state, t)
+        pts, vel = self.returns(scenario, state, t)
         return Observation(state=state, goal=scenario.goal, start=scenario.start[:2],
                            obstacle_centers=pts,
                            obstacle_radii=np.full(len(pts), self.sensor.point_radius),
-                           obstacle_velocities=np.zeros((len(pts), 2)), time=t)
+                           obstacle_velocities=vel, time=t)

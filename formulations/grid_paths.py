@@ -254,8 +254,8 @@ def ray_cast_grid(occupied: np.ndarray, origin, directions: np.ndarray, max_rang
     return np.where(any_hit, t_enter[np.arange(len(hit)), first] * max_range, np.inf)
 
 
-def ray_cast_circles(origin, directions: np.ndarray, centers: np.ndarray, radii: np.ndarray
-                     ) -> np.ndarray:
+def ray_cast_circles(origin, directions: np.ndarray, centers: np.ndarray, radii: np.ndarray,
+                     return_index: bool = False):
     """Distance along each ray to the nearest circle it meets (inf when it meets none).
 
     Solves ``|o + t·d - c|² = r²`` for every ray-circle pair at once and keeps the smallest
@@ -268,16 +268,19 @@ def ray_cast_circles(origin, directions: np.ndarray, centers: np.ndarray, radii:
         Unit directions.
     centers : ndarray (M, 2)
     radii : ndarray (M,)
+    return_index : bool
+        Also return which circle each ray met (-1 for none).
 
     Returns
     -------
-    ndarray (B,)
+    ndarray (B,), or (ndarray (B,), ndarray (B,) of int) with ``return_index``
     """
     directions = np.atleast_2d(np.asarray(directions, dtype=float))
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     radii = np.asarray(radii, dtype=float).reshape(-1)
     if centers.shape[0] == 0:
-        return np.full(directions.shape[0], np.inf)
+        none = np.full(directions.shape[0], np.inf)
+        return (none, np.full(none.shape, -1)) if return_index else none
     rel = centers - np.asarray(origin, dtype=float)                        # (M, 2)
     proj = directions @ rel.T                                              # (B, M)
     c = np.sum(rel**2, axis=1) - radii**2                                  # (M,)
@@ -286,7 +289,11 @@ def ray_cast_circles(origin, directions: np.ndarray, centers: np.ndarray, radii:
         t = proj - np.sqrt(disc)
     t = np.where(c[None] <= 0, 0.0, t)                                     # origin inside
     t = np.where((disc >= 0) & (t >= 0), t, np.inf)
-    return t.min(axis=1)
+    if not return_index:
+        return t.min(axis=1)
+    idx = np.argmin(t, axis=1)
+    best = t[np.arange(t.shape[0]), idx]
+    return best, np.where(np.isfinite(best), idx, -1)
 
 
 def distance_to_cells(points: np.ndarray, cells: np.ndarray) -> np.ndarray:

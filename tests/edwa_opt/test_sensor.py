@@ -106,3 +106,20 @@ def test_sector_reduction_keeps_the_nearest_return_of_each_sector(room):
     for sec, r in zip(sector, np.hypot(*rel.T)):
         assert r == pytest.approx(d_full[sector_full == sec].min())
     assert np.any(np.isclose(np.hypot(*(obs.obstacle_centers - (4.3, 1.5)).T), 0.2))
+
+
+def test_tracked_velocities_only_on_returns_from_moving_obstacles(room):
+    ball = SuddenObstacle(start=(3.0, 0.5), end=(3.0, 3.5), speed=0.8, appear_time=0.0,
+                          radius=0.2)
+    sc = Scenario("room", (0, 6, 0, 4), (2.0, 1.5, 0.0), (5.0, 3.0), obstacles=[ball])
+    sensor = RangeSensor(max_range=3.0, n_beams=120)
+    state = np.array([2.0, 1.5, 0.0, 0.0, 0.0])
+    t = 1.25                                                   # ball at (3.0, 1.5), moving +y
+    plain = SensorObserver(room, sensor)(sc, state, t)
+    tracked = SensorObserver(room, sensor, track_velocities=True)(sc, state, t)
+    np.testing.assert_allclose(plain.obstacle_centers, tracked.obstacle_centers)
+    np.testing.assert_allclose(plain.obstacle_velocities, 0.0)
+    on_ball = np.isclose(np.hypot(*(tracked.obstacle_centers - (3.0, 1.5)).T), 0.2)
+    assert on_ball.any() and not on_ball.all()
+    np.testing.assert_allclose(tracked.obstacle_velocities[on_ball], [[0.0, 0.8]] * on_ball.sum())
+    np.testing.assert_allclose(tracked.obstacle_velocities[~on_ball], 0.0)

@@ -191,6 +191,10 @@ def test_ray_cast_circles_closed_form():
     np.testing.assert_allclose(r, [2.0, 3.0, np.inf])
     inside = ray_cast_circles((3.0, 0.0), d, np.array([[3.0, 0.0]]), np.array([1.0]))
     np.testing.assert_allclose(inside, 0.0)
+    two = np.array([[3.0, 0.0], [6.0, 0.0]])
+    t, which = ray_cast_circles((0.0, 0.0), d, two, np.array([1.0, 1.0]), return_index=True)
+    np.testing.assert_allclose(t, [2.0, np.inf, np.inf])
+    assert which.tolist() == [0, -1, -1]
 
 
 def test_distance_to_cells():
