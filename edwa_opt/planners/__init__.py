@@ -15,6 +15,19 @@ BUILTIN_SPECS = (
         config="edwa_opt.planners.goal_seeking:GoalSeekingConfig",
         description="proportional goal seeking, no obstacle avoidance (baseline)",
     ),
+    PlannerSpec(
+        name="dwa",
+        entry_point="edwa_opt.planners.window_planner:WindowSearchPlanner",
+        config="edwa_opt.planners.window_planner:WindowSearchConfig",
+        description="DWA: discrete search over the admissible window, heading term (eq. 1-8)",
+    ),
+    PlannerSpec(
+        name="edwa",
+        entry_point="edwa_opt.planners.window_planner:WindowSearchPlanner",
+        config="edwa_opt.planners.window_planner:WindowSearchConfig",
+        defaults={"heading_term": "dh"},
+        description="EDWA: the DWA search with the distance-weighted heading Dh (eq. 9-14)",
+    ),
 )
 
 for _spec in BUILTIN_SPECS:

@@ -1,0 +1,184 @@
+"""The dwa and edwa planners: preset, options, results, safety and closed-loop behaviour."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from edwa_opt import (ConfigurationError, Observation, PlanStatus, available_planners,
+                      get_fixture, make_config, make_planner, random_scene, simulate)
+from edwa_opt.planners import window_planner
+from edwa_opt.planners.window_planner import WindowSearchConfig, WindowSearchPlanner
+from edwa_opt.protocol import Planner
+from formulations.window import braking_command, dynamic_window
+
+PLANNERS = ("dwa", "edwa")
+
+
+def _ring_observation(v=1.0):
+    angles = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+    centers = 1.5 * np.column_stack((np.cos(angles), np.sin(angles)))
+    return Observation(state=[0, 0, 0, v, 0], goal=[10, 10], start=[0, 0],
+                       obstacle_centers=centers, obstacle_radii=np.full(16, 0.5))
+
+
+def test_both_names_are_registered_and_share_one_class():
+    assert set(PLANNERS) <= set(available_planners())
+    for name in PLANNERS:
+        p = make_planner(name)
+        assert isinstance(p, WindowSearchPlanner) and isinstance(p, Planner)
+        assert p.name == name and p.dt == 0.1
+
+
+def test_the_paper_preset_is_the_default():
+    c = make_config("dwa")
+    assert (c.alpha, c.beta, c.gamma) == (0.4, 0.3, 0.4)
+    assert c.dt == 0.1 and c.horizon_steps == 30
+    assert c.dv == 0.05 and c.domega == pytest.approx(math.radians(6.0))
+    assert c.safe_distance == 1.0 and c.normalisation == "sum"
+    assert c.heading_term == "heading" and c.reading == "paper" and c.progress == 0.0
+    assert c.dynamics == "exact" and c.prediction == "static"
+    assert make_config("edwa") == WindowSearchConfig(heading_term="dh")
+
+
+def test_every_option_is_overridable_by_keyword():
+    p = make_planner("edwa", reading="error", n_v=5, n_omega=7, prediction="constant_velocity",
+                     dynamics="euler", progress=0.2, horizon_steps=12)
+    assert p.config.reading == "error" and p.config.heading_term == "dh"
+    w, s = p.config.weights(), p.config.settings()
+    assert w.reading == "error" and w.progress == 0.2 and w.heading_term == "dh"
+    assert (s.n_v, s.n_omega, s.dynamics, s.horizon_steps) == (5, 7, "euler", 12)
+    res = p.plan(_ring_observation(v=0.0))
+    assert res.trajectory.shape == (13, 3)
+
+
+@pytest.mark.parametrize("option, value, message", [
+    ("alpha", 1.5, r"alpha must be in \[0, 1\], got 1.5"),
+    ("gamma", "0.4", r"gamma must be a number in \[0, 1\]"),
+    ("heading_term", "Dh", r"heading_term must be one of \('heading', 'dh'\)"),
+    ("reading", "text", r"reading must be one of \('paper', 'error'\)"),
+    ("safe_distance", 0.0, r"safe_distance must be in \(0, inf\)"),
+    ("normalisation", "softmax", "normalisation must be one of"),
+    ("dt", -0.1, r"dt must be in \(0, 10\]"),
+    ("horizon_steps", 0, r"horizon_steps must be an integer \[1, 10000\]"),
+    ("dv", 0.0, r"dv must be in \(0, inf\]"),
+    ("n_omega", 1, r"n_omega must be an integer \[2, 100000\]"),
+    ("dynamics", "rk4", r"dynamics must be one of \('exact', 'euler'\)"),
+    ("prediction", "oracle", "prediction must be one of"),
+    ("omega_rule", "soft", r"omega_rule must be one of \('printed', 'angle', 'off'\)"),
+    ("collision_margin", -0.01, r"collision_margin must be in \[0, inf\)"),
+])
+def test_invalid_options_raise_at_construction(option, value, message):
+    with pytest.raises(ConfigurationError, match=message):
+        make_planner("dwa", **{option: value})
+
+
+def test_unknown_option_lists_the_valid_ones():
+    with pytest.raises(ConfigurationError, match=r"unknown option\(s\) \['horizon'\].*horizon_steps"):
+        make_planner("edwa", horizon=3.0)
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_plan_result_carries_every_sample(name):
+    scene = get_fixture("paper_scene_1")
+    obs = Observation(state=[4.0, 3.2, 0.8, 0.5, 0.1], goal=scene.goal, start=scene.start[:2],
+                      obstacle_centers=scene.obstacles.positions([0.0])[0],
+                      obstacle_radii=scene.obstacles.radii)
+    res = make_planner(name).plan(obs)
+    info = res.info
+    n = info["commands"].shape[0]
+    assert res.status is PlanStatus.OK and res.success
+    assert res.n_evaluated == n == info["scores"].shape[0] == info["admissible"].shape[0]
+    assert info["n_admissible"] == int(info["admissible"].sum()) > 0
+    np.testing.assert_array_equal(info["reason_codes"],
+                                  info["collision"] * 1 + info["braking"] * 2)
+    np.testing.assert_array_equal(np.isnan(info["scores"]), ~info["admissible"])
+    i = info["chosen_index"]
+    np.testing.assert_array_equal(res.command, info["commands"][i])
+    assert res.objective == info["scores"][i] == np.nanmax(info["scores"])
+    assert res.terms["dist"] == info["search"].terms["dist"][i]
+    v_lo, v_hi, w_lo, w_hi = dynamic_window(0.5, 0.1, make_planner(name).robot, 0.1)
+    assert v_lo <= res.command[0] <= v_hi and w_lo <= res.command[1] <= w_hi
+    np.testing.assert_allclose(res.trajectory[0], obs.pose)
+    assert res.compute_time > 0
+
+
+@pytest.mark.parametrize("name", PLANNERS)
+def test_boxed_in_robot_gets_the_braking_command(name):
+    p = make_planner(name)
+    res = p.plan(_ring_observation())
+    assert res.status is PlanStatus.INFEASIBLE and not res.success
+    np.testing.assert_allclose(res.command, braking_command(1.0, 0.0, p.robot, 0.1))
+    assert "no admissible sample" in res.message and "collide" in res.message
+    assert res.info["n_admissible"] == 0 and res.info["chosen_index"] == -1
+    assert math.isnan(res.objective)
+    # The reported terms are the braking command's own (it is a grid point).
+    assert res.terms["vel"] == pytest.approx(res.command[0])
+
+
+def test_numerical_failure_becomes_a_braking_status(monkeypatch):
+    def broken(*args, **kwargs):
+        raise FloatingPointError("overflow in the search")
+
+    monkeypatch.setattr(window_planner, "window_search", broken)
+    res = make_planner("dwa").plan(_ring_observation(v=0.6))
+    assert res.status is PlanStatus.SOLVER_FAILURE
+    np.testing.assert_allclose(res.command, [0.3, 0.0])
+    assert "overflow" in res.message and res.trajectory.shape == (31, 3)
+
+
+def _no_collision(name, seed, max_steps):
+    scene = random_scene(seed, n_static=15, n_moving=0)
+    log = simulate(make_planner(name), scene, max_steps=max_steps)
+    assert log.outcome != "collision", (name, seed, log.message)
+    assert np.all(log.clearance >= 0.0)
+    assert not log.violations.any()  # every command already lay in V_c ∩ V_d
+    return log
+
+
+@pytest.mark.parametrize("seed", range(12))
+@pytest.mark.parametrize("name", PLANNERS)
+def test_never_collides_in_static_random_scenes(name, seed):
+    _no_collision(name, seed, max_steps=250)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(12, 112))
+@pytest.mark.parametrize("name", PLANNERS)
+def test_never_collides_in_static_random_scenes_sweep(name, seed):
+    _no_collision(name, seed, max_steps=1500)
+
+
+# Closed-loop goal reaching at the paper preset. Two combinations fail for reasons of the
+# method, not of the code, and are pinned as strict xfails so that a change is noticed:
+PARKS = ("eq. 10 as printed (reading='paper') rewards ending far from the goal; under sum "
+         "normalisation the v = 0 sample wins near the goal and the robot parks ~0.75 m short")
+TRAPPED = ("DWA's local minimum: the goal lies behind the touching discs (7, 9), (8, 9), "
+           "(8, 8); the robot stops in that pocket facing the goal")
+GOAL_CASES = [
+    pytest.param("dwa", {}, "classic", marks=pytest.mark.xfail(strict=True, reason=TRAPPED)),
+    pytest.param("dwa", {}, "paper_scene_1"),
+    pytest.param("dwa", {}, "paper_scene_2"),
+    *[pytest.param("edwa", {}, fx, marks=pytest.mark.xfail(strict=True, reason=PARKS))
+      for fx in ("classic", "paper_scene_1", "paper_scene_2")],
+    *[pytest.param("edwa", {"reading": "error"}, fx, id=f"edwa-error-{fx}")
+      for fx in ("classic", "paper_scene_1", "paper_scene_2")],
+]
+
+
+@pytest.mark.parametrize("name, options, fixture", GOAL_CASES)
+def test_reaches_the_goal_on_the_fixtures(name, options, fixture):
+    scene = get_fixture(fixture)
+    log = simulate(make_planner(name, **options), scene)
+    assert log.outcome == "goal", log.message
+    assert log.n_steps < scene.max_steps and np.all(log.clearance > 0)
+
+
+def test_edwa_as_printed_parks_short_of_the_goal():
+    # The failure above, measured: the robot comes to rest between 0.5 and 1 m from the goal.
+    log = simulate(make_planner("edwa"), get_fixture("paper_scene_2"), max_steps=600)
+    d = np.hypot(*(log.states[-1, :2] - log.goal))
+    assert log.outcome == "timeout" and 0.5 < d < 1.0
+    np.testing.assert_allclose(log.commands[-50:], 0.0, atol=1e-12)
