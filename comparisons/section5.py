@@ -16,8 +16,7 @@ from __future__ import annotations
 
 import argparse
 import csv
-import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Mapping, Sequence
 
@@ -62,7 +61,7 @@ class Section5Result:
 
 def run_section5(planners: Sequence[str] | None = None, experiment: str = "corridor_sudden_obstacle",
                  *, options: Mapping[str, Mapping] | None = None, out=None,
-                 max_steps: int | None = None) -> Section5Result:
+                 max_steps: int | None = None, prediction: str = "static") -> Section5Result:
     """Run every planner on the experiment and measure it.
 
     Parameters
@@ -77,12 +76,22 @@ def run_section5(planners: Sequence[str] | None = None, experiment: str = "corri
         Folder for ``section5.csv`` and ``section5.png``; nothing is written when omitted.
     max_steps : int, optional
         Step cap override.
+    prediction : {"static", "constant_velocity"}
+        ``"static"`` (the paper): planners see a snapshot of the sensor's returns.
+        ``"constant_velocity"``: returns on the ball carry its velocity (an ideal tracker) and
+        every planner is built with ``prediction="constant_velocity"``.
     """
     names = tuple(p for p in SECTION5_PLANNERS if p in available_planners()) \
         if planners is None else tuple(planners)
+    if prediction not in ("static", "constant_velocity"):
+        raise ValueError(f"prediction must be 'static' or 'constant_velocity', got {prediction!r}")
+    exp = get_navigation_fixture(experiment)
+    extra = {}
+    if prediction == "constant_velocity":
+        exp = replace(exp, navigation=replace(exp.navigation, track_velocities=True))
+        extra = {"prediction": prediction}
     options = options or {}
-    runs = {name: navigate(name, get_navigation_fixture(experiment), max_steps=max_steps,
-                           **dict(options.get(name, {})))
+    runs = {name: navigate(name, exp, max_steps=max_steps, **{**extra, **options.get(name, {})})
             for name in names}
     rows = [navigation_metrics(r) for r in runs.values()]
     files: dict[str, Path] = {}
@@ -148,10 +157,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                              "registered)")
     parser.add_argument("--experiment", default="corridor_sudden_obstacle")
     parser.add_argument("--max-steps", type=int, default=None)
+    parser.add_argument("--prediction", choices=("static", "constant_velocity"),
+                        default="static", help="obstacle prediction of every planner")
     parser.add_argument("--out", default="results/section5", help="output folder")
     args = parser.parse_args(argv)
     planners = None if args.planners is None else tuple(args.planners.split(","))
-    result = run_section5(planners, args.experiment, out=args.out, max_steps=args.max_steps)
+    result = run_section5(planners, args.experiment, out=args.out, max_steps=args.max_steps,
+                          prediction=args.prediction)
     print(result.to_text())
     for path in result.files.values():
         print(f"wrote {path}")

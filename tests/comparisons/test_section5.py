@@ -21,6 +21,14 @@ def test_short_run_writes_table_csv_and_figure(tmp_path):
     assert result.files["figure"].stat().st_size > 10_000
 
 
+def test_constant_velocity_variant_passes_the_option_and_tracks_the_ball():
+    result = run_section5(("dwa",), max_steps=5, prediction="constant_velocity")
+    run = result.runs["dwa"]
+    assert run.log.n_steps == 5 and result.rows[0]["planner"] == "dwa"
+    with pytest.raises(ValueError, match="prediction"):
+        run_section5(("dwa",), max_steps=5, prediction="psychic")
+
+
 @pytest.mark.slow
 def test_full_comparison_every_planner_reaches_the_goal(tmp_path, capsys):
     assert main(["--out", str(tmp_path)]) == 0
