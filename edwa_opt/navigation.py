@@ -327,12 +327,14 @@ class PathFollowingPlanner:
         u = (b - a) / max(float(np.hypot(*(b - a))), 1e-12)
         return end + (s if s < 0 else s - total) * u
 
-    def local_observation(self, obs: Observation) -> Observation:
+    def local_observation(self, obs: Observation, s: float | None = None) -> Observation:
         """The observation the local planner is given: the local goal and start (see
-        :class:`NavigationConfig`), the same obstacles (plus the map's, if configured)."""
+        :class:`NavigationConfig`), the same obstacles (plus the map's, if configured).
+        ``s`` is the robot's arc length along the current path when already known."""
         cfg = self.config
         pos = obs.state[:2]
-        s, _ = project_onto_polyline(self.path, pos)
+        if s is None:
+            s, _ = project_onto_polyline(self.path, pos)
         total = float(self._cum[-1])
         s_sub = s + cfg.lookahead if cfg.extend_past_goal else min(s + cfg.lookahead, total)
         goal = self._point_at(s_sub)                        # the carrot
@@ -358,8 +360,7 @@ class PathFollowingPlanner:
         if observation is None:
             if self._initial_path is None:
                 raise ConfigurationError("reset needs an observation when no path was given")
-            start = self._initial_path[0]
-            self._set_path(0.0, start, "initial", self._initial_path)
+            self._set_path(0.0, self._initial_path[0], "initial", self._initial_path)
             self.local.reset(None)
             return
         path = self._initial_path if self._initial_path is not None else \
@@ -373,7 +374,7 @@ class PathFollowingPlanner:
         if reason is not None:
             self._replan(observation, reason)
             self._infeasible = 0
-        local_obs = self.local_observation(observation)
+        local_obs = self.local_observation(observation, None if reason else s)
         self.subgoals.append(np.array(local_obs.goal))
         result = self.local.plan(local_obs)
         self._infeasible = self._infeasible + 1 if result.status in _NO_COMMAND else 0
