@@ -40,8 +40,7 @@ def path_progress(positions, path) -> tuple[np.ndarray, np.ndarray]:
     -------
     s, distance : ndarray (n,)
     """
-    out = np.array([project_onto_polyline(path, p) for p in np.asarray(positions, float)])
-    return out[:, 0], out[:, 1]
+    return project_onto_polyline(path, np.asarray(positions, float).reshape(-1, 2))
 
 
 def back_off_distance(positions, path) -> float:

@@ -332,28 +332,38 @@ def point_at_length(points: np.ndarray, s) -> np.ndarray:
     return np.stack([np.interp(s, cum, points[:, 0]), np.interp(s, cum, points[:, 1])], axis=-1)
 
 
-def project_onto_polyline(points: np.ndarray, p) -> tuple[float, float]:
+def project_onto_polyline(points: np.ndarray, p):
     """Closest point of a polyline to ``p``: its arc length and the distance to it.
 
     Parameters
     ----------
     points : ndarray (k, 2), k ≥ 1
-    p : (float, float)
+    p : (float, float) or ndarray (n, 2)
+        One point, or many (projected all at once).
 
     Returns
     -------
-    s : float
+    s : float or ndarray (n,)
         Arc length of the closest point.
-    distance : float
+    distance : float or ndarray (n,)
     """
     points = np.asarray(points, dtype=float)
     p = np.asarray(p, dtype=float)
+    q = p.reshape(-1, 2)
     if len(points) == 1:
-        return 0.0, float(np.hypot(*(p - points[0])))
-    a, seg = points[:-1], np.diff(points, axis=0)
-    length2 = np.sum(seg**2, axis=1)
-    frac = np.clip(np.sum((p - a) * seg, axis=1) / np.where(length2 > 0, length2, 1.0), 0.0, 1.0)
-    closest = a + frac[:, None] * seg
-    dist = np.hypot(*(closest - p).T)
-    i = int(np.argmin(dist))
-    return float(cumulative_length(points)[i] + frac[i] * math.sqrt(length2[i])), float(dist[i])
+        s, dist = np.zeros(len(q)), np.hypot(*(q - points[0]).T)
+    else:
+        a, seg = points[:-1], np.diff(points, axis=0)
+        length2 = np.sum(seg**2, axis=1)
+        frac = np.sum((q[:, None] - a[None]) * seg[None], axis=2) / np.where(length2 > 0,
+                                                                              length2, 1.0)
+        frac = np.clip(frac, 0.0, 1.0)                                    # (n, k-1)
+        gap = a[None] + frac[..., None] * seg[None] - q[:, None]
+        d_all = np.hypot(gap[..., 0], gap[..., 1])
+        i = np.argmin(d_all, axis=1)
+        rows = np.arange(len(q))
+        s = cumulative_length(points)[i] + frac[rows, i] * np.sqrt(length2[i])
+        dist = d_all[rows, i]
+    if p.ndim == 1:
+        return float(s[0]), float(dist[0])
+    return s, dist

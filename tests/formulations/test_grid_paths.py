@@ -209,3 +209,6 @@ def test_polyline_helpers():
     np.testing.assert_allclose(point_at_length(pts, [1.0, 5.0, 99.0]), [[1, 0], [3, 2], [3, 4]])
     s, dist = project_onto_polyline(pts, (4.0, 1.0))
     assert (s, dist) == pytest.approx((4.0, 1.0))
+    s, dist = project_onto_polyline(pts, np.array([[4.0, 1.0], [-1.0, 0.0], [1.0, -2.0]]))
+    np.testing.assert_allclose(s, [4.0, 0.0, 1.0])
+    np.testing.assert_allclose(dist, [1.0, 1.0, 2.0])
