@@ -179,6 +179,37 @@ def traverse_cells(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return cells, np.where(valid, t_enter, np.inf), valid
 
 
+def _entered_cells(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cells entered at each grid-line crossing of the segments ``a[i] → b[i]``, unordered.
+
+    The same crossings as :func:`traverse_cells`, but each entered cell is read off the
+    crossing point directly instead of by ordering the crossings, which is all a first-hit or
+    any-hit query needs. Returns cells (m, 2K, 2) ``(row, col)``, their entry parameters
+    t ∈ [0, 1] (m, 2K) and a validity mask; the start cells are not included.
+    """
+    d = b - a
+    start = np.floor(a).astype(int)
+    n_cross = np.abs(np.floor(b).astype(int) - start)
+    k_max = int(n_cross.max(initial=0))
+    j = np.arange(k_max)[None, :, None]
+    up = d[:, None] > 0                                                     # (m, 1, 2)
+    line = np.where(up, start[:, None] + 1 + j, start[:, None] - j)        # (m, K, 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (line - a[:, None]) / d[:, None]
+    valid = j < n_cross[:, None]
+    t = np.where(valid, t, np.inf)
+    entered = line - ~up                                    # the cell past the line crossed
+    # Crossing a u-line enters column `entered[..., 0]` at the row under the crossing point,
+    # and a v-line row `entered[..., 1]` at the column under it.
+    with np.errstate(invalid="ignore"):
+        row_u = np.floor(a[:, None, 1] + np.where(valid[..., 0], t[..., 0], 0) * d[:, None, 1])
+        col_v = np.floor(a[:, None, 0] + np.where(valid[..., 1], t[..., 1], 0) * d[:, None, 0])
+    rows = np.concatenate((row_u.astype(int), entered[..., 1]), axis=1)
+    cols = np.concatenate((entered[..., 0], col_v.astype(int)), axis=1)
+    t_all = np.concatenate((t[..., 0], t[..., 1]), axis=1)
+    return np.stack((rows, cols), axis=-1), t_all, np.isfinite(t_all)
+
+
 def _lookup(grid: np.ndarray, cells: np.ndarray, outside: bool) -> np.ndarray:
     h, w = grid.shape
     r, c = cells[..., 0], cells[..., 1]
@@ -189,9 +220,12 @@ def _lookup(grid: np.ndarray, cells: np.ndarray, outside: bool) -> np.ndarray:
 def segments_free(free: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """True for each segment ``a[i] → b[i]`` (grid units) that passes through free cells only
     (cells outside the grid count as occupied)."""
-    cells, _, valid = traverse_cells(a, b)
-    ok = _lookup(np.asarray(free, dtype=bool), cells, outside=False)
-    return np.all(ok | ~valid, axis=1)
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    b = np.atleast_2d(np.asarray(b, dtype=float))
+    free = np.asarray(free, dtype=bool)
+    cells, _, valid = _entered_cells(a, b)
+    start_ok = _lookup(free, np.floor(a).astype(int)[:, ::-1], outside=False)
+    return start_ok & np.all(_lookup(free, cells, outside=False) | ~valid, axis=1)
 
 
 def shortcut_path(free: np.ndarray, points: np.ndarray) -> np.ndarray:
@@ -246,12 +280,13 @@ def ray_cast_grid(occupied: np.ndarray, origin, directions: np.ndarray, max_rang
         0 when the origin's own cell is occupied.
     """
     directions = np.atleast_2d(np.asarray(directions, dtype=float))
+    occupied = np.asarray(occupied, dtype=bool)
     a = np.broadcast_to(np.asarray(origin, dtype=float), directions.shape)
-    cells, t_enter, valid = traverse_cells(a, a + max_range * directions)
-    hit = _lookup(np.asarray(occupied, dtype=bool), cells, outside=False) & valid
-    first = np.argmax(hit, axis=1)
-    any_hit = hit[np.arange(len(hit)), first]
-    return np.where(any_hit, t_enter[np.arange(len(hit)), first] * max_range, np.inf)
+    cells, t_enter, valid = _entered_cells(a, a + max_range * directions)
+    hit = _lookup(occupied, cells, outside=False) & valid
+    first = np.where(hit, t_enter, np.inf).min(axis=1, initial=np.inf) * max_range
+    inside = _lookup(occupied, np.floor(a[:1]).astype(int)[:, ::-1], outside=False)[0]
+    return np.zeros(len(a)) if inside else first
 
 
 def ray_cast_circles(origin, directions: np.ndarray, centers: np.ndarray, radii: np.ndarray,
