@@ -36,8 +36,8 @@ import math
 
 import numpy as np
 
-__all__ = ["surface_distance", "local_coordinates", "arc_point", "arc_line_distance", "arc_gap",
-           "arc_clearance", "polyline_gap"]
+__all__ = ["surface_distance", "local_coordinates", "arc_point", "arc_line_distance", "Workspace",
+           "arc_gap", "arc_clearance", "polyline_gap"]
 
 
 def surface_distance(points, centers, radii, robot_radius: float = 0.0) -> np.ndarray:
@@ -125,7 +125,36 @@ def arc_line_distance(curvature, qx, qy):
     return np.abs(k * (qx * qx + qy * qy) - 2.0 * qy) / (1.0 + m), m
 
 
-def arc_gap(curvature, length, qx, qy, rho, *, end=None):
+class Workspace:
+    """Scratch arrays reused from call to call by :func:`arc_gap` and the window search.
+
+    The search evaluates a few thousand (sample, obstacle) pairs per control step. Computed
+    with fresh temporaries, each step allocates and frees a megabyte or so, which the C
+    allocator returns to the operating system and faults back in on the next step: that
+    costs as much as the arithmetic. A planner keeps one workspace and passes it down. Each
+    user asks for its own named block; the arrays of a block are only valid until that block
+    is requested again.
+    """
+
+    __slots__ = ("_blocks",)
+
+    def __init__(self) -> None:
+        self._blocks: dict = {}
+
+    def block(self, name: str, rows: int, n: int, dtype=float) -> np.ndarray:
+        """A (rows, n) scratch block called ``name`` (contents undefined), grown when needed."""
+        buf = self._blocks.get((name, np.dtype(dtype)))
+        if buf is None or buf.shape[0] < rows or buf.shape[1] < n:
+            old = (0, 0) if buf is None else buf.shape
+            buf = np.empty((max(rows, old[0]), max(n, 2 * old[1])), dtype=dtype)
+            self._blocks[(name, np.dtype(dtype))] = buf
+        return buf[:rows, :n]
+
+
+_GAP_ROWS = 8  # float scratch rows arc_gap needs
+
+
+def arc_gap(curvature, length, qx, qy, rho, *, end=None, workspace: Workspace | None = None):
     """Closed-form clearance of one circular arc (or segment) from one disc, broadcast.
 
     The arc starts at the origin heading along +x with the given curvature (κ = ω/v, 1/m;
@@ -141,6 +170,9 @@ def arc_gap(curvature, length, qx, qy, rho, *, end=None):
     end : (array_like, array_like), optional
         The arc's end point :func:`arc_point` ``(curvature, length)`` when the caller already
         has it (it is the only trigonometry here that depends on S).
+    workspace : Workspace, optional
+        Scratch memory to compute in; the results are then views into it, valid until the
+        workspace is used again.
 
     Returns
     -------
@@ -160,50 +192,93 @@ def arc_gap(curvature, length, qx, qy, rho, *, end=None):
     ``inf``.
     """
     arrays = [np.asarray(a, dtype=float) for a in (curvature, length, qx, qy, rho)]
-    if end is not None:
-        arrays += [np.asarray(e, dtype=float) for e in end]
+    if end is None:
+        end = arc_point(arrays[0], arrays[1])
+    arrays += [np.asarray(e, dtype=float) for e in end]
     shape = np.broadcast_shapes(*(a.shape for a in arrays))
     flat = [(a if a.shape == shape else np.broadcast_to(a, shape)).ravel() for a in arrays]
-    k, S, qx, qy, rho = flat[:5]
-    k = np.where(np.abs(k) < _FLAT, _FLAT, k)
-    inv_k = 1.0 / k
+    n = flat[0].size
+    ws = Workspace() if workspace is None else workspace
+    gap, contact = _arc_gap_kernel(*flat, ws.block("arc_gap", _GAP_ROWS, n),
+                                   ws.block("arc_gap", 3, n, bool))
+    return gap.reshape(shape), contact.reshape(shape)
 
-    # Distance to the whole circle, and arc length of its nearest point (first one ahead).
-    kqx = k * qx
-    a = 1.0 - k * qy
-    q2 = qx * qx + qy * qy
-    m = np.sqrt(a * a + kqx * kqx)
-    d_line = np.abs(k * q2 - 2.0 * qy)
-    d_line /= 1.0 + m
-    s_star = np.arctan2(kqx, a)
-    s_star *= inv_k                                # in (-period/2, period/2]
-    del kqx, a
-    period = np.abs(inv_k)
+
+def _arc_gap_kernel(k_in, S, qx, qy, rho, ex, ey, f, b):
+    """:func:`arc_gap` on flat arrays, computed in place in the scratch rows ``f`` and ``b``.
+
+    Row use (names of the module docstring): f0 κ, f1 1/κ then the period 2π/|κ|, f2 κq_x
+    then s* wrapped ahead, f3 1 − κq_y then the squared end distance then the gap, f4 |q|²,
+    f5 m, f6 d (distance to the whole circle), f7 s*; the contact length ends in f2.
+    """
+    k, inv, kqx, a, q2, m, d, s_star = f
+    b0, b1, b2 = b
+    np.abs(k_in, out=k)
+    np.less(k, _FLAT, out=b0)
+    np.copyto(k, k_in)
+    np.copyto(k, _FLAT, where=b0)                   # straight: a circle of radius 1e200 m
+    np.divide(1.0, k, out=inv)
+    np.multiply(k, qx, out=kqx)
+    np.multiply(k, qy, out=a)
+    np.subtract(1.0, a, out=a)                      # 1 − κ q_y
+    np.multiply(qx, qx, out=q2)
+    np.multiply(qy, qy, out=m)
+    q2 += m                                         # |q|²
+    np.multiply(a, a, out=m)
+    np.multiply(kqx, kqx, out=d)
+    m += d
+    np.sqrt(m, out=m)                               # m = √((1 − κq_y)² + (κq_x)²)
+    np.multiply(k, q2, out=d)
+    np.multiply(qy, 2.0, out=s_star)
+    d -= s_star
+    np.abs(d, out=d)
+    np.add(m, 1.0, out=s_star)
+    d /= s_star                                     # d = |κ|q|² − 2q_y| / (1 + m)
+    np.arctan2(kqx, a, out=s_star)
+    s_star *= inv                                   # s* in (−period/2, period/2]
+    period = inv
+    np.abs(period, out=period)
     period *= 2.0 * np.pi
-    s_first = s_star + (s_star < 0.0) * period
+    ahead = kqx
+    np.less(s_star, 0.0, out=b0)
+    np.multiply(b0, period, out=ahead)
+    ahead += s_star                                 # the first nearest point ahead
+    np.less_equal(ahead, S, out=b1)                 # ... lies on the arc
 
-    # Minimum over [0, S]: the nearest point if the arc reaches it, else the nearer end.
-    ex, ey = arc_point(k, S) if end is None else flat[5:]
-    d_end2 = (ex - qx) ** 2 + (ey - qy) ** 2
-    np.minimum(d_end2, q2, out=d_end2)
-    d_min2 = np.where(s_first <= S, d_line * d_line, d_end2)
-    del s_first, d_end2
-    min_gap = np.sqrt(d_min2, out=d_min2)
-    min_gap -= rho
+    # Minimum over [0, S]: d if the arc reaches the nearest point, else the nearer end.
+    gap = a
+    np.subtract(ex, qx, out=gap)
+    gap *= gap
+    np.subtract(ey, qy, out=ahead)
+    ahead *= ahead
+    gap += ahead
+    np.minimum(gap, q2, out=gap)
+    np.multiply(d, d, out=ahead)
+    np.copyto(gap, ahead, where=b1)
+    np.sqrt(gap, out=gap)
+    gap -= rho
 
-    # First contact: only pairs whose circle meets the inflated disc, from outside it.
-    contact = np.where(q2 <= rho * rho, 0.0, np.inf)
-    meet = np.flatnonzero((d_line <= rho) & (contact > 0.0))
+    # First contact: 0 from inside, else the entry s* − h·asin(x)/x where the circle meets
+    # the inflated disc (computed on those pairs only), else never.
+    contact = ahead
+    np.multiply(rho, rho, out=contact)
+    np.less_equal(q2, contact, out=b0)
+    contact.fill(np.inf)
+    np.copyto(contact, 0.0, where=b0)
+    np.less_equal(d, rho, out=b1)
+    np.logical_not(b0, out=b2)
+    b1 &= b2
+    meet = np.flatnonzero(b1)
     if meet.size:
-        r, d = rho[meet], d_line[meet]
-        h = np.sqrt(np.maximum((r - d) * (r + d), 0.0) / np.maximum(m[meet], 1e-300))
+        r, dm = rho[meet], d[meet]
+        h = np.sqrt(np.maximum((r - dm) * (r + dm), 0.0) / np.maximum(m[meet], 1e-300))
         x = np.abs(k[meet])
         x *= 0.5 * h
-        x = np.clip(x, 1e-300, 1.0)
+        np.clip(x, 1e-300, 1.0, out=x)
         entry = s_star[meet] - h * (np.arcsin(x) / x)   # asin(x)/x is exactly 1 below 1e-8
         entry += (entry < 0.0) * period[meet]
         contact[meet] = np.where(entry < _NEVER, entry, np.inf)
-    return min_gap.reshape(shape), contact.reshape(shape)
+    return gap, contact
 
 
 def arc_clearance(pose, commands, horizon: float, centers, radii, robot_radius: float = 0.0):

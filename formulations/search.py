@@ -37,7 +37,7 @@ import numpy as np
 
 from .costs import NORMALISATIONS, ObjectiveWeights, normalise, objective, objective_terms
 from .dynamics import METHODS, arc_pose, rollout
-from .geometry import arc_gap, arc_point, local_coordinates, polyline_gap
+from .geometry import Workspace, arc_gap, local_coordinates, polyline_gap
 from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, braking_length,
                      dynamic_window, window_samples)
 
@@ -183,34 +183,31 @@ class SampleEvaluation:
         return ~(self.collision | self.braking)
 
 
-def _per_sample_min(values, samples, n_samples: int, fill: float) -> np.ndarray:
-    """Minimum of ``values`` grouped by the sorted sample index ``samples`` (``fill`` if none)."""
-    out = np.full(n_samples, fill)
-    if samples.size:
-        starts = np.flatnonzero(np.concatenate(([True], samples[1:] != samples[:-1])))
-        out[samples[starts]] = np.minimum.reduceat(values, starts)
-    return out
-
-
-def _static_gaps(pose, v, k, length, decide, centers, rho, cap):
+def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Workspace):
     """(S,) min gap (saturated at ``cap``) and contact length of arcs from static discs.
 
     The exact :func:`~formulations.geometry.arc_gap` runs only on the (sample, obstacle)
     pairs where the obstacle's surface lies within ``max(length + cap, decide)`` of the robot,
     with ``decide`` the braking length of eq. 3; the others can neither score a clearance below
     ``cap`` nor touch the disc early enough to matter (their contact is reported as ``inf``).
+    ``end_xy`` are the arcs' end points (already computed for the heading term).
     """
     qx, qy = local_coordinates(pose, centers)
     surface = np.sqrt(qx * qx + qy * qy) - rho
     reach = np.maximum(length + cap, decide)
-    si, oi = np.nonzero(reach[:, None] > surface[None, :])     # sample-major: si sorted
-    n_samples = v.size
-    if not si.size:
-        return np.full(n_samples, cap), np.full(n_samples, np.inf)
-    ex, ey = arc_point(k, length)
-    gap, contact = arc_gap(k[si], length[si], qx[oi], qy[oi], rho[oi], end=(ex[si], ey[si]))
-    gap = np.minimum(_per_sample_min(gap, si, n_samples, cap), cap)
-    contact = _per_sample_min(contact, si, n_samples, np.inf)
+    si, oi = np.divmod(np.flatnonzero(reach[:, None] > surface[None, :]), qx.size)
+    gap = np.full(v.size, cap)
+    contact = np.full(v.size, np.inf)
+    if si.size:
+        ex, ey = local_coordinates(pose, end_xy)
+        pairs = ws.block("pairs", 7, si.size)        # the pairs' inputs, gathered in place
+        for row, values, index in zip(pairs, (k, length, ex, ey, qx, qy, rho),
+                                      (si, si, si, si, oi, oi, oi)):
+            np.take(values, index, out=row)
+        pk, pl, pex, pey, pqx, pqy, prho = pairs
+        g, c = arc_gap(pk, pl, pqx, pqy, prho, end=(pex, pey), workspace=ws)
+        np.minimum.at(gap, si, g)
+        np.minimum.at(contact, si, c)
     still = v <= _STILL
     if np.any(still):  # standing still: only what it already touches
         contact = np.where(still & (contact > 0.0), np.inf, contact)
@@ -234,7 +231,8 @@ def _sampled_gaps(positions, v, dt, centers, velocities, rho):
 
 def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits,
                      weights: ObjectiveWeights, settings: SearchSettings, *,
-                     velocities=None, robot_radius: float = 0.0) -> SampleEvaluation:
+                     velocities=None, robot_radius: float = 0.0,
+                     workspace: Workspace | None = None) -> SampleEvaluation:
     """Predict S constant commands, test their admissibility and compute their raw terms.
 
     Parameters
@@ -257,6 +255,9 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
         Obstacle velocities, m/s (used with ``prediction="constant_velocity"``).
     robot_radius : float
         Robot radius, m.
+    workspace : Workspace, optional
+        Scratch memory kept between calls (:class:`formulations.geometry.Workspace`); a
+        planner passes its own so that no step re-allocates the per-pair arrays.
 
     Returns
     -------
@@ -295,8 +296,9 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
             go = v > _STILL
             k = np.where(go, omega / np.where(go, v, 1.0), 0.0)
             decide = braking_length(v, omega, limits, settings.omega_rule)
-            g, c = _static_gaps(pose, v, k, np.where(go, v * T, 0.0), decide,
-                                centers[~sampled], rho[~sampled], cap)
+            g, c = _static_gaps(pose, v, end_poses[:, :2], k, np.where(go, v * T, 0.0), decide,
+                                centers[~sampled], rho[~sampled], cap,
+                                Workspace() if workspace is None else workspace)
             gap, contact = np.minimum(gap, g), np.minimum(contact, c)
         if np.any(sampled):
             if positions is None:
@@ -334,7 +336,10 @@ def score_samples(terms: Mapping, admissible, weights: ObjectiveWeights,
         G (eq. 5 or 9) of every admissible sample; NaN for the others (they are not scored).
     """
     mask = np.asarray(admissible, dtype=bool)
-    normalised = {key: normalise(terms[key], normalisation, mask) for key in SCORED_TERMS}
+    # One call normalises all four terms: eq. 12-14 sum over the last (sample) axis.
+    rows = normalise(np.stack([np.broadcast_to(terms[key], mask.shape) for key in SCORED_TERMS]),
+                     normalisation, mask)
+    normalised = dict(zip(SCORED_TERMS, rows))
     # G of the normalised terms: eq. 5 / 9 applied to eq. 12-14's output.
     scores = np.asarray(objective(normalised, weights, "none"), dtype=float)
     scores = np.where(mask, scores, np.nan)
@@ -435,7 +440,8 @@ class SearchResult:
 
 def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                   weights: ObjectiveWeights, settings: SearchSettings, *, velocities=None,
-                  robot_radius: float = 0.0, commands=None) -> SearchResult:
+                  robot_radius: float = 0.0, commands=None,
+                  workspace: Workspace | None = None) -> SearchResult:
     """One step of DWA / EDWA: the admissible maximiser of G over a grid of V_c ∩ V_d.
 
     Parameters
@@ -455,6 +461,8 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     commands : array_like, shape (S, 2), optional
         Search these samples instead of the grid (for teaching and tests; the caller then
         answers for their lying in V_c ∩ V_d).
+    workspace : Workspace, optional
+        Scratch memory reused between calls (see :func:`evaluate_samples`).
 
     Returns
     -------
@@ -480,7 +488,7 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                                   n_v=settings.n_v, n_omega=settings.n_omega,
                                   include=((v0, w0), tuple(brake)))
     ev = evaluate_samples(commands, pose, goal, start, centers, radii, limits, weights, settings,
-                          velocities=velocities, robot_radius=robot_radius)
+                          velocities=velocities, robot_radius=robot_radius, workspace=workspace)
     normalised, scores = score_samples(ev.terms, ev.admissible, weights, settings.normalisation)
     chosen = select_sample(scores, ev.commands)
     command = ev.commands[chosen].copy() if chosen >= 0 else brake

@@ -51,6 +51,7 @@ import numpy as np
 
 from formulations.costs import HEADING_TERMS, NORMALISATIONS, READINGS, ObjectiveWeights
 from formulations.dynamics import METHODS, rollout
+from formulations.geometry import Workspace
 from formulations.search import PREDICTIONS, SearchResult, SearchSettings, window_search
 from formulations.window import OMEGA_RULES, braking_command
 
@@ -184,6 +185,7 @@ class WindowSearchPlanner:
         self.robot, self.config, self.name = robot, config, name
         self._weights = config.weights()
         self._settings = config.settings()
+        self._workspace = Workspace()  # scratch memory reused by every step's search
 
     @property
     def dt(self) -> float:
@@ -198,7 +200,7 @@ class WindowSearchPlanner:
                              observation.start, observation.obstacle_centers,
                              observation.obstacle_radii, self.robot, self._weights,
                              self._settings, velocities=observation.obstacle_velocities,
-                             robot_radius=self.robot.radius)
+                             robot_radius=self.robot.radius, workspace=self._workspace)
 
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
