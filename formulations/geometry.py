@@ -289,7 +289,7 @@ def arc_clearance(pose, commands, horizon: float, centers, radii, robot_radius: 
     pose : array_like, shape (3,)
         Start pose ``[x, y, θ]``.
     commands : array_like, shape (S, 2)
-        Constant commands ``[v, ω]`` (v ≥ 0), each held for ``horizon`` seconds.
+        Constant commands ``[v, ω]``, each held for ``horizon`` seconds (v < 0 reverses).
     horizon : float
         Prediction time T, s.
     centers : array_like, shape (n, 2)
@@ -320,12 +320,15 @@ def arc_clearance(pose, commands, horizon: float, centers, radii, robot_radius: 
     """
     cmds = np.asarray(commands, dtype=float).reshape(-1, 2)
     v, omega = cmds[:, 0], cmds[:, 1]
-    moving = v > 1e-12
-    k = np.where(moving, omega / np.where(moving, v, 1.0), 0.0)
+    speed = np.abs(v)
+    moving = speed > 1e-12
+    k = np.where(moving, omega / np.where(moving, speed, 1.0), 0.0)
     qx, qy = local_coordinates(pose, np.asarray(centers, dtype=float).reshape(-1, 2))
+    # Reversing (v < 0) is driving forwards at |v| with the heading turned by π.
+    ahead = np.where(v < 0, -1.0, 1.0)[:, None]
     rho = np.asarray(radii, dtype=float) + robot_radius
-    gap, contact = arc_gap(k[:, None], (np.where(moving, v, 0.0) * horizon)[:, None],
-                           qx[None, :], qy[None, :], rho[None, :])
+    gap, contact = arc_gap(k[:, None], (np.where(moving, speed, 0.0) * horizon)[:, None],
+                           ahead * qx[None, :], ahead * qy[None, :], rho[None, :])
     # A robot that does not translate only touches what it already touches.
     contact = np.where(moving[:, None] | (contact == 0.0), contact, np.inf)
     return gap, contact

@@ -205,10 +205,14 @@ def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Work
                                       (si, si, si, si, oi, oi, oi)):
             np.take(values, index, out=row)
         pk, pl, pex, pey, pqx, pqy, prho = pairs
+        if np.any(v < 0):  # reversing is driving forwards with the heading turned by π
+            flip = np.where(v < 0, -1.0, 1.0)[si]
+            for row in (pex, pey, pqx, pqy):
+                row *= flip
         g, c = arc_gap(pk, pl, pqx, pqy, prho, end=(pex, pey), workspace=ws)
         np.minimum.at(gap, si, g)
         np.minimum.at(contact, si, c)
-    still = v <= _STILL
+    still = np.abs(v) <= _STILL
     if np.any(still):  # standing still: only what it already touches
         contact = np.where(still & (contact > 0.0), np.inf, contact)
     return gap, contact
@@ -225,7 +229,7 @@ def _sampled_gaps(positions, v, dt, centers, velocities, rho):
     gap, contact_steps = polyline_gap(rx, ry, rho[:, None])
     contact_steps = contact_steps.min(axis=0)
     with np.errstate(invalid="ignore"):  # 0 m/s times inf steps: never reached
-        contact = np.where(np.isinf(contact_steps), np.inf, v * dt * contact_steps)
+        contact = np.where(np.isinf(contact_steps), np.inf, np.abs(v) * dt * contact_steps)
     return gap.min(axis=0), contact
 
 
@@ -238,7 +242,7 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
     Parameters
     ----------
     commands : array_like, shape (S, 2)
-        ``[v, ω]`` samples, v ≥ 0.
+        ``[v, ω]`` samples (v < 0 drives backwards).
     pose : array_like, shape (3,)
         Current pose ``[x, y, θ]``.
     goal, start : array_like, shape (2,)
@@ -263,7 +267,7 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
     -------
     SampleEvaluation
     """
-    cmds = np.asarray(commands, dtype=float).reshape(-1, 2)
+    cmds = np.array(commands, dtype=float).reshape(-1, 2)   # a copy: it is frozen below
     pose = np.asarray(pose, dtype=float).reshape(3)
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     # Inflating every disc by the margin makes "gap <= margin" the contact of the check.
@@ -293,11 +297,12 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
             moving = np.zeros(centers.shape[0], dtype=bool)
         sampled = moving if settings.dynamics == "exact" else np.ones_like(moving)
         if not np.all(sampled):
-            go = v > _STILL
-            k = np.where(go, omega / np.where(go, v, 1.0), 0.0)
+            speed = np.abs(v)
+            go = speed > _STILL
+            k = np.where(go, omega / np.where(go, speed, 1.0), 0.0)
             decide = braking_length(v, omega, limits, settings.omega_rule)
-            g, c = _static_gaps(pose, v, end_poses[:, :2], k, np.where(go, v * T, 0.0), decide,
-                                centers[~sampled], rho[~sampled], cap,
+            g, c = _static_gaps(pose, v, end_poses[:, :2], k, np.where(go, speed * T, 0.0),
+                                decide, centers[~sampled], rho[~sampled], cap,
                                 Workspace() if workspace is None else workspace)
             gap, contact = np.minimum(gap, g), np.minimum(contact, c)
         if np.any(sampled):

@@ -183,7 +183,7 @@ def window_samples(window, *, dv: float | None = None, domega: float | None = No
 def braking_admissible(v, omega, contact_length, limits: Limits, omega_rule: str = "printed"):
     """V_m (eq. 3): can the robot stop before its first contact along the arc of (v, ω)?
 
-    ``v ≤ √(2 · dist(v, ω) · a_max)``, with ``dist`` the arc length travelled before the first
+    ``|v| ≤ √(2 · dist(v, ω) · a_max)``, with ``dist`` the arc length travelled before the first
     contact (Fox et al. 1997; ``inf`` when the arc never meets an obstacle), and a condition on
     ω chosen by ``omega_rule``:
 
@@ -209,7 +209,7 @@ def braking_admissible(v, omega, contact_length, limits: Limits, omega_rule: str
     """
     if omega_rule not in OMEGA_RULES:
         raise ValueError(f"omega_rule must be one of {OMEGA_RULES}, got {omega_rule!r}")
-    v = np.asarray(v, dtype=float)
+    v = np.abs(np.asarray(v, dtype=float))  # the speed: reversing brakes the same way
     omega = np.abs(np.asarray(omega, dtype=float))
     dist = np.asarray(contact_length, dtype=float)
     ok = v * v <= 2.0 * dist * limits.linear_accel
@@ -233,7 +233,7 @@ def braking_length(v, omega, limits: Limits, omega_rule: str = "printed"):
     """
     if omega_rule not in OMEGA_RULES:
         raise ValueError(f"omega_rule must be one of {OMEGA_RULES}, got {omega_rule!r}")
-    v = np.asarray(v, dtype=float)
+    v = np.abs(np.asarray(v, dtype=float))
     omega = np.abs(np.asarray(omega, dtype=float))
     out = v * v / (2.0 * limits.linear_accel)
     if omega_rule == "printed":

@@ -165,8 +165,9 @@ def test_local_coordinates_rotate_into_the_robot_frame():
 
 @settings(max_examples=60, deadline=None)
 @given(x=st.floats(-5, 5), y=st.floats(-5, 5), th=st.floats(-4, 4),
-       v=st.floats(0.0, 1.0), w=st.floats(-2.0, 2.0), seed=st.integers(0, 2**31))
+       v=st.floats(-1.0, 1.0), w=st.floats(-2.0, 2.0), seed=st.integers(0, 2**31))
 def test_arc_clearance_matches_sampled_trajectory(x, y, th, v, w, seed):
+    # Forwards and in reverse (v < 0), against the unicycle's own trajectory.
     rng = np.random.default_rng(seed)
     centers = rng.uniform(-6, 6, (5, 2))
     radii = rng.uniform(0.1, 0.8, 5)
@@ -174,13 +175,13 @@ def test_arc_clearance_matches_sampled_trajectory(x, y, th, v, w, seed):
     t = np.linspace(0.0, 3.0, 6001)
     px, py, _ = arc_pose(x, y, th, v, w, t)
     d = surface_distance(np.stack((px, py), -1), centers, radii, 0.1)      # (T, n)
-    ds = v * 3.0 / 6000
+    ds = abs(v) * 3.0 / 6000
     np.testing.assert_array_less(gap[0] - 1e-9, d.min(axis=0) + 1e-12)
     np.testing.assert_array_less(d.min(axis=0) - gap[0], ds / 2 + 1e-9)
     touched = d <= 0
     for j in range(5):
         if touched[:, j].any():
-            first = v * t[np.argmax(touched[:, j])]
+            first = abs(v) * t[np.argmax(touched[:, j])]
             assert contact[0, j] <= first + 1e-9
             assert first - contact[0, j] <= ds + 1e-9
 

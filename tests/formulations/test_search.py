@@ -177,25 +177,27 @@ def test_long_horizon_makes_braking_redundant():
 @settings(max_examples=60)
 @given(x=st.floats(0, 10), y=st.floats(0, 10), th=st.floats(-3.1, 3.1), v=st.floats(0, 1),
        w=st.floats(-2, 2), seed=st.integers(0, 2**32 - 1), edwa=st.booleans(),
-       rule=st.sampled_from(["printed", "angle", "off"]), steps=st.sampled_from([1, 5, 30]))
+       rule=st.sampled_from(["printed", "angle", "off"]), steps=st.sampled_from([1, 5, 30]),
+       reverse=st.booleans())
 def test_chosen_command_lies_in_the_window_and_is_admissible(x, y, th, v, w, seed, edwa, rule,
-                                                            steps):
+                                                            steps, reverse):
     rng = np.random.default_rng(seed)
     centers, radii = rng.uniform(0, 10, (15, 2)), rng.uniform(0.2, 0.8, 15)
+    limits = SimpleNamespace(**{**vars(PAPER), "v_min": -0.5}) if reverse else PAPER
     s = SearchSettings(omega_rule=rule, horizon_steps=steps)
-    res = window_search([x, y, th], [v, w], [10, 10], [0, 0], centers, radii, PAPER,
+    res = window_search([x, y, th], [v, w], [10, 10], [0, 0], centers, radii, limits,
                         EDWA if edwa else DWA, s)
-    v_lo, v_hi, w_lo, w_hi = dynamic_window(v, w, PAPER, 0.1)
+    v_lo, v_hi, w_lo, w_hi = dynamic_window(v, w, limits, 0.1)
     cv, cw = res.command
     assert v_lo - 1e-12 <= cv <= v_hi + 1e-12 and w_lo - 1e-12 <= cw <= w_hi + 1e-12
     gap, contact = arc_clearance([x, y, th], [res.command], s.horizon, centers, radii)
     if res.feasible:
         assert res.admissible[res.chosen]
         assert gap.min() > s.collision_margin                     # clear over the horizon
-        assert braking_admissible(cv, cw, contact.min(), PAPER, rule)
+        assert braking_admissible(cv, cw, contact.min(), limits, rule)
         assert res.scores[res.chosen] == np.nanmax(res.scores)
     else:
-        np.testing.assert_allclose(res.command, braking_command(v, w, PAPER, 0.1))
+        np.testing.assert_allclose(res.command, braking_command(v, w, limits, 0.1))
     np.testing.assert_allclose(res.trajectory, rollout([x, y, th], [res.command], 0.1, steps)[0])
 
 
@@ -247,3 +249,21 @@ def test_no_obstacles_gives_full_clearance_and_heads_for_the_goal():
 def test_settings_are_validated(field, value, message):
     with pytest.raises(ValueError, match=message):
         SearchSettings(**{field: value})
+
+
+def test_reversing_samples_see_the_obstacles_behind():
+    # A robot that may reverse (v >= -0.5 m/s), at rest, with a disc 0.8 m behind it: the
+    # backward samples run into it within the horizon, the forward ones do not.
+    limits = SimpleNamespace(v_min=-0.5, v_max=1.0, omega_max=2.0, linear_accel=3.0,
+                             angular_accel=4.0)
+    res = window_search([0, 0, 0], [0.0, 0.0], [-10, 0], [0, 0], [[-0.8, 0.0]], [0.3], limits,
+                        DWA, SearchSettings(), commands=[[-0.3, 0.0], [-0.2, 0.0], [0.3, 0.0]])
+    np.testing.assert_array_equal(res.collision, [True, True, False])
+    np.testing.assert_allclose(res.contact_length[:2], 0.8 - 0.31)
+    # A reversing turn that just misses the disc: the exact arc and the Euler polyline agree
+    # to within the Euler step's error (the searched gap includes the 1 cm margin's offset).
+    gap, _ = arc_clearance([0, 0, 0], [[-0.3, 0.4]], 3.0, [[-0.8, 0.0]], [0.3])
+    euler = window_search([0, 0, 0], [0.0, 0.0], [-10, 0], [0, 0], [[-0.8, 0.0]], [0.3], limits,
+                          DWA, SearchSettings(dynamics="euler"), commands=[[-0.3, 0.4]])
+    assert 0 < gap[0, 0] < 0.1 and not euler.collision[0]
+    assert euler.min_gap[0] == pytest.approx(gap[0, 0], abs=0.02)
