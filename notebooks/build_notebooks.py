@@ -19,11 +19,13 @@ sys.path.insert(0, str(HERE))
 
 from cells_01_dynamic_window import CELLS as NB1  # noqa: E402
 from cells_02_edwa_cost import CELLS as NB2  # noqa: E402
+from cells_03_nmpc import CELLS as NB3  # noqa: E402
 from cells_04_comparison import CELLS as NB4  # noqa: E402
 
 NOTEBOOKS = {
     "01_dynamic_window.ipynb": NB1,
     "02_edwa_cost.ipynb": NB2,
+    "03_nmpc.ipynb": NB3,
     "04_comparison.ipynb": NB4,
 }
 

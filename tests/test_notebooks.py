@@ -41,7 +41,7 @@ NOTEBOOKS = tuple(BUILDER.NOTEBOOKS)
 # comparisons' public modules; names imported from them must be public (in ``__all__`` when the
 # module has one). No matplotlib: every figure comes from the library.
 ALLOWED_MODULES = {
-    "math", "time", "tempfile", "pathlib", "numpy",
+    "math", "time", "tempfile", "pathlib", "collections", "numpy",
     "edwa_opt", "edwa_opt.plotting", "edwa_opt.teaching_plots",
     "formulations.costs", "formulations.dynamics", "formulations.geometry",
     "formulations.window", "formulations.search", "formulations.nmpc",
@@ -114,7 +114,8 @@ def python3_kernel(tmp_path_factory):
 def test_every_notebook_is_present():
     found = sorted(p.name for p in NOTEBOOK_DIR.glob("*.ipynb"))
     assert found == sorted(NOTEBOOKS)
-    assert {"01_dynamic_window.ipynb", "02_edwa_cost.ipynb"} <= set(NOTEBOOKS)
+    assert set(NOTEBOOKS) == {"01_dynamic_window.ipynb", "02_edwa_cost.ipynb",
+                              "03_nmpc.ipynb", "04_comparison.ipynb"}
 
 
 @pytest.mark.parametrize("name", NOTEBOOKS)
