@@ -279,6 +279,9 @@ def _comparisons(items, planners) -> tuple[tuple[str, str], ...]:
 
 # -- bench ----------------------------------------------------------------------------------
 BENCH_MODULES = ("comparisons.bench_window", "comparisons.bench_nmpc")
+BENCH_LEADING_COLUMNS = ("benchmark", "case", "planner", "solver", "scene", "obstacles",
+                         "samples", "horizon_steps", "steps", "outcome", "median_ms", "p95_ms",
+                         "max_ms", "cpu_median_ms", "cpu_p95_ms")
 
 
 def _call_run(module, quick: bool):
@@ -305,7 +308,10 @@ def _cmd_bench(args) -> int:
                          **dict(row)})
     if not rows:
         raise ConfigurationError(f"no benchmark module is installed ({', '.join(missing)})")
-    keys = list(dict.fromkeys(k for r in rows for k in r))
+    # The columns the benchmarks share first, then each one's own.
+    found = list(dict.fromkeys(k for r in rows for k in r))
+    keys = [k for k in BENCH_LEADING_COLUMNS if k in found]
+    keys += [k for k in found if k not in keys]
     numeric = {k for k in keys if all(isinstance(r.get(k), (int, float)) or r.get(k) is None
                                       for r in rows) and k != "benchmark"}
     table = Table("Per-step compute time benchmarks" + (" (quick)" if args.quick else ""),

@@ -142,3 +142,29 @@ def test_parse_options():
     assert parse_options(["dv=0.1"], ("dwa",), allow_bare=True) == {"dwa": {"dv": 0.1}}
     with pytest.raises(ConfigurationError, match="name the planner"):
         parse_options(["dv=0.1"], ("dwa", "edwa"))
+
+
+def test_bench_merges_the_benchmarks_into_one_table(tmp_path, capsys, monkeypatch):
+    import sys
+    import types
+
+    import comparisons.cli as cli
+
+    calls = []
+    window = types.ModuleType("fake_bench_window")
+    window.run = lambda quick=False: calls.append(("window", quick)) or [
+        {"case": "closed loop", "planner": "dwa", "median_ms": 0.5, "p95_ms": 0.9}]
+    nmpc = types.ModuleType("fake_bench_nmpc")
+    nmpc.run = lambda quick=False: calls.append(("nmpc", quick)) or [
+        {"case": "closed_loop", "planner": "nmpc", "solver": "fatrop", "median_ms": 2.0}]
+    monkeypatch.setitem(sys.modules, "fake_bench_window", window)
+    monkeypatch.setitem(sys.modules, "fake_bench_nmpc", nmpc)
+    monkeypatch.setattr(cli, "BENCH_MODULES",
+                        ("fake_bench_window", "fake_bench_nmpc", "fake_bench_absent"))
+    code, out, _ = run_cli(["bench", "--quick", "--out", str(tmp_path)], capsys)
+    assert code == 0 and calls == [("window", True), ("nmpc", True)]
+    assert "not installed: fake_bench_absent" in out
+    rows = list(__import__("csv").DictReader(open(tmp_path / "bench.csv")))
+    assert [(r["benchmark"], r["planner"], r["median_ms"]) for r in rows] == [
+        ("fake_bench_window", "dwa", "0.5"), ("fake_bench_nmpc", "nmpc", "2.0")]
+    assert rows[0]["solver"] == "" and (tmp_path / "bench.md").exists()

@@ -15,11 +15,12 @@ import pytest
 from comparisons import sweep as sweep_module
 from comparisons.episodes import WALL_CLOCK_COLUMNS
 from comparisons.executors import ProcessPoolExecutor, SerialExecutor
+from comparisons.stats import paired_wilcoxon
 from comparisons.sweep import SweepConfig, run_sweep, scene_seed, sweep_tasks
 from edwa_opt.errors import ConfigurationError, UnknownNameError
 
-PLANNERS = ("goal-seeking",)
-# Small scenes and a short cap keep every episode to a few tens of milliseconds.
+PLANNERS = ("dwa", "edwa")
+# Small scenes and a short cap keep every episode to about a tenth of a second.
 SMALL = dict(planners=PLANNERS, n_scenes=2, densities=(4, 8), max_steps=60)
 
 
@@ -38,7 +39,8 @@ def test_scene_seeds_depend_only_on_base_seed_and_scene():
     assert all(seeds_b[k] == v for k, v in seeds_a.items())
     assert len(set(seeds_b.values())) == len(seeds_b)            # every scene its own seed
     assert scene_seed(1, 4, "static", 0) != scene_seed(0, 4, "static", 0)
-    assert [t.scene_id for t in a[:2]] == ["n04-static-k0000", "n04-static-k0001"]
+    assert [(t.scene_id, t.planner) for t in a[:3]] == [
+        ("n04-static-k0000", "dwa"), ("n04-static-k0000", "edwa"), ("n04-static-k0001", "dwa")]
     moving = [t for t in a if t.scene_id.startswith("n08-moving")][0]
     assert (moving.scene.n_static, moving.scene.n_moving) == (6, 2)
 
@@ -48,7 +50,7 @@ def test_identical_results_with_one_and_two_workers_and_dask(tmp_path):
     serial = run_sweep(config, tmp_path / "serial", SerialExecutor(), progress=False)
     with ProcessPoolExecutor(2) as pool:
         run_sweep(config, tmp_path / "pool", pool, progress=False)
-    assert serial.ran == len(sweep_tasks(config)) == 8
+    assert serial.ran == len(sweep_tasks(config)) == 16
     assert deterministic(tmp_path / "serial/episodes.csv") == \
         deterministic(tmp_path / "pool/episodes.csv")
     for name in ("rates.csv", "paired.csv"):
@@ -93,19 +95,18 @@ def test_interrupted_sweep_resumes_to_the_uninterrupted_result(tmp_path):
     assert len((tmp_path / "cut/episodes.csv").read_text().splitlines()) == 1 + 3
     messages = []
     resumed = run_sweep(config, tmp_path / "cut", progress=False, log=messages.append)
-    assert (resumed.ran, resumed.skipped) == (5, 3)
-    assert any("resuming: 3 of 8" in m for m in messages)
+    assert (resumed.ran, resumed.skipped) == (13, 3)
+    assert any("resuming: 3 of 16" in m for m in messages)
     assert deterministic(tmp_path / "cut/episodes.csv") == \
         deterministic(tmp_path / "whole/episodes.csv")
     again = run_sweep(config, tmp_path / "cut", progress=False)   # nothing left to do
-    assert (again.ran, again.skipped) == (0, 8)
+    assert (again.ran, again.skipped) == (0, 16)
 
 
 def test_sweep_killed_with_sigkill_resumes_without_loss_or_duplicates(tmp_path):
-    # Each plan call rolls out a long horizon so that an episode takes ~0.1-0.2 s and the
-    # process can be killed between episodes.
-    args = ["sweep", "--planners", ",".join(PLANNERS), "-K", "3", "--densities", "4",
-            "--max-steps", "100", "--set", "goal-seeking.horizon_steps=4000", "--no-progress"]
+    # 100 DWA steps take ~0.15 s: the process can be killed while episodes remain.
+    args = ["sweep", "--planners", "dwa", "-K", "3", "--densities", "4", "--max-steps", "100",
+            "--no-progress"]
     killed, whole = tmp_path / "killed", tmp_path / "whole"
     proc = subprocess.Popen([sys.executable, "-m", "comparisons.cli", *args, "--out", str(killed)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -121,7 +122,7 @@ def test_sweep_killed_with_sigkill_resumes_without_loss_or_duplicates(tmp_path):
     n_before = episodes.read_text().count("\n") - 1
     assert 2 <= n_before < 6, proc.stderr.read()
     with open(episodes, "a") as fh:       # as if the kill had come in the middle of a write
-        fh.write("n04-moving-k0002,goal-seek")
+        fh.write("n04-moving-k0002,dw")
 
     from comparisons.cli import main
 
@@ -155,7 +156,7 @@ def test_summary_files_are_written(tmp_path):
     (dict(motions=("flying",)), ConfigurationError, "motions must be among"),
     (dict(moving_fraction=0.0), ConfigurationError, "moving_fraction"),
     (dict(planners=("dwaa",)), UnknownNameError, "unknown planner 'dwaa'"),
-    (dict(options={"goal-seeking": {"k_vv": 1}}), ConfigurationError, "unknown option"),
+    (dict(options={"dwa": {"dvv": 1}}), ConfigurationError, "unknown option"),
     (dict(options={"other": {}}), ConfigurationError, "not in the sweep"),
 ])
 def test_invalid_sweep_configuration(changes, error, match):
@@ -166,3 +167,26 @@ def test_invalid_sweep_configuration(changes, error, match):
 def test_too_dense_a_family_is_a_configuration_error():
     with pytest.raises(ConfigurationError, match="density 400"):
         sweep_tasks(SweepConfig(**{**SMALL, "densities": (400,)}))
+
+
+def test_paired_summary_agrees_with_the_episode_rows(tmp_path):
+    # goal-seeking and dwa both reach the goal on sparse scenes: real pairs to test.
+    config = SweepConfig(planners=("goal-seeking", "dwa"), n_scenes=4, densities=(2,),
+                         motions=("static",), max_steps=400)
+    result = run_sweep(config, tmp_path, progress=False, comparisons=(("dwa", "goal-seeking"),))
+    rows = list(csv.DictReader(open(tmp_path / "episodes.csv")))
+    solved = {}
+    for r in rows:
+        if r["success"] == "True":
+            solved.setdefault(r["scene_id"], {})[r["planner"]] = float(r["omega_std"])
+    both = sorted(s for s, v in solved.items() if len(v) == 2)
+    assert both, "no scene solved by both planners"
+    expected = paired_wilcoxon([solved[s]["dwa"] for s in both],
+                               [solved[s]["goal-seeking"] for s in both])
+    paired = [r for r in csv.DictReader(open(tmp_path / "paired.csv"))
+              if r["group"] == "all" and r["metric"] == "omega_std"]
+    assert len(paired) == 1
+    assert int(paired[0]["n_pairs"]) == expected["n_pairs"] == len(both)
+    assert float(paired[0]["median_diff"]) == pytest.approx(expected["median_diff"])
+    assert float(paired[0]["p_value"]) == pytest.approx(expected["p_value"])
+    assert any("Paired Wilcoxon" in t.title and t.rows for t in result.tables)
