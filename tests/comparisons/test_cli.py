@@ -168,3 +168,13 @@ def test_bench_merges_the_benchmarks_into_one_table(tmp_path, capsys, monkeypatc
     assert [(r["benchmark"], r["planner"], r["median_ms"]) for r in rows] == [
         ("fake_bench_window", "dwa", "0.5"), ("fake_bench_nmpc", "nmpc", "2.0")]
     assert rows[0]["solver"] == "" and (tmp_path / "bench.md").exists()
+
+
+def test_scheduler_without_dask_installed_gives_an_install_hint(tmp_path, capsys, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "distributed", None)   # import distributed -> ImportError
+    code, _, err = run_cli(["sweep", "--planners", "goal-seeking", "-K", "1", "--densities", "4",
+                            "--scheduler", "tcp://127.0.0.1:8786", "--out", str(tmp_path)], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert "pip install 'edwa-opt[dask]'" in err
