@@ -201,9 +201,8 @@ def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Work
     if si.size:
         ex, ey = local_coordinates(pose, end_xy)
         pairs = ws.block("pairs", 7, si.size)        # the pairs' inputs, gathered in place
-        for row, values, index in zip(pairs, (k, length, ex, ey, qx, qy, rho),
-                                      (si, si, si, si, oi, oi, oi)):
-            np.take(values, index, out=row)
+        np.take(np.stack((k, length, ex, ey)), si, axis=1, out=pairs[:4])
+        np.take(np.stack((qx, qy, rho)), oi, axis=1, out=pairs[4:])
         pk, pl, pex, pey, pqx, pqy, prho = pairs
         if np.any(v < 0):  # reversing is driving forwards with the heading turned by π
             flip = np.where(v < 0, -1.0, 1.0)[si]
@@ -288,28 +287,32 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
 
     gap = np.full(n_samples, np.inf)
     contact = np.full(n_samples, np.inf)
-    if centers.shape[0]:
-        if settings.prediction == "constant_velocity" and velocities is not None:
-            vel = np.asarray(velocities, dtype=float).reshape(-1, 2)
-            moving = np.any(vel != 0.0, axis=1)
-        else:
-            vel = np.zeros_like(centers)
-            moving = np.zeros(centers.shape[0], dtype=bool)
-        sampled = moving if settings.dynamics == "exact" else np.ones_like(moving)
-        if not np.all(sampled):
-            speed = np.abs(v)
-            go = speed > _STILL
-            k = np.where(go, omega / np.where(go, speed, 1.0), 0.0)
-            decide = braking_length(v, omega, limits, settings.omega_rule)
-            g, c = _static_gaps(pose, v, end_poses[:, :2], k, np.where(go, speed * T, 0.0),
-                                decide, centers[~sampled], rho[~sampled], cap,
-                                Workspace() if workspace is None else workspace)
-            gap, contact = np.minimum(gap, g), np.minimum(contact, c)
-        if np.any(sampled):
-            if positions is None:
-                positions = rollout(pose, cmds, dt, steps, settings.dynamics)
-            g, c = _sampled_gaps(positions, v, dt, centers[sampled], vel[sampled], rho[sampled])
-            gap, contact = np.minimum(gap, g), np.minimum(contact, c)
+    n_obstacles = centers.shape[0]
+    # Which obstacles go on the time grid: moving ones under constant-velocity prediction, and
+    # every one when the prediction is the Euler polyline; the rest get the closed form.
+    sampled = np.zeros(n_obstacles, dtype=bool)
+    vel = None
+    if settings.prediction == "constant_velocity" and velocities is not None and n_obstacles:
+        vel = np.asarray(velocities, dtype=float).reshape(-1, 2)
+        sampled = np.any(vel != 0.0, axis=1)
+    if settings.dynamics != "exact":
+        sampled[:] = True
+    n_sampled = int(np.count_nonzero(sampled))
+    if n_obstacles > n_sampled:
+        closed = slice(None) if n_sampled == 0 else ~sampled
+        speed = np.abs(v)
+        go = speed > _STILL
+        k = np.where(go, omega / np.where(go, speed, 1.0), 0.0)
+        decide = braking_length(v, omega, limits, settings.omega_rule)
+        gap, contact = _static_gaps(pose, v, end_poses[:, :2], k, np.where(go, speed * T, 0.0),
+                                    decide, centers[closed], rho[closed], cap,
+                                    Workspace() if workspace is None else workspace)
+    if n_sampled:
+        if positions is None:
+            positions = rollout(pose, cmds, dt, steps, settings.dynamics)
+        vel = np.zeros_like(centers) if vel is None else vel
+        g, c = _sampled_gaps(positions, v, dt, centers[sampled], vel[sampled], rho[sampled])
+        gap, contact = np.minimum(gap, g), np.minimum(contact, c)
 
     collision = gap <= 0.0
     braking = ~braking_admissible(v, omega, contact, limits, settings.omega_rule)
@@ -358,11 +361,10 @@ def select_sample(scores, commands) -> int:
     the smaller |ω|, then the lower index.
     """
     scores = np.asarray(scores, dtype=float)
-    scored = ~np.isnan(scores)
-    if not np.any(scored):
+    best = float(np.fmax.reduce(scores)) if scores.size else math.nan   # NaN-skipping max
+    if math.isnan(best):
         return -1
-    best = scores[scored].max()
-    idx = np.flatnonzero(scored & (scores >= best - TIE_TOLERANCE * max(1.0, abs(best))))
+    idx = np.flatnonzero(scores >= best - TIE_TOLERANCE * max(1.0, abs(best)))  # NaN: False
     if idx.size == 1:
         return int(idx[0])
     cmds = np.asarray(commands, dtype=float).reshape(-1, 2)

@@ -166,18 +166,17 @@ def window_samples(window, *, dv: float | None = None, domega: float | None = No
     ((12, 2), [0.0, -0.4], [0.3, 0.4])
     """
     v_lo, v_hi, w_lo, w_hi = (float(c) for c in window)
-    cmds = np.asarray(include, dtype=float).reshape(-1, 2)
-    inside = ((cmds[:, 0] >= v_lo - _MERGE_TOL) & (cmds[:, 0] <= v_hi + _MERGE_TOL)
-              & (cmds[:, 1] >= w_lo - _MERGE_TOL) & (cmds[:, 1] <= w_hi + _MERGE_TOL))
-    cmds = cmds[inside]
+    inside = [(float(v), float(w)) for v, w in np.asarray(include, dtype=float).reshape(-1, 2)
+              if v_lo - _MERGE_TOL <= v <= v_hi + _MERGE_TOL
+              and w_lo - _MERGE_TOL <= w <= w_hi + _MERGE_TOL]
     vs = grid_axis(v_lo, v_hi, resolution=None if n_v is not None else dv, count=n_v,
-                   include=cmds[:, 0])
+                   include=[c[0] for c in inside])
     ws = grid_axis(w_lo, w_hi, resolution=None if n_omega is not None else domega, count=n_omega,
-                   include=cmds[:, 1])
-    out = np.empty((vs.size * ws.size, 2))
-    out[:, 0] = np.repeat(vs, ws.size)
-    out[:, 1] = np.tile(ws, vs.size)
-    return out
+                   include=[c[1] for c in inside])
+    out = np.empty((vs.size, ws.size, 2))
+    out[:, :, 0] = vs[:, None]
+    out[:, :, 1] = ws[None, :]
+    return out.reshape(-1, 2)
 
 
 def braking_admissible(v, omega, contact_length, limits: Limits, omega_rule: str = "printed"):
