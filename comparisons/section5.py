@@ -9,7 +9,9 @@ against time below (Figure 11's panels).
 
 Run it::
 
-    python -m comparisons.section5 --out results/section5
+    python -m comparisons.section5 --out results/section5                  # the paper's setting
+    python -m comparisons.section5 --reverse-speed 0.2                      # the robot may reverse
+    python -m comparisons.section5 --prediction constant_velocity           # tracked ball
 """
 
 from __future__ import annotations
@@ -61,7 +63,8 @@ class Section5Result:
 
 def run_section5(planners: Sequence[str] | None = None, experiment: str = "corridor_sudden_obstacle",
                  *, options: Mapping[str, Mapping] | None = None, out=None,
-                 max_steps: int | None = None, prediction: str = "static") -> Section5Result:
+                 max_steps: int | None = None, prediction: str = "static",
+                 reverse_speed: float = 0.0) -> Section5Result:
     """Run every planner on the experiment and measure it.
 
     Parameters
@@ -80,12 +83,16 @@ def run_section5(planners: Sequence[str] | None = None, experiment: str = "corri
         ``"static"`` (the paper): planners see a snapshot of the sensor's returns.
         ``"constant_velocity"``: returns on the ball carry its velocity (an ideal tracker) and
         every planner is built with ``prediction="constant_velocity"``.
+    reverse_speed : float
+        Largest reversing speed of the robot, m/s (v_min = -reverse_speed); 0 as in Section 4.
     """
     names = tuple(p for p in SECTION5_PLANNERS if p in available_planners()) \
         if planners is None else tuple(planners)
     if prediction not in ("static", "constant_velocity"):
         raise ValueError(f"prediction must be 'static' or 'constant_velocity', got {prediction!r}")
     exp = get_navigation_fixture(experiment)
+    if reverse_speed:
+        exp = replace(exp, robot=exp.robot.replace(v_min=-float(reverse_speed)))
     extra = {}
     if prediction == "constant_velocity":
         exp = replace(exp, navigation=replace(exp.navigation, track_velocities=True))
@@ -159,11 +166,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--max-steps", type=int, default=None)
     parser.add_argument("--prediction", choices=("static", "constant_velocity"),
                         default="static", help="obstacle prediction of every planner")
+    parser.add_argument("--reverse-speed", type=float, default=0.0,
+                        help="largest reversing speed, m/s (0: forward only)")
     parser.add_argument("--out", default="results/section5", help="output folder")
     args = parser.parse_args(argv)
     planners = None if args.planners is None else tuple(args.planners.split(","))
     result = run_section5(planners, args.experiment, out=args.out, max_steps=args.max_steps,
-                          prediction=args.prediction)
+                          prediction=args.prediction, reverse_speed=args.reverse_speed)
     print(result.to_text())
     for path in result.files.values():
         print(f"wrote {path}")

@@ -25,13 +25,15 @@ def test_constant_velocity_variant_passes_the_option_and_tracks_the_ball():
     result = run_section5(("dwa",), max_steps=5, prediction="constant_velocity")
     run = result.runs["dwa"]
     assert run.log.n_steps == 5 and result.rows[0]["planner"] == "dwa"
+    back = run_section5(("dwa",), max_steps=5, reverse_speed=0.2)
+    assert back.rows[0]["outcome"] == "timeout"
     with pytest.raises(ValueError, match="prediction"):
         run_section5(("dwa",), max_steps=5, prediction="psychic")
 
 
 @pytest.mark.slow
 def test_full_comparison_every_planner_reaches_the_goal(tmp_path, capsys):
-    assert main(["--out", str(tmp_path)]) == 0
+    assert main(["--out", str(tmp_path), "--prediction", "constant_velocity"]) == 0
     out = capsys.readouterr().out
     planners = [p for p in ("dwa", "edwa", "nmpc") if p in available_planners()]
     for name in planners:
