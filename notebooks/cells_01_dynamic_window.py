@@ -60,7 +60,8 @@ scene = get_fixture("paper_scene_1")
 state = np.array([3.0, 3.2, math.pi / 4, 0.7, 0.3])       # x, y, θ, v, ω
 obs = observe(scene, state, 0.0)
 planner = make_planner("dwa")                              # the paper preset
-print("dt =", planner.config.dt, "s, horizon =", planner.config.horizon_steps, "steps")
+print("dt =", planner.config.dt, "s, horizon =", planner.config.horizon_steps, "steps,",
+      "grid spacing dv =", planner.config.dv, "m/s, dω =", round(planner.config.domega, 4), "rad/s")
 print("V_c ∩ V_d =", np.round(dynamic_window(0.7, 0.3, robot, planner.config.dt), 3))
 """),
     ("md", r"""
@@ -85,9 +86,9 @@ tp.plot_velocity_window(obs, result, planner.robot, planner.config)
 """),
     ("md", r"""
 The dashed box is $V_d$, centred on the current velocity (×); the solid line is the edge of
-$V_c$ ($v \le 1$ m/s cuts the window on the right); the shaded box is $V_c \cap V_d$, gridded
-at $\Delta v = 0.05$ m/s and $\Delta\omega = \pi/30$ rad/s (the paper's "dv = 5, dω = 6" read as cm/s
-and °/s). The same window inside the whole of $V_c$ shows how local the search is:
+$V_c$, which clips $V_d$ wherever $V_d$ reaches beyond the limits; the shaded box is $V_c \cap V_d$, gridded
+at the spacings printed above (the paper's "dv = 5, dω = 6" read as cm/s and °/s: 0.05 m/s and
+$\pi/30$ rad/s). The same window inside the whole of $V_c$ shows how local the search is:
 """),
     ("code", r"""
 tp.plot_velocity_window(obs, result, planner.robot, planner.config, zoom=False)
@@ -109,9 +110,11 @@ tp.plot_sampled_arcs(obs, result, planner.config)
 $V_m$ removes commands from which the robot could not stop before its first contact along the
 arc: $v^2 \le 2\,\mathrm{dist}(v, \omega)\,a_{max}$, with dist the arc length before contact
 (`formulations.window.braking_admissible`; $\omega$'s condition is taken as printed). With the
-paper's 3 s horizon, every arc that cannot brake in time also meets the obstacle *within* the
-horizon, so $V_m$ removes nothing that the collision check does not (the count printed above).
-$V_m$ matters when the look-ahead is shorter than the stopping distance. Below, the robot brakes
+paper's 3 s horizon, a sample that fails the linear condition meets the obstacle within the
+horizon anyway ($T \ge v_{max}/2a_{max}$, see the notes of `braking_admissible`), so $V_m$ removes
+few samples, if any, that the collision check keeps: the count "too fast to brake only" printed
+above says how many in this state. $V_m$ matters when the look-ahead is shorter than the
+stopping distance. Below, the robot brakes
 at only 1 m/s² and the search looks 0.4 s ahead: some arcs reach no obstacle within 0.4 s, yet
 the robot could not stop before the obstacle ahead (orange).
 """),

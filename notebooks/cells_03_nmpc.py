@@ -128,8 +128,10 @@ Restrict the NMPC to **one constant command** over the horizon (move blocking wi
 it optimises over all of it rather than a grid of it. Scored by *the same function* — the
 program's own objective of a command sequence, `program.sequence_cost` (un-normalised: the sum
 normalisation of eq. 12-14 depends on the set of samples, so it cannot be compared across
-grids) — the continuous optimum, started from the grid's best sample, can never be worse than
-that sample. And as the grid is refined its best sample approaches the continuous optimum.
+grids) — the continuous optimum, started from the grid's best sample, should never be worse
+than that sample, since the sample is one of the points it optimises over and the solver starts
+there; the figure below checks it. And as the grid is refined its best sample approaches the
+continuous optimum.
 
 For a few states of Scene 1 (taken from an EDWA run), we grid the window at $n \times n$ commands
 for increasing $n$, score each grid point by `sequence_cost`, and solve the $K = 1$ program from

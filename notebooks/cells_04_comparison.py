@@ -98,7 +98,7 @@ bar_chart_figure(paper.rows, PLANNERS, scenes,
 ## A small sweep: many scenes, paired
 
 Two scenes are two samples. A sweep draws seeded random scenes (here 5 scenes with 15 static
-obstacles and 5 with 15 obstacles of which a quarter move) and runs every planner on every
+obstacles and 5 with 15 obstacles of which about a quarter move) and runs every planner on every
 scene. Because all planners see the same scenes, the right comparison is *paired*: for each
 scene where both planners reached the goal, the difference planner − baseline, tested with the
 Wilcoxon signed-rank test. The full sweep (`edwa-opt sweep`) uses more scenes and densities;

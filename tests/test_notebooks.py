@@ -188,3 +188,15 @@ def test_runs_top_to_bottom(name, python3_kernel, tmp_path):
     errors = [out for cell in nb.cells if cell.cell_type == "code" for out in cell.outputs
               if out.get("output_type") == "error"]
     assert not errors
+
+
+def test_the_kernel_runs_this_interpreter(python3_kernel, tmp_path):
+    from nbformat.v4 import new_code_cell, new_notebook
+
+    nb = new_notebook(cells=[new_code_cell("import sys; print(sys.executable)")])
+    nbclient.NotebookClient(nb, timeout=60, kernel_name=python3_kernel,
+                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+    printed = nb.cells[0].outputs[0]["text"].strip()
+    # Not resolved: a venv's python is a symlink to the base interpreter, which has other
+    # packages; the kernel must start through the venv's own path.
+    assert printed == sys.executable
