@@ -401,6 +401,9 @@ class SearchResult:
         The chosen sample, or the hardest braking command when none is admissible.
     trajectory : ndarray (T + 1, 3)
         Predicted poses of ``command`` held over the horizon.
+    braking_command : ndarray (2,)
+        The hardest braking command inside V_c ∩ V_d (always a grid sample when the grid was
+        built by the search).
     """
 
     commands: np.ndarray

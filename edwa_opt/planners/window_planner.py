@@ -76,7 +76,9 @@ class WindowSearchConfig:
     reading : {"paper", "error"}
         Reading of eq. 10 when ``heading_term="dh"``.
     progress : float
-        Weight (≥ 0) of the optional goal-progress reward 1 − Dist.
+        Weight (≥ 0) of the optional goal-progress reward 1 − Dist (the term the NMPC can give
+        EDWA too). Under sum normalisation it assumes 1 − Dist > 0, i.e. trajectory ends closer
+        to the goal than the start was.
     safe_distance : float
         L of eq. 6, m (> 0).
     normalisation : {"sum", "none"}
@@ -176,9 +178,9 @@ class WindowSearchPlanner:
     Examples
     --------
     >>> from edwa_opt import make_planner, simulate, get_fixture
-    >>> log = simulate(make_planner("edwa"), get_fixture("classic"))
-    >>> log.outcome
-    'goal'
+    >>> log = simulate(make_planner("dwa"), get_fixture("paper_scene_2"))
+    >>> log.outcome, log.n_steps
+    ('goal', 200)
     """
 
     def __init__(self, robot: RobotLimits, config: WindowSearchConfig, name: str = "dwa"):
