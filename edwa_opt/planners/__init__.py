@@ -28,6 +28,26 @@ BUILTIN_SPECS = (
         defaults={"heading_term": "dh"},
         description="EDWA: the DWA search with the distance-weighted heading Dh (eq. 9-14)",
     ),
+    PlannerSpec(
+        name="nmpc",
+        entry_point="edwa_opt.planners.nmpc:NmpcPlanner",
+        config="edwa_opt.planners.nmpc:NmpcConfig",
+        description="CasADi NMPC over N = T/dt commands, EDWA's distance-weighted heading cost",
+    ),
+    PlannerSpec(
+        name="nmpc-dwa",
+        entry_point="edwa_opt.planners.nmpc:NmpcPlanner",
+        config="edwa_opt.planners.nmpc:NmpcConfig",
+        defaults={"heading_term": "heading"},
+        description="CasADi NMPC with DWA's plain heading term (eq. 5)",
+    ),
+    PlannerSpec(
+        name="nmpc-seeded",
+        entry_point="edwa_opt.planners.nmpc:NmpcPlanner",
+        config="edwa_opt.planners.nmpc:NmpcConfig",
+        defaults={"seeding": "grid"},
+        description="CasADi NMPC seeded each step from the best EDWA grid sample (hybrid)",
+    ),
 )
 
 for _spec in BUILTIN_SPECS:

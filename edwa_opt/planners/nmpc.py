@@ -1,0 +1,337 @@
+"""The NMPC planners: EDWA's objective optimised over continuous command sequences (CasADi).
+
+``nmpc`` optimises the distance-weighted heading objective of eq. 9 (the comparison partner of
+``edwa``), ``nmpc-dwa`` the plain heading of eq. 5, and ``nmpc-seeded`` starts each step from
+the best sample of the EDWA grid. All share the window search's ``paper`` preset: the robot's
+limits, dt = 0.1 s, a 3.0 s horizon (N = 30), α = 0.4, β = 0.3, γ = 0.4, L = 1.0 m.
+
+CasADi is imported when a planner is built, never when this module (or ``edwa_opt``) is
+imported: the configuration dataclass is pure Python.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from formulations.costs import HEADING_TERMS, READINGS, ObjectiveWeights
+from formulations.window import braking_command, clip_to_window, dynamic_window
+
+from ..errors import ConfigurationError
+from ..protocol import Observation, PlanResult, PlanStatus
+from ..robot import RobotLimits
+from ..validation import require_choice, require_int, require_number
+
+__all__ = ["NmpcConfig", "NmpcPlanner", "SOLVER_NAMES", "SEEDINGS", "PREDICTION_NAMES"]
+
+SOLVER_NAMES = ("ipopt", "fatrop", "sqpmethod")
+SEEDINGS = ("none", "grid")
+PREDICTION_NAMES = ("static", "constant_velocity")
+_RATE_TOL = 1e-6  # rad/s, m/s: what the fallback plan's first command may exceed V_d by
+
+
+@dataclass(frozen=True, slots=True)
+class NmpcConfig:
+    """Options of the NMPC planners; the defaults are the ``paper`` preset.
+
+    Parameters
+    ----------
+    dt : float
+        Control period, s (> 0); the window search's 0.1 s.
+    horizon : float
+        Prediction horizon T, s; N = T/dt must be an integer (3.0 s → N = 30).
+    alpha, beta, gamma : float
+        Weights of the aim (heading or Dh), clearance and velocity terms (eq. 5/9), in [0, 1].
+    heading_term : {"dh", "heading"}
+        ``"dh"``: EDWA's distance-weighted heading (eq. 9-10); ``"heading"``: DWA's (eq. 5).
+    reading : {"error", "paper"}
+        Reading of eq. 10. ``"error"`` (the default here) is Dh = 1 − Dist·(1 − heading);
+        ``"paper"`` is Dh = Dist·heading as printed, a reward that grows with the end's
+        distance from the goal, which a continuous optimiser exploits by keeping the plan's end
+        away from the goal (see the report in ``comparisons/bench_nmpc.py``).
+    safe_distance : float
+        L of eq. 6, m (> 0).
+    progress : float
+        Weight of the goal-progress reward 1 − Dist (≥ 0; 0 disables it), the same
+        ``ObjectiveWeights.progress`` EDWA takes.
+    solver : {"ipopt", "fatrop", "sqpmethod"}
+    solver_options : Mapping
+        Merged into the solver plugin's options (see :mod:`formulations.nmpc_solvers`).
+    blocks : int or None
+        Move blocking: K blocks of constant command (1 ≤ K ≤ N); None = N (no blocking).
+        K = 1 searches the same space as the window search.
+    slack_weight : float
+        Weight of the exact L1 penalty on obstacle-constraint violation (≥ 0; 0 = hard
+        constraints).
+    margin : float
+        Surface distance required at every predicted state, m (≥ 0).
+    prediction : {"static", "constant_velocity"}
+        Obstacle prediction over the horizon, as in the window search.
+    smoothness : float
+        Weight of the mean squared normalised command rate (≥ 0); small, a regulariser.
+    sharpness : float
+        Sharpness of the smooth clearance that tends to eq. 6 (> 0).
+    kink_smoothing : float
+        ε of the heading-error and goal-distance kinks (≥ 0), see
+        :class:`formulations.nmpc.NmpcSpec`.
+    terminal_weight : float
+        Weight of the LQR terminal cost on the tracking error (≥ 0; 0 disables it).
+    seeding : {"none", "grid"}
+        ``"grid"``: the first solve of each step starts from the best sample of an EDWA
+        window search with the same objective weights (the hybrid planner).
+    warm_start : bool
+        Start from the previous solution shifted by one step (primal and, for IPOPT and SQP,
+        dual); otherwise every step starts cold.
+    retry : bool
+        After a failed solve, try once more from a cold guess before falling back.
+    max_obstacles : int
+        Obstacle slots in the program (≥ 0); the nearest obstacles fill them.
+    method : {"exact", "euler"}
+        Discretisation of the shared unicycle step.
+    jit : bool
+        Compile the NLP's functions to C, cached on disk (``cache_dir``).
+    cache_dir : str or None
+        Compiled-code cache directory (``$EDWA_OPT_CACHE`` or ``~/.cache/edwa-opt`` if None).
+    """
+
+    dt: float = 0.1
+    horizon: float = 3.0
+    alpha: float = 0.4
+    beta: float = 0.3
+    gamma: float = 0.4
+    heading_term: str = "dh"
+    reading: str = "error"
+    safe_distance: float = 1.0
+    progress: float = 1.0
+    solver: str = "fatrop"
+    solver_options: Mapping[str, Any] = field(default_factory=dict)
+    blocks: int | None = None
+    slack_weight: float = 1000.0
+    margin: float = 0.01
+    prediction: str = "static"
+    smoothness: float = 1e-3
+    sharpness: float = 20.0
+    kink_smoothing: float = 0.05
+    progress_mode: str = "mean"
+    terminal_weight: float = 0.0
+    seeding: str = "none"
+    warm_start: bool = True
+    retry: bool = True
+    max_obstacles: int = 20
+    method: str = "exact"
+    jit: bool = False
+    cache_dir: str | None = None
+
+    def __post_init__(self) -> None:
+        require_number("dt", self.dt, lo=0.0, lo_open=True)
+        require_number("horizon", self.horizon, lo=self.dt)
+        n = self.horizon / self.dt
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            raise ConfigurationError(
+                f"horizon must be an integer multiple of dt = {self.dt} s, got {self.horizon!r}")
+        for name in ("alpha", "beta", "gamma"):
+            require_number(name, getattr(self, name), lo=0.0, hi=1.0)
+        require_choice("heading_term", self.heading_term, HEADING_TERMS)
+        require_choice("reading", self.reading, READINGS)
+        require_number("safe_distance", self.safe_distance, lo=0.0, lo_open=True)
+        require_number("progress", self.progress, lo=0.0)
+        require_choice("solver", self.solver, SOLVER_NAMES)
+        if not isinstance(self.solver_options, Mapping):
+            raise ConfigurationError(
+                f"solver_options must be a mapping, got {type(self.solver_options).__name__}")
+        object.__setattr__(self, "solver_options", dict(self.solver_options))
+        if self.blocks is not None:
+            require_int("blocks", self.blocks, lo=1, hi=self.n_steps)
+        for name in ("slack_weight", "margin", "smoothness", "kink_smoothing", "terminal_weight"):
+            require_number(name, getattr(self, name), lo=0.0)
+        require_number("sharpness", self.sharpness, lo=0.0, lo_open=True)
+        require_choice("prediction", self.prediction, PREDICTION_NAMES)
+        require_choice("progress_mode", self.progress_mode, ("end", "mean"))
+        require_choice("seeding", self.seeding, SEEDINGS)
+        require_choice("method", self.method, ("exact", "euler"))
+        require_int("max_obstacles", self.max_obstacles, lo=0)
+        for name in ("warm_start", "retry", "jit"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigurationError(f"{name} must be True or False, got "
+                                         f"{getattr(self, name)!r}")
+        if self.cache_dir is not None and not isinstance(self.cache_dir, str):
+            raise ConfigurationError(f"cache_dir must be a path string or None, got "
+                                     f"{self.cache_dir!r}")
+
+    @property
+    def n_steps(self) -> int:
+        """N = T/dt."""
+        return int(round(self.horizon / self.dt))
+
+    def objective_weights(self) -> ObjectiveWeights:
+        """The objective as the shared :class:`ObjectiveWeights` (what EDWA takes too)."""
+        return ObjectiveWeights(alpha=self.alpha, beta=self.beta, gamma=self.gamma,
+                                heading_term=self.heading_term, reading=self.reading,
+                                safe_distance=self.safe_distance, progress=self.progress)
+
+
+class NmpcPlanner:
+    """Multiple-shooting NMPC over the shared dynamics, limits, obstacles and cost terms.
+
+    The NLP (:mod:`formulations.nmpc`) and its solver are built once here; every ``plan``
+    sets the parameters (state, goal, start, obstacles), warm starts from the previous
+    solution shifted by one step, solves, and returns u_0. A failed solve never raises: the
+    previous plan, shifted, is reused while it stays collision-free (status ``fallback``),
+    else the hardest braking command inside V_d is returned (status ``solver_failure``); the
+    solver's status and message, and the non-converged iterate, are in the result.
+
+    Attributes
+    ----------
+    program : formulations.nmpc.NmpcProgram
+    solver : formulations.nmpc_solvers.NmpcSolver
+    construction_time : float
+        Seconds to build the program and the solver (compile time included, if any).
+    """
+
+    def __init__(self, robot: RobotLimits, config: NmpcConfig, name: str = "nmpc"):
+        from formulations.nmpc import NmpcSpec, build_program
+        from formulations.nmpc_solvers import NmpcSolver
+
+        t0 = time.perf_counter()
+        self.robot, self.config, self.name = robot, config, name
+        self.spec = NmpcSpec.from_limits(
+            robot, n_steps=config.n_steps, dt=config.dt, weights=config.objective_weights(),
+            n_obstacles=config.max_obstacles, prediction=config.prediction,
+            margin=config.margin, blocks=config.blocks, slack_weight=config.slack_weight,
+            smoothness=config.smoothness, sharpness=config.sharpness,
+            kink_smoothing=config.kink_smoothing, progress_mode=config.progress_mode,
+            terminal_weight=config.terminal_weight,
+            method=config.method)
+        self.program = build_program(self.spec)
+        try:
+            self.solver = NmpcSolver(self.program, config.solver, config.solver_options,
+                                     jit=config.jit, cache_dir=config.cache_dir)
+        except RuntimeError as exc:  # CasADi rejects an option: a configuration error
+            raise ConfigurationError(f"solver {config.solver!r} rejected its options: "
+                                     f"{str(exc).strip().splitlines()[-1]}") from exc
+        self._seeder = self._make_seeder() if config.seeding == "grid" else None
+        self.construction_time = time.perf_counter() - t0
+        self.reset()
+
+    @property
+    def dt(self) -> float:
+        return self.config.dt
+
+    def _make_seeder(self):
+        """An EDWA window search with the same limits, period, horizon, weights and
+        prediction, whose best sample seeds each step."""
+        from ..registry import make_planner
+
+        c = self.config
+        return make_planner("edwa", robot=self.robot, **_seeder_options(c))
+
+    def reset(self, observation: Observation | None = None) -> None:
+        """Forget the warm start and the fallback plan."""
+        self._warm = None        # (w, lam_x, lam_g) to shift into the next step's guess
+        self._plan = None        # commands (N, 2) of the last accepted plan, from its step
+        self._plan_age = 0       # steps since that plan was made
+
+    # ---------------------------------------------------------------- one step
+    def plan(self, observation: Observation) -> PlanResult:
+        t0 = time.perf_counter()
+        from formulations.nmpc import obstacle_slots
+
+        obs = observation
+        centers, velocities, radii, dropped = obstacle_slots(
+            obs.pose, obs.obstacle_centers, obs.obstacle_velocities, obs.obstacle_radii,
+            self.spec.n_obstacles, self.spec.robot_radius)
+        p = self.program.parameters(obs.state, obs.goal, obs.start, centers, velocities, radii)
+
+        attempts = []
+        for label, make_guess in self._guesses(obs, p):
+            sol = self.solver.solve(p, *make_guess())
+            attempts.append((label, sol))
+            if sol.converged:
+                break
+        label, sol = attempts[-1]
+        iterations = sum(a.iterations for _, a in attempts)
+        info = {"solver": self.config.solver, "guess": label, "return_status": sol.status,
+                "iterations": sol.iterations, "attempts": [(lab, a.status, a.iterations)
+                                                           for lab, a in attempts],
+                "solve_time": sum(a.solve_time for _, a in attempts),
+                "clearance": sol.clearance, "slack": sol.slack,
+                "max_violation": sol.max_violation, "dropped_obstacles": dropped}
+        if sol.converged:
+            self._warm = (sol.w, sol.lam_x, sol.lam_g)
+            self._plan, self._plan_age = sol.commands.copy(), 0
+            command = clip_to_window(sol.commands[0], obs.state[3], obs.state[4], self.robot,
+                                     self.dt)  # removes the solver's ~1e-8 bound relaxation
+            return PlanResult(
+                command=command, status=PlanStatus.OK, message=sol.message,
+                trajectory=sol.poses, objective=-sol.cost, terms=self.program.terms(sol.w, p),
+                n_evaluated=iterations, compute_time=time.perf_counter() - t0,
+                info={**info, "commands": sol.commands})
+        return self._fallback(obs, p, attempts, iterations, info, t0)
+
+    def _guesses(self, obs: Observation, p):
+        """Initial guesses to try in order, as (label, () -> (w0, lam_x0, lam_g0)); each is
+        computed only if the attempts before it failed."""
+        prog = self.program
+        out = []
+        if self._seeder is not None:
+            seed = self._seeder.plan(obs)
+            if seed.status is PlanStatus.OK:
+                out.append(("grid", lambda: (prog.guess_from_commands(seed.command, p),
+                                             None, None)))
+        if self.config.warm_start and self._warm is not None:
+            shifted = prog.shift(*self._warm, p)
+            self._warm = shifted  # a later failure shifts it once more
+            out.append(("shifted", lambda: shifted))
+        if not out or self.config.retry:
+            # cold: the best constant command of a small grid, by the NMPC's own objective
+            out.append(("cold", lambda: (prog.guess_from_commands(prog.best_constant_command(p),
+                                                                  p), None, None)))
+        return out[:2] if self.config.retry else out[:1]
+
+    def _fallback(self, obs, p, attempts, iterations, info, t0) -> PlanResult:
+        """The shifted previous plan if still valid (FALLBACK), else braking (SOLVER_FAILURE)."""
+        from formulations.nmpc import rollout_sequence
+
+        _, sol = attempts[-1]
+        why = "; ".join(f"{label}: {a.message}" for label, a in attempts)
+        info = {**info, "iterate": {"poses": sol.poses, "commands": sol.commands,
+                                    "w": sol.w}}
+        if self._plan is not None and self._plan_age + 1 < self.spec.n_steps:
+            self._plan_age += 1
+            rest = self._plan[self._plan_age:]
+            commands = np.vstack((rest, np.repeat(rest[-1:], self._plan_age, axis=0)))
+            poses = rollout_sequence(obs.pose, commands, self.dt, self.spec.method)
+            window = dynamic_window(obs.state[3], obs.state[4], self.robot, self.dt)
+            in_window = (window[0] - _RATE_TOL <= commands[0, 0] <= window[1] + _RATE_TOL
+                         and window[2] - _RATE_TOL <= commands[0, 1] <= window[3] + _RATE_TOL)
+            if in_window and self.program.node_clearance(poses, p) > 0.0:
+                command = clip_to_window(commands[0], obs.state[3], obs.state[4], self.robot,
+                                         self.dt)
+                return PlanResult(
+                    command=command, status=PlanStatus.FALLBACK,
+                    message=f"solver failed ({why}); previous plan shifted by "
+                            f"{self._plan_age} step(s)",
+                    trajectory=poses, objective=math.nan, n_evaluated=iterations,
+                    compute_time=time.perf_counter() - t0, info=info)
+        self._plan = None
+        command = braking_command(obs.state[3], obs.state[4], self.robot, self.dt)
+        poses = rollout_sequence(obs.pose, np.tile(command, (self.spec.n_steps, 1)), self.dt,
+                                 self.spec.method)
+        return PlanResult(
+            command=command, status=PlanStatus.SOLVER_FAILURE,
+            message=f"solver failed ({why}); no valid previous plan, braking",
+            trajectory=poses, objective=math.nan, n_evaluated=iterations,
+            compute_time=time.perf_counter() - t0, info=info)
+
+
+def _seeder_options(config: NmpcConfig) -> dict:
+    """Options of the EDWA search that seeds ``nmpc-seeded`` (same footing as the NMPC)."""
+    return {"dt": config.dt, "horizon_steps": config.n_steps, "alpha": config.alpha,
+            "beta": config.beta, "gamma": config.gamma, "reading": config.reading,
+            "safe_distance": config.safe_distance, "progress": config.progress,
+            "prediction": config.prediction, "dynamics": config.method,
+            "collision_margin": config.margin}

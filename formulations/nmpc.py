@@ -1,0 +1,685 @@
+"""The NMPC program: EDWA's objective over continuous, piecewise-constant command sequences.
+
+Where the window search scores a grid of constant commands held for the horizon, the NMPC
+optimises N = T/dt commands, one per control period, over the same unicycle dynamics, the same
+velocity box V_c, the same accelerations (as rate limits), the same obstacle prediction and the
+same cost terms (:mod:`formulations.costs`). The program is built once as a CasADi ``nlpsol``
+with parameters, and solved at every control step; this module writes it down like its
+mathematics, under the banners *variables*, *dynamics*, *objective*, *constraints*, *initial
+guess* and *solve*.
+
+Layout (``n`` obstacle slots, N steps)::
+
+    state  x_k = [p_x, p_y, θ, v_prev, ω_prev, m (, σ)]    k = 0 … N
+    input  u_k = [v, ω]                                      k = 0 … N-1
+    w      = [x_0, u_0, x_1, u_1, …, x_{N-1}, u_{N-1}, x_N]  (the order Fatrop requires)
+    p      = [x, y, θ, v, ω | goal (2) | start (2) | centres (n·2) | velocities (n·2) | radii (n)]
+
+The previous command rides in the state so that every constraint couples one stage only (the
+rate limit |u_k − u_{k−1}| ≤ (a·dt, b·dt) is ``u_k − x_k[3:5]``), which is what the
+structure-exploiting solvers need. ``m`` is an epigraph variable for eq. 6's l (the smallest
+surface distance over the predicted states), carried constant along the horizon: the
+constraints m ≤ d_kj make m the trajectory's clearance at the optimum, the objective rewards it
+through :func:`formulations.costs.smooth_clearance`, and its lower bound (the margin, or the
+margin minus an exactly-penalised slack σ ≥ 0) is the collision constraint itself.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import casadi as ca
+import numpy as np
+
+from . import backend as B
+from .costs import (ObjectiveWeights, objective, objective_terms, running_progress,
+                    smooth_clearance)
+from .dynamics import METHODS, unicycle_step
+from .geometry import surface_distance
+from .window import braking_command, dynamic_window
+
+__all__ = [
+    "PREDICTIONS",
+    "PROGRESS_MODES",
+    "NmpcSpec",
+    "NmpcProgram",
+    "build_program",
+    "terminal_cost_matrix",
+    "block_starts",
+    "rollout_sequence",
+    "predict_obstacles",
+    "obstacle_slots",
+]
+
+PREDICTIONS: tuple[str, ...] = ("static", "constant_velocity")
+PROGRESS_MODES: tuple[str, ...] = ("end", "mean")
+_FAR = 1.0e3  # m: where unused obstacle slots are parked, far beyond any horizon's reach
+
+
+# ============================================================================ specification
+@dataclass(frozen=True, slots=True)
+class NmpcSpec:
+    """Everything that fixes the NLP's structure (the program is rebuilt only if this changes).
+
+    Parameters
+    ----------
+    n_steps : int
+        N, control periods in the horizon (T = N·dt), ≥ 1.
+    dt : float
+        Control period, s (> 0).
+    v_min, v_max, omega_max : float
+        Velocity box V_c (eq. 1): v ∈ [v_min, v_max] m/s, |ω| ≤ omega_max rad/s.
+    linear_accel, angular_accel : float
+        a, b (m/s², rad/s²): rate limits |Δv| ≤ a·dt, |Δω| ≤ b·dt per period (V_d, eq. 2).
+    robot_radius : float
+        m (≥ 0).
+    weights : ObjectiveWeights
+        α, β, γ, heading term, reading of eq. 10, safe distance L, progress weight: the same
+        object the window search takes.
+    n_obstacles : int
+        Obstacle slots (≥ 0); unused slots are parked far away.
+    prediction : {"static", "constant_velocity"}
+        Obstacle positions over the horizon: the snapshot (the paper's) or c + t·v.
+    margin : float
+        Required surface distance at every predicted state, m (≥ 0), on top of both radii.
+    blocks : int or None
+        K blocks of constant command (move blocking, 1 ≤ K ≤ N); None means K = N. K = 1 is
+        the window search's decision space: one constant command inside V_c ∩ V_d.
+    slack_weight : float
+        Weight of the exactly-penalised (L1) slack σ on the obstacle constraints; 0 makes them
+        hard. Any weight above the constraint's multiplier recovers the hard solution when one
+        exists, so a value well above the objective's scale (≈ 1) keeps feasible plans exact.
+    smoothness : float
+        Weight of the mean squared rate (Δv/(a·dt))² + (Δω/(b·dt))², dimensionless (≥ 0). Small
+        (1e-3): it regularises the Hessian and breaks ties between equally good plans without
+        moving the optimum noticeably.
+    sharpness : float
+        s of :func:`~formulations.costs.smooth_clearance` (> 0).
+    kink_smoothing : float
+        ε ≥ 0 of the cost terms' ``smoothing`` (rad for the heading error, m for the distance
+        to the goal): |θ| and ‖p − goal‖ have kinks exactly where the optimum likes to sit (the
+        end pointing at the goal, or on it), which stalls Newton-type solvers; sqrt(·² + ε²) − ε
+        moves the objective by less than ε/π in heading and ε/‖goal − start‖ in Dist.
+    progress_mode : {"end", "mean"}
+        Where the goal-progress reward 1 − Dist (weight ``weights.progress``) is measured: at
+        the plan's end, as the window search does, or averaged over the predicted states.
+    terminal_weight : float
+        Weight of the LQR terminal cost (:func:`terminal_cost_matrix`), 0 disables it.
+    terminal_speed : float or None
+        Reference speed of the terminal cost's linearisation, m/s (> 0; v_max/2 when None).
+    method : {"exact", "euler"}
+        Discretisation of :func:`formulations.dynamics.unicycle_step`.
+    """
+
+    n_steps: int = 30
+    dt: float = 0.1
+    v_min: float = 0.0
+    v_max: float = 1.0
+    omega_max: float = 2.0
+    linear_accel: float = 3.0
+    angular_accel: float = 4.0
+    robot_radius: float = 0.0
+    weights: ObjectiveWeights = field(
+        default_factory=lambda: ObjectiveWeights(heading_term="dh", reading="error"))
+    n_obstacles: int = 20
+    prediction: Literal["static", "constant_velocity"] = "static"
+    margin: float = 0.01
+    blocks: int | None = None
+    slack_weight: float = 1000.0
+    smoothness: float = 1e-3
+    sharpness: float = 20.0
+    kink_smoothing: float = 0.05
+    progress_mode: Literal["end", "mean"] = "mean"
+    terminal_weight: float = 0.0
+    terminal_speed: float | None = None
+    method: Literal["exact", "euler"] = "exact"
+
+    def __post_init__(self) -> None:
+        def number(name, lo, lo_open=False):
+            value = getattr(self, name)
+            ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
+                and math.isfinite(value) and (value > lo if lo_open else value >= lo)
+            if not ok:
+                raise ValueError(f"{name} must be a finite number {'>' if lo_open else '>='} "
+                                 f"{lo:g}, got {value!r}")
+
+        if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 1:
+            raise ValueError(f"n_steps must be an integer >= 1, got {self.n_steps!r}")
+        if isinstance(self.n_obstacles, bool) or not isinstance(self.n_obstacles, int) \
+                or self.n_obstacles < 0:
+            raise ValueError(f"n_obstacles must be an integer >= 0, got {self.n_obstacles!r}")
+        for name in ("dt", "v_max", "omega_max", "linear_accel", "angular_accel", "sharpness"):
+            number(name, 0.0, lo_open=True)
+        for name in ("robot_radius", "margin", "slack_weight", "smoothness", "terminal_weight",
+                     "kink_smoothing"):
+            number(name, 0.0)
+        number("v_min", -math.inf)
+        if self.v_min > self.v_max:
+            raise ValueError(f"v_min must be <= v_max = {self.v_max}, got {self.v_min!r}")
+        if not isinstance(self.weights, ObjectiveWeights):
+            raise ValueError(f"weights must be an ObjectiveWeights, got {self.weights!r}")
+        if self.prediction not in PREDICTIONS:
+            raise ValueError(f"prediction must be one of {PREDICTIONS}, got {self.prediction!r}")
+        if self.progress_mode not in PROGRESS_MODES:
+            raise ValueError(f"progress_mode must be one of {PROGRESS_MODES}, got "
+                             f"{self.progress_mode!r}")
+        if self.method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+        if self.blocks is not None and (isinstance(self.blocks, bool)
+                                        or not isinstance(self.blocks, int)
+                                        or not 1 <= self.blocks <= self.n_steps):
+            raise ValueError(f"blocks must be None or an integer in [1, {self.n_steps}], "
+                             f"got {self.blocks!r}")
+        if self.terminal_speed is not None:
+            number("terminal_speed", 0.0, lo_open=True)
+
+    @classmethod
+    def from_limits(cls, limits, robot_radius: float | None = None, **options) -> "NmpcSpec":
+        """A spec whose box and rates come from a limits object (``RobotLimits`` or any object
+        with ``v_min, v_max, omega_max, linear_accel, angular_accel`` and optionally ``radius``)."""
+        radius = getattr(limits, "radius", 0.0) if robot_radius is None else robot_radius
+        return cls(v_min=limits.v_min, v_max=limits.v_max, omega_max=limits.omega_max,
+                   linear_accel=limits.linear_accel, angular_accel=limits.angular_accel,
+                   robot_radius=radius, **options)
+
+    @property
+    def n_blocks(self) -> int:
+        return self.n_steps if self.blocks is None else self.blocks
+
+    @property
+    def has_slack(self) -> bool:
+        return self.slack_weight > 0
+
+    @property
+    def rate(self) -> tuple[float, float]:
+        """Largest change of (v, ω) in one period: (a·dt, b·dt)."""
+        return (self.linear_accel * self.dt, self.angular_accel * self.dt)
+
+    @property
+    def clearance_cap(self) -> float:
+        """Upper bound of m: 2·L, where the smooth clearance is 1 to within e^{-s}."""
+        return 2.0 * self.weights.safe_distance
+
+    @property
+    def horizon(self) -> float:
+        return self.n_steps * self.dt
+
+
+def block_starts(n_steps: int, n_blocks: int) -> np.ndarray:
+    """First step of each of K blocks of (nearly) equal length: ⌊i·N/K⌋, i = 0 … K-1."""
+    return (np.arange(n_blocks) * n_steps) // n_blocks
+
+
+def terminal_cost_matrix(v_ref: float, dt: float, q=(1.0, 1.0, 1.0), r=(1.0, 1.0)) -> np.ndarray:
+    """P of the terminal cost eᵀPe: the LQR cost-to-go of the unicycle's tracking error.
+
+    Linearising the unicycle about a reference moving straight at ``v_ref`` (ω_ref = 0), the
+    error e = [along-track, cross-track, heading] in the reference frame and the command
+    deviation δu = [δv, δω] follow, exactly over one period (the system is nilpotent)::
+
+        e⁺ = A e + B δu,   A = [[1, 0, 0], [0, 1, v_ref·dt], [0, 0, 1]],
+                           B = [[dt, 0], [0, v_ref·dt²/2], [0, dt]]
+
+    P solves the discrete algebraic Riccati equation (``control.dlqr``) for the weights
+    Q = diag(q), R = diag(r), so eᵀPe is the cost of steering the error to zero beyond the
+    horizon, the classic stabilising terminal cost of MPC.
+    """
+    import control
+
+    a = np.array([[1.0, 0.0, 0.0], [0.0, 1.0, v_ref * dt], [0.0, 0.0, 1.0]])
+    b = np.array([[dt, 0.0], [0.0, v_ref * dt**2 / 2], [0.0, dt]])
+    _, p, _ = control.dlqr(a, b, np.diag(q), np.diag(r))
+    return np.asarray(p, dtype=float)
+
+
+# ============================================================================ numeric helpers
+def rollout_sequence(pose, commands, dt: float, method: str = "exact") -> np.ndarray:
+    """Poses under a piecewise-constant command sequence (vectorised over steps and samples).
+
+    Parameters
+    ----------
+    pose : array_like, shape (3,)
+    commands : array_like, shape (..., N, 2)
+        One command per period.
+    dt : float
+    method : {"exact", "euler"}
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., N + 1, 3)
+
+    Notes
+    -----
+    The heading after k periods is θ_0 + dt·Σω (a cumulative sum), and each period's
+    displacement depends only on the heading at its start, so every displacement is one
+    vectorised :func:`~formulations.dynamics.unicycle_step` from the origin.
+    """
+    pose = np.asarray(pose, dtype=float).reshape(3)
+    commands = np.asarray(commands, dtype=float)
+    theta = pose[2] + dt * np.concatenate(
+        (np.zeros(commands.shape[:-2] + (1,)), np.cumsum(commands[..., 1], axis=-1)), axis=-1)
+    starts = np.zeros(commands.shape[:-1] + (3,))
+    starts[..., 2] = theta[..., :-1]
+    steps = unicycle_step(starts, commands, dt, method)
+    out = np.empty(commands.shape[:-2] + (commands.shape[-2] + 1, 3))
+    out[..., 0, :2] = pose[:2]
+    out[..., 1:, :2] = pose[:2] + np.cumsum(steps[..., :2], axis=-2)
+    out[..., 2] = theta
+    return out
+
+
+def predict_obstacles(centers, velocities, n_steps: int, dt: float,
+                      prediction: str = "static") -> np.ndarray:
+    """Obstacle centres at t_k = k·dt, k = 0 … N: shape (N + 1, n, 2)."""
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    t = dt * np.arange(n_steps + 1)[:, None, None]
+    if prediction == "static":
+        return np.broadcast_to(centers, (n_steps + 1,) + centers.shape).copy()
+    if prediction == "constant_velocity":
+        return centers + t * np.asarray(velocities, dtype=float).reshape(-1, 2)
+    raise ValueError(f"prediction must be one of {PREDICTIONS}, got {prediction!r}")
+
+
+def obstacle_slots(position, centers, velocities, radii, n_slots: int, robot_radius: float = 0.0):
+    """Fill the program's ``n_slots`` obstacle slots from an observation's obstacles.
+
+    The nearest ``n_slots`` obstacles (by surface distance from ``position``) take the slots;
+    unused slots hold motionless discs of radius 1 m parked 1 km away, which no constraint or
+    clearance term can feel (the clearance saturates at 2·L). Returns ``(centers, velocities,
+    radii, dropped)``; ``dropped`` is the number of obstacles left out, and the nearest one of
+    those lies at least as far as every kept one.
+    """
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    velocities = np.asarray(velocities, dtype=float).reshape(-1, 2)
+    radii = np.asarray(radii, dtype=float).reshape(-1)
+    n = radii.size
+    if n > n_slots:
+        gaps = surface_distance(np.asarray(position, dtype=float)[:2], centers, radii, robot_radius)
+        keep = np.sort(np.argsort(gaps, kind="stable")[:n_slots])
+        centers, velocities, radii = centers[keep], velocities[keep], radii[keep]
+    pad = max(n_slots - radii.size, 0)
+    if pad:
+        far = np.asarray(position, dtype=float)[:2] + _FAR
+        centers = np.vstack((centers, np.tile(far, (pad, 1))))
+        velocities = np.vstack((velocities, np.zeros((pad, 2))))
+        radii = np.concatenate((radii, np.ones(pad)))
+    return centers, velocities, radii, max(n - n_slots, 0)
+
+
+# ============================================================================ the program
+class NmpcProgram:
+    """The NLP, built once from an :class:`NmpcSpec` (see :func:`build_program`).
+
+    Attributes
+    ----------
+    spec : NmpcSpec
+    nx, nu, n_w, n_g, n_p : int
+        Sizes of a state, an input, the decision vector, the constraints and the parameters.
+    nlp : dict
+        ``{"x", "p", "f", "g"}`` as CasADi SX expressions, for ``nlpsol``.
+    lbx, ubx, lbg, ubg : numpy.ndarray
+        Bounds (constant: everything that changes per step is a parameter).
+    equality : tuple of bool
+        Which rows of g are equalities (Fatrop's ``equality`` option).
+    x_index, u_index : numpy.ndarray of int, shapes (N+1, nx), (N, nu)
+        Where each state and input sits in w.
+    w_shift, g_shift : numpy.ndarray of int
+        ``w[w_shift]`` (resp. ``lam_g[g_shift]``) is the vector moved one stage earlier, the
+        last stage repeated: the warm start of the next step.
+    """
+
+    def __init__(self, spec: NmpcSpec):
+        self.spec = spec
+        s, n, N = spec, spec.n_obstacles, spec.n_steps
+        self.state_names = ("x", "y", "theta", "v_prev", "omega_prev", "clearance") \
+            + (("slack",) if s.has_slack else ())
+        nx, nu = len(self.state_names), 2
+        self.nx, self.nu = nx, nu
+        self.n_p = 5 + 2 + 2 + 5 * n
+        self._terminal_p = None if s.terminal_weight == 0 else terminal_cost_matrix(
+            s.terminal_speed or s.v_max / 2, s.dt, r=(1 / s.v_max**2, 1 / s.omega_max**2))
+
+        # ------------------------------------------------------------------ variables
+        X = [ca.SX.sym(f"x_{k}", nx) for k in range(N + 1)]
+        U = [ca.SX.sym(f"u_{k}", nu) for k in range(N)]
+        P = ca.SX.sym("p", self.n_p)
+        x0, goal, start, centers, velocities, radii = self._split_parameters(P)
+
+        # ------------------------------------------------------------------ dynamics
+        def transition(x, u):
+            """x_{k+1} = F(x_k, u_k): the shared unicycle step; u_k becomes 'previous'."""
+            return ca.vertcat(unicycle_step(x[:3], u, s.dt, s.method), u, x[5:])
+
+        # ------------------------------------------------------------------ objective
+        slack = X[N][6] if s.has_slack else 0.0
+        f, self._cost_parts = self._cost([X[k][:3] for k in range(1, N + 1)], U, [X[k][3:5] for k in range(N)],
+                                         X[N][5], slack, goal, start, x0[:2])
+
+        # ------------------------------------------------------------------ constraints
+        # Stage by stage, the dynamics gap first, written x_{k+1} - F(x_k, u_k) (the order and
+        # sign Fatrop's structure detection expects).
+        starts = set(block_starts(N, s.n_blocks).tolist())
+        rate = np.array(s.rate)
+        w, g, lbg, ubg, eq, g_keys, w_keys = [], [], [], [], [], [], []
+
+        def add(rows, lo, hi, kind, k):
+            m = rows.shape[0]
+            g.append(rows)
+            lbg.extend(np.broadcast_to(lo, (m,)).tolist())
+            ubg.extend(np.broadcast_to(hi, (m,)).tolist())
+            eq.extend(np.broadcast_to(np.asarray(lo) == np.asarray(hi), (m,)).tolist())
+            g_keys.extend((k, kind, i) for i in range(m))
+
+        for k in range(N + 1):
+            w.append(X[k])
+            w_keys.extend((k, "x", i) for i in range(nx))
+            if k < N:
+                w.append(U[k])
+                w_keys.extend((k, "u", i) for i in range(nu))
+                add(X[k + 1] - transition(X[k], U[k]), 0.0, 0.0, "gap", k)
+            if k == 0:
+                # the current state [x, y, θ, v, ω] (v, ω are the 'previous' command of u_0)
+                add(X[0][:5] - x0, 0.0, 0.0, "initial", k)
+                if s.has_slack:
+                    # m ≥ margin − σ, σ ≥ 0 penalised: the soft collision constraint
+                    add(X[0][5:6] + X[0][6:7], s.margin, ca.inf, "slack", k)
+            if k < N:
+                # V_d as rate limits, or a constant command inside a block (move blocking)
+                if k in starts:
+                    add(U[k] - X[k][3:5], -rate, rate, "rate", k)
+                else:
+                    add(U[k] - X[k][3:5], 0.0, 0.0, "rate", k)
+            if k >= 1 and n > 0:
+                # m ≤ d_kj: every predicted state against every predicted obstacle
+                d = self._surface_distance(X[k][:2], k * s.dt, centers, velocities, radii)
+                add(d - X[k][5], 0.0, ca.inf, "obstacle", k)
+
+        self.nlp = {"x": ca.vertcat(*w), "p": P, "f": f, "g": ca.vertcat(*g)}
+        self.n_w, self.n_g = self.nlp["x"].shape[0], self.nlp["g"].shape[0]
+        self.lbg, self.ubg = np.array(lbg, dtype=float), np.array(ubg, dtype=float)
+        self.equality = tuple(bool(e) for e in eq)
+
+        # ------------------------------------------------------------------ bounds
+        lo_x = np.full(nx, -np.inf)
+        hi_x = np.full(nx, np.inf)
+        lo_x[5], hi_x[5] = (-np.inf if s.has_slack else s.margin), s.clearance_cap
+        if s.has_slack:
+            lo_x[6] = 0.0
+        lo_u = np.array([s.v_min, -s.omega_max])
+        hi_u = np.array([s.v_max, s.omega_max])
+        self.lbx = np.concatenate([lo_x] + [np.concatenate((lo_u, lo_x))] * N)
+        self.ubx = np.concatenate([hi_x] + [np.concatenate((hi_u, hi_x))] * N)
+
+        # ------------------------------------------------------------------ bookkeeping
+        index = {key: i for i, key in enumerate(w_keys)}
+        self.x_index = np.array([[index[(k, "x", i)] for i in range(nx)] for k in range(N + 1)])
+        self.u_index = np.array([[index[(k, "u", i)] for i in range(nu)] for k in range(N)])
+        self.w_shift = np.array([index.get((k + 1, kind, i), j)
+                                 for j, (k, kind, i) in enumerate(w_keys)])
+        g_index = {key: i for i, key in enumerate(g_keys)}
+        self.g_shift = np.array([g_index.get((k + 1, kind, i), j)
+                                 for j, (k, kind, i) in enumerate(g_keys)])
+        self.g_keys = tuple(g_keys)
+        self.constraints = ca.Function("constraints", [self.nlp["x"], P], [self.nlp["g"]])
+        lam_g = ca.SX.sym("lam_g", self.n_g)
+        self._lagrangian_gradient = ca.Function(
+            "lagrangian_gradient", [self.nlp["x"], P, lam_g],
+            [ca.gradient(f + ca.dot(lam_g, self.nlp["g"]), self.nlp["x"])])
+        self.cost = ca.Function("cost", [self.nlp["x"], P], [f])
+        self._parts = ca.Function("parts", [self.nlp["x"], P], [ca.vertcat(
+            *[ca.SX(v) for v in self._cost_parts.values()])])
+        self._sequence_cost = self._build_sequence_cost()
+        self._mapped: dict[int, ca.Function] = {}
+
+    # ---------------------------------------------------------------- building blocks
+    def _split_parameters(self, p):
+        n = self.spec.n_obstacles
+        o = 9
+        centers = ca.reshape(p[o:o + 2 * n], 2, n).T if n else ca.SX(0, 2)
+        velocities = ca.reshape(p[o + 2 * n:o + 4 * n], 2, n).T if n else ca.SX(0, 2)
+        radii = p[o + 4 * n:o + 5 * n]
+        return p[0:5], p[5:7], p[7:9], centers, velocities, radii
+
+    def _surface_distance(self, position, t, centers, velocities, radii):
+        """d_j(t) = ‖p − c_j(t)‖ − r_j − r_robot with the spec's obstacle prediction."""
+        c = centers if self.spec.prediction == "static" else centers + t * velocities
+        dx, dy = position[0] - c[:, 0], position[1] - c[:, 1]
+        return B.sqrt(dx**2 + dy**2) - radii - self.spec.robot_radius
+
+    def _cost(self, poses, commands, previous, clearance, slack, goal, start, origin):
+        """J = −G + smoothness + slack + terminal, G from the shared cost terms (eq. 5/9).
+
+        ``poses`` are the predicted poses x_1 … x_N. Returns J and the named parts
+        (expressions) that make it up.
+        """
+        s = self.spec
+        N = len(commands)
+        end_pose = poses[-1]
+        v_mean = sum(u[0] for u in commands) / N
+        terms = objective_terms(end_pose, v_mean, clearance, goal, start, s.v_max, s.weights,
+                                smoothing=s.kink_smoothing)
+        if s.progress_mode == "mean" and s.weights.progress > 0:
+            terms["progress"] = running_progress(poses, goal, start, s.kink_smoothing)
+        # eq. 6 in the smooth form that tends to it (a gradient everywhere)
+        terms["dist"] = smooth_clearance(clearance, s.weights.safe_distance, s.sharpness)
+        gain = objective(terms, s.weights, "none")
+        dv, dw = s.rate
+        smooth = sum(((u[0] - q[0]) / dv) ** 2 + ((u[1] - q[1]) / dw) ** 2
+                     for u, q in zip(commands, previous)) / N
+        parts = {"G": gain, "smoothness": smooth, "slack": slack, "terminal": 0.0}
+        total = -gain + s.smoothness * smooth + s.slack_weight * slack
+        if self._terminal_p is not None:
+            parts["terminal"] = self._terminal(end_pose, goal, origin)
+            total = total + s.terminal_weight * parts["terminal"]
+        return total, parts
+
+    def _terminal(self, end_pose, goal, origin):
+        """eᵀPe with e the end pose's error from the goal in the frame of the line from the
+        current position to the goal (along-track, cross-track, heading)."""
+        phi = B.atan2(goal[1] - origin[1], goal[0] - origin[0])
+        ex, ey = end_pose[0] - goal[0], end_pose[1] - goal[1]
+        c, s_ = B.cos(phi), B.sin(phi)
+        e = ca.vertcat(c * ex + s_ * ey, -s_ * ex + c * ey, B.wrap_angle(end_pose[2] - phi))
+        return ca.bilin(ca.DM(self._terminal_p), e, e)
+
+    def _build_sequence_cost(self):
+        """J(U; p) of a command sequence with m and σ at their optimal values given U.
+
+        Given the commands, the best m is min(2L, min_kj d_kj) (the objective increases with
+        m) and the best σ is max(0, margin − m); so this is exactly the NLP's objective
+        restricted to one command sequence: what the window search's samples score in the
+        NMPC's own terms. Returns (J, feasible) with feasible = 1 when the sequence meets the
+        hard constraints (rate limits are not checked here).
+        """
+        s = self.spec
+        N = s.n_steps
+        U = ca.SX.sym("U", self.nu, N)
+        P = ca.SX.sym("p", self.n_p)
+        x0, goal, start, centers, velocities, radii = self._split_parameters(P)
+        pose, poses = x0[:3], []
+        for k in range(N):
+            pose = unicycle_step(pose, U[:, k], s.dt, s.method)
+            poses.append(pose)
+        if s.n_obstacles:
+            d = ca.vertcat(*[self._surface_distance(poses[k][:2], (k + 1) * s.dt, centers,
+                                                    velocities, radii) for k in range(N)])
+            l_min = ca.mmin(d)
+        else:
+            l_min = ca.DM(np.inf)
+        m = ca.fmin(s.clearance_cap, l_min)
+        slack = ca.fmax(0.0, s.margin - m) if s.has_slack else 0.0
+        previous = [x0[3:5]] + [U[:, k] for k in range(N - 1)]
+        cost, _ = self._cost(poses, [U[:, k] for k in range(N)], previous, m, slack, goal,
+                             start, x0[:2])
+        feasible = ca.if_else(l_min >= s.margin - 1e-9, 1.0, 0.0) if not s.has_slack else 1.0
+        return ca.Function("sequence_cost", [U, P], [cost, feasible, l_min])
+
+    # ---------------------------------------------------------------- numeric interface
+    def parameters(self, state, goal, start, centers=(), velocities=(), radii=()) -> np.ndarray:
+        """Pack the per-step data into p; obstacles must fill exactly ``n_obstacles`` slots
+        (see :func:`obstacle_slots`)."""
+        n = self.spec.n_obstacles
+        centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+        velocities = np.asarray(velocities, dtype=float).reshape(-1, 2)
+        radii = np.asarray(radii, dtype=float).reshape(-1)
+        if centers.shape[0] != n or velocities.shape[0] != n or radii.size != n:
+            raise ValueError(f"the program has {n} obstacle slots; got {centers.shape[0]} "
+                             f"centres, {velocities.shape[0]} velocities, {radii.size} radii")
+        return np.concatenate((np.asarray(state, dtype=float).reshape(5),
+                               np.asarray(goal, dtype=float).reshape(2),
+                               np.asarray(start, dtype=float).reshape(2),
+                               centers.ravel(), velocities.ravel(), radii))
+
+    def unpack(self, w) -> dict:
+        """Poses (N+1, 3), commands (N, 2), clearance m and slack σ from a decision vector."""
+        w = np.asarray(w, dtype=float).reshape(-1)
+        xs = w[self.x_index]
+        return {"poses": xs[:, :3], "commands": w[self.u_index], "clearance": float(xs[-1, 5]),
+                "slack": float(xs[-1, 6]) if self.spec.has_slack else 0.0}
+
+    def sequence_cost(self, commands, p) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """J, feasibility and l_min (smallest node distance) of S command sequences.
+
+        ``commands`` has shape (S, N, 2) or (N, 2); returns three arrays of shape (S,).
+        """
+        commands = np.asarray(commands, dtype=float)
+        single = commands.ndim == 2
+        commands = commands.reshape(-1, self.spec.n_steps, 2)
+        s_count = commands.shape[0]
+        fn = self._mapped.get(s_count)
+        if fn is None:  # one mapped function per batch size, built on first use
+            fn = self._mapped[s_count] = self._sequence_cost.map(s_count)
+        # map takes [U_1, U_2, ...] side by side: column blocks of width N
+        stacked = np.concatenate([c.T for c in commands], axis=1)
+        cost, feasible, lmin = fn(stacked, np.tile(np.asarray(p, float).reshape(-1, 1), s_count))
+        out = tuple(np.asarray(a, dtype=float).reshape(-1) for a in (cost, feasible, lmin))
+        return tuple(a[:1] if single else a for a in out)
+
+    def predicted_obstacles(self, p) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted centres (N+1, n, 2) and radii (n,) encoded in a parameter vector."""
+        n, o = self.spec.n_obstacles, 9
+        p = np.asarray(p, dtype=float)
+        centers = p[o:o + 2 * n].reshape(n, 2)
+        velocities = p[o + 2 * n:o + 4 * n].reshape(n, 2)
+        return (predict_obstacles(centers, velocities, self.spec.n_steps, self.spec.dt,
+                                  self.spec.prediction), p[o + 4 * n:o + 5 * n])
+
+    def node_clearance(self, poses, p) -> float:
+        """Smallest surface distance of the predicted states k = 1 … N to the obstacles, m."""
+        if self.spec.n_obstacles == 0:
+            return math.inf
+        centers, radii = self.predicted_obstacles(p)
+        poses = np.asarray(poses, dtype=float)
+        gaps = surface_distance(poses[1:, None, :2], centers[1:, None], radii,
+                                self.spec.robot_radius)
+        return float(gaps.min())
+
+    def violation(self, w, p) -> float:
+        """Largest violation of any bound or constraint at w (0 when feasible)."""
+        w = np.asarray(w, dtype=float).reshape(-1)
+        g = np.asarray(self.constraints(w, p), dtype=float).reshape(-1)
+        worst = max(np.max(self.lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0),
+                    np.max(self.lbx - w, initial=0.0), np.max(w - self.ubx, initial=0.0))
+        return float(worst)
+
+    def stationarity(self, w, p, lam_x, lam_g) -> float:
+        """‖∇f + ∇g·λ_g + λ_x‖∞ at (w, λ): the KKT stationarity residual (CasADi's sign
+        convention for the multipliers)."""
+        grad = np.asarray(self._lagrangian_gradient(w, p, lam_g), dtype=float).reshape(-1)
+        return float(np.max(np.abs(grad + np.asarray(lam_x, dtype=float).reshape(-1))))
+
+    def terms(self, w, p) -> dict:
+        """Raw values of the cost terms at w, through the same :func:`objective_terms` the
+        window search uses (the paper's definitions: no smoothing; l the smallest node
+        distance; ``progress`` as ``progress_mode`` measures it), G of those terms, and the
+        NMPC's own parts (``nmpc_G``, ``nmpc_smoothness``, ``nmpc_slack``, ``nmpc_terminal``)
+        as it optimised them."""
+        s = self.spec
+        parts = self.unpack(w)
+        pv = np.asarray(p, dtype=float)
+        l_min = self.node_clearance(parts["poses"], pv)
+        v_mean = float(parts["commands"][:, 0].mean())
+        terms = objective_terms(parts["poses"][-1], v_mean, l_min, pv[5:7], pv[7:9], s.v_max,
+                                s.weights)
+        if s.progress_mode == "mean":
+            terms["progress"] = running_progress(parts["poses"][1:], pv[5:7], pv[7:9])
+        out = {key: float(value) for key, value in terms.items()}
+        out["G"] = float(objective(terms, s.weights, "none"))
+        out["min_distance"] = l_min
+        out["dist_smooth"] = float(smooth_clearance(parts["clearance"], s.weights.safe_distance,
+                                                    s.sharpness))
+        values = np.asarray(self._parts(w, pv), dtype=float).reshape(-1)
+        for key, value in zip(self._cost_parts, values):
+            out[f"nmpc_{key}"] = float(value)
+        return out
+
+    # ============================================================================ initial guess
+    def guess_from_commands(self, commands, p) -> np.ndarray:
+        """A decision vector from a command sequence (N, 2) or one constant command (2,):
+        its rollout from the current state, m and σ at their best values for it."""
+        s = self.spec
+        p = np.asarray(p, dtype=float)
+        commands = np.broadcast_to(np.asarray(commands, dtype=float), (s.n_steps, 2))
+        poses = rollout_sequence(p[:3], commands, s.dt, s.method)
+        m = min(s.clearance_cap, self.node_clearance(poses, p))
+        w = np.zeros(self.n_w)
+        xs = np.zeros((s.n_steps + 1, self.nx))
+        xs[:, :3] = poses
+        xs[0, 3:5] = p[3:5]
+        xs[1:, 3:5] = commands
+        xs[:, 5] = m if s.has_slack else max(m, s.margin)
+        if s.has_slack:
+            xs[:, 6] = max(0.0, s.margin - m)
+        w[self.x_index] = xs
+        w[self.u_index] = commands
+        return w
+
+    def braking_guess(self, p) -> np.ndarray:
+        """The guess of holding the hardest braking command inside V_d."""
+        p = np.asarray(p, dtype=float)
+        return self.guess_from_commands(braking_command(p[3], p[4], self.spec, self.spec.dt), p)
+
+    def best_constant_command(self, p, counts: tuple[int, int] = (5, 9)) -> np.ndarray:
+        """The constant command of a small grid over V_c ∩ V_d that scores best by this
+        program's own objective (:meth:`sequence_cost`): a cold start that already avoids
+        the obstacles and faces the right way. ``counts`` = (n_v, n_ω) grid points."""
+        p = np.asarray(p, dtype=float)
+        v_lo, v_hi, w_lo, w_hi = dynamic_window(p[3], p[4], self.spec, self.spec.dt)
+        vs, ws = np.meshgrid(np.linspace(v_lo, v_hi, counts[0]), np.linspace(w_lo, w_hi, counts[1]))
+        grid = np.column_stack((vs.ravel(), ws.ravel()))
+        cost, feasible, _ = self.sequence_cost(
+            np.repeat(grid[:, None, :], self.spec.n_steps, axis=1), p)
+        cost = np.where(feasible > 0, cost, np.inf)
+        return grid[int(np.argmin(cost))] if np.isfinite(cost).any() else \
+            braking_command(p[3], p[4], self.spec, self.spec.dt)
+
+    def shift(self, w, lam_x, lam_g, p):
+        """The warm start of the next step: primal and dual vectors moved one stage earlier
+        (the last stage repeated), with the initial state replaced by the current one."""
+        w = np.asarray(w, dtype=float)[self.w_shift].copy()
+        w[self.x_index[0, :5]] = np.asarray(p, dtype=float)[:5]
+        # the repeated last stage would leave a gap of one step: extrapolate x_N instead
+        last, u_last = w[self.x_index[-2]], w[self.u_index[-1]]
+        w[self.x_index[-1, :3]] = unicycle_step(last[:3], u_last, self.spec.dt, self.spec.method)
+        w[self.x_index[-1, 3:5]] = u_last
+        # ... and keep m ≤ d at the new last state, so that the guess stays feasible
+        s = self.spec
+        if s.n_obstacles:
+            centers, radii = self.predicted_obstacles(p)
+            d_last = float(surface_distance(w[self.x_index[-1, :2]], centers[-1], radii,
+                                            s.robot_radius).min())
+            m = min(float(w[self.x_index[0, 5]]), d_last)
+            if not s.has_slack:
+                m = max(m, s.margin)
+            w[self.x_index[:, 5]] = m
+            if s.has_slack:
+                w[self.x_index[:, 6]] = max(float(w[self.x_index[0, 6]]), s.margin - m)
+        return w, np.asarray(lam_x, dtype=float)[self.w_shift], \
+            np.asarray(lam_g, dtype=float)[self.g_shift]
+
+
+def build_program(spec: NmpcSpec) -> NmpcProgram:
+    """Build the NLP once (about 0.1 s for N = 30 and 20 obstacles)."""
+    return NmpcProgram(spec)

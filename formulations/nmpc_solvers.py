@@ -1,0 +1,277 @@
+"""Solvers for the NMPC program: construction (once), options, compiled-code cache, one solve.
+
+Three CasADi ``nlpsol`` plugins are offered, chosen by name:
+
+``"ipopt"``
+    Interior point with MUMPS, warm started from the shifted primal *and* dual solution
+    (``warm_start_init_point``). Options measured on this kind of machine (NMPC-NOTES.md):
+    ``mu_init 1e-3`` and warm-start pushes of 1e-6 so that a good guess is not pushed back into
+    the interior, ``mu_strategy adaptive``, ``tol 1e-6``, no NLP scaling.
+``"fatrop"``
+    Fatrop, which exploits the stage structure (``structure_detection auto`` with the
+    ``equality`` flags of the program); primal warm start only (CasADi creates a fresh Fatrop
+    solver on every call and passes it no duals), so ``mu_init 1e-4`` and bound pushes of 1e-6.
+``"sqpmethod"``
+    CasADi's SQP with HPIPM (structure-exploiting QPs) on the exact Hessian made positive
+    definite by ``eigen-clip``. Its status can be stale when a
+    call returns early, so a solve counts as converged only if it also iterated (or the
+    warm start already satisfied the constraints) and the returned point is feasible.
+
+``options`` passed by the caller are merged into the plugin's own options (``ipopt`` and
+``fatrop``: the nested dict; ``sqpmethod``: its top level); the key ``"casadi"`` holds options
+for ``nlpsol`` itself (e.g. ``{"casadi": {"expand": False}}``).
+
+Compiled code: with ``jit=True`` the NLP's functions are generated as C, compiled once with the
+system C compiler and cached on disk in ``cache_dir`` under a hash of the program's expressions,
+options and CasADi version; later builds (tests, the main job) load the cached library.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Mapping
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["SOLVERS", "default_options", "NmpcSolver", "NmpcSolution", "default_cache_dir"]
+
+SOLVERS: tuple[str, ...] = ("ipopt", "fatrop", "sqpmethod")
+
+
+def default_options(solver: str) -> dict:
+    """The plugin options each solver starts from (before the caller's are merged in)."""
+    if solver == "ipopt":
+        return {"print_level": 0, "sb": "yes", "max_iter": 100, "tol": 1e-6,
+                "mu_strategy": "adaptive", "nlp_scaling_method": "none",
+                "warm_start_init_point": "yes", "mu_init": 1e-3,
+                "warm_start_bound_push": 1e-6, "warm_start_bound_frac": 1e-6,
+                "warm_start_slack_bound_push": 1e-6, "warm_start_slack_bound_frac": 1e-6,
+                "warm_start_mult_bound_push": 1e-6, "linear_solver": "mumps"}
+    if solver == "fatrop":
+        # Fatrop restarts its barrier every call (no dual warm start through CasADi): a small
+        # mu_init and bound push keep a good primal guess near the central path.
+        return {"print_level": 0, "max_iter": 100, "tol": 1e-6, "mu_init": 1e-4,
+                "bound_push": 1e-6, "bound_frac": 1e-6}
+    if solver == "sqpmethod":
+        # HPIPM exploits the stage structure; eigen-clip keeps the QP's Hessian positive
+        # definite without the large uniform shift of "regularize" or the sign flips of
+        # "eigen-reflect" (both crawled here, linearly convergent, > 300 iterations).
+        return {"qpsol": "hpipm", "hessian_approximation": "exact",
+                "convexify_strategy": "eigen-clip", "max_iter": 100, "tol_pr": 1e-6,
+                "tol_du": 1e-6, "print_header": False, "print_iteration": False,
+                "print_status": False, "error_on_fail": False}
+    raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+
+
+def default_cache_dir() -> Path:
+    """Where compiled NMPC code is cached: ``$EDWA_OPT_CACHE`` or ``~/.cache/edwa-opt``."""
+    return Path(os.environ.get("EDWA_OPT_CACHE", Path.home() / ".cache" / "edwa-opt"))
+
+
+def _merge(base: dict, extra: Mapping) -> dict:
+    out = dict(base)
+    for key, value in extra.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _merge(dict(out[key]), value)
+        else:
+            out[key] = value
+    return out
+
+
+@dataclass(frozen=True)
+class NmpcSolution:
+    """One solve of the program.
+
+    Attributes
+    ----------
+    w, lam_x, lam_g : numpy.ndarray
+        Primal and dual vectors returned (the non-converged iterate when ``converged`` is False).
+    cost : float
+        The minimised objective J (the planner reports −J).
+    poses, commands : numpy.ndarray, shapes (N+1, 3), (N, 2)
+    clearance, slack : float
+        m and σ at the solution.
+    converged : bool
+        The solver reports success, it iterated (or the start was already optimal), the
+        objective is finite and every constraint holds within ``tolerance``.
+    status, message : str
+        The solver's own return status, and why the solve was judged as it was.
+    iterations : int
+    solve_time : float
+        Wall-clock seconds of the solver call.
+    max_violation : float
+        Largest bound or constraint violation at w.
+    """
+
+    w: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    cost: float
+    poses: np.ndarray
+    commands: np.ndarray
+    clearance: float
+    slack: float
+    converged: bool
+    status: str
+    message: str
+    iterations: int
+    solve_time: float
+    max_violation: float
+    stats: Mapping[str, Any] = field(default_factory=dict)
+
+
+class NmpcSolver:
+    """A solver for one :class:`~formulations.nmpc.NmpcProgram`, built once.
+
+    Parameters
+    ----------
+    program : NmpcProgram
+    solver : {"ipopt", "fatrop", "sqpmethod"}
+    options : Mapping, optional
+        Merged into the plugin's options (see the module docstring).
+    jit : bool
+        Compile the NLP's functions to C (cached on disk, see ``cache_dir``).
+    cache_dir : str or Path, optional
+        Directory of the compiled-code cache (:func:`default_cache_dir` when None).
+    tolerance : float
+        Largest constraint violation a converged solution may have.
+
+    Attributes
+    ----------
+    construction_time : float
+        Seconds spent building the solver (including any compilation).
+    compile_time : float
+        Seconds spent compiling (0 when jit is off or the cache was hit).
+    cache_hit : bool
+    """
+
+    def __init__(self, program, solver: str = "ipopt", options: Mapping | None = None, *,
+                 jit: bool = False, cache_dir: str | os.PathLike | None = None,
+                 tolerance: float = 1e-5):
+        if solver not in SOLVERS:
+            raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+        t0 = time.perf_counter()
+        self.program, self.solver_name, self.tolerance = program, solver, float(tolerance)
+        options = dict(options or {})
+        top = {"expand": True, "print_time": False, "error_on_fail": False}
+        top = _merge(top, options.pop("casadi", {}))
+        plugin = _merge(default_options(solver), options)
+        if solver == "sqpmethod":
+            opts = _merge(top, plugin)
+            qp_defaults = {"error_on_fail": False}
+            if opts["qpsol"] == "qpoases":
+                qp_defaults["printLevel"] = "none"
+            opts["qpsol_options"] = _merge(qp_defaults, opts.get("qpsol_options", {}))
+        else:
+            opts = {**top, solver: plugin}
+        if solver == "fatrop":
+            opts["structure_detection"] = "auto"
+            opts["equality"] = list(program.equality)
+        # Fatrop takes a primal guess only; IPOPT and SQP take the duals too.
+        self.uses_duals = solver != "fatrop"
+        self.options = opts
+        self.compile_time, self.cache_hit = 0.0, False
+        nlp = program.nlp
+        if jit:
+            nlp = self._compiled(opts, Path(cache_dir) if cache_dir else default_cache_dir())
+            # the library already holds every derivative; there is nothing left to expand
+            opts = {**opts, "expand": False}
+        self._solver = ca.nlpsol(f"nmpc_{solver}", solver, nlp, opts)
+        self.construction_time = time.perf_counter() - t0
+
+    # ---------------------------------------------------------------- compiled code
+    def _compiled(self, opts: dict, cache_dir: Path) -> str:
+        """Path of a shared library with the NLP's functions, compiled on first use."""
+        key = hashlib.sha256()
+        key.update(ca.__version__.encode())
+        key.update(self.solver_name.encode())
+        key.update(repr(sorted((k, repr(v)) for k, v in opts.items())).encode())
+        for name in ("x", "p", "f", "g"):
+            key.update(str(self.program.nlp[name]).encode())
+        digest = key.hexdigest()[:16]
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        lib = cache_dir / f"nmpc_{self.solver_name}_{digest}.so"
+        if lib.exists():
+            self.cache_hit = True
+            return str(lib)
+        compiler = shutil.which("gcc") or shutil.which("cc")
+        if compiler is None:
+            raise RuntimeError("jit=True needs a C compiler (gcc or cc) on PATH")
+        t0 = time.perf_counter()
+        builder = ca.nlpsol("nmpc_codegen", self.solver_name, self.program.nlp, opts)
+        with tempfile.TemporaryDirectory(dir=cache_dir) as tmp:
+            source = Path(tmp) / "nlp.c"
+            cwd = os.getcwd()
+            try:
+                os.chdir(tmp)
+                builder.generate_dependencies("nlp.c")
+            finally:
+                os.chdir(cwd)
+            partial = Path(tmp) / lib.name
+            subprocess.run([compiler, "-O2", "-fPIC", "-shared", str(source), "-o", str(partial)],
+                           check=True, capture_output=True)
+            os.replace(partial, lib)  # atomic: a concurrent build never sees half a library
+        self.compile_time = time.perf_counter() - t0
+        return str(lib)
+
+    # ---------------------------------------------------------------- solve
+    def solve(self, p, w0, lam_x0=None, lam_g0=None) -> NmpcSolution:
+        """Solve once from a guess. Never raises for a numerical failure: a solver exception
+        becomes a non-converged solution whose message says what happened."""
+        prog = self.program
+        p = np.asarray(p, dtype=float)
+        args = {"x0": np.asarray(w0, dtype=float), "p": p, "lbx": prog.lbx, "ubx": prog.ubx,
+                "lbg": prog.lbg, "ubg": prog.ubg}
+        if self.uses_duals and lam_x0 is not None and lam_g0 is not None:
+            args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
+        t0 = time.perf_counter()
+        try:
+            out = self._solver(**args)
+            error = ""
+        except Exception as exc:  # a numerical failure must not escape the control loop
+            out, error = None, f"{type(exc).__name__}: {str(exc).strip().splitlines()[-1]}"
+        elapsed = time.perf_counter() - t0
+        stats = dict(self._solver.stats()) if out is not None else {}
+        if out is None:
+            w = np.asarray(w0, dtype=float)
+            lam_x = np.zeros(prog.n_w)
+            lam_g = np.zeros(prog.n_g)
+            cost = math.nan
+        else:
+            w = np.asarray(out["x"], dtype=float).reshape(-1)
+            lam_x = np.asarray(out["lam_x"], dtype=float).reshape(-1)
+            lam_g = np.asarray(out["lam_g"], dtype=float).reshape(-1)
+            cost = float(out["f"])
+        iterations = int(stats.get("iter_count", 0) or 0)
+        status = str(stats.get("return_status", "exception" if error else "unknown"))
+        violation = prog.violation(w, p) if np.all(np.isfinite(w)) else math.inf
+        reasons = []
+        if error:
+            reasons.append(error)
+        elif not stats.get("success", False):
+            reasons.append(f"solver status {status}")
+        if not math.isfinite(cost):
+            reasons.append("non-finite objective")
+        if violation > self.tolerance:
+            reasons.append(f"constraint violation {violation:.2e} > {self.tolerance:.0e}")
+        if self.solver_name == "sqpmethod" and iterations == 0 and not reasons:
+            # a stale early return leaves the guess unchanged: accept it only if it is optimal
+            residual = prog.stationarity(w, p, lam_x, lam_g)
+            if not residual <= 1e-5:
+                reasons.append(f"returned without iterating, stationarity {residual:.1e}")
+        parts = prog.unpack(w)
+        return NmpcSolution(
+            w=w, lam_x=lam_x, lam_g=lam_g, cost=cost, poses=parts["poses"],
+            commands=parts["commands"], clearance=parts["clearance"], slack=parts["slack"],
+            converged=not reasons, status=status,
+            message="; ".join(reasons) if reasons else f"converged ({status})",
+            iterations=iterations, solve_time=elapsed, max_violation=violation, stats=stats)

@@ -1,0 +1,213 @@
+"""The NMPC planners (edwa_opt.planners.nmpc): configuration, one step, failure handling,
+equal footing with EDWA, and closed loops on the fixtures."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from edwa_opt import (ConfigurationError, Observation, PlanStatus, get_fixture, make_config,
+                      make_planner, observe, random_scene, simulate)
+from edwa_opt.planners.nmpc import NmpcConfig
+from edwa_opt.robot import PAPER_ROBOT
+from formulations.dynamics import rollout
+from formulations.search import SearchSettings, evaluate_samples
+from formulations.window import braking_command, dynamic_window
+
+
+def _in_window(command, state, dt=0.1, tol=1e-9):
+    v_lo, v_hi, w_lo, w_hi = dynamic_window(state[3], state[4], PAPER_ROBOT, dt)
+    return v_lo - tol <= command[0] <= v_hi + tol and w_lo - tol <= command[1] <= w_hi + tol
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return get_fixture("paper_scene_1")
+
+
+@pytest.fixture(scope="module")
+def first_observation(scene):
+    return observe(scene, scene.start_state, 0.0)
+
+
+# ------------------------------------------------------------------ configuration
+@pytest.mark.parametrize("options, match", [
+    ({"horizon": 3.05}, "horizon must be an integer multiple of dt"),
+    ({"alpha": 1.5}, "alpha"),
+    ({"reading": "literal"}, "reading must be one of"),
+    ({"solver": "cplex"}, "solver must be one of"),
+    ({"solver_options": 3}, "solver_options must be a mapping"),
+    ({"blocks": 0}, "blocks must be an integer"),
+    ({"blocks": 31}, r"blocks must be an integer \[1, 30\]"),
+    ({"slack_weight": -1.0}, "slack_weight"),
+    ({"prediction": "oracle"}, "prediction must be one of"),
+    ({"seeding": "random"}, "seeding must be one of"),
+    ({"warm_start": 1}, "warm_start must be True or False"),
+    ({"max_obstacles": -1}, "max_obstacles"),
+    ({"progress_mode": "end-ish"}, "progress_mode must be one of"),
+])
+def test_config_errors_name_the_field(options, match):
+    with pytest.raises(ConfigurationError, match=match):
+        NmpcConfig(**options)
+
+
+def test_solver_option_rejected_by_casadi_is_a_configuration_error():
+    with pytest.raises(ConfigurationError, match="rejected its options"):
+        make_planner("nmpc", solver="ipopt", solver_options={"casadi": {"no_such_option": 1}})
+
+
+def test_unknown_planner_option_lists_the_valid_ones():
+    with pytest.raises(ConfigurationError, match="valid options: .*solver_options"):
+        make_config("nmpc", solvr="ipopt")
+
+
+def test_importing_edwa_opt_does_not_import_casadi():
+    code = ("import sys, edwa_opt; edwa_opt.make_config('nmpc'); "
+            "print('casadi' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "False"
+
+
+def test_registered_variants_share_the_window_search_preset():
+    nmpc, dwa, seeded, edwa = (make_config(n) for n in ("nmpc", "nmpc-dwa", "nmpc-seeded",
+                                                         "edwa"))
+    assert (nmpc.heading_term, dwa.heading_term, seeded.seeding) == ("dh", "heading", "grid")
+    assert nmpc.dt == edwa.dt and nmpc.n_steps == edwa.horizon_steps == 30
+    assert (nmpc.alpha, nmpc.beta, nmpc.gamma, nmpc.safe_distance) == \
+        (edwa.alpha, edwa.beta, edwa.gamma, edwa.safe_distance)
+    assert nmpc.prediction == edwa.prediction and nmpc.margin == edwa.collision_margin
+
+
+# ------------------------------------------------------------------ one step
+def test_plan_returns_u0_of_a_converged_plan(first_observation):
+    planner = make_planner("nmpc")
+    result = planner.plan(first_observation)
+    assert result.status is PlanStatus.OK and result.success
+    assert np.allclose(result.command, result.info["commands"][0], atol=1e-7)
+    assert _in_window(result.command, first_observation.state)
+    assert result.trajectory.shape == (31, 3)
+    assert np.allclose(result.trajectory[0], first_observation.pose)
+    p = planner.program.parameters(first_observation.state, first_observation.goal,
+                                   first_observation.start, *_slots(planner, first_observation))
+    assert result.objective == pytest.approx(-float(planner.program.cost(planner._warm[0], p)))
+    assert result.n_evaluated >= 1 and result.compute_time > 0
+    for key in ("heading", "Dist", "Dh", "dist", "vel", "progress", "aim", "min_distance"):
+        assert key in result.terms
+
+
+def _slots(planner, obs):
+    from formulations.nmpc import obstacle_slots
+    c, v, r, _ = obstacle_slots(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
+                                obs.obstacle_radii, planner.spec.n_obstacles)
+    return c, v, r
+
+
+def test_constant_command_plan_is_scored_identically_by_the_window_search(first_observation):
+    """Equal footing: the K = 1 NMPC's trajectory is a constant command, and EDWA's scorer
+    gives it the same raw terms (the same functions of formulations.costs)."""
+    planner = make_planner("nmpc", blocks=1)
+    obs = first_observation
+    result = planner.plan(obs)
+    assert result.status is PlanStatus.OK
+    command = result.info["commands"][0]
+    settings = SearchSettings(normalisation="none", collision_margin=0.0)
+    weights = planner.config.objective_weights()
+    ev = evaluate_samples(command[None], obs.pose, obs.goal, obs.start, obs.obstacle_centers,
+                          obs.obstacle_radii, PAPER_ROBOT, weights, settings)
+    for key in ("heading", "Dist", "Dh", "vel", "aim"):
+        assert result.terms[key] == pytest.approx(float(ev.terms[key][0]), abs=1e-9), key
+    # clearance: EDWA's closed-form arc minimum vs the NMPC's nodes, both eq. 6 of the same l
+    assert result.terms["dist"] == pytest.approx(float(ev.terms["dist"][0]), abs=3e-3)
+
+
+# ------------------------------------------------------------------ failures
+def test_forced_solver_failure_brakes_with_a_status_and_never_raises(scene):
+    planner = make_planner("nmpc", solver="ipopt", solver_options={"max_iter": 1},
+                           retry=False)
+    state = np.array([1.0, 1.0, 0.7, 0.8, 0.5])
+    obs = observe(scene, state, 0.0)
+    result = planner.plan(obs)
+    assert result.status is PlanStatus.SOLVER_FAILURE and not result.success
+    assert "Maximum_Iterations_Exceeded" in result.message
+    assert np.allclose(result.command, braking_command(0.8, 0.5, PAPER_ROBOT, 0.1))
+    assert result.info["iterate"]["commands"].shape == (30, 2)
+    log = simulate(planner, scene, max_steps=5)
+    assert log.outcome != "planner_error" and set(log.statuses) <= {"solver_failure",
+                                                                    "fallback"}
+
+
+def test_failure_after_a_converged_step_reuses_the_shifted_plan(scene):
+    planner = make_planner("nmpc")
+    obs = observe(scene, scene.start_state, 0.0)
+    first = planner.plan(obs)
+    assert first.status is PlanStatus.OK
+    planned = first.info["commands"]
+    # the robot moved as planned; now make every solve fail
+    state = np.concatenate((first.trajectory[1], first.command))
+    failing = make_planner("nmpc", solver_options={"max_iter": 1}, retry=False)
+    failing._warm, failing._plan, failing._plan_age = planner._warm, planned.copy(), 0
+    result = failing.plan(observe(scene, state, 0.1))
+    assert result.status is PlanStatus.FALLBACK
+    assert np.allclose(result.command, planned[1], atol=1e-7)
+    assert "previous plan shifted by 1 step" in result.message
+
+
+def test_reset_forgets_the_warm_start(first_observation):
+    planner = make_planner("nmpc")
+    planner.plan(first_observation)
+    assert planner._warm is not None
+    planner.reset()
+    assert planner._warm is None and planner._plan is None
+
+
+def test_invalid_observation_raises_at_construction():
+    with pytest.raises(ValueError, match="state must be finite"):
+        Observation(state=[np.nan, 0, 0, 0, 0], goal=[1, 1], start=[0, 0])
+
+
+# ------------------------------------------------------------------ closed loop
+@pytest.mark.parametrize("name", ["classic", "paper_scene_1", "paper_scene_2"])
+def test_nmpc_reaches_the_goal_on_the_fixtures(name):
+    log = simulate(make_planner("nmpc"), get_fixture(name))
+    assert log.outcome == "goal", log.message
+    assert np.min(log.clearance) > 0 and log.n_violations == 0
+    assert log.statuses.count("ok") >= 0.97 * log.n_steps
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_nmpc_reaches_the_goal_on_seeded_random_scenes(seed):
+    log = simulate(make_planner("nmpc"), random_scene(seed, n_static=15, n_moving=5))
+    assert log.outcome == "goal", log.message
+    assert np.min(log.clearance) > 0
+
+
+def test_seeded_variant_reaches_the_goal():
+    log = simulate(make_planner("nmpc-seeded"), get_fixture("classic"))
+    assert log.outcome == "goal", log.message
+    assert np.min(log.clearance) > 0
+
+
+@pytest.mark.slow
+def test_plain_heading_variant_reaches_the_goal():
+    log = simulate(make_planner("nmpc-dwa"), get_fixture("classic"))
+    assert log.outcome == "goal", log.message
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("reading", ["error", "paper"])
+@pytest.mark.parametrize("seed", range(3, 9))
+def test_both_readings_reach_the_goal_on_more_random_scenes(reading, seed):
+    log = simulate(make_planner("nmpc", reading=reading),
+                   random_scene(seed, n_static=15, n_moving=5))
+    assert log.outcome == "goal", log.message
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("solver", ["ipopt", "sqpmethod"])
+def test_other_solvers_reach_the_goal_on_classic(solver):
+    log = simulate(make_planner("nmpc", solver=solver), get_fixture("classic"))
+    assert log.outcome == "goal", log.message
