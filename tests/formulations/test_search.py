@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 from formulations.costs import ObjectiveWeights, distance_weighted_heading
 from formulations.dynamics import rollout
 from formulations.geometry import arc_clearance
-from formulations.search import (SearchSettings, evaluate_samples, score_samples, select_sample,
-                                 window_search)
+from formulations.search import (TIE_TOLERANCE, SearchSettings, evaluate_samples, score_samples,
+                                 select_sample, window_search)
 from formulations.window import braking_admissible, braking_command, dynamic_window
 
 PAPER = SimpleNamespace(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0, angular_accel=4.0)
@@ -195,7 +195,8 @@ def test_chosen_command_lies_in_the_window_and_is_admissible(x, y, th, v, w, see
         assert res.admissible[res.chosen]
         assert gap.min() > s.collision_margin                     # clear over the horizon
         assert braking_admissible(cv, cw, contact.min(), limits, rule)
-        assert res.scores[res.chosen] == np.nanmax(res.scores)
+        best = np.nanmax(res.scores)   # the choice is the best, up to the tie tolerance
+        assert res.scores[res.chosen] >= best - TIE_TOLERANCE * max(1.0, abs(best))
     else:
         np.testing.assert_allclose(res.command, braking_command(v, w, limits, 0.1))
     np.testing.assert_allclose(res.trajectory, rollout([x, y, th], [res.command], 0.1, steps)[0])
@@ -267,3 +268,24 @@ def test_reversing_samples_see_the_obstacles_behind():
                           DWA, SearchSettings(dynamics="euler"), commands=[[-0.3, 0.4]])
     assert 0 < gap[0, 0] < 0.1 and not euler.collision[0]
     assert euler.min_gap[0] == pytest.approx(gap[0, 0], abs=0.02)
+
+
+@settings(max_examples=60)
+@given(x=st.floats(0, 10), y=st.floats(0, 10), th=st.floats(-3.1, 3.1), v=st.floats(-0.5, 1),
+       w=st.floats(-2, 2), seed=st.integers(0, 2**32 - 1), steps=st.sampled_from([1, 3, 30]))
+def test_culled_evaluation_agrees_with_the_full_closed_form(x, y, th, v, w, seed, steps):
+    # The search skips (sample, obstacle) pairs that cannot matter; what it reports must be
+    # what the closed form over every pair says: gaps saturated at L, collisions, V_m.
+    rng = np.random.default_rng(seed)
+    centers, radii = rng.uniform(0, 10, (25, 2)), rng.uniform(0.2, 0.8, 25)
+    limits = SimpleNamespace(**{**vars(PAPER), "v_min": -0.5})
+    s = SearchSettings(horizon_steps=steps)
+    cmds = window_search([x, y, th], [v, w], [10, 10], [0, 0], centers, radii, limits, DWA,
+                         s).commands
+    ev = evaluate_samples(cmds, [x, y, th], [10, 10], [0, 0], centers, radii, limits, DWA, s)
+    gap, contact = arc_clearance([x, y, th], cmds, s.horizon, centers, radii + s.collision_margin)
+    true_gap = gap.min(axis=1) + s.collision_margin
+    np.testing.assert_allclose(ev.min_gap, np.minimum(true_gap, 1.0), atol=1e-9)
+    np.testing.assert_array_equal(ev.collision, gap.min(axis=1) <= 0.0)
+    expected_braking = ~braking_admissible(cmds[:, 0], cmds[:, 1], contact.min(axis=1), limits)
+    np.testing.assert_array_equal(ev.braking, expected_braking)
