@@ -244,3 +244,12 @@ def test_paired_uses_only_scenes_both_solved(tmp_path):
     np.testing.assert_allclose(ax.collections[0].get_offsets(), [[0.2, 0.1], [0.2, 0.3]])
     assert ax.get_title() == "2 pairs: 1 lower, 1 higher, 0 equal"
     assert ax.get_xlabel() == "dwa: omega_std" and ax.get_ylabel() == "edwa: omega_std"
+
+
+def test_importing_the_module_does_not_import_matplotlib():
+    import subprocess
+    import sys
+
+    code = "import sys, edwa_opt.teaching_plots; print('matplotlib' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
