@@ -204,7 +204,7 @@ structure-exploiting solver (Fatrop) saves time per iteration. Short runs (30 st
 paper's start on Scene 1) of IPOPT and Fatrop, warm and cold; the bars are the median and 95th
 percentile of the wall-clock time per planning step on this machine (shared, so timings are
 noisy). The third solver the planner offers, CasADi's `sqpmethod`, and longer runs are measured by
-the benchmark script `comparisons/bench_nmpc.py`.
+the benchmark `python -m comparisons.bench_nmpc`.
 """),
     ("code", r"""
 configs = {

@@ -155,7 +155,9 @@ somewhat longer running time (Table 1) and has fewer dramatic changes of $\omega
   (notebook 2 explains why the printed reading behaves differently near the goal).
 
 With 10 scenes, a p-value above 0.05 means *not shown at this size*, not *no effect*; rerun with
-`edwa-opt sweep` and more scenes (`-K`) to narrow the intervals. Notebook 3 adds the NMPC,
-which optimises the same objective over continuous commands.
+`edwa-opt sweep` and more scenes (`-K`) to narrow the intervals. Notebook 3 compares the NMPC,
+which optimises the same objective over continuous commands, with EDWA; it is left out here
+only to keep this notebook short (`edwa-opt sweep --planners dwa,edwa,nmpc` includes it, and its
+paired test against EDWA).
 """),
 ]
