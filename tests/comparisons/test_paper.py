@@ -16,11 +16,8 @@ from comparisons.paper_values import (PAPER_TABLE_1, PAPER_TABLE_2, PAPER_TIME_I
 from edwa_opt import available_planners
 from edwa_opt.errors import ConfigurationError
 
-# The real default planners once they are all registered; meanwhile those that are.
-REGISTERED = [p for p in PAPER_DEFAULT_PLANNERS if p in available_planners()]
-PLANNER_ARGS = [] if len(REGISTERED) == len(PAPER_DEFAULT_PLANNERS) else \
-    ["--planners", ",".join(REGISTERED or ["goal-seeking"])]
-PLANNERS = REGISTERED or ["goal-seeking"]
+# The paper command's real default: dwa, edwa and nmpc.
+PLANNERS = PAPER_DEFAULT_PLANNERS
 
 TABLE_FILES = ("episodes.csv", "table1.csv", "xi.csv", "table2.csv", "results.md")
 FIGURES = ("figure4_paper_scene_1.png", "figure5_paper_scene_2.png",
@@ -46,16 +43,16 @@ def test_paper_values_are_consistent_with_the_papers_own_arithmetic():
 
 
 def test_paper_command_writes_every_table_and_figure(tmp_path, capsys):
-    code = main(["paper", *PLANNER_ARGS, "--max-steps", "25", "--out", str(tmp_path),
-                 "--no-progress"])
+    assert set(PLANNERS) <= set(available_planners())
+    code = main(["paper", "--max-steps", "25", "--out", str(tmp_path), "--no-progress"])
     out = capsys.readouterr().out
     assert code == 0
     for name in TABLE_FILES + FIGURES:
         assert (tmp_path / name).stat().st_size > 0, name
     for header in ("Table 1", "Eq. 15", "Table 2") + PAPER_HEADERS:
         assert header in out
-    if "dwa" in PLANNERS:
-        assert "0.1123" in out and "31.7%" in out   # the paper's numbers, in their columns
+    assert "0.1123" in out and "31.7%" in out and "399" in out   # the paper's numbers
+    assert "nmpc" in out
     rows = list(csv.DictReader(open(tmp_path / "episodes.csv")))
     assert [(r["scene_id"], r["planner"]) for r in rows] == \
         [(s, p) for s in ("paper_scene_1", "paper_scene_2") for p in PLANNERS]
@@ -70,7 +67,7 @@ def test_console_script_paper_runs(tmp_path):
     exe = shutil.which("edwa-opt")
     if exe is None:
         pytest.skip("the edwa-opt console script is not installed (pip install -e .)")
-    proc = subprocess.run([exe, "paper", *PLANNER_ARGS, "--max-steps", "10", "--no-figures",
+    proc = subprocess.run([exe, "paper", "--max-steps", "10", "--no-figures",
                            "--no-progress", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
