@@ -103,8 +103,9 @@ def run(quick: bool = False, solvers: Sequence[str] = SOLVERS,
         max_steps: int | None = None, **options) -> list[dict]:
     """Every (solver, scene) closed loop as a table row.
 
-    ``quick`` keeps ``paper_scene_1`` and one random scene, caps the episodes at 150 steps and
-    runs ``sqpmethod`` (the slowest by far) on ``paper_scene_1`` only.
+    ``quick`` keeps ``paper_scene_1`` and one random scene, caps the episodes at 150 steps
+    (their outcome then reads ``timeout``) and runs ``sqpmethod``, the slowest by far, for
+    60 steps of ``paper_scene_1`` only.
     """
     if scenes is None:
         scenes = ("paper_scene_1", "random_1") if quick else \
@@ -115,10 +116,12 @@ def run(quick: bool = False, solvers: Sequence[str] = SOLVERS,
     rows = []
     for solver in solvers:
         for scene in scenes:
-            if quick and solver == "sqpmethod" and scene != scenes[0]:
-                continue
-            rows.append(closed_loop(solver, scene, planner=planner, max_steps=max_steps,
-                                    **options))
+            steps = max_steps
+            if quick and solver == "sqpmethod":
+                if scene != scenes[0]:
+                    continue
+                steps = min(max_steps, 60)
+            rows.append(closed_loop(solver, scene, planner=planner, max_steps=steps, **options))
     for row in rows:
         row["numpy_ref_us"] = ref
     return rows

@@ -77,7 +77,8 @@ class NmpcSpec:
         m (≥ 0).
     weights : ObjectiveWeights
         α, β, γ, heading term, reading of eq. 10, safe distance L, progress weight: the same
-        object the window search takes.
+        object the window search takes (default: EDWA's eq. 9, the printed reading, progress
+        1, as the ``nmpc`` planner's preset).
     n_obstacles : int
         Obstacle slots (≥ 0); unused slots are parked far away.
     prediction : {"static", "constant_velocity"}
@@ -122,7 +123,8 @@ class NmpcSpec:
     angular_accel: float = 4.0
     robot_radius: float = 0.0
     weights: ObjectiveWeights = field(
-        default_factory=lambda: ObjectiveWeights(heading_term="dh", reading="error"))
+        default_factory=lambda: ObjectiveWeights(heading_term="dh", reading="paper",
+                                                 progress=1.0))
     n_obstacles: int = 20
     prediction: Literal["static", "constant_velocity"] = "static"
     margin: float = 0.01

@@ -42,7 +42,7 @@ from typing import Any, Mapping
 import casadi as ca
 import numpy as np
 
-__all__ = ["SOLVERS", "default_options", "NmpcSolver", "NmpcSolution", "default_cache_dir"]
+__all__ = ["SOLVERS", "default_options", "cold_start_options", "NmpcSolver", "NmpcSolution", "default_cache_dir"]
 
 SOLVERS: tuple[str, ...] = ("ipopt", "fatrop", "sqpmethod")
 
@@ -70,6 +70,20 @@ def default_options(solver: str) -> dict:
                 "tol_du": 1e-6, "print_header": False, "print_iteration": False,
                 "print_status": False, "error_on_fail": False}
     raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
+
+
+def cold_start_options(solver: str) -> dict:
+    """The options of the solver used when there is no warm start (the first step of an
+    episode, or a retry after a failure): the warm-start tuning (a small initial barrier
+    parameter, tiny bound pushes) suits a guess that is nearly optimal and slows a cold
+    solve down (Fatrop from a grid seed: 93 iterations with mu_init 1e-3, 32 with 0.1)."""
+    options = default_options(solver)
+    if solver == "ipopt":
+        for key in [k for k in options if k.startswith("warm_start")] + ["mu_init"]:
+            options.pop(key)
+    elif solver == "fatrop":
+        options.update(mu_init=0.1, bound_push=1e-2, bound_frac=1e-2)
+    return options
 
 
 def default_cache_dir() -> Path:
@@ -162,9 +176,27 @@ class NmpcSolver:
         t0 = time.perf_counter()
         self.program, self.solver_name, self.tolerance = program, solver, float(tolerance)
         options = dict(options or {})
-        top = {"expand": True, "print_time": False, "error_on_fail": False}
-        top = _merge(top, options.pop("casadi", {}))
-        plugin = _merge(default_options(solver), options)
+        casadi_options = options.pop("casadi", {})
+        self.options = self._options(solver, default_options(solver), options, casadi_options)
+        cold = self._options(solver, cold_start_options(solver), options, casadi_options)
+        # Fatrop takes a primal guess only; IPOPT and SQP take the duals too.
+        self.uses_duals = solver != "fatrop"
+        self.compile_time, self.cache_hit = 0.0, False
+        nlp = program.nlp
+        warm_opts, cold_opts = self.options, cold
+        if jit:
+            nlp = self._compiled(self.options, Path(cache_dir) if cache_dir else default_cache_dir())
+            # the library already holds every derivative; there is nothing left to expand
+            warm_opts, cold_opts = {**warm_opts, "expand": False}, {**cold_opts, "expand": False}
+        self._solver = ca.nlpsol(f"nmpc_{solver}", solver, nlp, warm_opts)
+        self._cold_solver = ca.nlpsol(f"nmpc_{solver}_cold", solver, nlp, cold_opts)
+        self.construction_time = time.perf_counter() - t0
+
+    def _options(self, solver: str, plugin_defaults: dict, options: Mapping,
+                 casadi_options: Mapping) -> dict:
+        top = _merge({"expand": True, "print_time": False, "error_on_fail": False},
+                     casadi_options)
+        plugin = _merge(plugin_defaults, options)
         if solver == "sqpmethod":
             opts = _merge(top, plugin)
             qp_defaults = {"error_on_fail": False}
@@ -175,18 +207,8 @@ class NmpcSolver:
             opts = {**top, solver: plugin}
         if solver == "fatrop":
             opts["structure_detection"] = "auto"
-            opts["equality"] = list(program.equality)
-        # Fatrop takes a primal guess only; IPOPT and SQP take the duals too.
-        self.uses_duals = solver != "fatrop"
-        self.options = opts
-        self.compile_time, self.cache_hit = 0.0, False
-        nlp = program.nlp
-        if jit:
-            nlp = self._compiled(opts, Path(cache_dir) if cache_dir else default_cache_dir())
-            # the library already holds every derivative; there is nothing left to expand
-            opts = {**opts, "expand": False}
-        self._solver = ca.nlpsol(f"nmpc_{solver}", solver, nlp, opts)
-        self.construction_time = time.perf_counter() - t0
+            opts["equality"] = list(self.program.equality)
+        return opts
 
     # ---------------------------------------------------------------- compiled code
     def _compiled(self, opts: dict, cache_dir: Path) -> str:
@@ -224,23 +246,27 @@ class NmpcSolver:
         return str(lib)
 
     # ---------------------------------------------------------------- solve
-    def solve(self, p, w0, lam_x0=None, lam_g0=None) -> NmpcSolution:
+    def solve(self, p, w0, lam_x0=None, lam_g0=None, *, cold: bool = False) -> NmpcSolution:
         """Solve once from a guess. Never raises for a numerical failure: a solver exception
-        becomes a non-converged solution whose message says what happened."""
+        becomes a non-converged solution whose message says what happened.
+
+        ``cold=True`` uses the cold-start options (:func:`cold_start_options`) and ignores
+        any multipliers given."""
         prog = self.program
         p = np.asarray(p, dtype=float)
         args = {"x0": np.asarray(w0, dtype=float), "p": p, "lbx": prog.lbx, "ubx": prog.ubx,
                 "lbg": prog.lbg, "ubg": prog.ubg}
-        if self.uses_duals and lam_x0 is not None and lam_g0 is not None:
+        if self.uses_duals and not cold and lam_x0 is not None and lam_g0 is not None:
             args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
+        solver = self._cold_solver if cold else self._solver
         t0 = time.perf_counter()
         try:
-            out = self._solver(**args)
+            out = solver(**args)
             error = ""
         except Exception as exc:  # a numerical failure must not escape the control loop
             out, error = None, f"{type(exc).__name__}: {str(exc).strip().splitlines()[-1]}"
         elapsed = time.perf_counter() - t0
-        stats = dict(self._solver.stats()) if out is not None else {}
+        stats = dict(solver.stats()) if out is not None else {}
         if out is None:
             w = np.asarray(w0, dtype=float)
             lam_x = np.zeros(prog.n_w)

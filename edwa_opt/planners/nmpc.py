@@ -7,6 +7,40 @@ limits, dt = 0.1 s, a 3.0 s horizon (N = 30), α = 0.4, β = 0.3, γ = 0.4, L = 
 
 CasADi is imported when a planner is built, never when this module (or ``edwa_opt``) is
 imported: the configuration dataclass is pure Python.
+
+Defaults that are not the window search's, and why (measured in closed loop with Fatrop on
+``classic``, ``paper_scene_1``, ``paper_scene_2`` and ``random_scene(seed, 15, 5)`` for seeds
+1-8; ``python -m comparisons.bench_nmpc`` reproduces the timing part):
+
+``progress = 1.0``, ``progress_mode = "mean"``
+    The paper's terms were designed for one constant arc. Over N free commands, "heading at the
+    end" is met by any plan that turns towards the goal in its last steps, wherever it ends,
+    and the velocity reward does not care about direction: with no progress term the robot
+    drove away from the goal at full speed (paper_scene_1: 14 m from it after 600 steps).
+    With the shared progress reward 1 − Dist measured at the plan's end only
+    (``progress_mode="end"``, what the window search offers) the plan keeps postponing the
+    approach and the robot orbits about 1.9 m from the goal (timeouts on all five scenes
+    tried, both readings). Averaging Dist over the predicted states
+    (:func:`formulations.costs.running_progress`) fixes it: with weight 1 every scene was
+    reached. The window search can take the same term for equal footing.
+``reading = "paper"``
+    Dh = Dist·heading as printed, the reading the ``edwa`` planner uses by default. As a
+    reward that grows with the end's distance from the goal, a continuous optimiser does
+    exploit it: with progress 0.5 the robot never reached the goal (0 of 5 scenes, timeouts)
+    where the ``error`` reading reached 4 of 5. With progress 1 the exploitation is outweighed:
+    11 of 11 scenes reached in 163-251 steps, no step without convergence, clearance ≥ 0.29 m;
+    the ``error`` reading also reached 11 of 11 but fell into a 900-step limit cycle on
+    random seed 3 (1072 steps) and left 5 steps unconverged. With progress 2 both readings
+    reach every scene, passing closer to obstacles (down to 0.08 m).
+``solver = "fatrop"``
+    Converged as reliably as IPOPT on the same scenes, 3-5 times faster per step here.
+``slack_weight = 1000``, ``margin = 0.01`` m
+    The margin is the window search's ``collision_margin``. An L1 penalty is exact only above
+    the constraint's multiplier: with weight 10 a plan cut 0.3 m into an obstacle.
+``kink_smoothing = 0.05``
+    |θ| and the distance to the goal have kinks where optima sit; with 0.01 the p95 of the
+    iterations per step on paper_scene_1 was 60, with 0.05 it was 35, and 0.05 rad moves
+    the heading term by at most 0.016.
 """
 
 from __future__ import annotations
@@ -48,16 +82,20 @@ class NmpcConfig:
         Weights of the aim (heading or Dh), clearance and velocity terms (eq. 5/9), in [0, 1].
     heading_term : {"dh", "heading"}
         ``"dh"``: EDWA's distance-weighted heading (eq. 9-10); ``"heading"``: DWA's (eq. 5).
-    reading : {"error", "paper"}
-        Reading of eq. 10. ``"error"`` (the default here) is Dh = 1 − Dist·(1 − heading);
-        ``"paper"`` is Dh = Dist·heading as printed, a reward that grows with the end's
-        distance from the goal, which a continuous optimiser exploits by keeping the plan's end
-        away from the goal (see the report in ``comparisons/bench_nmpc.py``).
+    reading : {"paper", "error"}
+        Reading of eq. 10: ``"paper"`` (the default, as ``edwa``) is Dh = Dist·heading as
+        printed, a reward that grows with the end's distance from the goal, which a
+        continuous optimiser exploits unless the progress term outweighs it (see the module
+        docstring); ``"error"`` is Dh = 1 − Dist·(1 − heading).
     safe_distance : float
         L of eq. 6, m (> 0).
     progress : float
-        Weight of the goal-progress reward 1 − Dist (≥ 0; 0 disables it), the same
+        Weight of the goal-progress reward (≥ 0; 0 disables it), the same
         ``ObjectiveWeights.progress`` EDWA takes.
+    progress_mode : {"mean", "end"}
+        ``"mean"``: 1 − Dist averaged over the predicted states
+        (:func:`formulations.costs.running_progress`); ``"end"``: 1 − Dist at the plan's end,
+        as the window search scores it.
     solver : {"ipopt", "fatrop", "sqpmethod"}
     solver_options : Mapping
         Merged into the solver plugin's options (see :mod:`formulations.nmpc_solvers`).
@@ -104,7 +142,7 @@ class NmpcConfig:
     beta: float = 0.3
     gamma: float = 0.4
     heading_term: str = "dh"
-    reading: str = "error"
+    reading: str = "paper"
     safe_distance: float = 1.0
     progress: float = 1.0
     solver: str = "fatrop"
@@ -248,7 +286,8 @@ class NmpcPlanner:
 
         attempts = []
         for label, make_guess in self._guesses(obs, p):
-            sol = self.solver.solve(p, *make_guess())
+            w0, lam_x0, lam_g0 = make_guess()
+            sol = self.solver.solve(p, w0, lam_x0, lam_g0, cold=label != "shifted")
             attempts.append((label, sol))
             if sol.converged:
                 break
@@ -274,7 +313,8 @@ class NmpcPlanner:
 
     def _guesses(self, obs: Observation, p):
         """Initial guesses to try in order, as (label, () -> (w0, lam_x0, lam_g0)); each is
-        computed only if the attempts before it failed."""
+        computed only if the attempts before it failed. Only the shifted previous solution is
+        a warm start; the others are solved with the solver's cold-start options."""
         prog = self.program
         out = []
         if self._seeder is not None:

@@ -228,7 +228,8 @@ def test_every_constraint_holds_at_the_solution(program):
         assert np.all(np.abs(u[:, 1]) <= s.omega_max + 1e-6)
         steps = np.abs(np.diff(np.vstack((state[3:], u)), axis=0))
         assert np.all(steps <= np.array(s.rate) + 1e-6)
-        assert sol.poses == pytest.approx(rollout_sequence(state[:3], u, s.dt), abs=1e-6)
+        # dynamics gaps within the solver's tolerance, accumulated over N steps
+        assert sol.poses == pytest.approx(rollout_sequence(state[:3], u, s.dt), abs=2e-5)
         gaps = surface_distance(sol.poses[1:, None, :2], OBSTACLES[None], RADII)
         assert gaps.min() >= s.margin - 1e-5 and sol.slack <= 1e-6
         # m is eq. 6's l: no larger than the smallest gap and, where the smooth clearance
@@ -298,7 +299,7 @@ def test_grid_optimum_approaches_the_nmpc_optimum_as_the_grid_is_refined(constan
         sol = solver.solve(p, prog.guess_from_commands(command, p))
         assert sol.converged, sol.message
         optimum = float(prog.sequence_cost(sol.commands, p)[0][0])
-        gaps = [_best_grid_sample(prog, p, n)[1] - optimum for n in (3, 5, 9, 17, 33)]
+        gaps = [_best_grid_sample(prog, p, n)[1] - optimum for n in (3, 5, 9, 17, 33, 65, 129)]
         assert min(gaps) >= -1e-7
         assert all(b <= a + 1e-12 for a, b in zip(gaps, gaps[1:]))  # nested grids
         assert gaps[-1] <= 0.25 * gaps[0] + 1e-6
@@ -316,13 +317,19 @@ def test_every_solver_converges_and_agrees_at_a_local_optimum(program, solver):
     state = np.array([0.5, 0.2, 0.6, 0.4, 0.1])
     p = _parameters(program, state)
     w0 = program.guess_from_commands(program.best_constant_command(p), p)
-    cold = NmpcSolver(program, solver).solve(p, w0)
+    cold = NmpcSolver(program, solver).solve(p, w0, cold=True)
     assert cold.converged, cold.message
     assert cold.iterations > 0 and program.violation(cold.w, p) <= 1e-5
-    reference = NmpcSolver(program, "fatrop").solve(p, w0)
+    fatrop = NmpcSolver(program, "fatrop")
+    reference = fatrop.solve(p, w0, cold=True)
+    assert reference.converged, reference.message
+    # each started at the other's optimum stays there
     sol = NmpcSolver(program, solver).solve(p, reference.w, reference.lam_x, reference.lam_g)
-    assert reference.converged and sol.converged, sol.message
+    assert sol.converged, sol.message
     assert sol.cost == pytest.approx(reference.cost, abs=1e-5)
+    back = fatrop.solve(p, cold.w)
+    assert back.converged, back.message
+    assert back.cost == pytest.approx(cold.cost, abs=1e-5)
 
 
 def test_iteration_limit_gives_a_non_converged_solution_not_an_exception(program):
@@ -342,3 +349,69 @@ def test_unknown_solver_and_merged_options():
     assert solver.options["ipopt"]["mu_strategy"] == "adaptive"  # defaults kept
     assert NmpcSolver(program, "sqpmethod", {"qpsol": "qpoases"}).options[
         "qpsol_options"]["printLevel"] == "none"
+
+
+def test_cold_start_options_drop_the_warm_start_tuning():
+    from formulations.nmpc_solvers import cold_start_options
+    ipopt = cold_start_options("ipopt")
+    assert not any(k.startswith("warm_start") for k in ipopt) and "mu_init" not in ipopt
+    assert cold_start_options("fatrop")["mu_init"] > default_options("fatrop")["mu_init"]
+    assert cold_start_options("sqpmethod") == default_options("sqpmethod")
+
+
+def test_stationarity_vanishes_at_a_solution_and_not_at_a_shifted_guess(program):
+    state = np.array([0.5, 0.2, 0.6, 0.4, 0.1])
+    p = _parameters(program, state)
+    sol = NmpcSolver(program, "ipopt").solve(
+        p, program.guess_from_commands(program.best_constant_command(p), p), cold=True)
+    assert sol.converged and program.stationarity(sol.w, p, sol.lam_x, sol.lam_g) < 1e-5
+    moved = np.concatenate((sol.poses[1], sol.commands[0]))
+    p_next = _parameters(program, moved)
+    shifted = program.shift(sol.w, sol.lam_x, sol.lam_g, p_next)
+    assert program.stationarity(shifted[0], p_next, shifted[1], shifted[2]) > 1e-3
+
+
+def test_constant_velocity_prediction_keeps_clear_of_the_moved_obstacles():
+    program = build_program(NmpcSpec(n_obstacles=2, prediction="constant_velocity"))
+    # an obstacle crossing the straight path to the goal
+    centers, velocities = np.array([[3.0, 0.5], [8.0, 8.0]]), np.array([[0.0, 0.3], [0.0, 0.0]])
+    state = np.array([0.0, 2.0, 0.0, 1.0, 0.0])
+    p = _parameters(program, state, centers, np.array([0.5, 0.5]), velocities)
+    sol = NmpcSolver(program, "fatrop").solve(
+        p, program.guess_from_commands(program.best_constant_command(p), p), cold=True)
+    assert sol.converged, sol.message
+    moved = predict_obstacles(centers, velocities, 30, 0.1, "constant_velocity")
+    gaps = surface_distance(sol.poses[1:, None, :2], moved[1:], np.array([0.5, 0.5]))
+    assert gaps.min() >= program.spec.margin - 1e-5
+    static = surface_distance(sol.poses[1:, None, :2], centers[None], np.array([0.5, 0.5]))
+    assert not np.allclose(gaps, static)  # the prediction did move them
+
+
+def test_terminal_cost_enters_the_objective():
+    base = NmpcSpec(n_obstacles=1)
+    with_terminal = NmpcSpec(n_obstacles=1, terminal_weight=1.0)
+    state = np.array([1.0, 1.0, 0.3, 0.5, 0.0])
+    costs = []
+    for spec in (base, with_terminal):
+        program = build_program(spec)
+        p = _parameters(program, state, np.array([[6.0, 1.0]]), np.array([0.5]))
+        commands = np.tile([[0.5, 0.0]], (30, 1))
+        costs.append(float(program.sequence_cost(commands, p)[0][0]))
+        w = program.guess_from_commands(commands, p)
+        terminal = program.terms(w, p)["nmpc_terminal"]
+        assert terminal == 0.0 if spec is base else terminal > 1e-3
+    assert costs[1] > costs[0]  # eᵀPe > 0 away from the goal
+
+
+@pytest.mark.slow
+def test_compiled_code_is_cached_on_disk(tmp_path):
+    program = build_program(NmpcSpec(n_steps=3, n_obstacles=1))
+    first = NmpcSolver(program, "ipopt", jit=True, cache_dir=tmp_path)
+    second = NmpcSolver(program, "ipopt", jit=True, cache_dir=tmp_path)
+    assert not first.cache_hit and first.compile_time > 0
+    assert second.cache_hit and second.compile_time == 0.0
+    assert len(list(tmp_path.glob("nmpc_ipopt_*.so"))) == 1
+    p = _parameters(program, np.array([0.0, 0.0, 0.5, 0.0, 0.0]), OBSTACLES[:1], RADII[:1])
+    w0 = program.guess_from_commands([0.2, 0.0], p)
+    a, b = NmpcSolver(program, "ipopt").solve(p, w0), second.solve(p, w0)
+    assert a.converged and b.converged and b.cost == pytest.approx(a.cost, abs=1e-9)
