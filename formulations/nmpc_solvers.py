@@ -42,7 +42,8 @@ from typing import Any, Mapping
 import casadi as ca
 import numpy as np
 
-__all__ = ["SOLVERS", "default_options", "cold_start_options", "NmpcSolver", "NmpcSolution", "default_cache_dir"]
+__all__ = ["SOLVERS", "default_options", "cold_start_options", "NmpcSolver", "NmpcSolution",
+           "default_cache_dir"]
 
 SOLVERS: tuple[str, ...] = ("ipopt", "fatrop", "sqpmethod")
 
@@ -168,7 +169,7 @@ class NmpcSolver:
     cache_hit : bool
     """
 
-    def __init__(self, program, solver: str = "ipopt", options: Mapping | None = None, *,
+    def __init__(self, program, solver: str = "fatrop", options: Mapping | None = None, *,
                  jit: bool = False, cache_dir: str | os.PathLike | None = None,
                  tolerance: float = 1e-5):
         if solver not in SOLVERS:
@@ -185,7 +186,8 @@ class NmpcSolver:
         nlp = program.nlp
         warm_opts, cold_opts = self.options, cold
         if jit:
-            nlp = self._compiled(self.options, Path(cache_dir) if cache_dir else default_cache_dir())
+            cache = Path(cache_dir) if cache_dir else default_cache_dir()
+            nlp = self._compiled(self.options, cache)
             # the library already holds every derivative; there is nothing left to expand
             warm_opts, cold_opts = {**warm_opts, "expand": False}, {**cold_opts, "expand": False}
         self._solver = ca.nlpsol(f"nmpc_{solver}", solver, nlp, warm_opts)
