@@ -26,8 +26,7 @@ under a minute; the commands run the full experiments.
 import tempfile
 from pathlib import Path
 
-from edwa_opt import (PlannerSpec, available_planners, get_fixture, planner_spec,
-                      register_planner)
+from edwa_opt import get_fixture, planner_spec
 from edwa_opt import teaching_plots as tp
 from comparisons.figures import bar_chart_figure, episode_figure
 from comparisons.paper import PaperConfig, run_paper
@@ -36,17 +35,11 @@ from comparisons.sweep import SweepConfig, run_sweep, summarise, summary_tables
     ("md", r"""
 ## The planners
 
-`edwa-error` is EDWA with the other reading of eq. 10. It is registered here from `edwa`'s own
-spec with one default changed, so it is built by the same factory and run by the same
-experiment code as the built-in planners.
+`edwa-error` is EDWA with the other reading of eq. 10. It is a built-in planner registered from
+the same class and configuration as `edwa`, with one default changed (`reading="error"`), so it
+is built by the same factory and run by the same experiment code.
 """),
     ("code", r"""
-base = planner_spec("edwa")
-if "edwa-error" not in available_planners():  # re-running the cell registers it once
-    register_planner(PlannerSpec(
-        name="edwa-error", entry_point=base.entry_point, config=base.config,
-        defaults={**base.defaults, "reading": "error"},
-        description="EDWA with Dh = 1 - Dist·(1 - heading) (eq. 10, 'error' reading)"))
 PLANNERS = ("dwa", "edwa", "edwa-error")
 for name in PLANNERS:
     print(f"{name:<11}", planner_spec(name).description)

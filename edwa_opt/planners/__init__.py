@@ -29,6 +29,13 @@ BUILTIN_SPECS = (
         description="EDWA: the DWA search with the distance-weighted heading Dh (eq. 9-14)",
     ),
     PlannerSpec(
+        name="edwa-error",
+        entry_point="edwa_opt.planners.window_planner:WindowSearchPlanner",
+        config="edwa_opt.planners.window_planner:WindowSearchConfig",
+        defaults={"heading_term": "dh", "reading": "error"},
+        description="EDWA with eq. 10 read as the text intends: Dist weights the heading error",
+    ),
+    PlannerSpec(
         name="nmpc",
         entry_point="edwa_opt.planners.nmpc:NmpcPlanner",
         config="edwa_opt.planners.nmpc:NmpcConfig",
