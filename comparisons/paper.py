@@ -23,7 +23,7 @@ from typing import Any, Mapping, Sequence
 from edwa_opt.errors import ConfigurationError, InputError
 from edwa_opt.fixtures import get_fixture
 from edwa_opt.metrics import xi as stability_improvement
-from edwa_opt.registry import make_config
+from edwa_opt.registry import make_config, planner_spec
 from edwa_opt.validation import require_int
 
 from .episodes import EpisodeTask, run_episode
@@ -36,7 +36,7 @@ from .tables import Column, Table, markdown_document
 __all__ = ["PAPER_DEFAULT_PLANNERS", "PaperConfig", "PaperResult", "paper_tasks", "run_paper",
            "paper_tables", "FIGURE_NUMBERS"]
 
-PAPER_DEFAULT_PLANNERS = ("dwa", "edwa", "nmpc")
+PAPER_DEFAULT_PLANNERS = ("dwa", "edwa", "edwa-error", "nmpc")
 # The paper's figure of each scene (Figure 4: Scene 1, Figure 5: Scene 2).
 FIGURE_NUMBERS = {"paper_scene_1": 4, "paper_scene_2": 5}
 
@@ -128,6 +128,15 @@ def _holds(value: bool | None) -> str:
     return "—" if value is None else ("holds" if value else "does not hold")
 
 
+def _is_edwa(planner: str) -> bool:
+    """True for the paper's EDWA: DWA's window search with the distance-weighted heading."""
+    try:
+        return (planner_spec(planner).config == planner_spec("dwa").config
+                and make_config(planner).heading_term == "dh")
+    except (KeyError, ValueError):
+        return False
+
+
 def paper_tables(rows: Sequence[Mapping], planners: Sequence[str], scenes: Sequence[str],
                  baseline: str) -> tuple[Table, ...]:
     """Table 1, the ξ table (eq. 15), Table 2 and the claims table, ours beside the paper's."""
@@ -164,21 +173,21 @@ def paper_tables(rows: Sequence[Mapping], planners: Sequence[str], scenes: Seque
                 "time_increase": _ratio_increase(base.get("steps"), r.get("steps")),
                 "paper_time_increase": (paper_value(planner, scene, "time_increase")
                                         if baseline == "dwa" else None)})
-        if "edwa" in planners and "dwa" in planners:
-            e, d = by.get(("edwa", scene), {}), by.get(("dwa", scene), {})
+        for edwa in (q for q in planners if "dwa" in planners and _is_edwa(q)):
+            e, d = by.get((edwa, scene), {}), by.get(("dwa", scene), {})
             both = e.get("outcome") == "goal" and d.get("outcome") == "goal"
             for claim, ours in (
-                    ("EDWA's σ(ω) is lower (ξ > 0, Table 1)",
+                    (f"{edwa}'s σ(ω) is lower (ξ > 0, Table 1)",
                      as_float(e.get("omega_std")) < as_float(d.get("omega_std"))),
-                    ("EDWA needs more steps to the goal (Table 1)",
+                    (f"{edwa} needs more steps to the goal (Table 1)",
                      as_float(e.get("steps")) > as_float(d.get("steps"))),
-                    ("EDWA has fewer dramatic changes of ω (Table 2)",
+                    (f"{edwa} has fewer dramatic changes of ω (Table 2)",
                      as_float(e.get("omega_changes")) < as_float(d.get("omega_changes"))),
-                    ("EDWA has fewer dramatic changes of v (Table 2)",
+                    (f"{edwa} has fewer dramatic changes of v (Table 2)",
                      as_float(e.get("v_changes")) < as_float(d.get("v_changes")))):
                 claims.append({"scene": scene, "claim": claim, "paper": "holds",
                                "ours": _holds(bool(ours)) if both else
-                               f"— (outcomes edwa {e.get('outcome')}, dwa {d.get('outcome')})"})
+                               f"— (outcomes {edwa} {e.get('outcome')}, dwa {d.get('outcome')})"})
     p = "paper"
     table1 = Table("Table 1: standard deviation of ω and running time", (
         Column("scene", "scene"), Column("planner", "planner"), Column("outcome", "outcome"),

@@ -21,10 +21,13 @@ from __future__ import annotations
 from types import MappingProxyType
 
 __all__ = ["PAPER_SCENES", "PAPER_PLANNERS", "PAPER_TABLE_1", "PAPER_TABLE_2", "PAPER_XI",
-           "PAPER_TIME_INCREASE", "paper_value"]
+           "PAPER_TIME_INCREASE", "PAPER_ALIASES", "paper_value"]
 
 PAPER_SCENES = ("paper_scene_1", "paper_scene_2")
 PAPER_PLANNERS = ("dwa", "edwa")
+# Our planners that implement the paper's EDWA under another reading of eq. 10: they are set
+# beside the paper's EDWA numbers too.
+PAPER_ALIASES = MappingProxyType({"edwa-error": "edwa"})
 
 # Table 1: standard deviation of ω (rad/s) and running time (read as control steps).
 PAPER_TABLE_1 = MappingProxyType({
@@ -61,7 +64,10 @@ def paper_value(planner: str, scene: str, quantity: str):
     0.0767
     >>> paper_value("nmpc", "paper_scene_1", "omega_std") is None
     True
+    >>> paper_value("edwa-error", "paper_scene_2", "v_changes")
+    2
     """
+    planner = PAPER_ALIASES.get(planner, planner)
     if quantity == "xi":
         return PAPER_XI.get(scene) if planner == "edwa" else None
     if quantity == "time_increase":

@@ -105,6 +105,25 @@ def test_xi_and_claims_are_computed_from_our_rows():
     assert [r["paper_v_changes"] for r in t2.rows if r["planner"] == "dwa"] == [6, 5]
 
 
+def test_every_edwa_reading_is_checked_against_the_paper_claims():
+    rows = [_row("paper_scene_1", "dwa", 0.2, 300, wc=5, vc=4),
+            _row("paper_scene_1", "edwa", 0.15, 330, wc=5, vc=6),
+            _row("paper_scene_1", "edwa-error", 0.25, 280, wc=3, vc=3),
+            _row("paper_scene_1", "nmpc", 0.25, 280)]
+    t1, t_xi, t2, claims = paper_tables(rows, ("dwa", "edwa", "edwa-error", "nmpc"),
+                                        ("paper_scene_1",), "dwa")
+    ours = {}
+    for r in claims.rows:
+        ours.setdefault(r["claim"].split(" ")[0].rstrip("'s"), []).append(r["ours"])
+    # nmpc is not the paper's EDWA (not DWA's window search): no claims for it.
+    assert set(ours) == {"edwa", "edwa-error"}
+    assert ours["edwa-error"] == ["does not hold", "does not hold", "holds", "holds"]
+    # The paper's EDWA numbers stand beside both readings.
+    paper = {r["planner"]: r["paper_omega_std"] for r in t1.rows}
+    assert paper["edwa-error"] == paper["edwa"] == 0.0767
+    assert {r["planner"]: r["paper_xi"] for r in t_xi.rows}["edwa-error"] == 0.317
+
+
 @pytest.mark.parametrize("changes, match", [
     (dict(scenes=("paper_scene_7",)), "unknown fixture"),
     (dict(planners=()), "planners must be a non-empty list"),
