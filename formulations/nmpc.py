@@ -40,7 +40,7 @@ from .geometry import surface_distance
 from .nmpc_inputs import obstacle_slots, predict_obstacles, rollout_sequence
 from .nmpc_solvers import NmpcSolution, NmpcSolver
 from .nmpc_spec import PREDICTIONS, PROGRESS_MODES, NmpcSpec, block_starts, terminal_cost_matrix
-from .window import braking_command, dynamic_window
+from .window import braking_command, dynamic_window, window_samples
 
 __all__ = [
     "PREDICTIONS",
@@ -62,6 +62,16 @@ __all__ = [
 # ============================================================================ the program
 class NmpcProgram:
     """The NLP, built once from an :class:`NmpcSpec` (see :func:`build_program`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> program = build_program(NmpcSpec(n_steps=10, n_obstacles=1))
+    >>> p = program.parameters([0, 0, 0, 0, 0], goal=[5, 0], start=[0, 0],
+    ...                        centers=[[2.5, 0.6]], velocities=[[0, 0]], radii=[0.3])
+    >>> solution = make_solver(program).solve(p, program.braking_guess(p), cold=True)
+    >>> solution.converged, bool(program.node_clearance(solution.poses, p) >= 0.01 - 1e-6)
+    (True, True)
 
     Attributes
     ----------
@@ -246,8 +256,9 @@ class NmpcProgram:
         Given the commands, the best m is min(2L, min_kj d_kj) (the objective increases with
         m) and the best σ is max(0, margin − m); so this is exactly the NLP's objective
         restricted to one command sequence: what the window search's samples score in the
-        NMPC's own terms. Returns (J, feasible) with feasible = 1 when the sequence meets the
-        hard constraints (rate limits are not checked here).
+        NMPC's own terms. Returns (J, feasible, l_min): feasible = 1 when the sequence meets
+        the hard obstacle constraints (always, with the slack; rate limits are not checked
+        here) and l_min is the smallest node distance.
         """
         s = self.spec
         N = s.n_steps
@@ -402,18 +413,19 @@ class NmpcProgram:
         program's own objective (:meth:`sequence_cost`): a cold start that already avoids
         the obstacles and faces the right way. ``counts`` = (n_v, n_ω) grid points."""
         p = np.asarray(p, dtype=float)
-        v_lo, v_hi, w_lo, w_hi = dynamic_window(p[3], p[4], self.spec, self.spec.dt)
-        vs, ws = np.meshgrid(np.linspace(v_lo, v_hi, counts[0]), np.linspace(w_lo, w_hi, counts[1]))
-        grid = np.column_stack((vs.ravel(), ws.ravel()))
+        window = dynamic_window(p[3], p[4], self.spec, self.spec.dt)
+        brake = braking_command(p[3], p[4], self.spec, self.spec.dt)
+        grid = window_samples(window, n_v=counts[0], n_omega=counts[1],
+                              include=((p[3], p[4]), tuple(brake)))
         cost, feasible, _ = self.sequence_cost(
             np.repeat(grid[:, None, :], self.spec.n_steps, axis=1), p)
         cost = np.where(feasible > 0, cost, np.inf)
-        return grid[int(np.argmin(cost))] if np.isfinite(cost).any() else \
-            braking_command(p[3], p[4], self.spec, self.spec.dt)
+        return grid[int(np.argmin(cost))] if np.isfinite(cost).any() else brake
 
     def shift(self, w, lam_x, lam_g, p):
-        """The warm start of the next step: primal and dual vectors moved one stage earlier
-        (the last stage repeated), with the initial state replaced by the current one."""
+        """The warm start of the next step: primal and dual vectors moved one stage earlier,
+        the initial state replaced by the current one, the last command repeated and the last
+        state extrapolated with it (duals of the last stage repeated)."""
         w = np.asarray(w, dtype=float)[self.w_shift].copy()
         w[self.x_index[0, :5]] = np.asarray(p, dtype=float)[:5]
         # the repeated last stage would leave a gap of one step: extrapolate x_N instead

@@ -10,7 +10,9 @@ Three CasADi ``nlpsol`` plugins are offered, chosen by name:
 ``"fatrop"``
     Fatrop, which exploits the stage structure (``structure_detection auto`` with the
     ``equality`` flags of the program); primal warm start only (CasADi creates a fresh Fatrop
-    solver on every call and passes it no duals), so ``mu_init 1e-4`` and bound pushes of 1e-6.
+    solver on every call and passes it no duals), so ``mu_init 1e-5`` and bound pushes of 1e-6
+    (on paper_scene_1: median 14 iterations per step against 18 with 1e-4 and 18 with Fatrop's
+    warm-start option); a separate cold-start solver keeps Fatrop's usual 0.1.
 ``"sqpmethod"``
     CasADi's SQP with HPIPM (structure-exploiting QPs) on the exact Hessian made positive
     definite by ``eigen-clip``. Its status can be stale when a
@@ -60,7 +62,7 @@ def default_options(solver: str) -> dict:
     if solver == "fatrop":
         # Fatrop restarts its barrier every call (no dual warm start through CasADi): a small
         # mu_init and bound push keep a good primal guess near the central path.
-        return {"print_level": 0, "max_iter": 100, "tol": 1e-6, "mu_init": 1e-4,
+        return {"print_level": 0, "max_iter": 100, "tol": 1e-6, "mu_init": 1e-5,
                 "bound_push": 1e-6, "bound_frac": 1e-6}
     if solver == "sqpmethod":
         # HPIPM exploits the stage structure; eigen-clip keeps the QP's Hessian positive

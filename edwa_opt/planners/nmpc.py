@@ -228,6 +228,13 @@ class NmpcPlanner:
     solver : formulations.nmpc_solvers.NmpcSolver
     construction_time : float
         Seconds to build the program and the solver (compile time included, if any).
+
+    Examples
+    --------
+    >>> from edwa_opt import get_fixture, make_planner, simulate
+    >>> log = simulate(make_planner("nmpc"), get_fixture("classic"))
+    >>> log.outcome, bool(log.clearance.min() > 0)
+    ('goal', True)
     """
 
     def __init__(self, robot: RobotLimits, config: NmpcConfig, name: str = "nmpc"):
@@ -242,8 +249,7 @@ class NmpcPlanner:
             margin=config.margin, blocks=config.blocks, slack_weight=config.slack_weight,
             smoothness=config.smoothness, sharpness=config.sharpness,
             kink_smoothing=config.kink_smoothing, progress_mode=config.progress_mode,
-            terminal_weight=config.terminal_weight,
-            method=config.method)
+            terminal_weight=config.terminal_weight, method=config.method)
         self.program = build_program(self.spec)
         try:
             self.solver = NmpcSolver(self.program, config.solver, config.solver_options,
