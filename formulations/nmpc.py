@@ -161,6 +161,9 @@ class NmpcProgram:
                 # m ≤ d_kj: every predicted state against every predicted obstacle
                 d = self._surface_distance(X[k][:2], k * s.dt, centers, velocities, radii)
                 add(d - X[k][5], 0.0, ca.inf, "obstacle", k)
+            if k == N and n > 0 and s.terminal_braking:
+                # d_Nj − v²/(2a) ≥ margin (− σ): able to stop after the horizon (cf. V_m, eq. 3)
+                add(d - self._braking_distance(X[N][3]) + slack, s.margin, ca.inf, "braking", k)
 
         self.nlp = {"x": ca.vertcat(*w), "p": P, "f": f, "g": ca.vertcat(*g)}
         self.n_w, self.n_g = self.nlp["x"].shape[0], self.nlp["g"].shape[0]
@@ -214,6 +217,10 @@ class NmpcProgram:
         dx, dy = position[0] - c[:, 0], position[1] - c[:, 1]
         return B.sqrt(dx**2 + dy**2) - radii - self.spec.robot_radius
 
+    def _braking_distance(self, v):
+        """v²/(2a): the distance to stop from speed v at the linear acceleration limit, m."""
+        return v**2 / (2 * self.spec.linear_accel)
+
     def _cost(self, poses, commands, previous, clearance, slack, goal, start, origin):
         """J = −G + smoothness + slack + terminal, G from the shared cost terms (eq. 5/9).
 
@@ -254,7 +261,8 @@ class NmpcProgram:
         """J(U; p) of a command sequence with m and σ at their optimal values given U.
 
         Given the commands, the best m is min(2L, min_kj d_kj) (the objective increases with
-        m) and the best σ is max(0, margin − m); so this is exactly the NLP's objective
+        m) and the best σ is max(0, margin − m, margin − (min_j d_Nj − v²/(2a))) (the last term
+        with ``terminal_braking``); so this is exactly the NLP's objective
         restricted to one command sequence: what the window search's samples score in the
         NMPC's own terms. Returns (J, feasible, l_min): feasible = 1 when the sequence meets
         the hard obstacle constraints (always, with the slack; rate limits are not checked
@@ -270,17 +278,20 @@ class NmpcProgram:
             pose = unicycle_step(pose, U[:, k], s.dt, s.method)
             poses.append(pose)
         if s.n_obstacles:
-            d = ca.vertcat(*[self._surface_distance(poses[k][:2], (k + 1) * s.dt, centers,
-                                                    velocities, radii) for k in range(N)])
-            l_min = ca.mmin(d)
+            gaps = [self._surface_distance(poses[k][:2], (k + 1) * s.dt, centers, velocities,
+                                           radii) for k in range(N)]
+            l_min = ca.mmin(ca.vertcat(*gaps))
+            brake = ca.mmin(gaps[-1]) - self._braking_distance(U[0, N - 1]) \
+                if s.terminal_braking else ca.DM(np.inf)
         else:
-            l_min = ca.DM(np.inf)
+            l_min = brake = ca.DM(np.inf)
         m = ca.fmin(s.clearance_cap, l_min)
-        slack = ca.fmax(0.0, s.margin - m) if s.has_slack else 0.0
+        slack = ca.fmax(0.0, s.margin - ca.fmin(m, brake)) if s.has_slack else 0.0
         previous = [x0[3:5]] + [U[:, k] for k in range(N - 1)]
         cost, _ = self._cost(poses, [U[:, k] for k in range(N)], previous, m, slack, goal,
                              start, x0[:2])
-        feasible = ca.if_else(l_min >= s.margin - 1e-9, 1.0, 0.0) if not s.has_slack else 1.0
+        feasible = ca.if_else(ca.fmin(l_min, brake) >= s.margin - 1e-9, 1.0, 0.0) \
+            if not s.has_slack else 1.0
         return ca.Function("sequence_cost", [U, P], [cost, feasible, l_min])
 
     # ---------------------------------------------------------------- numeric interface
@@ -343,6 +354,17 @@ class NmpcProgram:
                                 self.spec.robot_radius)
         return float(gaps.min())
 
+    def braking_gap(self, poses, commands, p) -> float:
+        """min_j d_Nj − v²/(2a) at the last predicted state (v the last command), m: what the
+        terminal braking constraint requires to be at least the margin (inf without it)."""
+        if self.spec.n_obstacles == 0 or not self.spec.terminal_braking:
+            return math.inf
+        centers, radii = self.predicted_obstacles(p)
+        last = np.asarray(poses, dtype=float)[-1, :2]
+        gap = surface_distance(last, centers[-1], radii, self.spec.robot_radius).min()
+        v = float(np.asarray(commands, dtype=float)[-1, 0])
+        return float(gap) - v**2 / (2 * self.spec.linear_accel)
+
     def violation(self, w, p) -> float:
         """Largest violation of any bound or constraint at w (0 when feasible)."""
         w = np.asarray(w, dtype=float).reshape(-1)
@@ -375,6 +397,7 @@ class NmpcProgram:
         out = {key: float(value) for key, value in terms.items()}
         out["G"] = float(objective(terms, s.weights, "none"))
         out["min_distance"] = l_min
+        out["braking_gap"] = self.braking_gap(parts["poses"], parts["commands"], pv)
         out["dist_smooth"] = float(smooth_clearance(parts["clearance"], s.weights.safe_distance,
                                                     s.sharpness))
         values = np.asarray(self._parts(w, pv), dtype=float).reshape(-1)
@@ -398,7 +421,7 @@ class NmpcProgram:
         xs[1:, 3:5] = commands
         xs[:, 5] = m if s.has_slack else max(m, s.margin)
         if s.has_slack:
-            xs[:, 6] = max(0.0, s.margin - m)
+            xs[:, 6] = max(0.0, s.margin - m, s.margin - self.braking_gap(poses, commands, p))
         w[self.x_index] = xs
         w[self.u_index] = commands
         return w
@@ -443,7 +466,9 @@ class NmpcProgram:
                 m = max(m, s.margin)
             w[self.x_index[:, 5]] = m
             if s.has_slack:
-                w[self.x_index[:, 6]] = max(float(w[self.x_index[0, 6]]), s.margin - m)
+                brake = self.braking_gap(w[self.x_index[:, :3]], w[self.u_index], p)
+                w[self.x_index[:, 6]] = max(float(w[self.x_index[0, 6]]), s.margin - m,
+                                            s.margin - brake)
         return w, np.asarray(lam_x, dtype=float)[self.w_shift], \
             np.asarray(lam_g, dtype=float)[self.g_shift]
 

@@ -70,6 +70,12 @@ class NmpcSpec:
     progress_mode : {"end", "mean"}
         Where the goal-progress reward 1 − Dist (weight ``weights.progress``) is measured: at
         the plan's end, as the window search does, or averaged over the predicted states.
+    terminal_braking : bool
+        Require, at the last predicted state, a surface distance of at least
+        ``margin + v²/(2a)`` to every obstacle (v the last command): the robot can still brake
+        to a stop beyond the horizon. It is the NMPC's form of DWA's braking admissibility V_m
+        (eq. 3), and what keeps the receding horizon from driving into a state whose every
+        continuation collides (seen without it: a plan hugging an obstacle at full speed).
     terminal_weight : float
         Weight of the LQR terminal cost (:func:`terminal_cost_matrix`), 0 disables it.
     terminal_speed : float or None
@@ -98,6 +104,7 @@ class NmpcSpec:
     sharpness: float = 20.0
     kink_smoothing: float = 0.05
     progress_mode: Literal["end", "mean"] = "mean"
+    terminal_braking: bool = True
     terminal_weight: float = 0.0
     terminal_speed: float | None = None
     method: Literal["exact", "euler"] = "exact"
@@ -133,6 +140,9 @@ class NmpcSpec:
                              f"{self.progress_mode!r}")
         if self.method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
+        if not isinstance(self.terminal_braking, bool):
+            raise ValueError(f"terminal_braking must be True or False, got "
+                             f"{self.terminal_braking!r}")
         if self.blocks is not None and (isinstance(self.blocks, bool)
                                         or not isinstance(self.blocks, int)
                                         or not 1 <= self.blocks <= self.n_steps):

@@ -66,6 +66,7 @@ SOLVER_NAMES = ("ipopt", "fatrop", "sqpmethod")
 SEEDINGS = ("none", "grid")
 PREDICTION_NAMES = ("static", "constant_velocity")
 _RATE_TOL = 1e-6  # rad/s, m/s: what the fallback plan's first command may exceed V_d by
+_SLACK_TOL = 1e-4  # m: a slack above this means the plan violates the margin
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,6 +117,9 @@ class NmpcConfig:
     kink_smoothing : float
         ε of the heading-error and goal-distance kinks (≥ 0), see
         :class:`formulations.nmpc.NmpcSpec`.
+    terminal_braking : bool
+        The last predicted state keeps ``margin + v²/(2a)`` from every obstacle, so that the
+        robot can still stop (the NMPC's V_m, eq. 3); see :class:`formulations.nmpc.NmpcSpec`.
     terminal_weight : float
         Weight of the LQR terminal cost on the tracking error (≥ 0; 0 disables it).
     seeding : {"none", "grid"}
@@ -155,6 +159,7 @@ class NmpcConfig:
     sharpness: float = 20.0
     kink_smoothing: float = 0.05
     progress_mode: str = "mean"
+    terminal_braking: bool = True
     terminal_weight: float = 0.0
     seeding: str = "none"
     warm_start: bool = True
@@ -192,7 +197,7 @@ class NmpcConfig:
         require_choice("seeding", self.seeding, SEEDINGS)
         require_choice("method", self.method, ("exact", "euler"))
         require_int("max_obstacles", self.max_obstacles, lo=0)
-        for name in ("warm_start", "retry", "jit"):
+        for name in ("warm_start", "retry", "jit", "terminal_braking"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigurationError(f"{name} must be True or False, got "
                                          f"{getattr(self, name)!r}")
@@ -220,7 +225,10 @@ class NmpcPlanner:
     solution shifted by one step, solves, and returns u_0. A failed solve never raises: the
     previous plan, shifted, is reused while it stays collision-free (status ``fallback``),
     else the hardest braking command inside V_d is returned (status ``solver_failure``); the
-    solver's status and message, and the non-converged iterate, are in the result.
+    solver's status and message, and the non-converged iterate, are in the result. A converged
+    plan whose slack is active (it keeps less than the margin) is used only when nothing
+    better is known: the previous plan if it is still clear by the margin (``fallback``), or
+    braking if braking keeps more clearance than the plan (``infeasible``).
 
     Attributes
     ----------
@@ -249,7 +257,8 @@ class NmpcPlanner:
             margin=config.margin, blocks=config.blocks, slack_weight=config.slack_weight,
             smoothness=config.smoothness, sharpness=config.sharpness,
             kink_smoothing=config.kink_smoothing, progress_mode=config.progress_mode,
-            terminal_weight=config.terminal_weight, method=config.method)
+            terminal_braking=config.terminal_braking, terminal_weight=config.terminal_weight,
+            method=config.method)
         self.program = build_program(self.spec)
         try:
             self.solver = NmpcSolver(self.program, config.solver, config.solver_options,
@@ -305,13 +314,37 @@ class NmpcPlanner:
                 "solve_time": sum(a.solve_time for _, a in attempts),
                 "clearance": sol.clearance, "slack": sol.slack,
                 "max_violation": sol.max_violation, "dropped_obstacles": dropped}
+        if sol.converged and sol.slack > _SLACK_TOL:
+            # The exact penalty has local minima that cut a corner although a clear plan
+            # exists: while the previous plan is still clear by the margin, keep it.
+            previous = self._shifted_previous(obs, p, self.spec.margin - _SLACK_TOL)
+            if previous is not None:
+                return self._previous_plan(
+                    previous, obs, iterations, info, t0,
+                    f"the new plan violates the margin by {sol.slack:.3g} m; previous plan "
+                    f"shifted by {self._plan_age + 1} step(s), still clear")
+            braking = self._braking(obs)
+            if self.program.node_clearance(braking[1], p) > self.program.node_clearance(
+                    sol.poses, p):
+                self._warm = (sol.w, sol.lam_x, sol.lam_g)
+                self._plan = None
+                return PlanResult(
+                    command=braking[0], status=PlanStatus.INFEASIBLE,
+                    message=f"no plan keeps the margin (the best violates it by "
+                            f"{sol.slack:.3g} m) and braking keeps more clearance than it",
+                    trajectory=braking[1], objective=math.nan, n_evaluated=iterations,
+                    compute_time=time.perf_counter() - t0,
+                    info={**info, "commands": sol.commands, "iterate": {
+                        "poses": sol.poses, "commands": sol.commands, "w": sol.w}})
         if sol.converged:
             self._warm = (sol.w, sol.lam_x, sol.lam_g)
             self._plan, self._plan_age = sol.commands.copy(), 0
             command = clip_to_window(sol.commands[0], obs.state[3], obs.state[4], self.robot,
                                      self.dt)  # removes the solver's ~1e-8 bound relaxation
+            message = sol.message if sol.slack <= _SLACK_TOL else \
+                f"{sol.message}; margin violated by {sol.slack:.3g} m (slack), no clear plan"
             return PlanResult(
-                command=command, status=PlanStatus.OK, message=sol.message,
+                command=command, status=PlanStatus.OK, message=message,
                 trajectory=sol.poses, objective=-sol.cost, terms=self.program.terms(sol.w, p),
                 n_evaluated=iterations, compute_time=time.perf_counter() - t0,
                 info={**info, "commands": sol.commands})
@@ -338,35 +371,57 @@ class NmpcPlanner:
                                                                   p), None, None)))
         return out[:2] if self.config.retry else out[:1]
 
-    def _fallback(self, obs, p, attempts, iterations, info, t0) -> PlanResult:
-        """The shifted previous plan if still valid (FALLBACK), else braking (SOLVER_FAILURE)."""
+    def _shifted_previous(self, obs, p, clearance: float):
+        """The last accepted plan moved on by one more step (its last command repeated) and
+        rolled out from the current pose, if its first command is inside V_c ∩ V_d and every
+        predicted state keeps ``clearance`` from the obstacles; else None."""
         from formulations.nmpc import rollout_sequence
 
+        if self._plan is None or self._plan_age + 1 >= self.spec.n_steps:
+            return None
+        age = self._plan_age + 1
+        rest = self._plan[age:]
+        commands = np.vstack((rest, np.repeat(rest[-1:], age, axis=0)))
+        poses = rollout_sequence(obs.pose, commands, self.dt, self.spec.method)
+        window = dynamic_window(obs.state[3], obs.state[4], self.robot, self.dt)
+        in_window = (window[0] - _RATE_TOL <= commands[0, 0] <= window[1] + _RATE_TOL
+                     and window[2] - _RATE_TOL <= commands[0, 1] <= window[3] + _RATE_TOL)
+        if in_window and self.program.node_clearance(poses, p) > clearance:
+            return commands, poses
+        return None
+
+    def _previous_plan(self, previous, obs, iterations, info, t0, message) -> PlanResult:
+        commands, poses = previous
+        self._plan_age += 1
+        command = clip_to_window(commands[0], obs.state[3], obs.state[4], self.robot, self.dt)
+        return PlanResult(command=command, status=PlanStatus.FALLBACK, message=message,
+                          trajectory=poses, objective=math.nan, n_evaluated=iterations,
+                          compute_time=time.perf_counter() - t0,
+                          info={**info, "commands": commands})
+
+    def _braking(self, obs):
+        """The hardest braking command inside V_d, and the poses of holding it."""
+        from formulations.nmpc import rollout_sequence
+
+        command = braking_command(obs.state[3], obs.state[4], self.robot, self.dt)
+        poses = rollout_sequence(obs.pose, np.tile(command, (self.spec.n_steps, 1)), self.dt,
+                                 self.spec.method)
+        return command, poses
+
+    def _fallback(self, obs, p, attempts, iterations, info, t0) -> PlanResult:
+        """The shifted previous plan if still collision-free (FALLBACK), else braking
+        (SOLVER_FAILURE)."""
         _, sol = attempts[-1]
         why = "; ".join(f"{label}: {a.message}" for label, a in attempts)
         info = {**info, "iterate": {"poses": sol.poses, "commands": sol.commands,
                                     "w": sol.w}}
-        if self._plan is not None and self._plan_age + 1 < self.spec.n_steps:
-            self._plan_age += 1
-            rest = self._plan[self._plan_age:]
-            commands = np.vstack((rest, np.repeat(rest[-1:], self._plan_age, axis=0)))
-            poses = rollout_sequence(obs.pose, commands, self.dt, self.spec.method)
-            window = dynamic_window(obs.state[3], obs.state[4], self.robot, self.dt)
-            in_window = (window[0] - _RATE_TOL <= commands[0, 0] <= window[1] + _RATE_TOL
-                         and window[2] - _RATE_TOL <= commands[0, 1] <= window[3] + _RATE_TOL)
-            if in_window and self.program.node_clearance(poses, p) > 0.0:
-                command = clip_to_window(commands[0], obs.state[3], obs.state[4], self.robot,
-                                         self.dt)
-                return PlanResult(
-                    command=command, status=PlanStatus.FALLBACK,
-                    message=f"solver failed ({why}); previous plan shifted by "
-                            f"{self._plan_age} step(s)",
-                    trajectory=poses, objective=math.nan, n_evaluated=iterations,
-                    compute_time=time.perf_counter() - t0, info=info)
+        previous = self._shifted_previous(obs, p, 0.0)
+        if previous is not None:
+            return self._previous_plan(previous, obs, iterations, info, t0,
+                                       f"solver failed ({why}); previous plan shifted by "
+                                       f"{self._plan_age + 1} step(s)")
         self._plan = None
-        command = braking_command(obs.state[3], obs.state[4], self.robot, self.dt)
-        poses = rollout_sequence(obs.pose, np.tile(command, (self.spec.n_steps, 1)), self.dt,
-                                 self.spec.method)
+        command, poses = self._braking(obs)
         return PlanResult(
             command=command, status=PlanStatus.SOLVER_FAILURE,
             message=f"solver failed ({why}); no valid previous plan, braking",

@@ -209,8 +209,10 @@ def test_sequence_cost_is_the_objective_built_from_the_shared_terms(program):
     terms["progress"] = running_progress(poses[1:], GOAL, START, s.kink_smoothing)
     previous = np.vstack((state[3:], commands[:-1]))
     rate = np.mean(((commands - previous) / np.array(s.rate)) ** 2 @ np.ones(2))
+    braking = gaps[-1].min() - commands[-1, 0] ** 2 / (2 * s.linear_accel)   # d_N − v²/(2a)
+    assert program.braking_gap(poses, commands, p) == pytest.approx(braking, abs=1e-12)
     expected = -objective(terms, s.weights) + s.smoothness * rate + s.slack_weight * max(
-        0.0, s.margin - m)
+        0.0, s.margin - m, s.margin - braking)
     assert cost[0] == pytest.approx(expected, abs=1e-10)
 
 
@@ -232,6 +234,8 @@ def test_every_constraint_holds_at_the_solution(program):
         assert sol.poses == pytest.approx(rollout_sequence(state[:3], u, s.dt), abs=2e-5)
         gaps = surface_distance(sol.poses[1:, None, :2], OBSTACLES[None], RADII)
         assert gaps.min() >= s.margin - 1e-5 and sol.slack <= 1e-6
+        # able to stop after the horizon: d_N ≥ margin + v²/(2a)
+        assert gaps[-1].min() - u[-1, 0] ** 2 / (2 * s.linear_accel) >= s.margin - 1e-5
         # m is eq. 6's l: no larger than the smallest gap and, where the smooth clearance
         # still has a slope, equal to it (beyond L the term is flat and m may lag behind)
         assert sol.clearance <= gaps.min() + 1e-6
