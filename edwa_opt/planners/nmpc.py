@@ -28,12 +28,15 @@ Defaults that are not the window search's, and why (measured in closed loop with
     reward that grows with the end's distance from the goal, a continuous optimiser does
     exploit it: with progress 0.5 the robot never reached the goal (0 of 5 scenes, timeouts)
     where the ``error`` reading reached 4 of 5. With progress 1 the exploitation is outweighed:
-    11 of 11 scenes reached in 163-251 steps, no step without convergence, clearance ≥ 0.29 m;
-    the ``error`` reading also reached 11 of 11 but fell into a 900-step limit cycle on
-    random seed 3 (1072 steps) and left 5 steps unconverged. With progress 2 both readings
-    reach every scene, passing closer to obstacles (down to 0.08 m).
+    11 of 11 scenes reached in 163-241 steps, every step converged, clearance ≥ 0.93 m; the
+    ``error`` reading also reached 11 of 11 but fell into limit cycles around obstacle pockets
+    on three random seeds (660, 1168 and 1273 steps, the others 162-262). With progress 2 both
+    readings reach every scene, passing closer to obstacles (down to 0.08 m).
 ``solver = "fatrop"``
     Converged as reliably as IPOPT on the same scenes, 3-5 times faster per step here.
+``terminal_braking = True``
+    The NMPC's counterpart of V_m (eq. 3): without it a plan may end at full speed next to an
+    obstacle, and the next step has no clear continuation.
 ``slack_weight = 1000``, ``margin = 0.01`` m
     The margin is the window search's ``collision_margin``. An L1 penalty is exact only above
     the constraint's multiplier: with weight 10 a plan cut 0.3 m into an obstacle.
