@@ -20,10 +20,13 @@ from .registry import (PlannerSpec, available_planners, make_config, make_planne
 from .robot import PAPER_ROBOT, RobotLimits
 from .scenario import Scenario, load_scenario, save_scenario
 from .simulator import EpisodeLog, observe, simulate
+# Registers the "sudden" obstacle kind, so scenario files that use it load without extra imports.
+from .sudden_obstacle import SuddenObstacle
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "SuddenObstacle",
     "ConfigurationError", "InputError", "OptionalDependencyError", "ScenarioFileError",
     "UnknownNameError", "FIXTURES", "classic", "get_fixture", "paper_scene_1", "paper_scene_2",
     "random_scene", "BouncingObstacle", "ObstacleField", "StaticObstacle", "WaypointObstacle",

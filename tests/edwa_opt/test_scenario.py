@@ -154,3 +154,19 @@ def test_missing_file_and_bad_suffix(tmp_path, make_scenario):
 def test_scenario_file_error_is_a_value_error(tmp_path):
     with pytest.raises(ValueError):
         load_scenario(_write(tmp_path, "bad.json", "{"))
+
+
+def test_a_file_with_a_sudden_obstacle_loads_in_a_fresh_interpreter(tmp_path):
+    # The "sudden" kind is registered by `import edwa_opt`, not only by its own module.
+    import subprocess
+    import sys
+
+    from edwa_opt import Scenario, SuddenObstacle, save_scenario
+
+    path = save_scenario(Scenario(name="s", bounds=(0, 10, 0, 10), start=(0, 0, 0), goal=(9, 9),
+                                  obstacles=[SuddenObstacle((5, 5), (5, 1), 0.5, 2.0, 0.2)]),
+                         tmp_path / "s.toml")
+    code = ("from edwa_opt import load_scenario; s = load_scenario(%r); "
+            "print(type(s.obstacles[0]).__name__)" % str(path))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "SuddenObstacle"
