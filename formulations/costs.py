@@ -28,7 +28,9 @@ __all__ = [
     "smooth_clearance",
     "velocity",
     "goal_distance_ratio",
+    "PROGRESS_MODES",
     "running_progress",
+    "floored_progress",
     "distance_weighted_heading",
     "normalise",
     "ObjectiveWeights",
@@ -39,6 +41,9 @@ __all__ = [
 HEADING_TERMS: tuple[str, ...] = ("heading", "dh")
 READINGS: tuple[str, ...] = ("paper", "error")
 NORMALISATIONS: tuple[str, ...] = ("sum", "none")
+PROGRESS_MODES: tuple[str, ...] = ("end", "mean")
+"""Where the goal-progress reward is measured: 1 − Dist at the trajectory's end, or
+:func:`running_progress` over its predicted states (the same names as the NMPC's spec)."""
 
 
 def _xyt(pose):
@@ -136,11 +141,35 @@ def smooth_clearance(distance, safe_distance: float, sharpness: float = 20.0):
     return (_softplus(sharpness * z) - _softplus(sharpness * (z - 1))) / sharpness
 
 
-def velocity(v, v_max: float):
-    """Eq. 8: ``vel = v / v_max``."""
+def velocity(v, v_max: float, v_min: float = 0.0):
+    """Eq. 8, generalised to a box that allows reversing: ``vel = (v - v_min)/(v_max - v_min)``.
+
+    With v_min = 0 (the paper's robot) this is eq. 8 exactly, ``v / v_max``. With v_min < 0
+    the printed ``v / v_max`` would be negative for reversing samples, and a signed term's sum
+    over the samples (eq. 12-14) can come arbitrarily close to zero and blow the normalised
+    scores up; the affine form keeps every v ∈ [v_min, v_max] in [0, 1], still increasing in v.
+
+    Parameters
+    ----------
+    v : array_like or symbol
+        Linear velocity, m/s.
+    v_max : float
+        > 0 m/s.
+    v_min : float
+        < v_max, m/s (0, the default, is eq. 8 as printed).
+
+    Examples
+    --------
+    >>> velocity(0.5, 1.0), velocity(0.0, 1.0, v_min=-0.5)
+    (0.5, 0.3333333333333333)
+    """
     if v_max <= 0:
         raise ValueError(f"v_max must be > 0 m/s, got {v_max!r}")
-    return v / v_max
+    if not v_min < v_max:
+        raise ValueError(f"v_min must be < v_max = {v_max!r} m/s, got {v_min!r}")
+    if v_min == 0:
+        return v / v_max
+    return (v - v_min) / (v_max - v_min)
 
 
 def goal_distance_ratio(pose, goal, start, smoothing: float = 0.0):
@@ -167,10 +196,11 @@ def goal_distance_ratio(pose, goal, start, smoothing: float = 0.0):
 def running_progress(poses, goal, start, smoothing: float = 0.0):
     """Goal progress measured along the whole trajectory: ``1 - mean_k Dist(x_k)``.
 
-    Not in the paper. The window search's optional progress reward ``1 - Dist`` looks at the
-    trajectory's end only; a continuous optimiser satisfies an end-only reward by postponing
-    the approach (it parks short of the goal or orbits it, see the NMPC issue), so both
-    planners may instead average eq. 11's Dist over the predicted states.
+    Not in the paper. The progress reward ``1 - Dist`` measured at the trajectory's end only
+    (``progress_mode="end"``) lets a continuous optimiser postpone the approach (it parks
+    short of the goal or orbits it, see the NMPC issue), so both planners may instead average
+    eq. 11's Dist over the predicted states (``progress_mode="mean"``). Signed, like
+    ``1 - Dist``; the window search floors it (:func:`floored_progress`).
 
     Parameters
     ----------
@@ -188,6 +218,27 @@ def running_progress(poses, goal, start, smoothing: float = 0.0):
         return 1 - sum(goal_distance_ratio(q, goal, start, smoothing) for q in poses) / len(poses)
     poses = np.asarray(poses, dtype=float)
     return 1 - goal_distance_ratio(poses, goal, start, smoothing).mean(axis=-1)
+
+
+def floored_progress(progress):
+    """``max(progress, 0)``: the goal-progress reward (``1 - Dist`` or :func:`running_progress`)
+    floored at 0, the form the window search scores.
+
+    ``1 - Dist`` is negative where the trajectory ends (or, on average, stays) farther from the
+    goal than the episode start was (Dist > 1, eq. 11). Sum normalisation (eq. 12-14) needs
+    non-negative terms: with signed values the sum over the samples can come arbitrarily
+    close to zero and the normalised scores explode (values ~1e12 were seen). The floor keeps
+    the term in [0, 1]; it ranks every sample with Dist ≤ 1 as before and gives the others no
+    progress reward. The NMPC keeps the signed term: it does not normalise, and beyond the
+    start's distance the signed term still pulls towards the goal where the floor is flat
+    (no gradient).
+
+    Examples
+    --------
+    >>> floored_progress([0.25, -0.5]).tolist()
+    [0.25, 0.0]
+    """
+    return np.maximum(np.asarray(progress, dtype=float), 0.0)
 
 
 def distance_weighted_heading(heading_value, dist_ratio, reading: str = "paper"):
@@ -254,7 +305,9 @@ class ObjectiveWeights:
         L of eq. 6, m (> 0).
     progress : float
         Weight (≥ 0) of an optional goal-progress reward ``1 - Dist`` (0 disables it). Not in
-        the paper; offered so that any planner that needs it has it on equal footing.
+        the paper; offered so that any planner that needs it has it on equal footing. Where
+        it is measured (trajectory end, or averaged over the predicted states, see
+        :data:`PROGRESS_MODES`) is the planner's ``progress_mode`` setting.
     """
 
     alpha: float = 0.4
@@ -281,7 +334,8 @@ class ObjectiveWeights:
 
 
 def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
-                    weights: ObjectiveWeights, smoothing: float = 0.0) -> dict:
+                    weights: ObjectiveWeights, smoothing: float = 0.0,
+                    v_min: float = 0.0) -> dict:
     """Raw (un-normalised) terms of G for trajectories ending at ``end_pose``.
 
     Parameters
@@ -300,12 +354,16 @@ def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
     smoothing : float
         ε ≥ 0 passed to :func:`heading` and :func:`goal_distance_ratio` (0: the paper's
         definitions; the NMPC uses a small ε so that its objective has gradients everywhere).
+    v_min : float
+        Robot's minimum linear velocity, m/s (< v_max); :func:`velocity` maps [v_min, v_max]
+        to [0, 1] (0, the default, is eq. 8 as printed). Both planners pass the robot's.
 
     Returns
     -------
     dict
         ``heading`` (eq. 7), ``Dist`` (eq. 11), ``Dh`` (eq. 10, in ``weights.reading``),
-        ``dist`` (eq. 6), ``vel`` (eq. 8), ``progress`` (1 - Dist), and ``aim``: the heading-like
+        ``dist`` (eq. 6), ``vel`` (eq. 8), ``progress`` (1 - Dist, signed: the window search
+        floors it with :func:`floored_progress`), and ``aim``: the heading-like
         term that G uses (``heading`` for DWA, ``Dh`` for EDWA).
     """
     h = heading(end_pose, goal, smoothing)
@@ -316,7 +374,7 @@ def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
         "Dist": d_ratio,
         "Dh": dh,
         "dist": clearance(min_distance, weights.safe_distance),
-        "vel": velocity(v, v_max),
+        "vel": velocity(v, v_max, v_min),
         "progress": 1 - d_ratio,
     }
     terms["aim"] = dh if weights.heading_term == "dh" else h

@@ -232,7 +232,7 @@ class NmpcProgram:
         end_pose = poses[-1]
         v_mean = sum(u[0] for u in commands) / N
         terms = objective_terms(end_pose, v_mean, clearance, goal, start, s.v_max, s.weights,
-                                smoothing=s.kink_smoothing)
+                                smoothing=s.kink_smoothing, v_min=s.v_min)
         if s.progress_mode == "mean" and s.weights.progress > 0:
             terms["progress"] = running_progress(poses, goal, start, s.kink_smoothing)
         # eq. 6 in the smooth form that tends to it (a gradient everywhere)
@@ -391,7 +391,7 @@ class NmpcProgram:
         l_min = self.node_clearance(parts["poses"], pv)
         v_mean = float(parts["commands"][:, 0].mean())
         terms = objective_terms(parts["poses"][-1], v_mean, l_min, pv[5:7], pv[7:9], s.v_max,
-                                s.weights)
+                                s.weights, v_min=s.v_min)
         if s.progress_mode == "mean":
             terms["progress"] = running_progress(parts["poses"][1:], pv[5:7], pv[7:9])
         out = {key: float(value) for key, value in terms.items()}

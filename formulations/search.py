@@ -18,7 +18,9 @@ One step of the search, for the robot at pose (x, y, θ) moving at (v₀, ω₀)
    not brake before its first contact (V_m, eq. 3, reason *braking*;
    :func:`~formulations.window.braking_admissible`).
 4. **Scoring** (eq. 5-14): the raw terms of :func:`formulations.costs.objective_terms` at the
-   trajectory end, normalised over the *admissible* samples only (eq. 12-14 with the sum, or
+   trajectory end (the optional progress reward at the end or averaged over the predicted
+   states, ``progress_mode``, floored at 0; eq. 8's vel over the robot's [v_min, v_max]),
+   normalised over the *admissible* samples only (eq. 12-14 with the sum, or
    ``"none"``), combined by :func:`formulations.costs.objective`.
 5. **Choice**: the admissible maximiser; ties (scores within 1e-12 relative of the best) go to
    the larger v, then the smaller |ω|, then the lower sample index (so -ω before +ω). With no
@@ -35,7 +37,8 @@ from typing import Mapping
 
 import numpy as np
 
-from .costs import NORMALISATIONS, ObjectiveWeights, normalise, objective, objective_terms
+from .costs import (NORMALISATIONS, PROGRESS_MODES, ObjectiveWeights, floored_progress,
+                    normalise, objective, objective_terms, running_progress)
 from .dynamics import METHODS, arc_pose, rollout
 from .geometry import Workspace, arc_gap, local_coordinates, polyline_gap
 from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, braking_length,
@@ -86,6 +89,12 @@ class SearchSettings:
         The ω condition of eq. 3 (:func:`formulations.window.braking_admissible`).
     collision_margin : float
         A trajectory closer than this to an obstacle counts as a collision, m (≥ 0).
+    progress_mode : {"end", "mean"}
+        Where the goal-progress reward (weight ``ObjectiveWeights.progress``) is measured:
+        ``1 - Dist`` at the trajectory's end, or :func:`formulations.costs.running_progress`
+        (1 − Dist averaged over the predicted states x_1 … x_T), the NMPC's definition and
+        option name (:class:`formulations.nmpc_spec.NmpcSpec`). Either is floored at 0
+        (:func:`formulations.costs.floored_progress`) so that eq. 12-14 stay well defined.
     """
 
     dt: float = 0.1
@@ -99,6 +108,7 @@ class SearchSettings:
     prediction: str = "static"
     omega_rule: str = "printed"
     collision_margin: float = 0.01
+    progress_mode: str = "end"
 
     def __post_init__(self) -> None:
         _check("dt", _is_number(self.dt) and self.dt > 0, "a number in (0, inf) s", self.dt)
@@ -121,6 +131,8 @@ class SearchSettings:
                self.omega_rule)
         _check("collision_margin", _is_number(self.collision_margin)
                and self.collision_margin >= 0, "a number in [0, inf) m", self.collision_margin)
+        _check("progress_mode", self.progress_mode in PROGRESS_MODES, f"one of {PROGRESS_MODES}",
+               self.progress_mode)
 
     @property
     def horizon(self) -> float:
@@ -166,7 +178,7 @@ class SampleEvaluation:
         Fails V_m (eq. 3).
     terms : Mapping[str, ndarray (S,)]
         Raw terms of :func:`formulations.costs.objective_terms` (heading, Dist, Dh, dist, vel,
-        progress, aim).
+        progress, aim); ``progress`` as ``settings.progress_mode`` measures it, floored at 0.
     """
 
     commands: np.ndarray
@@ -317,7 +329,17 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
     collision = gap <= 0.0
     braking = ~braking_admissible(v, omega, contact, limits, settings.omega_rule)
     min_gap = np.minimum(gap, cap) + settings.collision_margin   # l of eq. 6, saturated at L
-    terms = objective_terms(end_poses, v, min_gap, goal, start, limits.v_max, weights)
+    terms = objective_terms(end_poses, v, min_gap, goal, start, limits.v_max, weights,
+                            v_min=limits.v_min)
+    if weights.progress > 0 and settings.progress_mode == "mean":
+        if positions is None:   # the exact arcs at t = dt … T (x_1 … x_T, as the NMPC's)
+            t = dt * np.arange(1, steps + 1)
+            states = np.stack(arc_pose(pose[0], pose[1], pose[2], v[:, None], omega[:, None],
+                                       t[None, :]), axis=-1)
+        else:
+            states = positions[:, 1:]
+        terms["progress"] = running_progress(states, goal, start)
+    terms["progress"] = floored_progress(terms["progress"])
     return SampleEvaluation(commands=_frozen(cmds), end_poses=_frozen(end_poses),
                             min_gap=_frozen(min_gap), contact_length=_frozen(contact),
                             collision=_frozen(collision), braking=_frozen(braking),

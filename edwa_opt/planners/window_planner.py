@@ -28,7 +28,13 @@ normalisation       "sum"           Eq. 12-14.
 heading_term        "heading"       DWA (eq. 5); the ``edwa`` spec sets "dh" (eq. 9).
 reading             "paper"         Eq. 10 as printed, Dh = Dist·heading; "error" weights the
                                     heading error instead (see formulations.costs).
-progress            0.0             Not in the paper: optional reward 1 − Dist, off.
+progress            0.0             Not in the paper: optional goal-progress reward, off. The
+                                    NMPC needs it (progress 1.0, mode "mean"); setting the
+                                    same here puts EDWA on the NMPC's footing.
+progress_mode       "end"           Where the progress reward is measured: "end", 1 − Dist at
+                                    the trajectory end; "mean", 1 − Dist averaged over the
+                                    predicted states (costs.running_progress, the NMPC's
+                                    definition and option name). Floored at 0 for eq. 12-14.
 dynamics            "exact"         The arcs the simulator integrates; "euler" is the classic
                                     program's step.
 prediction          "static"        The paper scores a snapshot of the obstacles;
@@ -49,7 +55,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formulations.costs import HEADING_TERMS, NORMALISATIONS, READINGS, ObjectiveWeights
+from formulations.costs import (HEADING_TERMS, NORMALISATIONS, PROGRESS_MODES, READINGS,
+                                ObjectiveWeights)
 from formulations.dynamics import METHODS, rollout
 from formulations.geometry import Workspace
 from formulations.search import PREDICTIONS, SearchResult, SearchSettings, window_search
@@ -76,9 +83,13 @@ class WindowSearchConfig:
     reading : {"paper", "error"}
         Reading of eq. 10 when ``heading_term="dh"``.
     progress : float
-        Weight (≥ 0) of the optional goal-progress reward 1 − Dist (the term the NMPC can give
-        EDWA too). Under sum normalisation it assumes 1 − Dist > 0, i.e. trajectory ends closer
-        to the goal than the start was.
+        Weight (≥ 0) of the optional goal-progress reward (the term the NMPC uses; 0 disables
+        it). Floored at 0 (:func:`formulations.costs.floored_progress`): samples that end (or,
+        with ``"mean"``, stay on average) farther from the goal than the start get none.
+    progress_mode : {"end", "mean"}
+        ``"end"``: 1 − Dist at the trajectory's end; ``"mean"``: 1 − Dist averaged over the
+        predicted states (:func:`formulations.costs.running_progress`), as the NMPC's
+        ``progress_mode``.
     safe_distance : float
         L of eq. 6, m (> 0).
     normalisation : {"sum", "none"}
@@ -111,6 +122,7 @@ class WindowSearchConfig:
     heading_term: str = "heading"
     reading: str = "paper"
     progress: float = 0.0
+    progress_mode: str = "end"
     safe_distance: float = 1.0
     normalisation: str = "sum"
     dt: float = 0.1
@@ -130,6 +142,7 @@ class WindowSearchConfig:
         require_choice("heading_term", self.heading_term, HEADING_TERMS)
         require_choice("reading", self.reading, READINGS)
         require_number("progress", self.progress, lo=0.0, hi=math.inf, hi_open=True)
+        require_choice("progress_mode", self.progress_mode, PROGRESS_MODES)
         require_number("safe_distance", self.safe_distance, lo=0.0, lo_open=True, hi=math.inf,
                        hi_open=True)
         require_choice("normalisation", self.normalisation, NORMALISATIONS)
@@ -160,7 +173,8 @@ class WindowSearchConfig:
                               n_omega=self.n_omega, normalisation=self.normalisation,
                               dynamics=self.dynamics, prediction=self.prediction,
                               omega_rule=self.omega_rule,
-                              collision_margin=float(self.collision_margin))
+                              collision_margin=float(self.collision_margin),
+                              progress_mode=self.progress_mode)
 
 
 class WindowSearchPlanner:
