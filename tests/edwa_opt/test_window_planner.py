@@ -69,10 +69,18 @@ def test_every_option_is_overridable_by_keyword():
     ("prediction", "oracle", "prediction must be one of"),
     ("omega_rule", "soft", r"omega_rule must be one of \('printed', 'angle', 'off'\)"),
     ("collision_margin", -0.01, r"collision_margin must be in \[0, inf\)"),
+    ("progress_mode", "start", r"progress_mode must be one of \('end', 'mean'\)"),
 ])
 def test_invalid_options_raise_at_construction(option, value, message):
     with pytest.raises(ConfigurationError, match=message):
         make_planner("dwa", **{option: value})
+
+
+def test_progress_mode_reaches_the_search_settings():
+    planner = make_planner("edwa", progress=1.0, progress_mode="mean")
+    assert planner.config.settings().progress_mode == "mean"
+    assert planner.config.weights().progress == 1.0
+    assert make_planner("edwa").config.settings().progress_mode == "end"
 
 
 def test_unknown_option_lists_the_valid_ones():
