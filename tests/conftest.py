@@ -20,7 +20,9 @@ from edwa_opt.robot import RobotLimits  # noqa: E402
 from edwa_opt.scenario import Scenario  # noqa: E402
 
 settings.register_profile("edwa", deadline=None)
-settings.load_profile("edwa")
+# CI replays the same examples every run (a red CI must be reproducible, not a new draw).
+settings.register_profile("ci", deadline=None, derandomize=True)
+settings.load_profile("ci" if os.environ.get("CI") else "edwa")
 
 
 class ScriptedPlanner:

@@ -25,11 +25,17 @@ def unicycle_ode(t, s, v, w):
 
 
 def reference_step(pose, command, dt):
-    """The ODE integrated by DOP853 at tolerances far below the test's."""
-    sol = solve_ivp(unicycle_ode, (0.0, dt), pose, method="DOP853", args=tuple(command),
-                    rtol=1e-12, atol=1e-12)
-    assert sol.success
-    return sol.y[:, -1]
+    """The ODE integrated by DOP853 at tolerances far below the test's.
+
+    The displacement is integrated from the origin and added to (x, y) afterwards: the
+    dynamics do not depend on position, and small magnitudes keep a 1e-12 tolerance above the
+    spacing of floats (at |x| = 20 DOP853 can fail with "step size less than spacing").
+    """
+    x, y, th = pose
+    sol = solve_ivp(unicycle_ode, (0.0, dt), [0.0, 0.0, th], method="DOP853",
+                    args=tuple(command), rtol=1e-12, atol=1e-12)
+    assert sol.success, sol.message
+    return sol.y[:, -1] + np.array([x, y, 0.0])
 
 
 # -- exact step ---------------------------------------------------------------------------
