@@ -27,6 +27,8 @@ import numpy as np
 
 from edwa_opt import get_fixture, make_planner, random_scene, simulate
 
+from .tables import format_rows
+
 __all__ = ["SOLVERS", "COLUMNS", "closed_loop", "run", "format_table", "main"]
 
 SOLVERS = ("fatrop", "ipopt", "sqpmethod")
@@ -129,19 +131,7 @@ def run(quick: bool = False, solvers: Sequence[str] = SOLVERS,
 
 def format_table(rows: Sequence[dict]) -> str:
     """A plain-text table of :func:`run`'s rows."""
-    keys = [k for k in COLUMNS + ("numpy_ref_us",) if any(k in r for r in rows)]
-    widths = {k: max(len(k), *(len(_fmt(r.get(k))) for r in rows)) for k in keys}
-    lines = ["  ".join(k.rjust(widths[k]) for k in keys)]
-    lines += ["  ".join(_fmt(r.get(k)).rjust(widths[k]) for k in keys) for r in rows]
-    return "\n".join(lines)
-
-
-def _fmt(value) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return str(value)
+    return format_rows(rows, [k for k in COLUMNS + ("numpy_ref_us",) if any(k in r for r in rows)])
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -29,6 +29,8 @@ import numpy as np
 
 from edwa_opt import Observation, get_fixture, make_planner, simulate
 
+from .tables import format_rows
+
 __all__ = ["SAMPLES", "HORIZONS", "OBSTACLES", "REFERENCE", "closed_loop", "scaling_case", "run",
            "format_table", "main"]
 
@@ -169,18 +171,7 @@ def run(quick: bool = False, planners: Sequence[str] = ("dwa", "edwa")) -> list[
 
 def format_table(rows: Sequence[dict]) -> str:
     """A plain-text table of :func:`run`'s rows."""
-    widths = {k: max(len(k), *(len(_fmt(r.get(k))) for r in rows)) for k in COLUMNS}
-    lines = ["  ".join(k.rjust(widths[k]) for k in COLUMNS)]
-    lines += ["  ".join(_fmt(r.get(k)).rjust(widths[k]) for k in COLUMNS) for r in rows]
-    return "\n".join(lines)
-
-
-def _fmt(value) -> str:
-    if value is None:
-        return "-"
-    if isinstance(value, float):
-        return f"{value:.4g}"
-    return str(value)
+    return format_rows(rows, COLUMNS)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -15,7 +15,7 @@ import numpy as np
 
 from .results import write_rows_csv
 
-__all__ = ["Column", "Table", "format_cell"]
+__all__ = ["Column", "Table", "format_cell", "format_rows"]
 
 
 def format_cell(value, fmt: str = "") -> str:
@@ -82,6 +82,20 @@ class Table:
         """The raw values (not the formatted text) with the column keys as header."""
         return write_rows_csv(path, [{c.key: r.get(c.key) for c in self.columns}
                                      for r in self.rows], [c.key for c in self.columns])
+
+
+def format_rows(rows: Sequence[Mapping], keys: Sequence[str]) -> str:
+    """Rows of a benchmark as right-aligned plain text, one column per key (floats to four
+    significant digits, ``-`` where a row has no value)."""
+    def text(value) -> str:
+        if value is None:
+            return "-"
+        return f"{value:.4g}" if isinstance(value, (float, np.floating)) else str(value)
+
+    body = [[text(r.get(k)) for k in keys] for r in rows]
+    widths = [max([len(k)] + [len(row[i]) for row in body]) for i, k in enumerate(keys)]
+    return "\n".join("  ".join(c.rjust(w) for c, w in zip(cells, widths))
+                     for cells in [list(keys)] + body)
 
 
 def markdown_document(title: str, tables: Sequence[Table], preamble: str = "") -> str:
