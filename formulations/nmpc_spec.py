@@ -182,6 +182,26 @@ class NmpcSpec:
     def horizon(self) -> float:
         return self.n_steps * self.dt
 
+    @property
+    def influence_distance(self) -> float:
+        """Surface distance beyond which an obstacle cannot touch the program, m.
+
+        An obstacle farther than this from every predicted state meets m ≤ d_kj through m's
+        bound 2·L (:attr:`clearance_cap`, where the clearance has saturated) and the terminal
+        braking row through d_Nj ≥ margin + v²/(2a) for every admissible v: its rows are
+        implied by the others and removing it changes neither the feasible set nor the
+        objective (see :func:`formulations.nmpc_inputs.obstacle_reach_gaps`).
+        """
+        cap = self.clearance_cap
+        if not self.terminal_braking:
+            return cap
+        return max(cap, self.margin + self.max_speed**2 / (2 * self.linear_accel))
+
+    @property
+    def max_speed(self) -> float:
+        """max(|v_min|, v_max): the fastest the robot can move, m/s."""
+        return max(abs(self.v_min), abs(self.v_max))
+
 
 def block_starts(n_steps: int, n_blocks: int) -> np.ndarray:
     """First step of each of K blocks of (nearly) equal length: ⌊i·N/K⌋, i = 0 … K-1."""

@@ -40,6 +40,11 @@ Defaults that are not the window search's, and why (measured in closed loop with
 ``slack_weight = 1000``, ``margin = 0.01`` m
     The margin is the window search's ``collision_margin``. An L1 penalty is exact only above
     the constraint's multiplier: with weight 10 a plan cut 0.3 m into an obstacle.
+``max_obstacles = 10``
+    Exact culling (see ``max_obstacles`` in :class:`NmpcConfig`) leaves 7-10 obstacles that
+    matter on the benchmark scenes (median; at most 17); every solver row is per slot and
+    stage, so 10 slots instead of 20 cut Fatrop's time per step by about a third, with the
+    same closed-loop outcomes on classic, paper_scene_1/2 and random seeds 1-3.
 ``kink_smoothing = 0.05``
     |θ| and the distance to the goal have kinks where optima sit; with 0.01 the p95 of the
     iterations per step on paper_scene_1 was 60, with 0.05 it was 35, and 0.05 rad moves
@@ -134,7 +139,15 @@ class NmpcConfig:
     retry : bool
         After a failed solve, try once more from a cold guess before falling back.
     max_obstacles : int
-        Obstacle slots in the program (≥ 0); the nearest obstacles fill them.
+        Obstacle slots in the program (≥ 0). Obstacles that no predicted state can come
+        within :attr:`~formulations.nmpc.NmpcSpec.influence_distance` of (2·L here, beyond
+        the horizon's reach v_max·T plus the obstacle's predicted motion) cannot change the
+        program and are left out exactly; the others fill the slots by that worst-case gap,
+        nearest first. If more obstacles matter than there are slots, the farthest are
+        dropped (``info["culling_exact"]`` False, ``info["dropped_obstacles"]`` how many;
+        ``info["relevant_obstacles"]`` counts those that matter). Default 10: on
+        paper_scene_1 and random 15+5 scenes a median of 7-10 obstacles mattered, and 10
+        slots instead of 20 cut the solve time by about a third.
     method : {"exact", "euler"}
         Discretisation of the shared unicycle step.
     jit : bool
@@ -167,7 +180,7 @@ class NmpcConfig:
     seeding: str = "none"
     warm_start: bool = True
     retry: bool = True
-    max_obstacles: int = 20
+    max_obstacles: int = 10
     method: str = "exact"
     jit: bool = False
     cache_dir: str | None = None
@@ -294,12 +307,18 @@ class NmpcPlanner:
     # ---------------------------------------------------------------- one step
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
-        from formulations.nmpc import obstacle_slots
+        from formulations.nmpc import obstacle_reach_gaps, obstacle_slots
 
         obs = observation
+        # Exact culling: an obstacle that no predicted state can come within the influence
+        # distance of cannot change the program; the slots go to the others, nearest first.
+        reach = obstacle_reach_gaps(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
+                                    obs.obstacle_radii, self.spec)
+        cutoff = self.spec.influence_distance
         centers, velocities, radii, dropped = obstacle_slots(
             obs.pose, obs.obstacle_centers, obs.obstacle_velocities, obs.obstacle_radii,
-            self.spec.n_obstacles, self.spec.robot_radius)
+            self.spec.n_obstacles, self.spec.robot_radius, key=reach, cutoff=cutoff)
+        relevant = int(np.count_nonzero(reach < cutoff))
         p = self.program.parameters(obs.state, obs.goal, obs.start, centers, velocities, radii)
 
         attempts = []
@@ -316,7 +335,8 @@ class NmpcPlanner:
                                                            for lab, a in attempts],
                 "solve_time": sum(a.solve_time for _, a in attempts),
                 "clearance": sol.clearance, "slack": sol.slack,
-                "max_violation": sol.max_violation, "dropped_obstacles": dropped}
+                "max_violation": sol.max_violation, "dropped_obstacles": dropped,
+                "relevant_obstacles": relevant, "culling_exact": dropped == 0}
         if sol.converged and sol.slack > _SLACK_TOL:
             # The exact penalty has local minima that cut a corner although a clear plan
             # exists: while the previous plan is still clear by the margin, keep it.

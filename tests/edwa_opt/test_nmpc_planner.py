@@ -100,10 +100,33 @@ def test_plan_returns_u0_of_a_converged_plan(first_observation):
 
 
 def _slots(planner, obs):
-    from formulations.nmpc import obstacle_slots
+    from formulations.nmpc import obstacle_reach_gaps, obstacle_slots
+    key = obstacle_reach_gaps(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
+                              obs.obstacle_radii, planner.spec)
     c, v, r, _ = obstacle_slots(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
-                                obs.obstacle_radii, planner.spec.n_obstacles)
+                                obs.obstacle_radii, planner.spec.n_obstacles,
+                                planner.spec.robot_radius, key=key,
+                                cutoff=planner.spec.influence_distance)
     return c, v, r
+
+
+def test_culling_reports_the_obstacles_that_matter(first_observation):
+    """With enough slots every obstacle within reach is seen (exact); with too few the plan
+    still converges, and the result says how many obstacles were left out."""
+    from formulations.nmpc import obstacle_reach_gaps
+
+    obs = first_observation
+    planner = make_planner("nmpc")
+    gaps = obstacle_reach_gaps(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
+                               obs.obstacle_radii, planner.spec)
+    relevant = int(np.sum(gaps < planner.spec.influence_distance))
+    assert 2 < relevant <= planner.spec.n_obstacles  # paper_scene_1's start
+    result = planner.plan(obs)
+    assert result.info["relevant_obstacles"] == relevant
+    assert result.info["culling_exact"] and result.info["dropped_obstacles"] == 0
+    few = make_planner("nmpc", max_obstacles=2).plan(obs)
+    assert few.status is PlanStatus.OK
+    assert not few.info["culling_exact"] and few.info["dropped_obstacles"] == relevant - 2
 
 
 def test_constant_command_plan_is_scored_identically_by_the_window_search(first_observation):

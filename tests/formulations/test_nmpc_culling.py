@@ -1,0 +1,116 @@
+"""Exact obstacle culling for the NMPC program: the reach bound, the influence distance, the
+slot filling, and the culled program's optimum against the program that sees every obstacle."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from formulations.costs import ObjectiveWeights
+from formulations.geometry import surface_distance
+from formulations.nmpc import (NmpcSpec, build_program, make_solver, obstacle_reach_gaps,
+                               obstacle_slots, predict_obstacles, rollout_sequence)
+
+GOAL, START = np.array([8.0, 6.0]), np.array([0.0, 0.0])
+
+
+def test_influence_distance_is_the_cap_or_the_braking_distance():
+    spec = NmpcSpec()  # L = 1, v_max = 1, a = 3: the cap 2·L dominates
+    assert spec.influence_distance == pytest.approx(2.0)
+    fast = NmpcSpec(v_max=4.0, linear_accel=1.0, margin=0.05)
+    assert fast.influence_distance == pytest.approx(0.05 + 16.0 / 2.0)
+    assert NmpcSpec(v_max=4.0, linear_accel=1.0, terminal_braking=False).influence_distance \
+        == pytest.approx(2.0)
+    assert NmpcSpec(v_min=-2.0, v_max=1.0).max_speed == 2.0
+
+
+@pytest.mark.parametrize("prediction", ["static", "constant_velocity"])
+def test_reach_gaps_bound_every_predicted_distance(prediction):
+    """Random admissible command sequences never bring a predicted state closer to a
+    predicted obstacle than the bound (triangle inequality over the horizon)."""
+    rng = np.random.default_rng(7)
+    spec = NmpcSpec(n_steps=20, v_min=-0.5, prediction=prediction, robot_radius=0.2)
+    centers = rng.uniform(-4.0, 4.0, (12, 2))
+    velocities = rng.uniform(-0.8, 0.8, (12, 2))
+    radii = rng.uniform(0.1, 0.6, 12)
+    pose = np.array([0.3, -0.2, 0.4])
+    bound = obstacle_reach_gaps(pose, centers, velocities, radii, spec)
+    commands = np.stack((rng.uniform(spec.v_min, spec.v_max, (200, spec.n_steps)),
+                         rng.uniform(-spec.omega_max, spec.omega_max, (200, spec.n_steps))),
+                        axis=-1)
+    commands[:50, :, 0] = spec.v_max  # straight runs at full speed are the extreme case
+    commands[:50, :, 1] = 0.0
+    poses = rollout_sequence(pose, commands, spec.dt)                  # (S, N+1, 3)
+    predicted = predict_obstacles(centers, velocities, spec.n_steps, spec.dt, prediction)
+    gaps = surface_distance(poses[:, :, None, :2], predicted[None], radii, spec.robot_radius)
+    assert np.all(gaps.min(axis=(0, 1)) >= bound - 1e-12)
+    # ... and the bound is tight for an obstacle straight ahead under static prediction
+    if prediction == "static":
+        ahead = obstacle_reach_gaps(pose, [[pose[0] + 5 * np.cos(0.4), pose[1] + 5 * np.sin(0.4)]],
+                                    [[0.0, 0.0]], [0.5], spec)
+        assert ahead[0] == pytest.approx(5.0 - 0.5 - 0.2 - spec.horizon * spec.max_speed)
+
+
+def test_slots_leave_out_what_is_beyond_the_cutoff():
+    centers = np.array([[6.0, 0.0], [1.0, 0.0], [3.0, 0.0], [2.0, 0.0]])
+    key = np.array([5.0, 0.5, 2.5, 1.5])
+    c, v, r, dropped = obstacle_slots([0.0, 0.0], centers, np.zeros((4, 2)), [0.5] * 4, 3,
+                                      key=key, cutoff=2.0)
+    assert dropped == 0 and c[:2].tolist() == [[1.0, 0.0], [2.0, 0.0]]
+    assert np.all(np.linalg.norm(c[2:], axis=1) > 999)          # the rest is parked
+    # more relevant obstacles than slots: the smallest keys win, and the count is reported
+    c, v, r, dropped = obstacle_slots([0.0, 0.0], centers, np.zeros((4, 2)), [0.5] * 4, 1,
+                                      key=key, cutoff=3.0)
+    assert dropped == 2 and c.tolist() == [[1.0, 0.0]]
+
+
+def _scene(rng, n_near=3, n_far=12):
+    """Obstacles near the robot and obstacles beyond any influence over the horizon."""
+    near = rng.uniform(0.8, 2.5, n_near)[:, None] * np.stack(
+        (np.cos(a := rng.uniform(-0.6, 1.6, n_near)), np.sin(a)), axis=1)
+    far = rng.uniform(5.0, 9.0, n_far)[:, None] * np.stack(
+        (np.cos(b := rng.uniform(-np.pi, np.pi, n_far)), np.sin(b)), axis=1)
+    centers = np.vstack((near, far))
+    velocities = rng.uniform(-0.3, 0.3, centers.shape)
+    return centers, velocities, rng.uniform(0.2, 0.4, centers.shape[0])
+
+
+@pytest.mark.parametrize("prediction", ["static", "constant_velocity"])
+def test_culled_program_has_the_same_optimum(prediction):
+    """Where culling is exact (no relevant obstacle left out), the program with 4 slots and
+    the program with a slot for every obstacle give every admissible plan the same objective,
+    and the full program's optimum is the culled program's optimum."""
+    weights = ObjectiveWeights(heading_term="dh", reading="paper", progress=1.0)
+    common = dict(n_steps=15, weights=weights, prediction=prediction, robot_radius=0.1)
+    full = build_program(NmpcSpec(n_obstacles=15, **common))
+    culled = build_program(NmpcSpec(n_obstacles=4, **common))
+    solvers = make_solver(full), make_solver(culled)
+    rng = np.random.default_rng(3)
+    spec = culled.spec
+    for _ in range(6):
+        centers, velocities, radii = _scene(rng)
+        state = np.array([0.0, 0.0, rng.uniform(-0.5, 1.2), rng.uniform(0, 1), 0.0])
+        key = obstacle_reach_gaps(state, centers, velocities, radii, spec)
+        c, v, r, dropped = obstacle_slots(state, centers, velocities, radii, 4,
+                                          spec.robot_radius, key=key,
+                                          cutoff=spec.influence_distance)
+        assert dropped == 0  # the scene is built so that at most 3 obstacles matter
+        p_full = full.parameters(state, GOAL, START, centers, velocities, radii)
+        p_cull = culled.parameters(state, GOAL, START, c, v, r)
+        # the same objective on random plans inside V_c (m and σ at their best values)
+        plans = np.stack((rng.uniform(spec.v_min, spec.v_max, (64, spec.n_steps)),
+                          rng.uniform(-spec.omega_max, spec.omega_max, (64, spec.n_steps))),
+                         axis=-1)
+        j_full, ok_full, _ = full.sequence_cost(plans, p_full)
+        j_cull, ok_cull, _ = culled.sequence_cost(plans, p_cull)
+        assert np.allclose(j_full, j_cull, atol=1e-12) and np.array_equal(ok_full, ok_cull)
+        # the full program's optimum, handed to the culled program, stays its optimum
+        command = culled.best_constant_command(p_cull)
+        a = solvers[0].solve(p_full, full.guess_from_commands(command, p_full), cold=True)
+        b = solvers[1].solve(p_cull, culled.guess_from_commands(a.commands, p_cull))
+        assert a.converged and b.converged
+        assert b.cost == pytest.approx(a.cost, abs=1e-5)
+        # u_0 up to the solver's tolerance on a flat objective (ω is weighted by little more
+        # than the 1e-3 smoothness term near the optimum)
+        assert np.max(np.abs(a.commands[0] - b.commands[0])) < 5e-3
+        assert full.node_clearance(b.poses, p_full) >= spec.margin - 1e-6
