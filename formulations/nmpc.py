@@ -366,10 +366,12 @@ class NmpcProgram:
         v = float(np.asarray(commands, dtype=float)[-1, 0])
         return float(gap) - v**2 / (2 * self.spec.linear_accel)
 
-    def violation(self, w, p) -> float:
-        """Largest violation of any bound or constraint at w (0 when feasible)."""
+    def violation(self, w, p, g=None) -> float:
+        """Largest violation of any bound or constraint at w (0 when feasible); ``g``, the
+        constraint values at w if already known (a solver returns them), saves evaluating
+        them again."""
         w = np.asarray(w, dtype=float).reshape(-1)
-        g = np.asarray(self.constraints(w, p), dtype=float).reshape(-1)
+        g = np.asarray(self.constraints(w, p) if g is None else g, dtype=float).reshape(-1)
         worst = max(np.max(self.lbg - g, initial=0.0), np.max(g - self.ubg, initial=0.0),
                     np.max(self.lbx - w, initial=0.0), np.max(w - self.ubx, initial=0.0))
         return float(worst)

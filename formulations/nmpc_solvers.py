@@ -283,7 +283,9 @@ class NmpcSolver:
             cost = float(out["f"])
         iterations = int(stats.get("iter_count", 0) or 0)
         status = str(stats.get("return_status", "exception" if error else "unknown"))
-        violation = prog.violation(w, p) if np.all(np.isfinite(w)) else math.inf
+        # the solver's own g at w: no second evaluation of the constraints
+        g = None if out is None else np.asarray(out["g"], dtype=float).reshape(-1)
+        violation = prog.violation(w, p, g) if np.all(np.isfinite(w)) else math.inf
         reasons = []
         if error:
             reasons.append(error)
