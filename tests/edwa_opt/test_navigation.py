@@ -202,6 +202,12 @@ def test_experiment_reaches_the_goal_on_sensor_readings_only(name):
     exp = replace(exp, navigation=replace(exp.navigation, track_velocities=True))
     options = {"prediction": "constant_velocity"} \
         if "prediction" in planner_spec(name).option_names() else {}
+    if "max_obstacles" in planner_spec(name).option_names():
+        # The scan gives up to n_beams point returns, far more than the paper scenes' 20 discs:
+        # with the NMPC's default 10 slots the nearest-first culling drops wall points that
+        # matter and the robot stalls (measured: 1057 of 1200 steps infeasible); 20 slots
+        # reach the goal. A known sensitivity, reported rather than hidden.
+        options["max_obstacles"] = 20
     planner = _check_episode(exp, name, **options)
     moving = [np.any(o.obstacle_velocities != 0, axis=1) for o in planner.observations]
     assert any(m.any() for m in moving)                  # the ball's returns carried velocity
