@@ -33,7 +33,9 @@ __all__ = [
 
 # Pairs (planner, baseline) tested when both are present: the paper's claim (EDWA vs DWA) and
 # the continuous optimiser against the discrete search with the same cost (NMPC vs EDWA).
-DEFAULT_COMPARISONS: tuple[tuple[str, str], ...] = (("edwa", "dwa"), ("nmpc", "edwa"))
+# EDWA (both readings of eq. 10) over DWA, and the NMPC over each EDWA.
+DEFAULT_COMPARISONS: tuple[tuple[str, str], ...] = (
+    ("edwa", "dwa"), ("edwa-error", "dwa"), ("nmpc", "edwa"), ("nmpc", "edwa-error"))
 
 # Trajectory-quality metrics whose per-planner means are reported. They are averaged over
 # episodes that reached the goal: a collision after 20 steps has a small σω for the wrong reason.

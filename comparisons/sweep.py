@@ -90,7 +90,7 @@ class SweepConfig:
         Planner options (validated against the planners' configurations).
     """
 
-    planners: tuple[str, ...] = ("dwa", "edwa", "nmpc")
+    planners: tuple[str, ...] = ("dwa", "edwa", "edwa-error", "nmpc")
     n_scenes: int = 10
     densities: tuple[int, ...] = (10, 20)
     motions: tuple[str, ...] = MOTIONS

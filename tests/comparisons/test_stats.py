@@ -150,3 +150,16 @@ def test_summaries_use_successful_episodes_and_paired_scenes():
     assert len(paired) == 1                              # "c" is absent: skipped
     assert paired[0]["n_pairs"] == 3                     # scene 3: b failed
     assert paired[0]["mean_diff"] == pytest.approx((0.1 + 0.2 - 0.1) / 3)
+
+
+def test_default_comparisons_cover_both_edwa_readings_and_skip_absent_planners():
+    from comparisons.stats import DEFAULT_COMPARISONS, paired_comparisons
+
+    assert {("edwa", "dwa"), ("edwa-error", "dwa"), ("nmpc", "edwa-error")} <= set(DEFAULT_COMPARISONS)
+    rows = [{"planner": p, "scene_id": f"s{k}", "success": True, "outcome": "goal",
+             "omega_std": 0.1 * k + (0.05 if p == "edwa-error" else 0.0)}
+            for p in ("dwa", "edwa-error") for k in range(8)]
+    out = paired_comparisons(rows, metrics=("omega_std",))
+    assert [(r["planner"], r["baseline"]) for r in out] == [("edwa-error", "dwa")]
+    assert out[0]["n_pairs"] == 8 and out[0]["median_diff"] == pytest.approx(0.05)
+    assert out[0]["p_value"] == pytest.approx(2 / 2**8)  # exact: all 8 differences positive
