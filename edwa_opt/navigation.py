@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field, replace
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -29,7 +30,7 @@ from formulations.grid_paths import (cumulative_length, point_at_length, project
 from .errors import ConfigurationError, PathPlanningError
 from .occupancy import OccupancyGrid
 from .protocol import Observation, PlanResult, PlanStatus
-from .registry import make_planner
+from .registry import make_planner, planner_spec
 from .robot import RobotLimits
 from .scenario import Scenario
 from .sensor import RangeSensor, SensorObserver
@@ -399,6 +400,10 @@ class NavigationExperiment:
         The local planner's only obstacle information; without one it is given the map's
         cells near the robot and the scenario's obstacles as they are.
     navigation : NavigationConfig
+    planner_defaults : Mapping[str, Any]
+        Options this experiment needs from a planner built by name (:func:`navigate`), applied
+        to the planners that accept them unless the caller sets them; e.g. enough NMPC
+        obstacle slots for a scan's many point returns.
     description : str
     """
 
@@ -408,7 +413,15 @@ class NavigationExperiment:
     robot: RobotLimits
     sensor: RangeSensor | None = field(default_factory=RangeSensor)
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
+    planner_defaults: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
+
+    def build_planner(self, name: str, **options):
+        """The registered planner ``name`` with this experiment's robot, its
+        :attr:`planner_defaults` that the planner accepts, and ``options`` over them."""
+        accepted = set(planner_spec(name).option_names())
+        defaults = {k: v for k, v in self.planner_defaults.items() if k in accepted}
+        return make_planner(name, robot=self.robot, **{**defaults, **options})
 
     def global_planner(self) -> GlobalPlanner:
         return GlobalPlanner(self.grid, self.robot.radius, margin=self.navigation.inflation_margin,
@@ -482,7 +495,7 @@ def navigate(planner, experiment, *, max_steps: int | None = None,
     gp = exp.global_planner()
     path = gp.plan(scenario.start[:2], scenario.goal)
     if isinstance(planner, str):
-        local = make_planner(planner, robot=exp.robot, **planner_options)
+        local = exp.build_planner(planner, **planner_options)
     elif planner_options:
         raise ConfigurationError("planner options apply only when the planner is given by name")
     else:

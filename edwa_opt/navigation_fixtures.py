@@ -81,6 +81,10 @@ def corridor_sudden_obstacle(appear_time: float = 3.0, ball_speed: float = 0.5,
         sensor=RangeSensor(max_range=4.0, field_of_view=2 * math.pi, n_beams=180,
                            point_radius=0.05),
         navigation=NavigationConfig(),
+        # A scan gives up to 180 point returns, far more than the paper scenes' 20 discs: with
+        # the NMPC's default 10 obstacle slots its nearest-first culling dropped wall points
+        # that mattered and the robot stalled (1057 of 1200 steps infeasible); 20 reach the goal.
+        planner_defaults={"max_obstacles": 20},
         description=" ".join(corridor_sudden_obstacle.__doc__.split("\n\n")[1].split()))
 
 

@@ -179,7 +179,7 @@ def test_map_mode_gives_map_cells_near_the_robot(scripted_planner):
 def _check_episode(exp, name, **options):
     """Run ``name`` on ``exp`` and check: goal, no contact, the ball crossed the robot's way,
     and the local planner was given the sensor's returns within range only."""
-    planner = Recorder(make_planner(name, robot=exp.robot, **options))
+    planner = Recorder(exp.build_planner(name, **options))
     log = navigate(planner, exp).log
     assert log.outcome == "goal", log.message
     assert np.min(log.clearance) >= 0.0
@@ -202,12 +202,6 @@ def test_experiment_reaches_the_goal_on_sensor_readings_only(name):
     exp = replace(exp, navigation=replace(exp.navigation, track_velocities=True))
     options = {"prediction": "constant_velocity"} \
         if "prediction" in planner_spec(name).option_names() else {}
-    if "max_obstacles" in planner_spec(name).option_names():
-        # The scan gives up to n_beams point returns, far more than the paper scenes' 20 discs:
-        # with the NMPC's default 10 slots the nearest-first culling drops wall points that
-        # matter and the robot stalls (measured: 1057 of 1200 steps infeasible); 20 slots
-        # reach the goal. A known sensitivity, reported rather than hidden.
-        options["max_obstacles"] = 20
     planner = _check_episode(exp, name, **options)
     moving = [np.any(o.obstacle_velocities != 0, axis=1) for o in planner.observations]
     assert any(m.any() for m in moving)                  # the ball's returns carried velocity
@@ -293,3 +287,12 @@ def test_navigation_metrics_row(scripted_planner):
     assert set(NAVIGATION_METRICS) <= set(row)
     assert row["outcome"] == "goal" and row["back_off"] == 0.0 and row["replans"] == 0
     assert row["max_deviation"] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_experiment_planner_defaults_apply_only_where_accepted_and_yield_to_the_caller():
+    exp = get_navigation_fixture("corridor_sudden_obstacle")
+    assert exp.planner_defaults == {"max_obstacles": 20}
+    assert exp.build_planner("nmpc").config.max_obstacles == 20
+    assert exp.build_planner("nmpc", max_obstacles=12).config.max_obstacles == 12
+    dwa = exp.build_planner("dwa")                      # no such option: left out, no error
+    assert dwa.robot == exp.robot
