@@ -87,10 +87,18 @@ def bar_chart_figure(rows: Sequence[Mapping], planners: Sequence[str], scenes: S
                 vals = [np.nan if v is None else float(v) for v in vals]
             else:
                 vals = [as_float(by.get((planner, s), {}).get(metric)) for s in scenes]
-            ax.bar(x + (i - (len(series) - 1) / 2) * width, vals, width,
-                   color=colors[planner], alpha=0.45 if is_paper else 0.9,
-                   hatch="//" if is_paper else None, edgecolor="black", lw=0.5,
-                   label=f"{planner} (paper)" if is_paper else f"{planner} (ours)")
+            bars = ax.bar(x + (i - (len(series) - 1) / 2) * width, vals, width,
+                          color=colors[planner], alpha=0.45 if is_paper else 0.9,
+                          hatch="//" if is_paper else None, edgecolor="black", lw=0.5,
+                          label=f"{planner} (paper)" if is_paper else f"{planner} (ours)")
+            if not is_paper:  # an episode that missed the goal: say so on its bar
+                for bar, s in zip(bars, scenes):
+                    outcome = by.get((planner, s), {}).get("outcome")
+                    if outcome not in (None, "goal") and np.isfinite(bar.get_height()):
+                        ax.annotate(str(outcome), (bar.get_x() + bar.get_width() / 2,
+                                                   bar.get_height()), ha="center", va="bottom",
+                                    rotation=90, fontsize="x-small")
+        ax.margins(y=0.15)  # room for the outcome labels above the tallest bars
         ax.set_xticks(x, scenes)
         ax.set_ylabel(label)
         ax.grid(True, axis="y", alpha=0.3)

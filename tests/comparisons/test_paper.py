@@ -133,3 +133,14 @@ def test_every_edwa_reading_is_checked_against_the_paper_claims():
 def test_invalid_paper_configuration(changes, match):
     with pytest.raises((ConfigurationError, KeyError), match=match):
         PaperConfig(**{"planners": ("goal-seeking",), **changes})
+
+
+def test_bars_of_episodes_that_missed_the_goal_are_labelled_with_their_outcome():
+    from comparisons.figures import bar_chart_figure
+
+    rows = [{"planner": "dwa", "scenario": "paper_scene_1", "outcome": "goal", "steps": 220},
+            {"planner": "edwa", "scenario": "paper_scene_1", "outcome": "timeout", "steps": 1500}]
+    fig = bar_chart_figure(rows, ("dwa", "edwa"), ("paper_scene_1",),
+                           (("steps", "running_time", "running time (steps)"),), "t")
+    texts = [t.get_text() for t in fig.axes[0].texts]
+    assert texts == ["timeout"]
