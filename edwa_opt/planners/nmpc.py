@@ -67,6 +67,7 @@ from ..errors import ConfigurationError
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
 from ..validation import require_choice, require_int, require_number
+from .preset import PAPER_PRESET
 
 __all__ = ["NmpcConfig", "NmpcPlanner", "SOLVER_NAMES", "SEEDINGS", "PREDICTION_NAMES"]
 
@@ -156,20 +157,20 @@ class NmpcConfig:
         Compiled-code cache directory (``$EDWA_OPT_CACHE`` or ``~/.cache/edwa-opt`` if None).
     """
 
-    dt: float = 0.1
-    horizon: float = 3.0
-    alpha: float = 0.4
-    beta: float = 0.3
-    gamma: float = 0.4
+    dt: float = PAPER_PRESET.dt
+    horizon: float = PAPER_PRESET.horizon
+    alpha: float = PAPER_PRESET.alpha
+    beta: float = PAPER_PRESET.beta
+    gamma: float = PAPER_PRESET.gamma
     heading_term: str = "dh"
     reading: str = "paper"
-    safe_distance: float = 1.0
+    safe_distance: float = PAPER_PRESET.safe_distance
     progress: float = 1.0
     solver: str = "fatrop"
     solver_options: Mapping[str, Any] = field(default_factory=dict)
     blocks: int | None = None
     slack_weight: float = 1000.0
-    margin: float = 0.01
+    margin: float = PAPER_PRESET.margin
     prediction: str = "static"
     smoothness: float = 1e-3
     sharpness: float = 20.0

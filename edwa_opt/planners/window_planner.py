@@ -65,6 +65,7 @@ from formulations.window import OMEGA_RULES, braking_command
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
 from ..validation import require_choice, require_int, require_number
+from .preset import PAPER_PRESET
 
 __all__ = ["WindowSearchConfig", "WindowSearchPlanner"]
 
@@ -116,17 +117,17 @@ class WindowSearchConfig:
     edwa_opt.errors.ConfigurationError: dv must be in (0, inf], got 0.0
     """
 
-    alpha: float = 0.4
-    beta: float = 0.3
-    gamma: float = 0.4
+    alpha: float = PAPER_PRESET.alpha
+    beta: float = PAPER_PRESET.beta
+    gamma: float = PAPER_PRESET.gamma
     heading_term: str = "heading"
     reading: str = "paper"
     progress: float = 0.0
     progress_mode: str = "end"
-    safe_distance: float = 1.0
+    safe_distance: float = PAPER_PRESET.safe_distance
     normalisation: str = "sum"
-    dt: float = 0.1
-    horizon_steps: int = 30
+    dt: float = PAPER_PRESET.dt
+    horizon_steps: int = PAPER_PRESET.horizon_steps
     dv: float = 0.05
     domega: float = math.pi / 30
     n_v: int | None = None
@@ -134,7 +135,7 @@ class WindowSearchConfig:
     dynamics: str = "exact"
     prediction: str = "static"
     omega_rule: str = "printed"
-    collision_margin: float = 0.01
+    collision_margin: float = PAPER_PRESET.margin
 
     def __post_init__(self) -> None:
         for name in ("alpha", "beta", "gamma"):
