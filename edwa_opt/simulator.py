@@ -204,7 +204,8 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         outcome, message, cap = "goal", "started within the goal tolerance", 0
     for k in range(cap):
         t = k * dt
-        obs = observer(scenario, state, t)
+        # Step 0 is observed once: the observation given to reset is also the first plan's.
+        obs = first if k == 0 else observer(scenario, state, t)
         t_start = time.perf_counter()
         try:
             result = planner.plan(obs)
