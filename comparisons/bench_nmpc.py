@@ -65,7 +65,7 @@ def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: in
         wall.append(time.perf_counter() - w0)
         cpu.append(time.process_time() - c0)
         solve.append(float(result.info.get("solve_time", np.nan)))
-        iters.append(result.n_evaluated)
+        iters.append(result.n_iterations)
         statuses.append(result.status.value)
         return result
 

@@ -139,7 +139,7 @@ def scaling_case(samples: int, obstacles: int, horizon_steps: int, *, planner: s
         w, c = _time_calls(lambda: p.plan(obs), 1)
         wall.append(w)
         cpu.append(c)
-    med, n = float(np.median(wall)), res.n_evaluated
+    med, n = float(np.median(wall)), res.n_samples
     cpu_med = float(np.median(cpu))
     return _row(case="scaling", planner=planner, scene="random", samples=n, obstacles=obstacles,
                 horizon_steps=horizon_steps, median_ms=med * 1e3,

@@ -133,9 +133,15 @@ class PlanResult:
         search; for the NMPC, the negated minimised cost so that larger is better too). NaN
         when there is no plan.
     terms : Mapping[str, float]
-        Objective terms of the chosen plan (raw, before any normalisation).
-    n_evaluated : int
-        Samples scored (window search) or solver iterations (NMPC).
+        Objective terms of the returned plan (raw, before any normalisation), under the same
+        keys for every built-in planner (:data:`formulations.costs.TERM_KEYS`: ``heading``,
+        ``goal_distance_ratio``, ``weighted_heading``, ``clearance``, ``velocity``,
+        ``progress``, ``aim``), so that planners can be compared term by term.
+    n_samples : int
+        Window-search samples scored for this step (the NMPC's: those of the grid that seeds
+        it, if any; 0 otherwise).
+    n_iterations : int
+        Iterations of a numerical solver for this step (0 for the window search).
     compute_time : float
         Wall-clock seconds spent in ``plan``.
     info : Mapping[str, Any]
@@ -148,7 +154,8 @@ class PlanResult:
     trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
     objective: float = math.nan
     terms: Mapping[str, float] = field(default_factory=dict)
-    n_evaluated: int = 0
+    n_samples: int = 0
+    n_iterations: int = 0
     compute_time: float = 0.0
     info: Mapping[str, Any] = field(default_factory=dict)
 
@@ -159,6 +166,11 @@ class PlanResult:
         object.__setattr__(self, "status", PlanStatus(self.status))
         traj = np.asarray(self.trajectory, dtype=float).reshape(-1, 3)
         object.__setattr__(self, "trajectory", traj)
+        for name in ("n_samples", "n_iterations"):
+            count = getattr(self, name)
+            if isinstance(count, bool) or not isinstance(count, (int, np.integer)) or count < 0:
+                raise InputError(f"{name} must be an integer >= 0, got {count!r}")
+            object.__setattr__(self, name, int(count))
 
     @property
     def success(self) -> bool:

@@ -34,7 +34,9 @@ __all__ = [
     "distance_weighted_heading",
     "normalise",
     "ObjectiveWeights",
+    "TERM_KEYS",
     "objective_terms",
+    "trajectory_terms",
     "objective",
 ]
 
@@ -333,6 +335,14 @@ class ObjectiveWeights:
             raise ValueError(f"progress must be >= 0, got {self.progress!r}")
 
 
+TERM_KEYS: tuple[str, ...] = ("heading", "goal_distance_ratio", "weighted_heading", "clearance",
+                              "velocity", "progress", "aim")
+"""Keys of :func:`objective_terms`, the same for every planner's ``PlanResult.terms``:
+``heading`` (eq. 7), ``goal_distance_ratio`` (Dist, eq. 11), ``weighted_heading`` (Dh,
+eq. 10), ``clearance`` (eq. 6's dist), ``velocity`` (eq. 8's vel), ``progress`` (1 − Dist) and
+``aim`` (the heading-like term G uses: heading for DWA, Dh for EDWA)."""
+
+
 def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
                     weights: ObjectiveWeights, smoothing: float = 0.0,
                     v_min: float = 0.0) -> dict:
@@ -361,34 +371,76 @@ def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
     Returns
     -------
     dict
-        ``heading`` (eq. 7), ``Dist`` (eq. 11), ``Dh`` (eq. 10, in ``weights.reading``),
-        ``dist`` (eq. 6), ``vel`` (eq. 8), ``progress`` (1 - Dist, signed: the window search
-        floors it with :func:`floored_progress`), and ``aim``: the heading-like
-        term that G uses (``heading`` for DWA, ``Dh`` for EDWA).
+        The :data:`TERM_KEYS`: ``heading`` (eq. 7), ``goal_distance_ratio`` (Dist, eq. 11),
+        ``weighted_heading`` (Dh, eq. 10, in ``weights.reading``), ``clearance`` (dist,
+        eq. 6), ``velocity`` (vel, eq. 8), ``progress`` (1 - Dist, signed: the window search
+        floors it with :func:`floored_progress`), and ``aim``: the heading-like term that G
+        uses (``heading`` for DWA, ``weighted_heading`` for EDWA).
     """
     h = heading(end_pose, goal, smoothing)
     d_ratio = goal_distance_ratio(end_pose, goal, start, smoothing)
     dh = distance_weighted_heading(h, d_ratio, weights.reading)
     terms = {
         "heading": h,
-        "Dist": d_ratio,
-        "Dh": dh,
-        "dist": clearance(min_distance, weights.safe_distance),
-        "vel": velocity(v, v_max, v_min),
+        "goal_distance_ratio": d_ratio,
+        "weighted_heading": dh,
+        "clearance": clearance(min_distance, weights.safe_distance),
+        "velocity": velocity(v, v_max, v_min),
         "progress": 1 - d_ratio,
     }
     terms["aim"] = dh if weights.heading_term == "dh" else h
     return terms
 
 
+def trajectory_terms(poses, commands, min_distance: float, goal, start, v_max: float,
+                     weights: ObjectiveWeights, v_min: float = 0.0,
+                     progress_mode: str = "end") -> dict[str, float]:
+    """The raw terms of :func:`objective_terms` of one predicted trajectory, as floats.
+
+    What a planner reports as ``PlanResult.terms`` for the plan it returns, so that every
+    planner's terms are the same quantities under the same names (:data:`TERM_KEYS`), with the
+    paper's definitions (no smoothing).
+
+    Parameters
+    ----------
+    poses : array_like, shape (T + 1, 3)
+        Predicted poses x_0 … x_T, from the current pose; heading and Dist at x_T.
+    commands : array_like, shape (T, 2) or (2,)
+        The commands of the plan (one held command, or one per period); eq. 8 scores their
+        mean linear velocity (the NMPC's reading; a held command's own v).
+    min_distance : float
+        l of eq. 6 along the trajectory, m (inf without obstacles).
+    goal, start : sequence of 2 floats
+    v_max, v_min : float
+        The robot's linear velocity box, m/s.
+    weights : ObjectiveWeights
+    progress_mode : {"end", "mean"}
+        ``progress`` as 1 − Dist at x_T, or :func:`running_progress` over x_1 … x_T (signed).
+
+    Returns
+    -------
+    dict[str, float]
+    """
+    if progress_mode not in PROGRESS_MODES:
+        raise ValueError(f"progress_mode must be one of {PROGRESS_MODES}, got {progress_mode!r}")
+    poses = np.asarray(poses, dtype=float).reshape(-1, 3)
+    v_mean = float(np.asarray(commands, dtype=float).reshape(-1, 2)[:, 0].mean())
+    terms = objective_terms(poses[-1], v_mean, min_distance, goal, start, v_max, weights,
+                            v_min=v_min)
+    if progress_mode == "mean" and poses.shape[0] > 1:
+        terms["progress"] = running_progress(poses[1:], goal, start)
+    return {key: float(terms[key]) for key in TERM_KEYS}
+
+
 def objective(terms: Mapping, weights: ObjectiveWeights, normalisation: str = "none", mask=None):
-    """G = α·aim + β·dist + γ·vel (+ progress·(1 - Dist)): eq. 5 (DWA) or eq. 9 (EDWA).
+    """G = α·aim + β·clearance + γ·velocity (+ progress·(1 - Dist)): eq. 5 (DWA) or eq. 9
+    (EDWA).
 
     With ``normalisation="sum"`` each term is first divided by its sum over the samples in
     ``mask`` (eq. 12-14; numpy only). With ``"none"`` the terms are combined as they are, which
     works on symbols too and is the objective the NMPC optimises.
     """
-    parts = [(weights.alpha, "aim"), (weights.beta, "dist"), (weights.gamma, "vel")]
+    parts = [(weights.alpha, "aim"), (weights.beta, "clearance"), (weights.gamma, "velocity")]
     if weights.progress > 0:
         parts.append((weights.progress, "progress"))
     if normalisation == "none" and (mask is None or B.is_symbolic(terms["aim"])):

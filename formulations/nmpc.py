@@ -16,6 +16,7 @@ Layout (``n`` obstacle slots, N steps)::
     input  u_k = [v, ω]                                      k = 0 … N-1
     w      = [x_0, u_0, x_1, u_1, …, x_{N-1}, u_{N-1}, x_N]  (the order Fatrop requires)
     p      = [x, y, θ, v, ω | goal (2) | start (2) | centres (n·2) | velocities (n·2) | radii (n)]
+             (written down once, as :class:`~formulations.nmpc_inputs.ParameterLayout`)
 
 The previous command rides in the state so that every constraint couples one stage only (the
 rate limit |u_k − u_{k−1}| ≤ (a·dt, b·dt) is ``u_k − x_k[3:5]``), which is what the
@@ -34,10 +35,12 @@ import casadi as ca
 import numpy as np
 
 from . import backend as B
-from .costs import objective, objective_terms, running_progress, smooth_clearance
+from .costs import (objective, objective_terms, running_progress, smooth_clearance,
+                    trajectory_terms)
 from .dynamics import unicycle_step
 from .geometry import surface_distance
-from .nmpc_inputs import obstacle_reach_gaps, obstacle_slots, predict_obstacles, rollout_sequence
+from .nmpc_inputs import (PARAMETER_FIELDS, ParameterLayout, obstacle_reach_gaps, obstacle_slots,
+                          predict_obstacles, rollout_sequence)
 from .nmpc_solvers import NmpcSolution, NmpcSolver
 from .nmpc_spec import PREDICTIONS, PROGRESS_MODES, NmpcSpec, block_starts, terminal_cost_matrix
 from .window import braking_command, dynamic_window, window_samples
@@ -51,6 +54,8 @@ __all__ = [
     "make_solver",
     "NmpcSolver",
     "NmpcSolution",
+    "PARAMETER_FIELDS",
+    "ParameterLayout",
     "terminal_cost_matrix",
     "block_starts",
     "rollout_sequence",
@@ -77,6 +82,8 @@ class NmpcProgram:
     Attributes
     ----------
     spec : NmpcSpec
+    layout : ParameterLayout
+        Where the state, goal, start and obstacle slots sit in the parameter vector p.
     nx, nu, n_w, n_g, n_p : int
         Sizes of a state, an input, the decision vector, the constraints and the parameters.
     nlp : dict
@@ -99,7 +106,8 @@ class NmpcProgram:
             + (("slack",) if s.has_slack else ())
         nx, nu = len(self.state_names), 2
         self.nx, self.nu = nx, nu
-        self.n_p = 5 + 2 + 2 + 5 * n
+        self.layout = ParameterLayout(n)
+        self.n_p = self.layout.size
         self._terminal_p = None if s.terminal_weight == 0 else terminal_cost_matrix(
             s.terminal_speed or s.v_max / 2, s.dt, r=(1 / s.v_max**2, 1 / s.omega_max**2))
 
@@ -205,12 +213,15 @@ class NmpcProgram:
 
     # ---------------------------------------------------------------- building blocks
     def _split_parameters(self, p):
-        n = self.spec.n_obstacles
-        o = 9
-        centers = ca.reshape(p[o:o + 2 * n], 2, n).T if n else ca.SX(0, 2)
-        velocities = ca.reshape(p[o + 2 * n:o + 4 * n], 2, n).T if n else ca.SX(0, 2)
-        radii = p[o + 4 * n:o + 5 * n]
-        return p[0:5], p[5:7], p[7:9], centers, velocities, radii
+        """The fields of the symbolic p, in :data:`PARAMETER_FIELDS` order, through the layout
+        (2-D fields are stored row by row; CasADi reshapes column by column, hence the .T)."""
+        out = []
+        for name, shape in self.layout.shapes.items():
+            part = p[self.layout.slices[name]]
+            if len(shape) == 2:
+                part = ca.reshape(part, shape[1], shape[0]).T if shape[0] else ca.SX(0, shape[1])
+            out.append(part)
+        return tuple(out)
 
     def _surface_distance(self, position, t, centers, velocities, radii):
         """d_j(t) = ‖p − c_j(t)‖ − r_j − r_robot with the spec's obstacle prediction."""
@@ -237,7 +248,7 @@ class NmpcProgram:
         if s.progress_mode == "mean" and s.weights.progress > 0:
             terms["progress"] = running_progress(poses, goal, start, s.kink_smoothing)
         # eq. 6 in the smooth form that tends to it (a gradient everywhere)
-        terms["dist"] = smooth_clearance(clearance, s.weights.safe_distance, s.sharpness)
+        terms["clearance"] = smooth_clearance(clearance, s.weights.safe_distance, s.sharpness)
         gain = objective(terms, s.weights, "none")
         dv, dw = s.rate
         smooth = sum(((u[0] - q[0]) / dv) ** 2 + ((u[1] - q[1]) / dw) ** 2
@@ -297,19 +308,9 @@ class NmpcProgram:
 
     # ---------------------------------------------------------------- numeric interface
     def parameters(self, state, goal, start, centers=(), velocities=(), radii=()) -> np.ndarray:
-        """Pack the per-step data into p; obstacles must fill exactly ``n_obstacles`` slots
-        (see :func:`obstacle_slots`)."""
-        n = self.spec.n_obstacles
-        centers = np.asarray(centers, dtype=float).reshape(-1, 2)
-        velocities = np.asarray(velocities, dtype=float).reshape(-1, 2)
-        radii = np.asarray(radii, dtype=float).reshape(-1)
-        if centers.shape[0] != n or velocities.shape[0] != n or radii.size != n:
-            raise ValueError(f"the program has {n} obstacle slots; got {centers.shape[0]} "
-                             f"centres, {velocities.shape[0]} velocities, {radii.size} radii")
-        return np.concatenate((np.asarray(state, dtype=float).reshape(5),
-                               np.asarray(goal, dtype=float).reshape(2),
-                               np.asarray(start, dtype=float).reshape(2),
-                               centers.ravel(), velocities.ravel(), radii))
+        """Pack the per-step data into p (:meth:`ParameterLayout.pack`); obstacles must fill
+        exactly ``n_obstacles`` slots (see :func:`obstacle_slots`)."""
+        return self.layout.pack(state, goal, start, centers, velocities, radii)
 
     def unpack(self, w) -> dict:
         """Poses (N+1, 3), commands (N, 2), clearance m and slack σ from a decision vector."""
@@ -338,12 +339,9 @@ class NmpcProgram:
 
     def predicted_obstacles(self, p) -> tuple[np.ndarray, np.ndarray]:
         """Predicted centres (N+1, n, 2) and radii (n,) encoded in a parameter vector."""
-        n, o = self.spec.n_obstacles, 9
-        p = np.asarray(p, dtype=float)
-        centers = p[o:o + 2 * n].reshape(n, 2)
-        velocities = p[o + 2 * n:o + 4 * n].reshape(n, 2)
-        return (predict_obstacles(centers, velocities, self.spec.n_steps, self.spec.dt,
-                                  self.spec.prediction), p[o + 4 * n:o + 5 * n])
+        q = self.layout.unpack(p)
+        return (predict_obstacles(q["centers"], q["velocities"], self.spec.n_steps, self.spec.dt,
+                                  self.spec.prediction), q["radii"])
 
     def node_clearance(self, poses, p) -> float:
         """Smallest surface distance of the predicted states k = 1 … N to the obstacles, m."""
@@ -382,27 +380,37 @@ class NmpcProgram:
         grad = np.asarray(self._lagrangian_gradient(w, p, lam_g), dtype=float).reshape(-1)
         return float(np.max(np.abs(grad + np.asarray(lam_x, dtype=float).reshape(-1))))
 
-    def terms(self, w, p) -> dict:
-        """Raw values of the cost terms at w, through the same :func:`objective_terms` the
-        window search uses (the paper's definitions: no smoothing; l the smallest node
-        distance; ``progress`` as ``progress_mode`` measures it), G of those terms, and the
-        NMPC's own parts (``nmpc_G``, ``nmpc_smoothness``, ``nmpc_slack``, ``nmpc_terminal``)
-        as it optimised them."""
+    def terms(self, w, p) -> dict[str, float]:
+        """Raw values of the cost terms of the plan at w (:meth:`sequence_terms`)."""
+        parts = self.unpack(w)
+        return self.sequence_terms(parts["poses"], parts["commands"], p)
+
+    def sequence_terms(self, poses, commands, p) -> dict[str, float]:
+        """Raw values of the cost terms of a plan (poses (N+1, 3), commands (N, 2)), through
+        the same :func:`~formulations.costs.trajectory_terms` every planner reports (the
+        :data:`~formulations.costs.TERM_KEYS`, the paper's definitions: no smoothing; l the
+        smallest node distance; ``progress`` as ``progress_mode`` measures it)."""
+        s = self.spec
+        q = self.layout.unpack(p)
+        return trajectory_terms(poses, commands, self.node_clearance(poses, p), q["goal"],
+                                q["start"], s.v_max, s.weights, v_min=s.v_min,
+                                progress_mode=s.progress_mode)
+
+    def cost_parts(self, w, p) -> dict[str, float]:
+        """What the NMPC optimises at w, beside the shared terms: ``G`` (eq. 9 of the raw
+        terms), ``min_distance`` (l, the smallest node distance, m), ``braking_gap``
+        (:meth:`braking_gap`, m), ``smooth_clearance`` (the smooth eq. 6 of the clearance
+        variable m, as optimised) and the objective's parts ``nmpc_G``, ``nmpc_smoothness``,
+        ``nmpc_slack``, ``nmpc_terminal``."""
         s = self.spec
         parts = self.unpack(w)
         pv = np.asarray(p, dtype=float)
-        l_min = self.node_clearance(parts["poses"], pv)
-        v_mean = float(parts["commands"][:, 0].mean())
-        terms = objective_terms(parts["poses"][-1], v_mean, l_min, pv[5:7], pv[7:9], s.v_max,
-                                s.weights, v_min=s.v_min)
-        if s.progress_mode == "mean":
-            terms["progress"] = running_progress(parts["poses"][1:], pv[5:7], pv[7:9])
-        out = {key: float(value) for key, value in terms.items()}
-        out["G"] = float(objective(terms, s.weights, "none"))
-        out["min_distance"] = l_min
-        out["braking_gap"] = self.braking_gap(parts["poses"], parts["commands"], pv)
-        out["dist_smooth"] = float(smooth_clearance(parts["clearance"], s.weights.safe_distance,
-                                                    s.sharpness))
+        terms = self.sequence_terms(parts["poses"], parts["commands"], pv)
+        out = {"G": float(objective(terms, s.weights, "none")),
+               "min_distance": self.node_clearance(parts["poses"], pv),
+               "braking_gap": self.braking_gap(parts["poses"], parts["commands"], pv),
+               "smooth_clearance": float(smooth_clearance(parts["clearance"],
+                                                          s.weights.safe_distance, s.sharpness))}
         values = np.asarray(self._parts(w, pv), dtype=float).reshape(-1)
         for key, value in zip(self._cost_parts, values):
             out[f"nmpc_{key}"] = float(value)
@@ -414,13 +422,14 @@ class NmpcProgram:
         its rollout from the current state, m and σ at their best values for it."""
         s = self.spec
         p = np.asarray(p, dtype=float)
+        state = self.layout.unpack(p)["state"]
         commands = np.broadcast_to(np.asarray(commands, dtype=float), (s.n_steps, 2))
-        poses = rollout_sequence(p[:3], commands, s.dt, s.method)
+        poses = rollout_sequence(state[:3], commands, s.dt, s.method)
         m = min(s.clearance_cap, self.node_clearance(poses, p))
         w = np.zeros(self.n_w)
         xs = np.zeros((s.n_steps + 1, self.nx))
         xs[:, :3] = poses
-        xs[0, 3:5] = p[3:5]
+        xs[0, 3:5] = state[3:5]
         xs[1:, 3:5] = commands
         xs[:, 5] = m if s.has_slack else max(m, s.margin)
         if s.has_slack:
@@ -431,18 +440,29 @@ class NmpcProgram:
 
     def braking_guess(self, p) -> np.ndarray:
         """The guess of holding the hardest braking command inside V_d."""
-        p = np.asarray(p, dtype=float)
-        return self.guess_from_commands(braking_command(p[3], p[4], self.spec, self.spec.dt), p)
+        v, omega = self.layout.unpack(p)["state"][3:5]
+        return self.guess_from_commands(braking_command(v, omega, self.spec, self.spec.dt), p)
 
-    def best_constant_command(self, p, counts: tuple[int, int] = (5, 9)) -> np.ndarray:
+    def constant_command_grid(self, p, counts: tuple[int, int] = (5, 9)) -> np.ndarray:
+        """The small grid over V_c ∩ V_d that :meth:`best_constant_command` scores, (S, 2):
+        ``counts`` = (n_v, n_ω) points, plus the current and the hardest braking command."""
+        v, omega = self.layout.unpack(p)["state"][3:5]
+        window = dynamic_window(v, omega, self.spec, self.spec.dt)
+        brake = braking_command(v, omega, self.spec, self.spec.dt)
+        return window_samples(window, n_v=counts[0], n_omega=counts[1],
+                              include=((v, omega), tuple(brake)))
+
+    def best_constant_command(self, p, counts: tuple[int, int] = (5, 9),
+                              grid=None) -> np.ndarray:
         """The constant command of a small grid over V_c ∩ V_d that scores best by this
         program's own objective (:meth:`sequence_cost`): a cold start that already avoids
-        the obstacles and faces the right way. ``counts`` = (n_v, n_ω) grid points."""
+        the obstacles and faces the right way. ``counts`` = (n_v, n_ω) grid points; ``grid``,
+        the :meth:`constant_command_grid` of ``p`` if already built."""
         p = np.asarray(p, dtype=float)
-        window = dynamic_window(p[3], p[4], self.spec, self.spec.dt)
-        brake = braking_command(p[3], p[4], self.spec, self.spec.dt)
-        grid = window_samples(window, n_v=counts[0], n_omega=counts[1],
-                              include=((p[3], p[4]), tuple(brake)))
+        v, omega = self.layout.unpack(p)["state"][3:5]
+        brake = braking_command(v, omega, self.spec, self.spec.dt)
+        if grid is None:
+            grid = self.constant_command_grid(p, counts)
         cost, feasible, _ = self.sequence_cost(
             np.repeat(grid[:, None, :], self.spec.n_steps, axis=1), p)
         cost = np.where(feasible > 0, cost, np.inf)
@@ -453,7 +473,7 @@ class NmpcProgram:
         the initial state replaced by the current one, the last command repeated and the last
         state extrapolated with it (duals of the last stage repeated)."""
         w = np.asarray(w, dtype=float)[self.w_shift].copy()
-        w[self.x_index[0, :5]] = np.asarray(p, dtype=float)[:5]
+        w[self.x_index[0, :5]] = self.layout.unpack(p)["state"]
         # the repeated last stage would leave a gap of one step: extrapolate x_N instead
         last, u_last = w[self.x_index[-2]], w[self.u_index[-1]]
         w[self.x_index[-1, :3]] = unicycle_step(last[:3], u_last, self.spec.dt, self.spec.method)

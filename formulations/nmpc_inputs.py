@@ -1,7 +1,10 @@
-"""What the NMPC program is fed and what it returns, in numpy: piecewise-constant rollouts,
-obstacle prediction over the horizon, and the program's fixed number of obstacle slots."""
+"""What the NMPC program is fed and what it returns, in numpy: the layout of its parameter
+vector, piecewise-constant rollouts, obstacle prediction over the horizon, and the program's
+fixed number of obstacle slots."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -9,9 +12,116 @@ from .dynamics import unicycle_step
 from .geometry import surface_distance
 from .nmpc_spec import PREDICTIONS
 
-__all__ = ["rollout_sequence", "predict_obstacles", "obstacle_reach_gaps", "obstacle_slots"]
+__all__ = ["PARAMETER_FIELDS", "ParameterLayout", "rollout_sequence", "predict_obstacles", "obstacle_reach_gaps", "obstacle_slots"]
 
 _FAR = 1.0e3  # m: where unused obstacle slots are parked, far beyond any horizon's reach
+
+PARAMETER_FIELDS: tuple[str, ...] = ("state", "goal", "start", "centers", "velocities", "radii")
+"""The per-step data of the NMPC program, in the order they sit in its parameter vector p."""
+
+
+@dataclass(frozen=True, slots=True)
+class ParameterLayout:
+    """Where each per-step datum sits in the NMPC program's parameter vector p.
+
+    With n obstacle slots, p is, in order (:data:`PARAMETER_FIELDS`)::
+
+        state (5: x, y, θ, v, ω) | goal (2) | start (2) | centers (n, 2) | velocities (n, 2)
+        | radii (n)
+
+    2-D fields are stored row by row (centre 0's x, y, then centre 1's, ...). The program's
+    builder reads its symbols through :attr:`slices`, and :meth:`pack` / :meth:`unpack` write
+    and read numeric vectors, so the layout is written down once.
+
+    Parameters
+    ----------
+    n_obstacles : int
+        Obstacle slots n (≥ 0).
+
+    Examples
+    --------
+    >>> layout = ParameterLayout(1)
+    >>> layout.size, layout.slices["centers"]
+    (14, slice(9, 11, None))
+    >>> p = layout.pack([0, 0, 0, 0, 0], [5, 0], [0, 0], [[2, 1]], [[0, 0]], [0.5])
+    >>> layout.unpack(p)["centers"].tolist()
+    [[2.0, 1.0]]
+    """
+
+    n_obstacles: int
+
+    def __post_init__(self) -> None:
+        n = self.n_obstacles
+        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+            raise ValueError(f"n_obstacles must be an integer >= 0, got {n!r}")
+        object.__setattr__(self, "n_obstacles", int(n))
+
+    @property
+    def shapes(self) -> dict[str, tuple[int, ...]]:
+        """Shape of every field, in order."""
+        n = self.n_obstacles
+        return {"state": (5,), "goal": (2,), "start": (2,), "centers": (n, 2),
+                "velocities": (n, 2), "radii": (n,)}
+
+    @property
+    def slices(self) -> dict[str, slice]:
+        """Where every field's entries sit in p."""
+        out, at = {}, 0
+        for name, shape in self.shapes.items():
+            size = int(np.prod(shape))
+            out[name] = slice(at, at + size)
+            at += size
+        return out
+
+    @property
+    def size(self) -> int:
+        """Length of p: 9 + 5·n."""
+        return 9 + 5 * self.n_obstacles
+
+    def pack(self, state, goal, start, centers=(), velocities=(), radii=()) -> np.ndarray:
+        """p from the per-step data; the obstacles must fill exactly ``n_obstacles`` slots
+        (see :func:`obstacle_slots`).
+
+        Raises
+        ------
+        ValueError
+            When a field has the wrong number of entries.
+        """
+        n = self.n_obstacles
+        values = {"state": state, "goal": goal, "start": start,
+                  "centers": np.asarray(centers, dtype=float).reshape(-1, 2),
+                  "velocities": np.asarray(velocities, dtype=float).reshape(-1, 2),
+                  "radii": np.asarray(radii, dtype=float).reshape(-1)}
+        if values["centers"].shape[0] != n or values["velocities"].shape[0] != n \
+                or values["radii"].size != n:
+            raise ValueError(f"the program has {n} obstacle slots; got "
+                             f"{values['centers'].shape[0]} centres, "
+                             f"{values['velocities'].shape[0]} velocities, "
+                             f"{values['radii'].size} radii")
+        p = np.empty(self.size)
+        for name, where in self.slices.items():
+            value = np.asarray(values[name], dtype=float)
+            if value.size != where.stop - where.start:
+                raise ValueError(f"{name} must have shape {self.shapes[name]}, got "
+                                 f"{value.shape}")
+            p[where] = value.reshape(-1)
+        return p
+
+    def unpack(self, p) -> dict[str, np.ndarray]:
+        """The fields of a parameter vector p (copies, in their shapes).
+
+        Raises
+        ------
+        ValueError
+            When p does not have :attr:`size` entries.
+        """
+        p = np.asarray(p, dtype=float).reshape(-1)
+        if p.size != self.size:
+            raise ValueError(f"a parameter vector of this layout has {self.size} entries, "
+                             f"got {p.size}")
+        shapes = self.shapes
+        return {name: p[where].reshape(shapes[name]).copy()
+                for name, where in self.slices.items()}
 
 
 def rollout_sequence(pose, commands, dt: float, method: str = "exact") -> np.ndarray:

@@ -50,8 +50,9 @@ __all__ = ["PREDICTIONS", "TIE_TOLERANCE", "SCORED_TERMS", "SearchSettings", "Sa
 PREDICTIONS: tuple[str, ...] = ("static", "constant_velocity")
 TIE_TOLERANCE = 1e-12
 """Scores within this fraction of max(1, |best|) of the best count as ties."""
-SCORED_TERMS: tuple[str, ...] = ("aim", "dist", "vel", "progress")
-"""Terms that enter G (``aim`` is heading for DWA, Dh for EDWA); each is normalised."""
+SCORED_TERMS: tuple[str, ...] = ("aim", "clearance", "velocity", "progress")
+"""Terms that enter G (``aim`` is heading for DWA, weighted_heading (Dh) for EDWA); each is
+normalised."""
 
 _STILL = 1e-12  # m/s: slower samples are treated as standing still
 
@@ -147,7 +148,7 @@ def _frozen(array) -> np.ndarray:
 
 
 def _frozen_terms(terms: Mapping) -> Mapping[str, np.ndarray]:
-    shape = np.shape(terms["vel"])
+    shape = np.shape(terms["velocity"])
     out = {}
     for key, value in terms.items():
         value = np.asarray(value, dtype=float)
@@ -177,8 +178,9 @@ class SampleEvaluation:
     braking : ndarray (S,) of bool
         Fails V_m (eq. 3).
     terms : Mapping[str, ndarray (S,)]
-        Raw terms of :func:`formulations.costs.objective_terms` (heading, Dist, Dh, dist, vel,
-        progress, aim); ``progress`` as ``settings.progress_mode`` measures it, floored at 0.
+        Raw terms of :func:`formulations.costs.objective_terms` (the keys of
+        :data:`formulations.costs.TERM_KEYS`); ``progress`` as ``settings.progress_mode``
+        measures it, floored at 0.
     """
 
     commands: np.ndarray
@@ -361,7 +363,8 @@ def score_samples(terms: Mapping, admissible, weights: ObjectiveWeights,
     Returns
     -------
     normalised : Mapping[str, ndarray (S,)]
-        ``aim``, ``dist``, ``vel``, ``progress`` after eq. 12-14 (0 outside the admissible set).
+        :data:`SCORED_TERMS` (``aim``, ``clearance``, ``velocity``, ``progress``) after
+        eq. 12-14 (0 outside the admissible set).
     scores : ndarray (S,)
         G (eq. 5 or 9) of every admissible sample; NaN for the others (they are not scored).
     """
@@ -410,7 +413,7 @@ class SearchResult:
     contact_length : ndarray (S,)
         dist(v, ω) of eq. 3, m.
     terms : Mapping[str, ndarray (S,)]
-        Raw terms of every sample (heading, Dist, Dh, dist, vel, progress, aim).
+        Raw terms of every sample (:data:`formulations.costs.TERM_KEYS`).
     normalised : Mapping[str, ndarray (S,)]
         Normalised scored terms (0 for inadmissible samples).
     scores : ndarray (S,)
@@ -455,7 +458,19 @@ class SearchResult:
 
     @property
     def n_samples(self) -> int:
+        """S, the number of samples scored."""
         return int(self.commands.shape[0])
+
+    @property
+    def n_admissible(self) -> int:
+        """Samples in V_r."""
+        return int(np.count_nonzero(self.admissible))
+
+    @property
+    def reason_codes(self) -> np.ndarray:
+        """Per sample, why it is inadmissible as a code: 0 admissible, 1 collision, 2 braking
+        (outside V_m, eq. 3), 3 both (int8)."""
+        return self.collision.astype(np.int8) + 2 * self.braking.astype(np.int8)
 
     @property
     def objective(self) -> float:

@@ -52,13 +52,15 @@ tp.plot_cost_terms_over_window(result)
 """),
     ("md", r"""
 Reading the maps: *heading* prefers arcs that end pointing at the goal (up-right, so small
-$\omega$ here); *dist* prefers arcs that stay clear of obstacles (it saturates at 1 beyond
-$L = 1$ m); *vel* prefers speed; *Dist* is the arc end's distance to the goal relative to the
-start-to-goal distance; $Dh = Dist \cdot \mathrm{heading}$ as printed in eq. 10. After eq. 12-14
-the terms that enter $G$ look like this:
+$\omega$ here); *clearance* (eq. 6's dist) prefers arcs that stay clear of obstacles (it
+saturates at 1 beyond $L = 1$ m); *velocity* (eq. 8's vel) prefers speed; *goal_distance_ratio*
+($Dist$, eq. 11) is the arc end's distance to the goal relative to the start-to-goal distance;
+*weighted_heading* is $Dh = Dist \cdot \mathrm{heading}$ as printed in eq. 10. After eq. 12-14
+the terms that enter $G$ (*aim* is EDWA's $Dh$) look like this:
 """),
     ("code", r"""
-tp.plot_cost_terms_over_window(result, ("aim", "dist", "vel", "G"), normalised=True, ncols=4)
+tp.plot_cost_terms_over_window(result, ("aim", "clearance", "velocity", "G"), normalised=True,
+                               ncols=4)
 """),
     ("md", r"""
 ## What the sum normalisation does (eq. 12-14)
@@ -124,7 +126,7 @@ for label, state in (("far from the goal", far), ("near the goal", near)):
     res = edwa.plan(state)
     s = res.info["search"]
     ok = s.admissible
-    constant = float(s.terms["Dist"][ok].mean())
+    constant = float(s.terms["goal_distance_ratio"][ok].mean())
     terms = dict(s.terms)
     terms["aim"] = distance_weighted_heading(s.terms["heading"], constant, "paper")
     _, scores = score_samples(terms, ok, weights, "sum")

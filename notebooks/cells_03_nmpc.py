@@ -100,17 +100,18 @@ print(nmpc.config.objective_weights())
 """),
     ("md", r"""
 Both plan from the same observation; the NMPC's `PlanResult.terms` are the raw cost terms of its
-plan computed by the same `objective_terms` as EDWA's, so the two plans can be scored side by side.
+plan computed by the same `objective_terms` as EDWA's, under the same names, so the two plans can
+be scored side by side.
 The NMPC's predicted poses are the shared dynamics applied to its commands:
 """),
     ("code", r"""
 scene = get_fixture("paper_scene_1")
 obs = observe(scene, np.array([3.0, 3.2, np.pi / 4, 0.7, 0.3]), 0.0)
 plan_nmpc, plan_edwa = nmpc.plan(obs), edwa.plan(obs)
-print(f"{'term':<9}{'EDWA':>9}{'NMPC':>9}")
-for key in ("heading", "Dist", "Dh", "dist", "vel"):
-    print(f"{key:<9}{plan_edwa.terms[key]:>9.4f}{plan_nmpc.terms[key]:>9.4f}")
-print("NMPC status:", plan_nmpc.status.value, "|", plan_nmpc.info["iterations"], "iterations,",
+print(f"{'term':<20}{'EDWA':>9}{'NMPC':>9}")
+for key in plan_edwa.terms:   # the same keys for every planner
+    print(f"{key:<20}{plan_edwa.terms[key]:>9.4f}{plan_nmpc.terms[key]:>9.4f}")
+print("NMPC status:", plan_nmpc.status.value, "|", plan_nmpc.n_iterations, "iterations,",
       round(1e3 * plan_nmpc.info["solve_time"], 1), "ms")
 poses = [obs.pose]
 for command in plan_nmpc.info["commands"]:

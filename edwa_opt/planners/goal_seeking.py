@@ -9,14 +9,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from formulations.backend import wrap_angle
+from formulations.costs import ObjectiveWeights, trajectory_terms
 from formulations.dynamics import rollout
+from formulations.geometry import surface_distance
 from formulations.window import clip_to_window
 
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
 from ..validation import require_int, require_number
+from .preset import PAPER_PRESET
 
 __all__ = ["GoalSeekingConfig", "GoalSeekingPlanner"]
+
+# The controller optimises no objective; its plan's terms are reported with the paper's
+# clearance L and DWA's aim (the heading it steers by), so that they compare with the others'.
+_TERM_WEIGHTS = ObjectiveWeights(alpha=PAPER_PRESET.alpha, beta=PAPER_PRESET.beta,
+                                 gamma=PAPER_PRESET.gamma, heading_term="heading",
+                                 reading="paper", safe_distance=PAPER_PRESET.safe_distance)
 
 
 @dataclass(frozen=True, slots=True)
@@ -49,7 +58,12 @@ class GoalSeekingConfig:
 
 class GoalSeekingPlanner:
     """Turn towards the goal and drive at a speed proportional to the distance, slowing down
-    while the heading error is large; the command is saturated to V_c ∩ V_d."""
+    while the heading error is large; the command is saturated to V_c ∩ V_d.
+
+    ``objective`` is −|heading error|; ``terms`` are the shared cost terms
+    (:func:`formulations.costs.trajectory_terms`) of the predicted trajectory, with l of eq. 6
+    the smallest gap of its states to the obstacles as observed; ``n_samples`` and
+    ``n_iterations`` are 0 (nothing is searched or iterated)."""
 
     def __init__(self, robot: RobotLimits, config: GoalSeekingConfig, name: str = "goal-seeking"):
         self.robot, self.config, self.name = robot, config, name
@@ -69,6 +83,11 @@ class GoalSeekingPlanner:
         v_des = self.config.k_v * float(np.hypot(*to_goal)) * max(np.cos(err), 0.0)
         cmd = clip_to_window((v_des, self.config.k_omega * err), v, w, self.robot, self.config.dt)
         traj = rollout(observation.pose, cmd[None], self.config.dt, self.config.horizon_steps)[0]
+        gaps = surface_distance(traj[1:, :2], observation.obstacle_centers,
+                                observation.obstacle_radii, self.robot.radius)
+        terms = trajectory_terms(traj, cmd, float(gaps.min(initial=np.inf)), observation.goal,
+                                 observation.start, self.robot.v_max, _TERM_WEIGHTS,
+                                 v_min=self.robot.v_min)
         return PlanResult(command=cmd, status=PlanStatus.OK, message="proportional control",
-                          trajectory=traj, objective=-abs(err), terms={"heading_error": abs(err)},
-                          n_evaluated=1, compute_time=time.perf_counter() - t0)
+                          trajectory=traj, objective=-abs(err), terms=terms,
+                          compute_time=time.perf_counter() - t0)

@@ -247,6 +247,17 @@ class NmpcPlanner:
     better is known: the previous plan if it is still clear by the margin (``fallback``), or
     braking if braking keeps more clearance than the plan (``infeasible``).
 
+    The result's ``terms`` are the shared cost terms (:data:`formulations.costs.TERM_KEYS`) of
+    the returned plan, whichever it is; ``n_iterations`` counts the solver iterations of every
+    attempt of the step, ``n_samples`` the grid samples scored for the guesses (the EDWA seed
+    of ``nmpc-seeded``, the small grid of a cold start). ``info`` holds each datum once:
+    ``commands`` (N, 2), the command sequence whose rollout is ``trajectory``; ``attempts``,
+    (guess label, solver status, iterations) of each solve, the last the one used;
+    ``solve_time``; the last solve's ``clearance``, ``slack``, ``max_violation``; the culling
+    counts ``dropped_obstacles``, ``relevant_obstacles``, ``culling_exact``; ``cost_parts``
+    (:meth:`~formulations.nmpc.NmpcProgram.cost_parts`) when the plan is the solver's, else
+    ``iterate`` (the solver's last ``poses``, ``commands``, ``w``) when it was not used.
+
     Attributes
     ----------
     program : formulations.nmpc.NmpcProgram
@@ -322,6 +333,7 @@ class NmpcPlanner:
         relevant = int(np.count_nonzero(reach < cutoff))
         p = self.program.parameters(obs.state, obs.goal, obs.start, centers, velocities, radii)
 
+        self._n_scored = 0   # window-search samples scored for guesses (grid seeds)
         attempts = []
         for label, make_guess in self._guesses(obs, p):
             w0, lam_x0, lam_g0 = make_guess()
@@ -330,10 +342,10 @@ class NmpcPlanner:
             if sol.converged:
                 break
         label, sol = attempts[-1]
-        iterations = sum(a.iterations for _, a in attempts)
-        info = {"solver": self.config.solver, "guess": label, "return_status": sol.status,
-                "iterations": sol.iterations, "attempts": [(lab, a.status, a.iterations)
-                                                           for lab, a in attempts],
+        counts = {"n_samples": self._n_scored,
+                  "n_iterations": sum(a.iterations for _, a in attempts)}
+        info = {"solver": self.config.solver,
+                "attempts": tuple((lab, a.status, a.iterations) for lab, a in attempts),
                 "solve_time": sum(a.solve_time for _, a in attempts),
                 "clearance": sol.clearance, "slack": sol.slack,
                 "max_violation": sol.max_violation, "dropped_obstacles": dropped,
@@ -344,7 +356,7 @@ class NmpcPlanner:
             previous = self._shifted_previous(obs, p, self.spec.margin - _SLACK_TOL)
             if previous is not None:
                 return self._previous_plan(
-                    previous, obs, iterations, info, t0,
+                    previous, obs, p, counts, info, t0,
                     f"the new plan violates the margin by {sol.slack:.3g} m; previous plan "
                     f"shifted by {self._plan_age + 1} step(s), still clear")
             braking = self._braking(obs)
@@ -352,14 +364,11 @@ class NmpcPlanner:
                     sol.poses, p):
                 self._warm = (sol.w, sol.lam_x, sol.lam_g)
                 self._plan = None
-                return PlanResult(
-                    command=braking[0], status=PlanStatus.INFEASIBLE,
+                return self._result(
+                    braking, p, counts, t0, command=braking[0], status=PlanStatus.INFEASIBLE,
                     message=f"no plan keeps the margin (the best violates it by "
                             f"{sol.slack:.3g} m) and braking keeps more clearance than it",
-                    trajectory=braking[1], objective=math.nan, n_evaluated=iterations,
-                    compute_time=time.perf_counter() - t0,
-                    info={**info, "commands": sol.commands, "iterate": {
-                        "poses": sol.poses, "commands": sol.commands, "w": sol.w}})
+                    info={**info, "iterate": _iterate(sol)})
         if sol.converged:
             self._warm = (sol.w, sol.lam_x, sol.lam_g)
             self._plan, self._plan_age = sol.commands.copy(), 0
@@ -370,18 +379,31 @@ class NmpcPlanner:
             return PlanResult(
                 command=command, status=PlanStatus.OK, message=message,
                 trajectory=sol.poses, objective=-sol.cost, terms=self.program.terms(sol.w, p),
-                n_evaluated=iterations, compute_time=time.perf_counter() - t0,
-                info={**info, "commands": sol.commands})
-        return self._fallback(obs, p, attempts, iterations, info, t0)
+                **counts, compute_time=time.perf_counter() - t0,
+                info={**info, "commands": sol.commands,
+                      "cost_parts": self.program.cost_parts(sol.w, p)})
+        return self._fallback(obs, p, attempts, counts, info, t0)
+
+    def _result(self, plan, p, counts, t0, **fields) -> PlanResult:
+        """A PlanResult for a plan that is not the solver's: ``plan`` = (commands (N, 2) or
+        one held command (2,), poses (N+1, 3)); its terms, and its commands in ``info``."""
+        commands, poses = plan
+        commands = np.broadcast_to(np.asarray(commands, dtype=float), (self.spec.n_steps, 2))
+        fields["info"] = {**fields["info"], "commands": commands}
+        return PlanResult(trajectory=poses, objective=math.nan,
+                          terms=self.program.sequence_terms(poses, commands, p), **counts,
+                          compute_time=time.perf_counter() - t0, **fields)
 
     def _guesses(self, obs: Observation, p):
         """Initial guesses to try in order, as (label, () -> (w0, lam_x0, lam_g0)); each is
         computed only if the attempts before it failed. Only the shifted previous solution is
-        a warm start; the others are solved with the solver's cold-start options."""
+        a warm start; the others are solved with the solver's cold-start options. Grid
+        samples scored for a guess are counted in ``self._n_scored``."""
         prog = self.program
         out = []
         if self._seeder is not None:
             seed = self._seeder.plan(obs)
+            self._n_scored += seed.n_samples
             if seed.status is PlanStatus.OK:
                 out.append(("grid", lambda: (prog.guess_from_commands(seed.command, p),
                                              None, None)))
@@ -391,9 +413,14 @@ class NmpcPlanner:
             out.append(("shifted", lambda: shifted))
         if not out or self.config.retry:
             # cold: the best constant command of a small grid, by the NMPC's own objective
-            out.append(("cold", lambda: (prog.guess_from_commands(prog.best_constant_command(p),
-                                                                  p), None, None)))
+            out.append(("cold", lambda: self._cold_guess(p)))
         return out[:2] if self.config.retry else out[:1]
+
+    def _cold_guess(self, p):
+        prog = self.program
+        grid = prog.constant_command_grid(p)
+        self._n_scored += grid.shape[0]
+        return prog.guess_from_commands(prog.best_constant_command(p, grid=grid), p), None, None
 
     def _shifted_previous(self, obs, p, clearance: float):
         """The last accepted plan moved on by one more step (its last command repeated) and
@@ -414,14 +441,12 @@ class NmpcPlanner:
             return commands, poses
         return None
 
-    def _previous_plan(self, previous, obs, iterations, info, t0, message) -> PlanResult:
-        commands, poses = previous
+    def _previous_plan(self, previous, obs, p, counts, info, t0, message) -> PlanResult:
+        commands, _ = previous
         self._plan_age += 1
         command = clip_to_window(commands[0], obs.state[3], obs.state[4], self.robot, self.dt)
-        return PlanResult(command=command, status=PlanStatus.FALLBACK, message=message,
-                          trajectory=poses, objective=math.nan, n_evaluated=iterations,
-                          compute_time=time.perf_counter() - t0,
-                          info={**info, "commands": commands})
+        return self._result(previous, p, counts, t0, command=command,
+                            status=PlanStatus.FALLBACK, message=message, info=info)
 
     def _braking(self, obs):
         """The hardest braking command inside V_d, and the poses of holding it."""
@@ -432,25 +457,28 @@ class NmpcPlanner:
                                  self.spec.method)
         return command, poses
 
-    def _fallback(self, obs, p, attempts, iterations, info, t0) -> PlanResult:
+    def _fallback(self, obs, p, attempts, counts, info, t0) -> PlanResult:
         """The shifted previous plan if still collision-free (FALLBACK), else braking
         (SOLVER_FAILURE)."""
         _, sol = attempts[-1]
         why = "; ".join(f"{label}: {a.message}" for label, a in attempts)
-        info = {**info, "iterate": {"poses": sol.poses, "commands": sol.commands,
-                                    "w": sol.w}}
+        info = {**info, "iterate": _iterate(sol)}
         previous = self._shifted_previous(obs, p, 0.0)
         if previous is not None:
-            return self._previous_plan(previous, obs, iterations, info, t0,
+            return self._previous_plan(previous, obs, p, counts, info, t0,
                                        f"solver failed ({why}); previous plan shifted by "
                                        f"{self._plan_age + 1} step(s)")
         self._plan = None
-        command, poses = self._braking(obs)
-        return PlanResult(
-            command=command, status=PlanStatus.SOLVER_FAILURE,
-            message=f"solver failed ({why}); no valid previous plan, braking",
-            trajectory=poses, objective=math.nan, n_evaluated=iterations,
-            compute_time=time.perf_counter() - t0, info=info)
+        braking = self._braking(obs)
+        return self._result(braking, p, counts, t0, command=braking[0],
+                            status=PlanStatus.SOLVER_FAILURE,
+                            message=f"solver failed ({why}); no valid previous plan, braking",
+                            info=info)
+
+
+def _iterate(sol) -> dict:
+    """The solver's last iterate, when the returned plan is not it."""
+    return {"poses": sol.poses, "commands": sol.commands, "w": sol.w}
 
 
 def _seeder_options(config: NmpcConfig) -> dict:

@@ -56,7 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from formulations.costs import (HEADING_TERMS, NORMALISATIONS, PROGRESS_MODES, READINGS,
-                                ObjectiveWeights)
+                                TERM_KEYS, ObjectiveWeights)
 from formulations.dynamics import METHODS, rollout
 from formulations.geometry import Workspace
 from formulations.search import PREDICTIONS, SearchResult, SearchSettings, window_search
@@ -183,12 +183,14 @@ class WindowSearchPlanner:
 
     Status ``ok`` when some sample is admissible; ``infeasible`` with the hardest braking
     command inside V_c ∩ V_d when none is; ``solver_failure`` with the same braking command if
-    the arithmetic fails (it should not). ``n_evaluated`` is the number of samples evaluated.
-    ``info`` holds ``search`` (the whole :class:`~formulations.search.SearchResult`) and, for
-    every sample, ``commands``, ``scores`` (NaN when inadmissible), ``admissible``,
-    ``collision`` and ``braking`` (the reasons), ``reason_codes`` (0 admissible, 1 collision,
-    2 braking, 3 both), ``min_gap``, ``contact_length``; plus ``chosen_index``, ``window`` and
-    ``n_admissible``.
+    the arithmetic fails (it should not). ``n_samples`` is the number of samples scored
+    (``n_iterations`` is 0: there is no iterative solver). ``terms`` are the raw terms
+    (:data:`formulations.costs.TERM_KEYS`) of the chosen sample, or of the braking grid point
+    when none is admissible. ``info["search"]`` is the whole
+    :class:`~formulations.search.SearchResult`, which holds every sample's ``commands``,
+    ``scores`` (NaN when inadmissible), ``admissible``, ``collision``, ``braking``,
+    ``reason_codes`` (0 admissible, 1 collision, 2 braking, 3 both), ``min_gap``,
+    ``contact_length``, and ``chosen``, ``window``, ``n_admissible``; nothing is copied beside it.
 
     Examples
     --------
@@ -230,8 +232,7 @@ class WindowSearchPlanner:
             return self._brake(observation, PlanStatus.SOLVER_FAILURE,
                                "window search gave a non-finite command: braking", t0)
         n = res.n_samples
-        admissible = res.admissible
-        n_ok = int(np.count_nonzero(admissible))
+        n_ok = res.n_admissible
         if res.feasible:
             status, index = PlanStatus.OK, res.chosen
             message = f"best of {n_ok} admissible samples out of {n}"
@@ -242,17 +243,11 @@ class WindowSearchPlanner:
             message = (f"no admissible sample out of {n} "
                        f"({int(np.count_nonzero(res.collision))} collide, "
                        f"{int(np.count_nonzero(res.braking))} cannot brake): braking")
-        terms = {key: float(value[index]) for key, value in res.terms.items()}
-        info = {
-            "search": res, "commands": res.commands, "scores": res.scores,
-            "admissible": admissible, "collision": res.collision, "braking": res.braking,
-            "reason_codes": res.collision.astype(np.int8) + 2 * res.braking.astype(np.int8),
-            "min_gap": res.min_gap, "contact_length": res.contact_length,
-            "chosen_index": res.chosen, "window": res.window, "n_admissible": n_ok,
-        }
+        terms = {key: float(res.terms[key][index]) for key in TERM_KEYS}
         return PlanResult(command=res.command, status=status, message=message,
                           trajectory=res.trajectory, objective=res.objective, terms=terms,
-                          n_evaluated=n, compute_time=time.perf_counter() - t0, info=info)
+                          n_samples=n, n_iterations=0, compute_time=time.perf_counter() - t0,
+                          info={"search": res})
 
     def _brake(self, observation: Observation, status: PlanStatus, message: str,
                t0: float) -> PlanResult:

@@ -30,8 +30,9 @@ CATEGORY_COLORS = {"admissible": "tab:green", "colliding": "tab:red",
 #: Axis and panel labels of the cost terms (keys of ``SearchResult.terms``), with their
 #: equations in the paper.
 TERM_LABELS = {
-    "heading": "heading (eq. 7)", "dist": "clearance dist (eq. 6)", "vel": "velocity vel (eq. 8)",
-    "Dist": "Dist (eq. 11)", "Dh": "Dh (eq. 10)", "aim": "aim term (heading or Dh)",
+    "heading": "heading (eq. 7)", "clearance": "clearance dist (eq. 6)",
+    "velocity": "velocity vel (eq. 8)", "goal_distance_ratio": "goal distance ratio Dist (eq. 11)",
+    "weighted_heading": "weighted heading Dh (eq. 10)", "aim": "aim term (heading or Dh)",
     "progress": "progress 1 − Dist", "G": "G (eq. 5 / 9)",
 }
 _CHOSEN = dict(marker="*", ms=16, mfc="gold", mec="black", mew=1.0, ls="none", zorder=8)

@@ -73,15 +73,17 @@ def _term_values(res, key: str, normalised: bool) -> np.ndarray:
     return np.asarray(source[key], dtype=float)
 
 
-def plot_cost_terms_over_window(result, terms: Sequence[str] = ("heading", "dist", "vel", "Dist",
-                                                                 "Dh", "G"), *,
+def plot_cost_terms_over_window(result, terms: Sequence[str] = ("heading", "clearance", "velocity",
+                                                                 "goal_distance_ratio",
+                                                                 "weighted_heading", "G"), *,
                                 normalised: bool = False, axes=None, ncols: int = 3,
                                 title: str | None = None) -> "Figure":
     """Each cost term as a heat map over the sampled window (v along x, ω along y).
 
-    Values are the search's own: raw terms (``result.terms``: heading eq. 7, dist eq. 6, vel
-    eq. 8, Dist eq. 11, Dh eq. 10, ...) or, with ``normalised=True``, the terms after eq. 12-14
-    (``result.normalised``: aim, dist, vel, progress); ``"G"`` is the score of eq. 5/9. Samples
+    Values are the search's own: raw terms (``result.terms``: heading eq. 7, clearance eq. 6,
+    velocity eq. 8, goal_distance_ratio (Dist) eq. 11, weighted_heading (Dh) eq. 10, ...) or,
+    with ``normalised=True``, the terms after eq. 12-14 (``result.normalised``: aim,
+    clearance, velocity, progress); ``"G"`` is the score of eq. 5/9. Samples
     outside V_r are hatched out (their raw terms are drawn, but they take no part in the
     normalisation or the choice); the chosen sample is a gold star.
 
@@ -179,9 +181,9 @@ def plot_normalisation_effect(result, weights, *, axes=None, title: str | None =
     else:
         ax_l, ax_r = axes
         fig = ax_l.figure
-    aim = "Dh" if weights.heading_term == "dh" else "heading"
-    parts = [("aim", aim, weights.alpha), ("dist", "dist", weights.beta),
-             ("vel", "vel", weights.gamma)]
+    aim = "weighted_heading" if weights.heading_term == "dh" else "heading"
+    parts = [("aim", aim, weights.alpha), ("clearance", "clearance", weights.beta),
+             ("velocity", "velocity", weights.gamma)]
     if weights.progress > 0:
         parts.append(("progress", "progress", weights.progress))
     raw_spread, norm_spread, labels = [], [], []
@@ -249,7 +251,7 @@ def plot_dist_weight(result, *, v: float | None = None, axes=None,
     row = np.flatnonzero(cmds[:, 0] == row_v)
     row = row[np.argsort(cmds[row, 1])]
     heading = np.asarray(res.terms["heading"], dtype=float)
-    dist_ratio = np.asarray(res.terms["Dist"], dtype=float)
+    dist_ratio = np.asarray(res.terms["goal_distance_ratio"], dtype=float)
     curves = {
         "heading (eq. 7)": heading,
         "Dh 'paper' = Dist·heading": distance_weighted_heading(heading, dist_ratio, "paper"),

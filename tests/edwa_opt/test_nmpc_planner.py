@@ -13,6 +13,7 @@ from edwa_opt import (ConfigurationError, Observation, PlanStatus, get_fixture, 
                       make_planner, observe, random_scene, simulate)
 from edwa_opt.planners.nmpc import NmpcConfig
 from edwa_opt.robot import PAPER_ROBOT
+from formulations.costs import TERM_KEYS, objective
 from formulations.dynamics import rollout
 from formulations.search import SearchSettings, evaluate_samples
 from formulations.window import braking_command, dynamic_window
@@ -94,9 +95,15 @@ def test_plan_returns_u0_of_a_converged_plan(first_observation):
     p = planner.program.parameters(first_observation.state, first_observation.goal,
                                    first_observation.start, *_slots(planner, first_observation))
     assert result.objective == pytest.approx(-float(planner.program.cost(planner._warm[0], p)))
-    assert result.n_evaluated >= 1 and result.compute_time > 0
-    for key in ("heading", "Dist", "Dh", "dist", "vel", "progress", "aim", "min_distance"):
-        assert key in result.terms
+    assert result.n_iterations >= 1 and result.compute_time > 0
+    assert result.n_samples == planner.program.constant_command_grid(p).shape[0]  # cold start
+    assert tuple(result.terms) == TERM_KEYS
+    parts = result.info["cost_parts"]
+    assert parts["min_distance"] == pytest.approx(planner.program.node_clearance(
+        result.trajectory, p))
+    assert parts["G"] == pytest.approx(float(objective(result.terms, planner.spec.weights)))
+    assert result.info["attempts"][-1][0] == "cold"
+    assert result.n_iterations == sum(a[2] for a in result.info["attempts"])
 
 
 def _slots(planner, obs):
@@ -141,10 +148,11 @@ def test_constant_command_plan_is_scored_identically_by_the_window_search(first_
     weights = planner.config.objective_weights()
     ev = evaluate_samples(command[None], obs.pose, obs.goal, obs.start, obs.obstacle_centers,
                           obs.obstacle_radii, PAPER_ROBOT, weights, settings)
-    for key in ("heading", "Dist", "Dh", "vel", "aim"):
+    for key in ("heading", "goal_distance_ratio", "weighted_heading", "velocity", "aim"):
         assert result.terms[key] == pytest.approx(float(ev.terms[key][0]), abs=1e-9), key
     # clearance: EDWA's closed-form arc minimum vs the NMPC's nodes, both eq. 6 of the same l
-    assert result.terms["dist"] == pytest.approx(float(ev.terms["dist"][0]), abs=3e-3)
+    assert result.terms["clearance"] == pytest.approx(float(ev.terms["clearance"][0]),
+                                                      abs=3e-3)
 
 
 # ------------------------------------------------------------------ failures
@@ -158,6 +166,12 @@ def test_forced_solver_failure_brakes_with_a_status_and_never_raises(scene):
     assert "Maximum_Iterations_Exceeded" in result.message
     assert np.allclose(result.command, braking_command(0.8, 0.5, PAPER_ROBOT, 0.1))
     assert result.info["iterate"]["commands"].shape == (30, 2)
+    # the reported plan is the braking one: its commands and its terms
+    np.testing.assert_allclose(result.info["commands"],
+                               np.tile(braking_command(0.8, 0.5, PAPER_ROBOT, 0.1), (30, 1)))
+    assert tuple(result.terms) == TERM_KEYS
+    assert result.terms["velocity"] == pytest.approx(result.command[0])
+    assert result.n_iterations == sum(a[2] for a in result.info["attempts"]) >= 1
     log = simulate(planner, scene, max_steps=5)
     assert log.outcome != "planner_error" and set(log.statuses) <= {"solver_failure",
                                                                     "fallback"}

@@ -9,6 +9,7 @@ import pytest
 
 from edwa_opt import InputError, Observation, PlanResult, PlanStatus, make_planner
 from edwa_opt.protocol import Planner
+from formulations.costs import TERM_KEYS
 
 
 def _obs(**changes):
@@ -76,11 +77,12 @@ def test_plan_result_has_fixed_fields_and_defaults():
     r = PlanResult(command=[0.5, 0.1], status="ok")
     assert r.command.shape == (2,) and r.status is PlanStatus.OK and r.success
     assert r.message == "" and r.trajectory.shape == (0, 3) and math.isnan(r.objective)
-    assert dict(r.terms) == {} and r.n_evaluated == 0 and r.compute_time == 0.0
+    assert dict(r.terms) == {} and r.n_samples == 0 and r.n_iterations == 0
+    assert r.compute_time == 0.0
     with pytest.raises(ValueError):
         r.command[0] = 1.0
-    fields = {"command", "status", "message", "trajectory", "objective", "terms", "n_evaluated",
-              "compute_time", "info"}
+    fields = {"command", "status", "message", "trajectory", "objective", "terms", "n_samples",
+              "n_iterations", "compute_time", "info"}
     assert set(PlanResult.__dataclass_fields__) == fields
 
 
@@ -106,4 +108,86 @@ def test_goal_seeking_follows_the_protocol():
     np.testing.assert_allclose(result.command, [0.0, 0.4], atol=1e-12)
     assert result.trajectory.shape == (planner.config.horizon_steps + 1, 3)
     np.testing.assert_array_equal(result.trajectory[0], [0.0, 0.0, 0.0])
-    assert result.compute_time > 0 and result.n_evaluated == 1
+    assert result.compute_time > 0 and result.n_samples == 0 and result.n_iterations == 0
+
+
+def test_goal_seeking_reports_the_shared_terms_of_its_plan():
+    """Turning on the spot (command (0, 0.4) for 3 s) at the origin: the end pose is
+    (0, 0, 1.2), so heading = 1 − |π/2 − 1.2|/π, Dist = 1, progress = 0, vel = 0; the
+    obstacle's surface lies l = 0.8 − 0.5 m away, so dist = 0.3 (L = 1)."""
+    planner = make_planner("goal-seeking")
+    obs = _obs(goal=[0.0, 5.0], obstacle_centers=[[0.8, 0.0]], obstacle_radii=[0.5])
+    result = planner.plan(obs)
+    np.testing.assert_allclose(result.command, [0.0, 0.4], atol=1e-12)
+    h = 1 - abs(math.pi / 2 - 1.2) / math.pi
+    assert tuple(result.terms) == TERM_KEYS
+    assert result.terms == pytest.approx(
+        {"heading": h, "goal_distance_ratio": 1.0, "weighted_heading": h, "clearance": 0.3,
+         "velocity": 0.0, "progress": 0.0, "aim": h}, abs=1e-9)
+
+
+@pytest.mark.parametrize("name, value", [("n_samples", -1), ("n_iterations", 2.5),
+                                         ("n_samples", True)])
+def test_plan_result_counts_are_non_negative_integers(name, value):
+    with pytest.raises(InputError, match=f"{name} must be an integer >= 0"):
+        PlanResult(command=[0, 0], status="ok", **{name: value})
+    assert PlanResult(command=[0, 0], status="ok", **{name: np.int64(3)}).__getattribute__(
+        name) == 3
+
+
+def _arrays(value, path="info"):
+    """Every numpy array in an info mapping (nested dicts, lists and tuples), with its path."""
+    if isinstance(value, np.ndarray):
+        yield path, value
+    elif isinstance(value, dict):
+        for key, item in value.items():
+            yield from _arrays(item, f"{path}[{key!r}]")
+    elif isinstance(value, (list, tuple)):
+        for i, item in enumerate(value):
+            yield from _arrays(item, f"{path}[{i}]")
+
+
+@pytest.fixture(scope="module")
+def builtin_results():
+    """Every built-in planner's result on one observation (paper_scene_1's start)."""
+    from edwa_opt import get_fixture, observe
+    from edwa_opt.planners import BUILTIN_SPECS
+
+    scene = get_fixture("paper_scene_1")
+    obs = observe(scene, scene.start_state, 0.0)
+    return {spec.name: make_planner(spec.name).plan(obs) for spec in BUILTIN_SPECS}
+
+
+def test_every_builtin_planner_reports_the_same_term_keys(builtin_results):
+    assert len(builtin_results) >= 7
+    for name, result in builtin_results.items():
+        assert result.status is PlanStatus.OK, name
+        assert tuple(result.terms) == TERM_KEYS, name
+        assert all(isinstance(v, float) and math.isfinite(v) for v in result.terms.values())
+        # eq. 6-8 are rewards in [0, 1] for every planner alike
+        for key in ("heading", "clearance", "velocity"):
+            assert 0 <= result.terms[key] <= 1, (name, key)
+
+
+def test_counts_say_what_was_searched_or_iterated(builtin_results):
+    for name, result in builtin_results.items():
+        if name.startswith("nmpc"):
+            assert result.n_iterations >= 1, name
+        else:
+            assert result.n_iterations == 0, name
+        if name in ("dwa", "edwa", "edwa-error"):
+            assert result.n_samples == result.info["search"].n_samples > 0
+    seeded, nmpc = builtin_results["nmpc-seeded"], builtin_results["nmpc"]
+    # the seeded NMPC scored a whole EDWA grid, the cold start only its small grid
+    assert seeded.n_samples >= builtin_results["edwa"].n_samples > nmpc.n_samples > 0
+    assert builtin_results["goal-seeking"].n_samples == 0
+
+
+def test_info_holds_every_array_once(builtin_results):
+    for name, result in builtin_results.items():
+        arrays = list(_arrays(dict(result.info))) + [("trajectory", result.trajectory),
+                                                    ("command", result.command)]
+        for i, (path_a, a) in enumerate(arrays):
+            for path_b, b in arrays[i + 1:]:
+                assert not np.shares_memory(a, b), f"{name}: {path_a} and {path_b}"
+    assert set(builtin_results["dwa"].info) == {"search"}

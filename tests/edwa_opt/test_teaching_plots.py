@@ -143,7 +143,8 @@ def test_window_over_steps_draws_one_window_per_step(tmp_path, scene, planner):
 
 def test_cost_terms_heat_maps_hold_the_search_terms(tmp_path, result):
     search = result.info["search"]
-    terms = ("heading", "dist", "vel", "Dist", "Dh", "G")
+    terms = ("heading", "clearance", "velocity", "goal_distance_ratio", "weighted_heading",
+             "G")
     fig = tp.plot_cost_terms_over_window(result, terms)
     _png(fig, tmp_path / "terms.png")
     panels = [a for a in fig.axes if a.get_title()]
@@ -164,7 +165,7 @@ def test_cost_terms_of_a_sample_list_that_is_not_a_grid_are_dots(tmp_path, resul
     obs_cmds = np.array([[0.5, 0.0], [0.6, 0.1], [0.7, 0.3]])
     res = window_search([3.0, 3.2, math.pi / 4], [0.7, 0.3], [10, 10], [0, 0], [[5, 5]], [0.5],
                         PAPER_ROBOT, ObjectiveWeights(), SearchSettings(), commands=obs_cmds)
-    fig = tp.plot_cost_terms_over_window(res, ("vel",))
+    fig = tp.plot_cost_terms_over_window(res, ("velocity",))
     np.testing.assert_allclose(fig.axes[0].collections[0].get_offsets(), obs_cmds)
 
 
@@ -180,7 +181,8 @@ def test_normalisation_effect_shares_sum_to_one(tmp_path):
     for container in right.containers:
         heights = [b.get_height() for b in container]
         assert sum(heights) == pytest.approx(1.0)
-    assert [t.get_text() for t in right.get_xticklabels()] == ["Dh", "dist", "vel"]
+    assert [t.get_text() for t in right.get_xticklabels()] == ["weighted_heading", "clearance",
+                                                               "velocity"]
 
 
 def test_dist_weight_plots_both_readings(tmp_path, result):

@@ -12,6 +12,7 @@ from edwa_opt import (ConfigurationError, Observation, PlanStatus, available_pla
 from edwa_opt.planners import window_planner
 from edwa_opt.planners.window_planner import WindowSearchConfig, WindowSearchPlanner
 from edwa_opt.protocol import Planner
+from formulations.costs import TERM_KEYS
 from formulations.window import braking_command, dynamic_window
 
 PLANNERS = ("dwa", "edwa")
@@ -95,18 +96,25 @@ def test_plan_result_carries_every_sample(name):
                       obstacle_centers=scene.obstacles.positions([0.0])[0],
                       obstacle_radii=scene.obstacles.radii)
     res = make_planner(name).plan(obs)
-    info = res.info
-    n = info["commands"].shape[0]
+    assert set(res.info) == {"search"}   # the SearchResult once, no copies of its arrays
+    search = res.info["search"]
+    n = search.commands.shape[0]
     assert res.status is PlanStatus.OK and res.success
-    assert res.n_evaluated == n == info["scores"].shape[0] == info["admissible"].shape[0]
-    assert info["n_admissible"] == int(info["admissible"].sum()) > 0
-    np.testing.assert_array_equal(info["reason_codes"],
-                                  info["collision"] * 1 + info["braking"] * 2)
-    np.testing.assert_array_equal(np.isnan(info["scores"]), ~info["admissible"])
-    i = info["chosen_index"]
-    np.testing.assert_array_equal(res.command, info["commands"][i])
-    assert res.objective == info["scores"][i] == np.nanmax(info["scores"])
-    assert res.terms["dist"] == info["search"].terms["dist"][i]
+    assert res.n_samples == n == search.scores.shape[0] == search.admissible.shape[0]
+    assert res.n_iterations == 0
+    assert search.n_admissible == int(search.admissible.sum()) > 0
+    codes = search.reason_codes
+    assert codes.dtype == np.int8
+    np.testing.assert_array_equal(codes == 0, search.admissible)
+    np.testing.assert_array_equal(codes & 1 == 1, search.collision)
+    np.testing.assert_array_equal(codes & 2 == 2, search.braking)
+    np.testing.assert_array_equal(np.isnan(search.scores), ~search.admissible)
+    i = search.chosen
+    np.testing.assert_array_equal(res.command, search.commands[i])
+    assert res.objective == search.scores[i] == np.nanmax(search.scores)
+    assert tuple(res.terms) == TERM_KEYS
+    for key in TERM_KEYS:
+        assert res.terms[key] == search.terms[key][i]
     v_lo, v_hi, w_lo, w_hi = dynamic_window(0.5, 0.1, make_planner(name).robot, 0.1)
     assert v_lo <= res.command[0] <= v_hi and w_lo <= res.command[1] <= w_hi
     np.testing.assert_allclose(res.trajectory[0], obs.pose)
@@ -120,10 +128,10 @@ def test_boxed_in_robot_gets_the_braking_command(name):
     assert res.status is PlanStatus.INFEASIBLE and not res.success
     np.testing.assert_allclose(res.command, braking_command(1.0, 0.0, p.robot, 0.1))
     assert "no admissible sample" in res.message and "collide" in res.message
-    assert res.info["n_admissible"] == 0 and res.info["chosen_index"] == -1
+    assert res.info["search"].n_admissible == 0 and res.info["search"].chosen == -1
     assert math.isnan(res.objective)
     # The reported terms are the braking command's own (it is a grid point).
-    assert res.terms["vel"] == pytest.approx(res.command[0])
+    assert res.terms["velocity"] == pytest.approx(res.command[0])
 
 
 def test_numerical_failure_becomes_a_braking_status(monkeypatch):

@@ -205,7 +205,7 @@ def test_sequence_cost_is_the_objective_built_from_the_shared_terms(program):
     m = min(s.clearance_cap, gaps.min())
     terms = objective_terms(poses[-1], commands[:, 0].mean(), m, GOAL, START, s.v_max,
                             s.weights, smoothing=s.kink_smoothing)
-    terms["dist"] = smooth_clearance(m, s.weights.safe_distance, s.sharpness)
+    terms["clearance"] = smooth_clearance(m, s.weights.safe_distance, s.sharpness)
     terms["progress"] = running_progress(poses[1:], GOAL, START, s.kink_smoothing)
     previous = np.vstack((state[3:], commands[:-1]))
     rate = np.mean(((commands - previous) / np.array(s.rate)) ** 2 @ np.ones(2))
@@ -402,7 +402,7 @@ def test_terminal_cost_enters_the_objective():
         commands = np.tile([[0.5, 0.0]], (30, 1))
         costs.append(float(program.sequence_cost(commands, p)[0][0]))
         w = program.guess_from_commands(commands, p)
-        terminal = program.terms(w, p)["nmpc_terminal"]
+        terminal = program.cost_parts(w, p)["nmpc_terminal"]
         assert terminal == 0.0 if spec is base else terminal > 1e-3
     assert costs[1] > costs[0]  # eᵀPe > 0 away from the goal
 
@@ -419,3 +419,19 @@ def test_compiled_code_is_cached_on_disk(tmp_path):
     w0 = program.guess_from_commands([0.2, 0.0], p)
     a, b = NmpcSolver(program, "ipopt").solve(p, w0), second.solve(p, w0)
     assert a.converged and b.converged and b.cost == pytest.approx(a.cost, abs=1e-9)
+
+
+def test_the_builder_reads_p_through_the_same_layout(program):
+    """The symbols the NLP is built from are the fields :meth:`parameters` packs."""
+    n = program.spec.n_obstacles
+    rng = np.random.default_rng(11)
+    fields = {"state": rng.normal(size=5), "goal": rng.normal(size=2),
+              "start": rng.normal(size=2), "centers": rng.normal(size=(n, 2)),
+              "velocities": rng.normal(size=(n, 2)), "radii": rng.uniform(0.1, 1.0, n)}
+    p = program.parameters(**fields)
+    P = ca.SX.sym("p", program.n_p)
+    split = ca.Function("split", [P], list(program._split_parameters(P)))
+    for name, value in zip(fields, split(p)):
+        np.testing.assert_array_equal(np.asarray(value, dtype=float).reshape(
+            np.shape(fields[name])), fields[name])
+    np.testing.assert_array_equal(program.predicted_obstacles(p)[1], fields["radii"])

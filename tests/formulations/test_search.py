@@ -55,8 +55,8 @@ def test_three_sample_scores_by_hand(edwa, normalisation):
     expected = 0.4 * aim + 0.3 * clearance + 0.4 * vel       # eq. 5 / eq. 9
     res = _search(EDWA if edwa else DWA, normalisation)
     np.testing.assert_allclose(res.terms["heading"], heading, atol=1e-12)
-    np.testing.assert_allclose(res.terms["Dist"], dist_ratio, atol=1e-12)
-    np.testing.assert_allclose(res.terms["dist"], _three_samples()[2], atol=1e-12)
+    np.testing.assert_allclose(res.terms["goal_distance_ratio"], dist_ratio, atol=1e-12)
+    np.testing.assert_allclose(res.terms["clearance"], _three_samples()[2], atol=1e-12)
     np.testing.assert_allclose(res.scores, expected, atol=1e-12)
     assert res.chosen == int(np.argmax(expected))
     np.testing.assert_array_equal(res.command, res.commands[res.chosen])
@@ -78,8 +78,8 @@ def test_sum_normalisation_cancels_a_common_factor(seed, c, n):
     # With Dist equal across the samples, EDWA's Dh = Dist·heading (as printed) is heading times
     # a common factor, which eq. 12 divides out: EDWA picks exactly what DWA picks.
     rng = np.random.default_rng(seed)
-    terms = {"heading": rng.uniform(0, 1, n), "dist": rng.uniform(0, 1, n),
-             "vel": rng.uniform(0, 1, n), "progress": np.full(n, 1 - c)}
+    terms = {"heading": rng.uniform(0, 1, n), "clearance": rng.uniform(0, 1, n),
+             "velocity": rng.uniform(0, 1, n), "progress": np.full(n, 1 - c)}
     admissible = rng.uniform(size=n) < 0.8
     commands = np.column_stack((rng.uniform(0, 1, n), rng.uniform(-2, 2, n)))
     dwa_terms = {**terms, "aim": terms["heading"]}
@@ -113,7 +113,7 @@ def test_normalisation_runs_over_admissible_samples_only():
                         s, commands=[[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]])
     np.testing.assert_array_equal(res.admissible, [True, True, False])
     assert math.isnan(res.scores[2])
-    for key in ("aim", "dist", "vel"):
+    for key in ("aim", "clearance", "velocity"):
         assert res.normalised[key][res.admissible].sum() == pytest.approx(1.0)
         assert res.normalised[key][2] == 0.0
     assert res.reasons() == ("", "", "collision")
@@ -231,7 +231,7 @@ def test_euler_prediction_scores_the_euler_rollout():
 def test_no_obstacles_gives_full_clearance_and_heads_for_the_goal():
     res = window_search([0, 0, 0], [1.0, 0.0], [10, 0], [0, 0], [], [], PAPER, EDWA,
                         SearchSettings())
-    assert np.all(res.terms["dist"] == 1.0) and res.feasible
+    assert np.all(res.terms["clearance"] == 1.0) and res.feasible
     np.testing.assert_allclose(res.command, [1.0, 0.0])
 
 

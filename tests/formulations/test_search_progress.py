@@ -57,7 +57,7 @@ def test_three_sample_progress_by_hand(dynamics):
     np.testing.assert_allclose(mean.terms["progress"], [0, 0, 3 / 8, 9 / 16], atol=1e-12)
     np.testing.assert_allclose(end.terms["progress"], [0, 0, 1 / 2, 3 / 4], atol=1e-12)
     # eq. 8 over [v_min, v_max] = [-1, 1.5]: (v + 1)/2.5
-    np.testing.assert_allclose(mean.terms["vel"], [0, 0.4, 0.8, 1.0], atol=1e-12)
+    np.testing.assert_allclose(mean.terms["velocity"], [0, 0.4, 0.8, 1.0], atol=1e-12)
     # sum normalisation (eq. 12-14): progress sums 15/16 (mean) and 5/4 (end), vel 2.2
     vel_n = np.array([0, 0.4, 0.8, 1.0]) / 2.2
     np.testing.assert_allclose(mean.scores, 0.4 * vel_n + np.array([0, 0, 0.4, 0.6]),
@@ -98,9 +98,9 @@ def test_constant_trajectory_scores_the_same_in_edwa_and_in_the_nmpc(command):
                           weights, SearchSettings(normalisation="none", progress_mode="mean",
                                                   collision_margin=0.0))
     assert nmpc["progress"] > 0   # where the window search's floor does not act
-    for key in ("progress", "vel", "heading", "Dist", "Dh", "aim"):
+    for key in ("progress", "velocity", "heading", "goal_distance_ratio", "weighted_heading", "aim"):
         assert float(ev.terms[key][0]) == pytest.approx(nmpc[key], abs=1e-9), key
-    assert nmpc["vel"] == pytest.approx((command[0] + 0.5) / 1.5, abs=1e-12)
+    assert nmpc["velocity"] == pytest.approx((command[0] + 0.5) / 1.5, abs=1e-12)
 
 
 # -- signed terms under sum normalisation ----------------------------------------------------
@@ -117,7 +117,7 @@ def test_velocity_over_the_box():
     # objective_terms' old signature still works, and keeps the signed 1 - Dist (the NMPC's)
     terms = objective_terms(np.array([[-5.0, 0.0, 0.0]]), np.array([0.5]), np.array([2.0]),
                             [10, 0], [0, 0], 1.0, ObjectiveWeights())
-    assert terms["progress"][0] == pytest.approx(-0.5) and terms["vel"][0] == 0.5
+    assert terms["progress"][0] == pytest.approx(-0.5) and terms["velocity"][0] == 0.5
 
 
 @settings(max_examples=60, deadline=None)
@@ -138,7 +138,7 @@ def test_reversing_robot_keeps_normalised_terms_in_unit_interval(x, y, th, v, w,
     ok = res.admissible
     if not ok.any():
         return
-    assert np.all(res.terms["vel"] >= 0) and np.all(res.terms["vel"] <= 1)
+    assert np.all(res.terms["velocity"] >= 0) and np.all(res.terms["velocity"] <= 1)
     for key in SCORED_TERMS:
         values = res.normalised[key]
         assert np.all(values >= 0) and np.all(values <= 1 + 1e-12), key
@@ -160,8 +160,8 @@ def test_paper_robot_choice_is_unchanged(seed):
                     ObjectiveWeights(heading_term="dh", progress=0.5)):
         res = window_search(pose, vel, [10, 10], [0, 0], centers, np.full(15, 0.5), PAPER,
                             weights, SearchSettings())
-        np.testing.assert_array_equal(res.terms["vel"], res.commands[:, 0] / PAPER.v_max)
-        old = dict(res.terms, progress=1 - res.terms["Dist"])
+        np.testing.assert_array_equal(res.terms["velocity"], res.commands[:, 0] / PAPER.v_max)
+        old = dict(res.terms, progress=1 - res.terms["goal_distance_ratio"])
         _, scores = score_samples(old, res.admissible, weights, "sum")
         np.testing.assert_allclose(res.scores, scores, atol=1e-12)
         assert res.chosen == select_sample(scores, res.commands)
