@@ -56,9 +56,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from formulations.costs import (HEADING_TERMS, NORMALISATIONS, PROGRESS_MODES, READINGS,
-                                TERM_KEYS, ObjectiveWeights)
+                                TERM_KEYS, ObjectiveWeights, floored_progress, trajectory_terms)
 from formulations.dynamics import METHODS, rollout
-from formulations.geometry import Workspace
+from formulations.geometry import Workspace, surface_distance
 from formulations.search import PREDICTIONS, SearchResult, SearchSettings, window_search
 from formulations.window import OMEGA_RULES, braking_command
 
@@ -186,7 +186,8 @@ class WindowSearchPlanner:
     the arithmetic fails (it should not). ``n_samples`` is the number of samples scored
     (``n_iterations`` is 0: there is no iterative solver). ``terms`` are the raw terms
     (:data:`formulations.costs.TERM_KEYS`) of the chosen sample, or of the braking grid point
-    when none is admissible. ``info["search"]`` is the whole
+    when none is admissible (of the braking trajectory, checked at its states, on a solver
+    failure). ``info["search"]`` is the whole
     :class:`~formulations.search.SearchResult`, which holds every sample's ``commands``,
     ``scores`` (NaN when inadmissible), ``admissible``, ``collision``, ``braking``,
     ``reason_codes`` (0 admissible, 1 collision, 2 braking, 3 both), ``min_gap``,
@@ -255,5 +256,15 @@ class WindowSearchPlanner:
         cmd = braking_command(float(v), float(w), self.robot, self.config.dt)
         traj = rollout(observation.pose, cmd[None], self.config.dt, self.config.horizon_steps,
                        self.config.dynamics)[0]
+        try:  # the braking plan's terms, as the search would score them (progress floored)
+            gaps = surface_distance(traj[1:, :2], observation.obstacle_centers,
+                                    observation.obstacle_radii, self.robot.radius)
+            terms = trajectory_terms(traj, cmd, float(gaps.min(initial=np.inf)),
+                                     observation.goal, observation.start, self.robot.v_max,
+                                     self._weights, v_min=self.robot.v_min,
+                                     progress_mode=self._settings.progress_mode)
+            terms["progress"] = float(floored_progress(terms["progress"]))
+        except ArithmeticError:
+            terms = {}
         return PlanResult(command=cmd, status=status, message=message, trajectory=traj,
-                          compute_time=time.perf_counter() - t0)
+                          terms=terms, compute_time=time.perf_counter() - t0)

@@ -143,6 +143,12 @@ def test_numerical_failure_becomes_a_braking_status(monkeypatch):
     assert res.status is PlanStatus.SOLVER_FAILURE
     np.testing.assert_allclose(res.command, [0.3, 0.0])
     assert "overflow" in res.message and res.trajectory.shape == (31, 3)
+    # the braking plan's terms: straight at 0.3 m/s for 3 s ends at x = 0.9 m, 0.1 m short of
+    # the disc centred at (1.5, 0) with radius 0.5 (the ring's nearest surface)
+    assert tuple(res.terms) == TERM_KEYS
+    assert res.terms["velocity"] == pytest.approx(0.3)
+    assert res.terms["heading"] == pytest.approx(1 - math.atan2(10.0, 9.1) / math.pi)  # eq. 7
+    assert res.terms["clearance"] == pytest.approx(0.1, abs=1e-9)
 
 
 def _no_collision(name, seed, max_steps):
