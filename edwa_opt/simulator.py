@@ -22,11 +22,15 @@ from .errors import ConfigurationError
 from .protocol import Observation, PlanResult
 from .robot import PAPER_ROBOT, RobotLimits
 from .scenario import Scenario
-from .validation import require_int, require_number
+from .validation import require_choice, require_int, require_number
 
-__all__ = ["OUTCOMES", "EpisodeLog", "simulate", "swept_clearance", "observe"]
+__all__ = ["OUTCOMES", "PLANTS", "EpisodeLog", "simulate", "swept_clearance", "observe"]
 
 OUTCOMES = ("goal", "collision", "timeout", "planner_error")
+PLANTS = ("exact", "euler")
+"""How the simulator moves the robot over a step (:mod:`formulations.dynamics`): the exact arc
+of the held command, or the classic DWA program's Euler step (the position moves along the
+current heading, then the heading turns)."""
 _TOL = 1e-9  # numerical slack when counting limit violations
 
 
@@ -72,6 +76,9 @@ class EpisodeLog:
     message : str
         Why the episode ended (the planner's traceback for ``planner_error``).
     dt, goal_tolerance, goal, start : as in the scenario.
+    plant : str
+        How the robot was moved, one of :data:`PLANTS` (the ``plant`` argument of
+        :func:`simulate`).
     """
 
     scenario: str
@@ -97,6 +104,7 @@ class EpisodeLog:
     goal_tolerance: float
     robot_radius: float
     predictions: tuple = field(default=())
+    plant: str = "exact"
 
     @property
     def n_steps(self) -> int:
@@ -145,7 +153,7 @@ def swept_clearance(pose, command, t0: float, dt: float, scenario: Scenario,
 def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
              max_steps: int | None = None, record_predictions: bool = False,
              collision_resolution: float = 1e-3, observer=None,
-             extra_clearance=None) -> EpisodeLog:
+             extra_clearance=None, plant: str = "exact") -> EpisodeLog:
     """Run ``planner`` on ``scenario`` in closed loop until goal, collision or the step cap.
 
     Parameters
@@ -169,6 +177,12 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         ``extra_clearance(pose, command, t0, dt, robot_radius, resolution) -> float``: the gap
         to ground-truth obstacles the scenario does not hold (e.g. an occupancy grid's walls),
         checked continuously like :func:`swept_clearance`; a step's clearance is the smaller.
+    plant : {"exact", "euler"}
+        How the robot moves over a step (:data:`PLANTS`): ``"exact"`` (the default) integrates
+        the held command's arc exactly; ``"euler"`` is the classic DWA program's step,
+        :func:`formulations.dynamics.unicycle_step` with ``method="euler"``: the robot drives
+        straight along its current heading for dt, then its heading turns by ω·dt, and the
+        collision check sweeps that straight segment.
 
     Returns
     -------
@@ -184,6 +198,7 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     cap = scenario.max_steps if max_steps is None else max_steps
     cap = require_int("max_steps", cap, lo=1)  # 2.5 steps is an error, not 2
     require_number("collision_resolution", collision_resolution, lo=0.0, lo_open=True)
+    require_choice("plant", plant, PLANTS)
 
     state = scenario.start_state.astype(float)
     states, commands, requested, violations = [state.copy()], [], [], []
@@ -228,12 +243,15 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         objectives.append(result.objective)
         if record_predictions:
             predictions.append(np.array(result.trajectory))
-        gap = swept_clearance(state[:3], cmd, t, dt, scenario, robot.radius, collision_resolution)
+        # The Euler plant drives a straight segment (the heading turns only at the step's end).
+        swept = cmd if plant == "exact" else np.array([cmd[0], 0.0])
+        gap = swept_clearance(state[:3], swept, t, dt, scenario, robot.radius,
+                              collision_resolution)
         if extra_clearance is not None:
-            gap = min(gap, float(extra_clearance(state[:3], cmd, t, dt, robot.radius,
+            gap = min(gap, float(extra_clearance(state[:3], swept, t, dt, robot.radius,
                                                  collision_resolution)))
         clearance.append(gap)
-        pose = unicycle_step(state[:3], cmd, dt)
+        pose = unicycle_step(state[:3], cmd, dt, method=plant)
         state = np.concatenate((pose, cmd))
         states.append(state.copy())
         if gap < 0:
@@ -257,4 +275,4 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         terminated=outcome != "timeout", truncated=outcome == "timeout", message=message,
         dt=dt, goal=np.array(scenario.goal), start=np.array(scenario.start[:2]),
         goal_tolerance=scenario.goal_tolerance, robot_radius=robot.radius,
-        predictions=tuple(predictions))
+        predictions=tuple(predictions), plant=plant)

@@ -264,3 +264,49 @@ def test_a_sweep_survives_a_failing_planner(make_scenario, scripted_planner):
     planners = [scripted_planner([(0.5, 0.0)], raise_at=2), make_planner("goal-seeking")]
     outcomes = [simulate(p, make_scenario()).outcome for p in planners]
     assert outcomes == ["planner_error", "goal"]
+
+
+# -- the plant ----------------------------------------------------------------------------------
+
+def test_euler_plant_steps_like_the_shared_euler_step(make_scenario, scripted_planner):
+    scene = make_scenario(obstacles=[StaticObstacle((8.0, 2.0), 0.4)])
+    requests = [(0.4, 0.3), (0.7, 0.5), (0.9, -0.2), (1.0, 0.0)]
+    log = simulate(scripted_planner(requests), scene, max_steps=20, plant="euler")
+    assert log.plant == "euler" and log.n_steps == 20
+    for k in range(log.n_steps):
+        np.testing.assert_array_equal(
+            log.states[k + 1, :3],
+            unicycle_step(log.states[k, :3], log.commands[k], 0.1, method="euler"))
+    # By hand, the first step from (0, 0, 0) at (0.3, 2.0) after saturation: the robot moves
+    # 0.03 m along its current heading (x), then turns by 0.2 rad.
+    assert log.commands[0].tolist() == pytest.approx([0.3, 0.3])
+    np.testing.assert_allclose(log.states[1, :3], [0.03, 0.0, 0.03], atol=1e-15)
+
+
+def test_default_plant_is_the_exact_arc(make_scenario, scripted_planner):
+    scene = make_scenario()
+    log = simulate(scripted_planner([(0.5, 0.4)]), scene, max_steps=5)
+    assert log.plant == "exact"
+    np.testing.assert_array_equal(log.states[1, :3],
+                                  unicycle_step(log.states[0, :3], log.commands[0], 0.1))
+    assert not np.allclose(log.states[-1, :3],
+                           simulate(scripted_planner([(0.5, 0.4)]), scene, max_steps=5,
+                                    plant="euler").states[-1, :3])
+
+
+def test_euler_plant_sweeps_the_straight_segment(make_scenario, scripted_planner):
+    # (1 m/s, 2 rad/s) from (0, 0, 0): the Euler robot drives the segment (0, 0)-(0.1, 0), the
+    # exact robot the arc of radius 0.5 m ending at (0.5 sin 0.2, 0.5 (1 - cos 0.2)) =
+    # (0.0993, 0.0100). A 3 mm disc at (0.1, -0.002) overlaps the segment's end by 1 mm and
+    # stays about 8 mm clear of the arc.
+    scene = make_scenario(start_velocity=(1.0, 2.0), goal=(5.0, 5.0),
+                          obstacles=[StaticObstacle((0.1, -0.002), 0.003)])
+    euler = simulate(scripted_planner([(1.0, 2.0)]), scene, max_steps=1, plant="euler")
+    exact = simulate(scripted_planner([(1.0, 2.0)]), scene, max_steps=1)
+    assert euler.outcome == "collision"
+    assert exact.outcome == "timeout" and exact.clearance[0] > 0.007
+
+
+def test_unknown_plant_is_an_error(make_scenario, scripted_planner):
+    with pytest.raises(ConfigurationError, match="plant must be one of"):
+        simulate(scripted_planner([(0.5, 0.0)]), make_scenario(), plant="rk4")
