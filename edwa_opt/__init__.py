@@ -13,7 +13,8 @@ from .metrics import (METRICS, OMEGA_CHANGE_THRESHOLD, V_CHANGE_THRESHOLD, Energ
                       compute_time_stats, dramatic_changes, energy, episode_metrics,
                       mean_abs_change, min_clearance, omega_std, path_length, xi)
 from .fixtures import FIXTURES, classic, get_fixture, paper_scene_1, paper_scene_2, random_scene
-from .obstacles import BouncingObstacle, ObstacleField, StaticObstacle, WaypointObstacle
+from .obstacles import (BouncingObstacle, LinearObstacle, ObstacleField, StaticObstacle,
+                        WaypointObstacle)
 from .protocol import Observation, Planner, PlanResult, PlanStatus
 from .registry import (PlannerSpec, available_planners, make_config, make_planner, planner_spec,
                        register_planner, unregister_planner)
@@ -29,7 +30,7 @@ __all__ = [
     "SuddenObstacle",
     "ConfigurationError", "InputError", "OptionalDependencyError", "ScenarioFileError",
     "UnknownNameError", "FIXTURES", "classic", "get_fixture", "paper_scene_1", "paper_scene_2",
-    "random_scene", "BouncingObstacle", "ObstacleField", "StaticObstacle", "WaypointObstacle",
+    "random_scene", "BouncingObstacle", "LinearObstacle", "ObstacleField", "StaticObstacle", "WaypointObstacle",
     "Observation", "Planner", "PlanResult", "PlanStatus", "PlannerSpec", "available_planners",
     "make_config", "make_planner", "planner_spec", "register_planner", "unregister_planner",
     "PAPER_ROBOT", "RobotLimits", "Scenario", "load_scenario", "save_scenario", "EpisodeLog",

@@ -1,8 +1,10 @@
 """Circular obstacles, static or moving, that answer "where am I at time t" for many times.
 
-Three kinds, all discs of a fixed radius:
+Four kinds, all discs of a fixed radius:
 
 - :class:`StaticObstacle`: a fixed centre.
+- :class:`LinearObstacle`: constant velocity along a straight line for ever (it leaves the map),
+  the obstacles of the classic DWA sample program.
 - :class:`BouncingObstacle`: constant velocity, reflecting elastically off an axis-aligned box
   (the map bounds) so that the whole disc stays inside it.
 - :class:`WaypointObstacle`: constant speed around a closed polyline of waypoints.
@@ -25,6 +27,7 @@ from .validation import require_number
 __all__ = [
     "Obstacle",
     "StaticObstacle",
+    "LinearObstacle",
     "BouncingObstacle",
     "WaypointObstacle",
     "ObstacleField",
@@ -106,6 +109,45 @@ class StaticObstacle(Obstacle):
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "center": list(self.center), "radius": self.radius}
+
+
+@dataclass(frozen=True, slots=True)
+class LinearObstacle(Obstacle):
+    """A disc moving at constant velocity along a straight line, without bounds: the centre at
+    time t is ``center + velocity·t`` for every t, so it leaves any map it starts in.
+
+    Parameters
+    ----------
+    center : (float, float)
+        Centre at t = 0, m.
+    velocity : (float, float)
+        Constant velocity, m/s.
+    radius : float
+        Radius, m (> 0).
+
+    Examples
+    --------
+    >>> LinearObstacle((1.0, 2.0), (0.5, 0.0), 0.5).positions([0.0, 30.0]).tolist()
+    [[1.0, 2.0], [16.0, 2.0]]
+    """
+
+    center: tuple[float, float]
+    velocity: tuple[float, float]
+    radius: float = 0.5
+    kind: str = field(default="linear", init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", _pair("center", self.center))
+        object.__setattr__(self, "velocity", _pair("velocity", self.velocity))
+        require_number("radius", self.radius, lo=0.0, lo_open=True)
+
+    @property
+    def is_moving(self) -> bool:
+        return self.velocity != (0.0, 0.0)
+
+    def to_dict(self) -> dict:
+        return {"kind": self.kind, "center": list(self.center), "velocity": list(self.velocity),
+                "radius": self.radius}
 
 
 @dataclass(frozen=True, slots=True)
@@ -208,7 +250,8 @@ class WaypointObstacle(Obstacle):
                 "speed": self.speed, "radius": self.radius, "phase": self.phase}
 
 
-_KINDS = {"static": StaticObstacle, "bouncing": BouncingObstacle, "waypoints": WaypointObstacle}
+_KINDS = {"static": StaticObstacle, "linear": LinearObstacle, "bouncing": BouncingObstacle,
+          "waypoints": WaypointObstacle}
 _BUILTIN = tuple(_KINDS.values())
 
 
@@ -284,6 +327,10 @@ class ObstacleField:
         idx = [i for i, o in enumerate(obs) if isinstance(o, StaticObstacle)]
         if idx:
             groups["static"] = (np.array(idx), np.array([obs[i].center for i in idx]))
+        idx = [i for i, o in enumerate(obs) if isinstance(o, LinearObstacle)]
+        if idx:
+            groups["linear"] = (np.array(idx), np.array([obs[i].center for i in idx]),
+                                np.array([obs[i].velocity for i in idx]))
         idx = [i for i, o in enumerate(obs) if isinstance(o, BouncingObstacle)]
         if idx:
             c = np.array([obs[i].center for i in idx])
@@ -360,6 +407,10 @@ class ObstacleField:
         if "static" in g:
             idx, c = g["static"]
             pos[:, idx] = c[None]
+        if "linear" in g:
+            idx, c, v = g["linear"]
+            pos[:, idx] = c[None] + v[None] * t[:, None, None]
+            vel[:, idx] = v[None]
         if "bouncing" in g:
             idx, c, v, lo, hi = g["bouncing"]
             p, w = _triangle(c[None], v[None], lo[None], hi[None], t[:, None, None])

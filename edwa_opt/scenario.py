@@ -36,7 +36,8 @@ class Scenario:
     name : str
         Identifier (fixture name or file stem).
     bounds : (xmin, xmax, ymin, ymax)
-        Map extent, m. Moving obstacles stay inside it; the robot is not confined to it.
+        Map extent, m. Bouncing obstacles stay inside it (straight-line ones may leave it); the
+        robot is not confined to it.
     start : (x, y, θ)
         Initial pose, m, m, rad.
     goal : (x, y)

@@ -9,8 +9,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from edwa_opt import (BouncingObstacle, ConfigurationError, ObstacleField, StaticObstacle,
-                      WaypointObstacle)
+from edwa_opt import (BouncingObstacle, ConfigurationError, LinearObstacle, ObstacleField,
+                      StaticObstacle, WaypointObstacle)
 from edwa_opt.obstacles import obstacle_from_dict
 
 BOX = (0.0, 10.0, 0.0, 10.0)
@@ -64,7 +64,8 @@ def test_obstacle_from_dict_rejects_bad_tables(data, match):
     StaticObstacle((1.0, 2.0), 0.5),
     BouncingObstacle((5.0, 5.0), (0.1, -0.2), 0.4, BOX),
     WaypointObstacle([(1, 1), (4, 1), (4, 3)], 0.3, 0.6, 1.5),
-], ids=["static", "bouncing", "waypoints"])
+    LinearObstacle((5.0, 5.0), (0.1, -0.2), 0.4),
+], ids=["static", "bouncing", "waypoints", "linear"])
 def test_obstacle_dict_round_trip(obstacle):
     assert obstacle_from_dict(obstacle.to_dict()) == obstacle
 
@@ -189,19 +190,20 @@ def test_field_matches_each_obstacle_in_order():
         BouncingObstacle((5.0, 5.0), (0.3, -0.1), 0.5, BOX),
         WaypointObstacle(SQUARE + [(-1.0, 1.5)], 0.7, 0.4, 2.0),        # 5-point loop
         StaticObstacle((8.0, 8.0), 0.25),
+        LinearObstacle((2.0, 3.0), (0.2, 0.1), 0.5),
     ]
     field = ObstacleField(obstacles)
     t = np.linspace(0.0, 40.0, 81)
     pos, vel = field.state(t)
-    assert pos.shape == vel.shape == (81, 5, 2)
+    assert pos.shape == vel.shape == (81, 6, 2)
     for i, o in enumerate(obstacles):
         single = ObstacleField([o])
         np.testing.assert_allclose(pos[:, i], single.positions(t)[:, 0], atol=1e-12)
         np.testing.assert_allclose(vel[:, i], single.velocities(t)[:, 0], atol=1e-12)
     np.testing.assert_array_equal(pos[:, 0], np.broadcast_to([1.0, 2.0], (81, 2)))
     np.testing.assert_array_equal(vel[:, 0], 0.0)
-    np.testing.assert_array_equal(field.radii, [0.5, 0.3, 0.5, 0.4, 0.25])
-    np.testing.assert_array_equal(field.moving_mask, [False, True, True, True, False])
+    np.testing.assert_array_equal(field.radii, [0.5, 0.3, 0.5, 0.4, 0.25, 0.5])
+    np.testing.assert_array_equal(field.moving_mask, [False, True, True, True, False, True])
 
 
 def test_obstacle_positions_method_agrees_with_field():
@@ -226,3 +228,23 @@ def test_empty_field():
     pos, vel = field.state([0.0, 1.0])
     assert pos.shape == vel.shape == (2, 0, 2)
     assert field.radii.shape == (0,) and field.moving_mask.shape == (0,)
+
+
+# -- straight lines (the classic program's obstacles) ----------------------------------------------
+
+@given(st.floats(-5, 5), st.floats(-5, 5), st.floats(-1, 1), st.floats(-1, 1),
+       st.floats(0, 100))
+def test_linear_obstacle_moves_in_a_straight_line_for_ever(cx, cy, vx, vy, t):
+    o = LinearObstacle((cx, cy), (vx, vy), 0.5)
+    np.testing.assert_allclose(o.positions([t])[0], [cx + vx * t, cy + vy * t], atol=1e-9)
+    np.testing.assert_array_equal(o.velocities([t])[0], [vx, vy])
+
+
+def test_linear_obstacle_leaves_the_map_and_validates():
+    o = LinearObstacle((9.0, 5.0), (0.5, 0.0), 0.5)
+    assert o.positions([10.0])[0].tolist() == [14.0, 5.0]      # 4 m past the map's edge
+    assert o.is_moving and not LinearObstacle((1, 1), (0, 0)).is_moving
+    with pytest.raises(ConfigurationError, match=r"radius must be in \(0, inf\]"):
+        LinearObstacle((1, 1), (0, 0), 0.0)
+    with pytest.raises(ConfigurationError, match="velocity must be finite"):
+        LinearObstacle((1, 1), (math.nan, 0))
