@@ -1,7 +1,10 @@
-"""Ready-made scenarios: the paper's two scenes, the classic DWA scene, and seeded random scenes.
+"""Ready-made scenarios: the paper's two scenes, the classic DWA scene, seeded random scenes, and
+the classic DWA program's population of scenes with two of them chosen as Scenes 1 and 2.
 
 The paper gives no obstacle coordinates (its Figures 4(a) and 5(a) are not in the text), so
-Scene 1 and Scene 2 are built from its description of them, as documented in each function.
+Scene 1 and Scene 2 are built from its description of them, as documented in each function:
+by hand (:func:`paper_scene_1`, :func:`paper_scene_2`), and as the first scenes of the program's
+random population that match the text (:func:`program_scene_1`, :func:`program_scene_2`).
 Every fixture is a function returning a fresh :class:`~edwa_opt.scenario.Scenario`; the public
 mapping :data:`FIXTURES` lists them by name for the command line and for tests.
 """
@@ -13,11 +16,14 @@ from typing import Callable
 
 import numpy as np
 
-from .obstacles import BouncingObstacle, Obstacle, StaticObstacle
+from .obstacles import BouncingObstacle, LinearObstacle, Obstacle, StaticObstacle
 from .scenario import Scenario
 from .validation import require_int, require_number, unknown_name
 
-__all__ = ["paper_scene_1", "paper_scene_2", "classic", "random_scene", "FIXTURES", "get_fixture"]
+__all__ = ["paper_scene_1", "paper_scene_2", "classic", "random_scene", "PROGRAM_BOUNDS",
+           "PROGRAM_SEED", "program_obstacles", "program_scene", "program_population",
+           "route_thirds", "is_scene_1_like", "is_scene_2_like", "program_scene_1",
+           "program_scene_2", "FIXTURES", "get_fixture"]
 
 PAPER_BOUNDS = (0.0, 10.0, 0.0, 10.0)
 PAPER_START = (0.0, 0.0, 0.1 * math.pi)
@@ -170,10 +176,183 @@ def random_scene(seed: int, n_static: int = 15, n_moving: int = 0, *,
                     description=f"random_scene(seed={seed}, n_static={n_static}, n_moving={n_moving})")
 
 
+# --------------------------------------------------------------------------------------------
+# The classic DWA program's population (DESIGN.md, "Paper parameters")
+# --------------------------------------------------------------------------------------------
+
+PROGRAM_BOUNDS = (-1.0, 11.0, -1.0, 11.0)
+"""The program's map: its plot's axes only, no walls (its obstacles leave it)."""
+PROGRAM_SEED = 2023
+"""Root seed of the program's population used for Scenes 1 and 2 (the paper's year, fixed
+before any scene was looked at)."""
+_PROGRAM_CENTRES = (1.0, 9.0)
+_PROGRAM_MAX_SPEED = 0.5
+
+
+def program_obstacles(rng: np.random.Generator, n: int = 20, *, radius: float = PAPER_RADIUS,
+                      centres: tuple[float, float] = _PROGRAM_CENTRES,
+                      max_speed: float = _PROGRAM_MAX_SPEED) -> list[LinearObstacle]:
+    """Obstacles drawn as the classic DWA program draws them (the paper's Section 4 setting).
+
+    ``n`` discs of ``radius``, centres uniform in ``[c0, c1]²``, headings uniform in [0, 2π),
+    speeds uniform in [0, ``max_speed``] (the paper's "ω = [0, 2π], v = [0, 0.5]"), each on a
+    straight line for ever (:class:`~edwa_opt.obstacles.LinearObstacle`, they leave the map).
+    No rejection: discs may overlap each other, as in the program. Draw order, each as one
+    vectorised call: the (n, 2) centres, then the n headings, then the n speeds.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    n : int
+        Number of obstacles (≥ 0); the program's is 20.
+    radius : float
+        Radius, m (> 0); the program's 0.5 m.
+    centres : (float, float)
+        Range of both centre coordinates, m.
+    max_speed : float
+        Largest speed, m/s (≥ 0).
+    """
+    require_int("n", n, lo=0)
+    require_number("radius", radius, lo=0.0, lo_open=True)
+    c0 = require_number("centres (lower)", centres[0])
+    require_number("centres (upper)", centres[1], lo=c0)
+    require_number("max_speed", max_speed, lo=0.0)
+    xy = rng.uniform(centres[0], centres[1], size=(n, 2))
+    heading = rng.uniform(0.0, 2 * math.pi, size=n)
+    speed = rng.uniform(0.0, max_speed, size=n)
+    vel = speed[:, None] * np.stack((np.cos(heading), np.sin(heading)), axis=1)
+    return [LinearObstacle(tuple(c), tuple(v), radius) for c, v in zip(xy.tolist(), vel.tolist())]
+
+
+def program_scene(seed: int, index: int = 0, *, n_obstacles: int = 20,
+                  max_steps: int = PAPER_MAX_STEPS) -> Scenario:
+    """Scene ``index`` of the program's population with root seed ``seed``.
+
+    Start (0, 0, π/10) at rest, goal (10, 10) with 0.5 m tolerance, dt = 0.1 s, the program's
+    map (:data:`PROGRAM_BOUNDS`), and :func:`program_obstacles` drawn from the generator of
+    ``numpy.random.SeedSequence(seed, spawn_key=(index,))``: the ``index``-th child of
+    ``SeedSequence(seed).spawn(...)``, so each scene of a population is reproducible on its own
+    and independent of the others.
+
+    Parameters
+    ----------
+    seed, index : int
+        Root seed and scene number (both ≥ 0).
+    n_obstacles : int
+        The program's 20 unless changed.
+    max_steps : int
+        Step cap.
+    """
+    require_int("seed", seed, lo=0)
+    require_int("index", index, lo=0)
+    require_int("n_obstacles", n_obstacles, lo=0)
+    rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(int(index),)))
+    return Scenario(
+        name=f"program_s{seed}_{index}", bounds=PROGRAM_BOUNDS, start=PAPER_START,
+        goal=PAPER_GOAL, obstacles=program_obstacles(rng, n_obstacles), goal_tolerance=0.5,
+        dt=0.1, max_steps=max_steps,
+        description=f"program_scene(seed={seed}, index={index}): the classic DWA program's "
+                    f"population ({n_obstacles} straight-line obstacles of radius 0.5 m)")
+
+
+def program_population(k: int, seed: int = PROGRAM_SEED, **options) -> list[Scenario]:
+    """The first ``k`` scenes of the program's population: ``program_scene(seed, i)`` for
+    i = 0 … k − 1 (``options`` are passed on)."""
+    require_int("k", k, lo=0)
+    return [program_scene(seed, i, **options) for i in range(k)]
+
+
+def route_thirds(scenario: Scenario, reach: float = 1.0, t: float = 0.0) -> tuple[int, int, int]:
+    """Obstacles on the straight route, counted by thirds of the way from start to goal.
+
+    An obstacle is on the route when its disc comes within ``reach`` of the start-goal segment
+    at time ``t`` (default 1.0 m = 2R, the program's clearance cap: nearer discs are the ones
+    its clearance term sees); it is counted in the third of the route its centre projects onto.
+
+    Returns
+    -------
+    (first, middle, last) : tuple of int
+    """
+    start, goal = np.asarray(scenario.start[:2]), np.asarray(scenario.goal)
+    span = goal - start
+    length = float(np.hypot(*span))
+    rel = scenario.obstacles.positions([t])[0] - start
+    along = rel @ span / length**2                                      # 0 at start, 1 at goal
+    across = np.abs(rel[:, 0] * span[1] - rel[:, 1] * span[0]) / length
+    ends = np.hypot(*(rel - np.clip(along, 0, 1)[:, None] * span).T)   # distance to segment
+    on = (np.where((along >= 0) & (along <= 1), across, ends) - scenario.obstacles.radii) <= reach
+    third = np.clip((along * 3).astype(int), 0, 2)
+    counts = np.bincount(third[on], minlength=3)
+    return int(counts[0]), int(counts[1]), int(counts[2])
+
+
+def is_scene_1_like(scenario: Scenario) -> bool:
+    """Scene 1 as Section 4 describes Figure 4(a)'s initial state: "the obstacles are denser
+    near the half-way of travel", and few near the goal ("fewer obstacles" when approaching
+    it): more route obstacles (:func:`route_thirds`) in the middle third than in either other."""
+    first, middle, last = route_thirds(scenario)
+    return middle > first and middle > last
+
+
+def is_scene_2_like(scenario: Scenario, scene_1: Scenario | None = None) -> bool:
+    """Scene 2 as Section 4 describes it: "dense obstacles" in the first part of the route
+    (two large fluctuations), "almost no obstacles in the middle part", slight fluctuations
+    later, and fewer obstacles than Scene 1. With :func:`route_thirds`: at least 2 in the
+    first third and more than in the middle one, at most 1 in the middle, at least 1 in the
+    last, and fewer on the route in all than ``scene_1`` (:func:`program_scene_1` by default).
+    """
+    first, middle, last = route_thirds(scenario)
+    reference = sum(route_thirds(program_scene_1() if scene_1 is None else scene_1))
+    return first >= 2 and first > middle and middle <= 1 and last >= 1 \
+        and first + middle + last < reference
+
+
+# The first indices of the PROGRAM_SEED population that pass is_scene_1_like and
+# is_scene_2_like (tests/edwa_opt/test_fixtures.py re-derives them by scanning from 0).
+_SCENE_1_INDEX = 1
+_SCENE_2_INDEX = 0
+
+
+def program_scene_1() -> Scenario:
+    """Scene 1 (Figure 4) in the program's style: the first scene of the program's population
+    (:func:`program_scene` with :data:`PROGRAM_SEED`, indices 0, 1, 2, … in order) that
+    matches the text, :func:`is_scene_1_like`.
+
+    Nothing is placed by hand and nothing is chosen from how a planner does on it: the root
+    seed was fixed first, the selection rule only encodes the sentences of Section 4 about the
+    scene (evaluated at t = 0, the "initial state" of Figure 4(a)), and the first match is
+    taken. The obstacles then move as the program's do (straight lines at up to 0.5 m/s), so
+    where they are when the robot passes is as random as in the paper's run.
+    """
+    scene = program_scene(PROGRAM_SEED, _SCENE_1_INDEX)
+    return scene.replace(name="program_scene_1", description=(
+        f"Scene 1 in the program's style: program_scene({PROGRAM_SEED}, {_SCENE_1_INDEX}), the "
+        f"first of the population denser on the middle third of the route (route_thirds "
+        f"{route_thirds(scene)})"))
+
+
+def program_scene_2() -> Scenario:
+    """Scene 2 (Figure 5) in the program's style: the first scene of the same population (the
+    same seed and order as :func:`program_scene_1`) that matches :func:`is_scene_2_like`.
+
+    As for Scene 1, only the text's description of the scene enters the choice: dense in the
+    first part of the route, almost empty in the middle, a little later on, fewer obstacles on
+    the route than Scene 1. All 20 obstacles are kept (Section 4 gives 20 for the simulation;
+    "fewer" is read as fewer on the route).
+    """
+    scene = program_scene(PROGRAM_SEED, _SCENE_2_INDEX)
+    return scene.replace(name="program_scene_2", description=(
+        f"Scene 2 in the program's style: program_scene({PROGRAM_SEED}, {_SCENE_2_INDEX}), the "
+        f"first of the population dense early on the route, almost empty in its middle "
+        f"(route_thirds {route_thirds(scene)})"))
+
+
 FIXTURES: dict[str, Callable[[], Scenario]] = {
     "paper_scene_1": paper_scene_1,
     "paper_scene_2": paper_scene_2,
     "classic": classic,
+    "program_scene_1": program_scene_1,
+    "program_scene_2": program_scene_2,
 }
 
 
