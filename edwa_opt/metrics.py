@@ -4,8 +4,11 @@ The paper's measures (Section 4):
 
 - :func:`omega_std`: σ(ω), the standard deviation of the applied angular velocity (Table 1);
 - :func:`xi`: the stability improvement ξ = (σ1 − σ2)/σ1 of eq. 15;
-- :func:`dramatic_changes`: the "dramatic changes" of ω and v counted in Table 2, i.e. the peaks
-  plus troughs of the signal whose prominence reaches a threshold (0.005 rad/s, 0.005 m/s);
+- :func:`dramatic_changes`: the "dramatic changes" of ω and v counted in Table 2. The paper
+  counted them by eye from its figures, so every rule only approximates that count; two are
+  offered (:data:`CHANGE_RULES`): ``"threshold"``, the peaks plus troughs of the signal whose
+  prominence reaches the paper's threshold (0.005 rad/s, 0.005 m/s), and ``"eye"``, the turning
+  points of the smoothed trace whose prominence reaches a fraction of the trace's range;
 - running time: steps to the goal and simulated seconds.
 
 The extras used to compare planners on equal footing: wall-clock compute time per planning step
@@ -36,6 +39,9 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "OMEGA_CHANGE_THRESHOLD",
     "V_CHANGE_THRESHOLD",
+    "CHANGE_RULES",
+    "EYE_WINDOW",
+    "EYE_PROMINENCE",
     "METRICS",
     "EnergyModel",
     "omega_std",
@@ -53,6 +59,12 @@ __all__ = [
 OMEGA_CHANGE_THRESHOLD = 0.005
 #: Threshold of a dramatic change of v, m/s (the paper, Section 4, Table 2).
 V_CHANGE_THRESHOLD = 0.005
+#: Counting rules of :func:`dramatic_changes`; both approximate the paper's count by eye.
+CHANGE_RULES: tuple[str, ...] = ("threshold", "eye")
+#: Samples of the centred moving average of the ``"eye"`` rule (0.5 s at dt = 0.1 s).
+EYE_WINDOW = 5
+#: Smallest prominence of the ``"eye"`` rule, as a fraction of the smoothed trace's range.
+EYE_PROMINENCE = 0.1
 
 
 def _signal(name: str, values) -> np.ndarray:
@@ -121,14 +133,43 @@ def xi(sigma_baseline: float, sigma_new: float) -> float:
     return (s1 - s2) / s1
 
 
-def dramatic_changes(signal, threshold: float) -> int:
-    """Number of dramatic changes of a signal (Table 2): its peaks plus its troughs whose
-    prominence is at least ``threshold``.
+def _moving_average(x: np.ndarray, window: int) -> np.ndarray:
+    # Centred, the ends padded with their own values (no fake dip or rise at the record's ends).
+    half = window // 2
+    padded = np.concatenate((np.full(half, x[0]), x, np.full(half, x[-1])))
+    csum = np.concatenate(([0.0], np.cumsum(padded)))
+    return (csum[window:] - csum[:-window]) / window
 
-    A reversal of direction counts when the signal swings by at least ``threshold`` on both
-    sides of it before rising above (for a trough: falling below) it again, which is the
-    prominence of :func:`scipy.signal.find_peaks`. Flat extrema (plateaus) count once; the
-    end points of the signal never count, since no reversal is seen there.
+
+def dramatic_changes(signal, threshold: float = OMEGA_CHANGE_THRESHOLD, *,
+                     rule: str = "threshold", window: int = EYE_WINDOW,
+                     relative_prominence: float = EYE_PROMINENCE) -> int:
+    """Number of dramatic changes of a signal (Table 2), by one of two counting rules.
+
+    The paper "counted the number of drastic changes ... from Figures 4 and 5", by eye; a rule
+    can only approximate that, and the two rules here bracket what a reader does.
+
+    ``rule="threshold"`` (the default)
+        The peaks plus troughs whose prominence is at least ``threshold``: a reversal of
+        direction counts when the signal swings by at least ``threshold`` on both sides of it
+        before rising above (for a trough: falling below) it again, which is the prominence of
+        :func:`scipy.signal.find_peaks`. It reads the paper's "threshold value ... 0.005"
+        literally and counts every such swing, however small on the figure's scale.
+    ``rule="eye"``
+        The turning points of the smoothed trace whose prominence is at least
+        ``relative_prominence`` times the smoothed trace's range (max − min), and never less
+        than ``threshold``; turning points alternate, so consecutive peaks with no such trough
+        between them count once (a plateau with a shallow dip is one bump). The smoothing is a centred moving average over ``window`` samples
+        (ends padded with the end values). Why these values: a figure's axes are scaled to
+        the trace (the y-axis spans its range, the x-axis the run's ~400 steps), so what a
+        reader sees is relative to both. ``window`` = 5 samples (0.5 s) is about 1 mm of a
+        printed panel's ~8 cm for 400 steps, the width of the plotted line: wiggles narrower
+        than that are not resolved. A swing of 10 % of the axis height (~5 mm on a 5 cm panel)
+        is an obvious bump; smaller ones read as the line's jitter. The floor ``threshold``
+        keeps the noise of a trace that hardly varies from counting.
+
+    Flat extrema (plateaus) count once; the end points of the signal never count, since no
+    reversal is seen there.
 
     Parameters
     ----------
@@ -136,7 +177,14 @@ def dramatic_changes(signal, threshold: float) -> int:
         The applied ω (rad/s) or v (m/s) per control step.
     threshold : float
         Smallest prominence that counts, in the signal's units (> 0); the paper uses
-        :data:`OMEGA_CHANGE_THRESHOLD` and :data:`V_CHANGE_THRESHOLD`.
+        :data:`OMEGA_CHANGE_THRESHOLD` and :data:`V_CHANGE_THRESHOLD` (both 0.005).
+    rule : {"threshold", "eye"}
+        Counting rule (:data:`CHANGE_RULES`).
+    window : int
+        Odd number of samples of the ``"eye"`` rule's moving average (≥ 1; 1 is no smoothing).
+    relative_prominence : float
+        Fraction of the smoothed trace's range that a turning point's prominence must reach
+        under the ``"eye"`` rule, in (0, 1].
 
     Returns
     -------
@@ -151,13 +199,28 @@ def dramatic_changes(signal, threshold: float) -> int:
     """
     x = _signal("signal", signal)
     threshold = require_number("threshold", threshold, lo=0.0, lo_open=True)
+    if rule not in CHANGE_RULES:
+        raise ConfigurationError(f"rule must be one of {CHANGE_RULES}, got {rule!r}")
+    if isinstance(window, bool) or not isinstance(window, int) or window < 1 or window % 2 == 0:
+        raise ConfigurationError(f"window must be an odd integer >= 1, got {window!r}")
+    relative_prominence = require_number("relative_prominence", relative_prominence, lo=0.0,
+                                         hi=1.0, lo_open=True)
     if x.size < 3:
         return 0
     from scipy.signal import find_peaks  # scipy.signal takes ~0.7 s to import: only when used
 
-    peaks, _ = find_peaks(x, prominence=threshold)
-    troughs, _ = find_peaks(-x, prominence=threshold)
-    return int(peaks.size + troughs.size)
+    if rule == "threshold":
+        peaks, _ = find_peaks(x, prominence=threshold)
+        troughs, _ = find_peaks(-x, prominence=threshold)
+        return int(peaks.size + troughs.size)
+    x = _moving_average(x, window)
+    prominence = max(threshold, relative_prominence * float(x.max() - x.min()))
+    peaks, _ = find_peaks(x, prominence=prominence)
+    troughs, _ = find_peaks(-x, prominence=prominence)
+    # Turning points alternate: two peaks without a counted trough between them are one
+    # raised stretch to the eye (a shallow dip on a plateau), so count the runs of one kind.
+    kinds = np.r_[np.ones(peaks.size), -np.ones(troughs.size)][np.argsort(np.r_[peaks, troughs])]
+    return int(kinds.size and 1 + np.count_nonzero(np.diff(kinds)))
 
 
 def compute_time_stats(compute_times) -> dict[str, float]:
@@ -401,6 +464,9 @@ METRICS: Mapping[str, str] = MappingProxyType({
     "v_std": "σ(v) of the applied linear velocity, ddof 0, m/s",
     "omega_changes": "dramatic changes of ω, prominence ≥ 0.005 rad/s (Table 2) (int)",
     "v_changes": "dramatic changes of v, prominence ≥ 0.005 m/s (Table 2) (int)",
+    "omega_changes_eye": "dramatic changes of ω, turning points of the 5-sample moving average "
+                         "with prominence ≥ 10 % of its range (and ≥ 0.005 rad/s) (int)",
+    "v_changes_eye": "dramatic changes of v, the same rule as omega_changes_eye (int)",
     "path_length": "length of the driven path, Σ|v|·dt, m",
     "min_clearance": "smallest swept robot-to-obstacle gap, m (inf without obstacles)",
     "mean_abs_dv": "mean |Δv| per step, from the initial velocity on, m/s",
@@ -460,6 +526,8 @@ def episode_metrics(log: "EpisodeLog", *, energy_model: EnergyModel = DEFAULT_EN
         "v_std": float(np.std(v)) if n else math.nan,
         "omega_changes": dramatic_changes(w, OMEGA_CHANGE_THRESHOLD),
         "v_changes": dramatic_changes(v, V_CHANGE_THRESHOLD),
+        "omega_changes_eye": dramatic_changes(w, OMEGA_CHANGE_THRESHOLD, rule="eye"),
+        "v_changes_eye": dramatic_changes(v, V_CHANGE_THRESHOLD, rule="eye"),
         "path_length": path_length(v, log.dt),
         "min_clearance": min_clearance(log.clearance),
         "mean_abs_dv": mean_abs_change(velocities[:, 0]),

@@ -13,6 +13,7 @@ from edwa_opt import (METRICS, OMEGA_CHANGE_THRESHOLD, V_CHANGE_THRESHOLD, Confi
                       EnergyModel, InputError, PlanStatus, StaticObstacle, compute_time_stats,
                       dramatic_changes, energy, episode_metrics, mean_abs_change, min_clearance,
                       omega_std, path_length, simulate, xi)
+from edwa_opt.metrics import CHANGE_RULES, EYE_PROMINENCE, EYE_WINDOW
 from formulations.dynamics import rollout
 
 finite = dict(allow_nan=False, allow_infinity=False)
@@ -125,6 +126,76 @@ def test_zigzag_and_small_jitter_on_a_ramp():
 def test_bump_and_dip_like_an_avoidance_manoeuvre():
     omega = np.r_[np.zeros(5), np.full(5, 0.4), np.zeros(5), np.full(5, -0.4), np.zeros(5)]
     assert dramatic_changes(omega, OMEGA_CHANGE_THRESHOLD) == 2
+
+
+# -- the "eye" rule ---------------------------------------------------------------------------
+
+def test_eye_rule_constants():
+    assert CHANGE_RULES == ("threshold", "eye")
+    assert EYE_WINDOW == 5 and EYE_PROMINENCE == 0.1
+
+
+def test_eye_rule_counts_a_noisy_sines_turning_points_not_its_noise():
+    # 3 periods of amplitude 0.2 rad/s over 400 steps, with 2 % noise (σ = 0.004 rad/s): a
+    # reader sees 3 peaks and 3 troughs. The noise's swings exceed 0.005, so the threshold
+    # rule counts them too.
+    rng = np.random.default_rng(5)
+    k = 3
+    t = np.arange(400) / 400 * k
+    x = 0.2 * np.sin(2 * np.pi * t + 0.3) + rng.normal(0.0, 0.004, t.size)
+    assert dramatic_changes(x, 0.005, rule="eye") == 2 * k
+    assert dramatic_changes(x, 0.005) > 4 * k
+
+
+@pytest.mark.parametrize("levels, expected", [
+    ([0.0, 0.3], 0),                              # one step up: no turning point
+    ([0.0, 0.3, 0.0], 1),                         # up then down: one peak (a plateau)
+    ([0.0, 0.3, 0.0, 0.3, 0.0], 3),               # two bumps: two peaks and the trough between
+    ([0.0, 0.1, 0.2, 0.3], 0),                    # a staircase
+    ([0.0, 0.3, 0.29, 0.3, 0.0], 1),             # a 3 % dip on a plateau: one bump to the eye
+])
+def test_eye_rule_on_steps(levels, expected):
+    x = np.repeat(levels, 40)
+    assert dramatic_changes(x, 0.005, rule="eye") == expected
+    # The threshold rule agrees where every swing is large; it counts the 0.01 dip and the
+    # plateau's two halves as peak, trough, peak.
+    extra = 2 if levels == [0.0, 0.3, 0.29, 0.3, 0.0] else 0
+    assert dramatic_changes(x, 0.005) == expected + extra
+
+
+def test_eye_rule_on_ramps():
+    rng = np.random.default_rng(8)
+    ramp = np.linspace(0.0, 0.5, 300)
+    assert dramatic_changes(ramp, 0.005, rule="eye") == 0
+    noisy = ramp + rng.normal(0.0, 0.003, ramp.size)      # jitter 0.6 % of the range
+    assert dramatic_changes(noisy, 0.005, rule="eye") == 0
+    assert dramatic_changes(noisy, 0.005) > 0
+    # Up then down, with the same jitter: one peak.
+    tent = np.r_[ramp, ramp[::-1]] + rng.normal(0.0, 0.003, 2 * ramp.size)
+    assert dramatic_changes(tent, 0.005, rule="eye") == 1
+
+
+def test_eye_rule_floor_keeps_a_nearly_flat_traces_noise_out():
+    # Range ~0.004: 10 % of it is far below the paper's 0.005, which is the floor.
+    rng = np.random.default_rng(2)
+    x = 0.3 + rng.normal(0.0, 0.001, 200)
+    assert dramatic_changes(x, 0.005, rule="eye") == 0
+    assert dramatic_changes(x, 0.0001, rule="eye") > 0       # without the floor it would count
+
+
+def test_eye_rule_window_and_prominence_are_parameters():
+    x = np.repeat([0.0, 0.3, 0.0, 0.03, 0.0], 20)            # a big bump and a 10 % one
+    assert dramatic_changes(x, 0.005, rule="eye") == 3       # 0.03 ≥ 10 % of 0.3 counts
+    assert dramatic_changes(x, 0.005, rule="eye", relative_prominence=0.2) == 1
+    spike = np.r_[np.zeros(20), 0.3, np.zeros(20)]
+    assert dramatic_changes(spike, 0.005, rule="eye", window=1) == 1
+    assert dramatic_changes(spike, 0.005, rule="eye", window=EYE_WINDOW) == 1
+    with pytest.raises(ConfigurationError, match="rule must be one of"):
+        dramatic_changes(x, 0.005, rule="by-eye")
+    with pytest.raises(ConfigurationError, match="window must be an odd integer"):
+        dramatic_changes(x, 0.005, rule="eye", window=4)
+    with pytest.raises(ConfigurationError, match=r"relative_prominence must be in \(0, 1\]"):
+        dramatic_changes(x, 0.005, rule="eye", relative_prominence=0.0)
 
 
 def test_dramatic_changes_edge_cases():
