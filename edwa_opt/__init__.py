@@ -12,8 +12,9 @@ from .errors import (ConfigurationError, InputError, OptionalDependencyError, Sc
 from .metrics import (METRICS, OMEGA_CHANGE_THRESHOLD, V_CHANGE_THRESHOLD, EnergyModel,
                       compute_time_stats, dramatic_changes, energy, episode_metrics,
                       mean_abs_change, min_clearance, omega_std, path_length, xi)
-from .fixtures import (FIXTURES, classic, get_fixture, paper_scene_1, paper_scene_2, program_population,
-                       program_scene, program_scene_1, program_scene_2, random_scene)
+from .fixtures import (FIXTURES, classic, get_fixture, paper_scene_1, paper_scene_2,
+                       program_population, program_scene, program_scene_1, program_scene_2,
+                       random_scene)
 from .obstacles import (BouncingObstacle, LinearObstacle, ObstacleField, StaticObstacle,
                         WaypointObstacle)
 from .protocol import Observation, Planner, PlanResult, PlanStatus

@@ -159,17 +159,18 @@ def dramatic_changes(signal, threshold: float = OMEGA_CHANGE_THRESHOLD, *,
         The turning points of the smoothed trace whose prominence is at least
         ``relative_prominence`` times the smoothed trace's range (max − min), and never less
         than ``threshold``; turning points alternate, so consecutive peaks with no such trough
-        between them count once (a plateau with a shallow dip is one bump). The smoothing is a centred moving average over ``window`` samples
-        (ends padded with the end values). Why these values: a figure's axes are scaled to
-        the trace (the y-axis spans its range, the x-axis the run's ~400 steps), so what a
-        reader sees is relative to both. ``window`` = 5 samples (0.5 s) is about 1 mm of a
-        printed panel's ~8 cm for 400 steps, the width of the plotted line: wiggles narrower
-        than that are not resolved. A swing of 10 % of the axis height (~5 mm on a 5 cm panel)
-        is an obvious bump; smaller ones read as the line's jitter. The floor ``threshold``
-        keeps the noise of a trace that hardly varies from counting.
+        between them count once (a plateau with a shallow dip is one bump). The smoothing is a
+        centred moving average over ``window`` samples (ends padded with the end values).
+        Why these values: a figure's axes are scaled to the trace (the y-axis spans its
+        range, the x-axis the run's ~400 steps), so what a reader sees is relative to both.
+        ``window`` = 5 samples (0.5 s) is about 1 mm of a printed panel's ~8 cm for 400 steps,
+        the width of the plotted line: wiggles narrower than that are not resolved. A swing of
+        10 % of the axis height (~5 mm on a 5 cm panel) is an obvious bump; smaller ones read
+        as the line's jitter. The floor ``threshold`` keeps the noise of a trace that hardly
+        varies from counting.
 
     Flat extrema (plateaus) count once; the end points of the signal never count, since no
-    reversal is seen there.
+    reversal is seen there. Both rules approximate the paper's count by eye; neither is it.
 
     Parameters
     ----------

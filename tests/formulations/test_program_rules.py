@@ -272,3 +272,38 @@ def test_evaluation_without_obstacles_scores_the_cap_everywhere():
     ev = _evaluate(cmds, np.zeros((0, 2)), [])
     np.testing.assert_allclose(ev.end_clearance, 1.0)
     assert ev.admissible.all()      # braking distances here are at most 0.003 m
+
+
+def test_the_rules_compose_into_one_program_step_by_hand():
+    # At rest at (0, 0, π/10) in an open field, goal (10, 10) at a bearing of 45°: every end
+    # clearance is the cap, every braking distance at most 0.003 m, so all 33 samples are kept;
+    # vel is largest at v = 0.02 and the heading best when turning left the most, +5°/s
+    # (18° + 15° over 3 s is nearest 45°).
+    from formulations.search import select_sample
+
+    cmds = program_samples(dynamic_window(0.0, 0.0, PROGRAM, 0.1), 0.01, DEG)
+    ev = evaluate_program_samples(cmds, [0.0, 0.0, math.pi / 10], (10.0, 10.0), (0.0, 0.0),
+                                  np.zeros((0, 2)), [], PROGRAM, ObjectiveWeights(), dt=0.1,
+                                  horizon_steps=30)
+    assert ev.admissible.all()
+    _, scores = score_samples(ev.terms, ev.admissible, ObjectiveWeights())
+    best = ev.commands[select_sample(scores, ev.commands)]
+    np.testing.assert_allclose(best, [0.02, 5 * DEG], atol=1e-15)
+
+
+def test_evaluation_progress_modes_and_robot_radius():
+    from formulations.costs import floored_progress, running_progress
+
+    cmds = program_samples(dynamic_window(0.5, 0.0, PROGRAM, 0.1), 0.01, DEG)
+    weights = ObjectiveWeights(progress=0.2)
+    mean = _evaluate(cmds, [[2.2, 0.3]], [0.5], weights=weights, progress_mode="mean")
+    states = rollout([0, 0, 0], cmds, 0.1, 30, "euler")[:, 1:]
+    np.testing.assert_allclose(mean.terms["progress"],
+                               floored_progress(running_progress(states, (10, 0), (0, 0))))
+    end = _evaluate(cmds, [[2.2, 0.3]], [0.5], weights=weights)
+    np.testing.assert_allclose(end.terms["progress"], np.maximum(1 - end.terms["Dist"], 0))
+    fat = _evaluate(cmds, [[2.2, 0.3]], [0.5], robot_radius=0.2)
+    raw = np.hypot(end.end_poses[:, 0] - 2.2, end.end_poses[:, 1] - 0.3) - 0.5
+    np.testing.assert_allclose(end.end_clearance, np.minimum(raw, 1.0), atol=1e-12)
+    np.testing.assert_allclose(fat.end_clearance, np.minimum(raw - 0.2, 1.0), atol=1e-12)
+    assert np.any(raw - 0.2 < 1.0)           # the radius changes some samples' clearance
