@@ -44,7 +44,8 @@ from .geometry import Workspace, arc_gap, local_coordinates, polyline_gap
 from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, braking_length,
                      dynamic_window, window_samples)
 
-__all__ = ["PREDICTIONS", "TIE_TOLERANCE", "SCORED_TERMS", "SearchSettings", "SampleEvaluation",
+__all__ = ["PREDICTIONS", "TIE_TOLERANCE", "SCORED_TERMS", "BACKENDS", "SearchSettings",
+           "SampleEvaluation",
            "SearchResult", "evaluate_samples", "score_samples", "select_sample", "window_search"]
 
 PREDICTIONS: tuple[str, ...] = ("static", "constant_velocity")
@@ -229,9 +230,22 @@ def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Work
     return gap, contact
 
 
-def _sampled_gaps(positions, v, dt, centers, velocities, rho):
-    """(S,) min gap and contact length on the time grid (relative motion linear between)."""
+def _sampled_gaps(positions, v, dt, centers, velocities, rho, cap):
+    """(S,) min gap (saturated at ``cap``) and contact length on the time grid (relative
+    motion linear between instants).
+
+    An obstacle is skipped when ``|r₀| − ρ − T·(max|v| + |u|)``, a lower bound of its gap over
+    the horizon (the robot travels at most |v|·T, the disc |u|·T), stays above ``cap``: its
+    gap would saturate and, never reaching the disc within the horizon, it has no contact.
+    """
     steps = positions.shape[1] - 1
+    r0 = np.hypot(positions[0, 0, 0] - centers[:, 0], positions[0, 0, 1] - centers[:, 1])
+    reach = dt * steps * (np.max(np.abs(v), initial=0.0) + np.hypot(*velocities.T))
+    near = r0 - rho - reach <= cap + 1e-9 * (1.0 + r0 + reach)
+    if not np.all(near):
+        centers, velocities, rho = centers[near], velocities[near], rho[near]
+        if not centers.shape[0]:
+            return np.full(v.size, cap), np.full(v.size, np.inf)
     t = dt * np.arange(steps + 1)
     ox = centers[:, 0:1] + velocities[:, 0:1] * t[None, :]      # (n, K+1)
     oy = centers[:, 1:2] + velocities[:, 1:2] * t[None, :]
@@ -241,13 +255,36 @@ def _sampled_gaps(positions, v, dt, centers, velocities, rho):
     contact_steps = contact_steps.min(axis=0)
     with np.errstate(invalid="ignore"):  # 0 m/s times inf steps: never reached
         contact = np.where(np.isinf(contact_steps), np.inf, np.abs(v) * dt * contact_steps)
-    return gap.min(axis=0), contact
+    return np.minimum(gap.min(axis=0), cap), contact
+
+
+# --- compiled backend dispatch (formulations.search_kernel; numpy stays the reference) -----
+BACKENDS: tuple[str, ...] = ("auto", "numpy", "numba")
+"""``backend=`` of :func:`evaluate_samples` / :func:`window_search`: ``"numba"`` the compiled
+kernels of :mod:`formulations.search_kernel` (an error when numba is not installed),
+``"numpy"`` the vectorised reference, ``"auto"`` the compiled ones when numba is importable."""
+
+
+def _kernel(backend: str):
+    """The compiled kernel module for ``backend``, or None for the numpy path."""
+    if backend == "numpy":
+        return None
+    if backend not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+    from . import search_kernel
+    if search_kernel.available():
+        return search_kernel
+    if backend == "numba":
+        raise ImportError("backend='numba' needs numba (pip install 'edwa-opt[fast]')")
+    return None
+# ---------------------------------------------------------------------------------------------
 
 
 def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits,
                      weights: ObjectiveWeights, settings: SearchSettings, *,
                      velocities=None, robot_radius: float = 0.0,
-                     workspace: Workspace | None = None) -> SampleEvaluation:
+                     workspace: Workspace | None = None,
+                     backend: str = "auto") -> SampleEvaluation:
     """Predict S constant commands, test their admissibility and compute their raw terms.
 
     Parameters
@@ -273,11 +310,14 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
     workspace : Workspace, optional
         Scratch memory kept between calls (:class:`formulations.geometry.Workspace`); a
         planner passes its own so that no step re-allocates the per-pair arrays.
+    backend : {"auto", "numpy", "numba"}
+        Who computes the per-pair gaps (:data:`BACKENDS`); every backend gives the same result.
 
     Returns
     -------
     SampleEvaluation
     """
+    kernel = _kernel(backend)
     cmds = np.array(commands, dtype=float).reshape(-1, 2)   # a copy: it is frozen below
     pose = np.asarray(pose, dtype=float).reshape(3)
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
@@ -316,14 +356,20 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
         go = speed > _STILL
         k = np.where(go, omega / np.where(go, speed, 1.0), 0.0)
         decide = braking_length(v, omega, limits, settings.omega_rule)
-        gap, contact = _static_gaps(pose, v, end_poses[:, :2], k, np.where(go, speed * T, 0.0),
-                                    decide, centers[closed], rho[closed], cap,
-                                    Workspace() if workspace is None else workspace)
+        length = np.where(go, speed * T, 0.0)
+        if kernel is None:
+            gap, contact = _static_gaps(pose, v, end_poses[:, :2], k, length, decide,
+                                        centers[closed], rho[closed], cap,
+                                        Workspace() if workspace is None else workspace)
+        else:
+            gap, contact = kernel.static_gaps(pose, v, end_poses[:, :2], k, length, decide,
+                                              centers[closed], rho[closed], cap)
     if n_sampled:
         if positions is None:
             positions = rollout(pose, cmds, dt, steps, settings.dynamics)
         vel = np.zeros_like(centers) if vel is None else vel
-        g, c = _sampled_gaps(positions, v, dt, centers[sampled], vel[sampled], rho[sampled])
+        g, c = (_sampled_gaps if kernel is None else kernel.sampled_gaps)(
+            positions, v, dt, centers[sampled], vel[sampled], rho[sampled], cap)
         gap, contact = np.minimum(gap, g), np.minimum(contact, c)
 
     collision = gap <= 0.0
@@ -473,7 +519,7 @@ class SearchResult:
 def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                   weights: ObjectiveWeights, settings: SearchSettings, *, velocities=None,
                   robot_radius: float = 0.0, commands=None,
-                  workspace: Workspace | None = None) -> SearchResult:
+                  workspace: Workspace | None = None, backend: str = "auto") -> SearchResult:
     """One step of DWA / EDWA: the admissible maximiser of G over a grid of V_c ∩ V_d.
 
     Parameters
@@ -495,6 +541,8 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
         answers for their lying in V_c ∩ V_d).
     workspace : Workspace, optional
         Scratch memory reused between calls (see :func:`evaluate_samples`).
+    backend : {"auto", "numpy", "numba"}
+        Who computes the gaps, the scores and the choice (:data:`BACKENDS`); the same result.
 
     Returns
     -------
@@ -520,9 +568,20 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                                   n_v=settings.n_v, n_omega=settings.n_omega,
                                   include=((v0, w0), tuple(brake)))
     ev = evaluate_samples(commands, pose, goal, start, centers, radii, limits, weights, settings,
-                          velocities=velocities, robot_radius=robot_radius, workspace=workspace)
-    normalised, scores = score_samples(ev.terms, ev.admissible, weights, settings.normalisation)
-    chosen = select_sample(scores, ev.commands)
+                          velocities=velocities, robot_radius=robot_radius, workspace=workspace,
+                          backend=backend)
+    kernel = _kernel(backend)
+    if kernel is None:
+        normalised, scores = score_samples(ev.terms, ev.admissible, weights,
+                                           settings.normalisation)
+        chosen = select_sample(scores, ev.commands)
+    else:   # score_samples and select_sample fused (the same arithmetic, compiled)
+        w = (weights.alpha, weights.beta, weights.gamma) + (
+            (weights.progress,) if weights.progress > 0 else ())
+        rows, scores, chosen = kernel.score_select(
+            np.stack([ev.terms[key] for key in SCORED_TERMS]), ev.admissible, ev.commands,
+            np.array(w, dtype=float), settings.normalisation == "sum")
+        normalised, scores = _frozen_terms(dict(zip(SCORED_TERMS, rows))), _frozen(scores)
     command = ev.commands[chosen].copy() if chosen >= 0 else brake
     trajectory = rollout(pose, command[None], settings.dt, settings.horizon_steps,
                          settings.dynamics)[0]

@@ -1,0 +1,370 @@
+"""The window search's per-pair pipeline and its scoring, compiled with numba (optional).
+
+The numpy path of :mod:`formulations.search` is the reference; this module computes the same
+numbers in compiled loops, fused per sample, so that a step pays a handful of calls instead of
+a few hundred numpy dispatches. Every formula is the one of the numpy path, in the same order
+of floating-point operations:
+
+- :func:`static_gaps`: for each sample, the exact skip of the obstacles whose surface lies
+  farther than ``max(arc length + cap, braking length)`` (checked before any trigonometry), then
+  the closed-form arc clearance and contact length of :func:`formulations.geometry.arc_gap`
+  (``_arc_gap_kernel``, the module docstring of :mod:`formulations.geometry`) on the others,
+  and the minimum over them (what ``formulations.search._static_gaps`` computes).
+- :func:`sampled_gaps`: the time-grid check of :func:`formulations.geometry.polyline_gap` for
+  the Euler rollout and for moving obstacles (``formulations.search._sampled_gaps``), with the
+  pairs skipped whose gap cannot fall below the cap within the horizon (see there).
+- :func:`score_select`: eq. 12-14 over the admissible samples (the sums in numpy's pairwise
+  order, so that the normalised terms are the same to the last bit), G of eq. 5 / 9 and the
+  tie-break of :func:`formulations.search.select_sample`.
+
+numba is imported on first use only; :func:`available` tells whether it can be. The kernels are
+compiled with ``cache=True`` (to ``__pycache__`` or numba's user cache) and
+``fastmath=False`` (no reassociation: the results must equal the numpy path's);
+:func:`warmup` compiles or loads them with tiny inputs, which a planner calls when it is built so
+that no timed step pays for it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["available", "warmup", "static_gaps", "sampled_gaps", "score_select"]
+
+# Constants shared with the numpy path (the same values, imported where they are defined).
+from .geometry import _FLAT, _NEVER  # noqa: E402
+
+_STILL = 1e-12       # m/s, as formulations.search._STILL
+_TIE = 1e-12         # as formulations.search.TIE_TOLERANCE
+_PW_BLOCK = 128      # numpy's pairwise-summation block (PW_BLOCKSIZE)
+
+_AVAILABLE: bool | None = None
+_K = None            # the compiled kernels, built on first use
+
+
+def available() -> bool:
+    """True when numba can be imported (the compiled backend can be used)."""
+    global _AVAILABLE
+    if _AVAILABLE is None:
+        try:
+            import numba  # noqa: F401
+        except ImportError:
+            _AVAILABLE = False
+        else:
+            _AVAILABLE = True
+    return _AVAILABLE
+
+
+def _build():
+    """Define and jit the kernels (numba imported here, not at module import)."""
+    from types import SimpleNamespace
+
+    from numba import njit
+
+    jit = njit(cache=True, fastmath=False, nogil=True)
+    flat, never, still, two_pi = _FLAT, _NEVER, _STILL, 2.0 * np.pi
+
+    @jit
+    def arc_pair(k_in, S, qx, qy, rho, ex, ey):
+        # _arc_gap_kernel for one pair, operation for operation.
+        k = flat if abs(k_in) < flat else k_in      # straight: a circle of radius 1e200 m
+        inv = 1.0 / k
+        kqx = k * qx
+        a = 1.0 - k * qy
+        q2 = qx * qx + qy * qy
+        m = math.sqrt(a * a + kqx * kqx)
+        d = abs(k * q2 - qy * 2.0) / (m + 1.0)
+        s_star = math.atan2(kqx, a) * inv
+        period = abs(inv) * two_pi
+        ahead = (period if s_star < 0.0 else 0.0) + s_star
+        if ahead <= S:
+            g2 = d * d
+        else:
+            dx = ex - qx
+            dy = ey - qy
+            g2 = min(dx * dx + dy * dy, q2)
+        gap = math.sqrt(g2) - rho
+        if q2 <= rho * rho:
+            contact = 0.0
+        elif d <= rho:
+            h = math.sqrt(max((rho - d) * (rho + d), 0.0) / max(m, 1e-300))
+            x = abs(k) * (0.5 * h)
+            x = min(max(x, 1e-300), 1.0)
+            entry = s_star - h * (math.asin(x) / x)
+            entry = entry + (period if entry < 0.0 else 0.0)
+            contact = entry if entry < never else np.inf
+        else:
+            contact = np.inf
+        return gap, contact
+
+    @jit
+    def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, cx, cy, rho, cap,
+                      gap, contact):
+        n = cx.size
+        qx = np.empty(n)
+        qy = np.empty(n)
+        surface = np.empty(n)
+        for j in range(n):
+            dx = cx[j] - px
+            dy = cy[j] - py
+            qx[j] = c * dx + s * dy
+            qy[j] = c * dy - s * dx
+            surface[j] = math.sqrt(qx[j] * qx[j] + qy[j] * qy[j]) - rho[j]
+        for i in range(v.size):
+            reach = max(length[i] + cap, decide[i])
+            dx = ex_w[i] - px
+            dy = ey_w[i] - py
+            flip = -1.0 if v[i] < 0 else 1.0    # reversing: forwards with the heading turned
+            ex = (c * dx + s * dy) * flip
+            ey = (c * dy - s * dx) * flip
+            g_min = cap
+            c_min = np.inf
+            for j in range(n):
+                if not reach > surface[j]:     # the exact skip, before any trigonometry
+                    continue
+                g, t = arc_pair(k[i], length[i], qx[j] * flip, qy[j] * flip, rho[j], ex, ey)
+                g_min = min(g_min, g)
+                c_min = min(c_min, t)
+            if abs(v[i]) <= still and c_min > 0.0:   # standing still: only what it touches
+                c_min = np.inf
+            gap[i] = g_min
+            contact[i] = c_min
+
+    @jit
+    def polyline_pair(pos, i, cx, cy, vx, vy, dt, rho):
+        # polyline_gap for one (sample, obstacle) pair, operation for operation.
+        K = pos.shape[1] - 1
+        ax = pos[i, 0, 0] - cx
+        ay = pos[i, 0, 1] - cy
+        rr = rho * rho
+        d2_min = np.inf
+        first = np.inf
+        for kk in range(K):
+            t1 = dt * float(kk + 1)
+            bx = pos[i, kk + 1, 0] - (cx + vx * t1)
+            by = pos[i, kk + 1, 1] - (cy + vy * t1)
+            dx = bx - ax
+            dy = by - ay
+            dd = dx * dx + dy * dy
+            ad = ax * dx + ay * dy
+            aa = ax * ax + ay * ay
+            moves = dd > 0.0
+            dd_safe = dd if moves else 1.0
+            t = min(max(-ad / dd_safe, 0.0), 1.0) if moves else 0.0
+            d2 = max(aa + t * (2.0 * ad + t * dd), 0.0)
+            d2_min = min(d2_min, d2)
+            cc = aa - rr
+            disc = ad * ad - dd * cc
+            root = (-ad - math.sqrt(max(disc, 0.0))) / dd_safe
+            if cc <= 0.0:
+                frac = 0.0
+            elif moves and disc >= 0.0 and root >= 0.0 and root <= 1.0:
+                frac = root
+            else:
+                frac = np.inf
+            first = min(first, float(kk) + frac)
+            ax = bx
+            ay = by
+        if first == np.inf and ax * ax + ay * ay <= rr:
+            first = float(K)
+        return math.sqrt(d2_min) - rho, first
+
+    @jit
+    def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
+        S = pos.shape[0]
+        n = cx.size
+        T = dt * (pos.shape[1] - 1)
+        for i in range(S):
+            speed = abs(v[i])
+            g_min = cap
+            c_min = np.inf
+            for j in range(n):
+                dx = pos[i, 0, 0] - cx[j]
+                dy = pos[i, 0, 1] - cy[j]
+                r0 = math.sqrt(dx * dx + dy * dy)
+                # Nothing on the relative path comes nearer than r0 - T·(|v| + |u|): skip the
+                # pair when that stays above the cap (its gap would saturate, no contact).
+                reach = T * (speed + math.sqrt(vx[j] * vx[j] + vy[j] * vy[j]))
+                if r0 - rho[j] - reach > cap + 1e-9 * (1.0 + r0 + reach):
+                    continue
+                g, f = polyline_pair(pos, i, cx[j], cy[j], vx[j], vy[j], dt, rho[j])
+                g_min = min(g_min, g)
+                c_min = min(c_min, f)
+            gap[i] = g_min
+            contact[i] = np.inf if c_min == np.inf else speed * dt * c_min
+
+    @jit
+    def pairwise_sum(a, lo, n):
+        # numpy's pairwise summation of a[lo:lo + n] (numpy/_core/src/umath/loops_utils.h).
+        if n < 8:
+            res = 0.0
+            for i in range(lo, lo + n):
+                res += a[i]
+            return res
+        if n <= _PW_BLOCK:
+            r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+            r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+            i = 8
+            while i < n - (n % 8):
+                r0 += a[lo + i]
+                r1 += a[lo + i + 1]
+                r2 += a[lo + i + 2]
+                r3 += a[lo + i + 3]
+                r4 += a[lo + i + 4]
+                r5 += a[lo + i + 5]
+                r6 += a[lo + i + 6]
+                r7 += a[lo + i + 7]
+                i += 8
+            res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+            while i < n:
+                res += a[lo + i]
+                i += 1
+            return res
+        n2 = n // 2
+        n2 -= n2 % 8
+        return pairwise_sum(a, lo, n2) + pairwise_sum(a, lo + n2, n - n2)
+
+    @jit
+    def score_kernel(raw, mask, v, omega, w, use_sum, normalised, scores):
+        # Rows 0 … w.size-1 enter G; every row is normalised (the result reports them all).
+        n_terms, S = raw.shape
+        for r in range(n_terms):
+            for i in range(S):
+                normalised[r, i] = raw[r, i] if mask[i] else 0.0
+            if use_sum:
+                total = pairwise_sum(normalised[r], 0, S)
+                for i in range(S):
+                    normalised[r, i] = 0.0 if total == 0.0 else normalised[r, i] / total
+        best = np.nan
+        for i in range(S):
+            if mask[i]:
+                g = 0.0
+                for r in range(w.size):
+                    g = g + w[r] * normalised[r, i]
+                scores[i] = g
+                if g == g and (best != best or g > best):   # NaN-skipping max (np.fmax)
+                    best = g
+            else:
+                scores[i] = np.nan
+        if best != best:
+            return -1
+        floor = best - _TIE * max(1.0, abs(best))
+        chosen = -1
+        for i in range(S):
+            if scores[i] >= floor:   # a tie: larger v, then smaller |ω|, then lower index
+                if chosen < 0 or v[i] > v[chosen] or (
+                        v[i] == v[chosen] and abs(omega[i]) < abs(omega[chosen])):
+                    chosen = i
+        return chosen
+
+    return SimpleNamespace(static=static_kernel, sampled=sampled_kernel, score=score_kernel,
+                           pairwise_sum=pairwise_sum)
+
+
+def _kernels():
+    global _K
+    if _K is None:
+        if not available():
+            raise ImportError("the compiled window-search backend needs numba "
+                              "(pip install 'edwa-opt[fast]')")
+        _K = _build()
+    return _K
+
+
+def _arr(a, dtype=np.float64) -> np.ndarray:
+    """A C-contiguous, writable array of ``dtype`` (one compiled specialisation per kernel)."""
+    return np.require(a, dtype, ("C", "W"))
+
+
+def static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap):
+    """(S,) min gap (saturated at ``cap``) and contact length of arcs from static discs.
+
+    The compiled ``formulations.search._static_gaps`` (same arguments but the workspace, same
+    results): per sample, the obstacles whose surface is farther than
+    ``max(length + cap, decide)`` are skipped before any trigonometry; the others get the closed
+    form of :func:`formulations.geometry.arc_gap`.
+    """
+    K = _kernels()
+    x, y, th = (float(c) for c in np.asarray(pose, dtype=float).reshape(3))
+    end_xy = np.asarray(end_xy, dtype=float)
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    v = _arr(v)
+    gap, contact = np.empty(v.size), np.empty(v.size)
+    K.static(x, y, math.cos(th), math.sin(th), v, _arr(k), _arr(length), _arr(decide),
+             _arr(end_xy[:, 0]), _arr(end_xy[:, 1]), _arr(centers[:, 0]), _arr(centers[:, 1]),
+             _arr(rho), float(cap), gap, contact)
+    return gap, contact
+
+
+def sampled_gaps(positions, v, dt, centers, velocities, rho, cap):
+    """(S,) min gap (saturated at ``cap``) and contact length on the time grid.
+
+    The compiled ``formulations.search._sampled_gaps``: :func:`formulations.geometry.polyline_gap`
+    of the robot's positions (S, K+1, ≥2) relative to discs moving at constant ``velocities``,
+    with each (sample, obstacle) pair skipped when ``|r₀| − ρ − T·(|v| + |u|)``, a lower bound of
+    its gap over the horizon, stays above ``cap`` (its gap would saturate and it has no contact).
+    """
+    K = _kernels()
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    velocities = np.asarray(velocities, dtype=float).reshape(-1, 2)
+    v = _arr(v)
+    gap, contact = np.empty(v.size), np.empty(v.size)
+    K.sampled(_arr(positions), v, float(dt), _arr(centers[:, 0]), _arr(centers[:, 1]),
+              _arr(velocities[:, 0]), _arr(velocities[:, 1]), _arr(rho), float(cap), gap,
+              contact)
+    return gap, contact
+
+
+def score_select(raw, admissible, commands, weights, use_sum: bool):
+    """Eq. 12-14, G (eq. 5 / 9) and the choice, fused.
+
+    Parameters
+    ----------
+    raw : array (R, S)
+        The scored terms (``aim, dist, vel, progress``), each normalised.
+    admissible : array of bool (S,)
+    commands : array (S, 2)
+    weights : array (≤ R,)
+        The weights of the first rows, those that enter G (α, β, γ[, progress]).
+    use_sum : bool
+        Eq. 12-14 (True) or the raw terms (``normalisation="none"``).
+
+    Returns
+    -------
+    normalised : ndarray (R, S)
+    scores : ndarray (S,)
+        NaN where inadmissible.
+    chosen : int
+        As :func:`formulations.search.select_sample` (-1 when nothing is admissible).
+    """
+    K = _kernels()
+    raw = _arr(raw)
+    cmds = np.asarray(commands, dtype=float).reshape(-1, 2)
+    normalised = np.empty_like(raw)
+    scores = np.empty(raw.shape[1])
+    chosen = K.score(raw, _arr(admissible, np.bool_), _arr(cmds[:, 0]), _arr(cmds[:, 1]),
+                     _arr(weights), bool(use_sum), normalised, scores)
+    return normalised, scores, int(chosen)
+
+
+def warmup() -> bool:
+    """Compile (or load from the on-disk cache) every kernel with tiny inputs.
+
+    Returns False, doing nothing, when numba is not installed. Call it outside any timed step
+    (a planner calls it when it is built).
+    """
+    if not available():
+        return False
+    v = np.array([0.5, -0.2])
+    pose = np.zeros(3)
+    end = np.array([[1.0, 0.1], [-0.5, 0.0]])
+    centers, rho = np.array([[1.0, 0.0]]), np.array([0.5])
+    static_gaps(pose, v, end, np.array([0.2, 0.0]), np.array([1.5, 0.6]), np.array([0.1, 0.0]),
+                centers, rho, 0.9)
+    positions = np.zeros((2, 3, 3))
+    positions[:, :, 0] = [[0.0, 0.05, 0.1], [0.0, -0.02, -0.04]]
+    sampled_gaps(positions, v, 0.1, centers, np.array([[0.1, 0.0]]), rho, 0.9)
+    score_select(np.ones((3, 2)), np.array([True, False]), np.array([[0.5, 0.0], [0.2, 0.1]]),
+                 np.array([0.4, 0.3, 0.4]), True)
+    return True
