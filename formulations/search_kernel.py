@@ -17,7 +17,8 @@ of floating-point operations:
   order, so that the normalised terms are the same to the last bit), G of eq. 5 / 9 and the
   tie-break of :func:`formulations.search.select_sample`.
 
-numba is imported on first use only; :func:`available` tells whether it can be. The kernels are
+numba is imported with this module, which :mod:`formulations.search` imports only when a
+backend other than ``"numpy"`` is asked for; :func:`available` tells whether it is installed. The kernels are
 compiled with ``cache=True`` (to ``__pycache__`` or numba's user cache) and
 ``fastmath=False`` (no reassociation: the results must equal the numpy path's);
 :func:`warmup` compiles or loads them with tiny inputs, which a planner calls when it is built so
@@ -32,244 +33,263 @@ import numpy as np
 
 __all__ = ["available", "warmup", "static_gaps", "sampled_gaps", "score_select"]
 
-# Constants shared with the numpy path (the same values, imported where they are defined).
+# Constants of the numpy path, imported where they are defined (frozen into the kernels).
 from .geometry import _FLAT, _NEVER  # noqa: E402
+from .search import _STILL, TIE_TOLERANCE as _TIE  # noqa: E402
 
-_STILL = 1e-12       # m/s, as formulations.search._STILL
-_TIE = 1e-12         # as formulations.search.TIE_TOLERANCE
 _PW_BLOCK = 128      # numpy's pairwise-summation block (PW_BLOCKSIZE)
 
-_AVAILABLE: bool | None = None
-_K = None            # the compiled kernels, built on first use
+try:   # numba is optional: without it the kernels stay plain (never called) functions
+    from numba import njit as _njit
+except ImportError:  # pragma: no cover - exercised where numba is absent
+    _njit = None
+
+_TWO_PI = 2.0 * np.pi
 
 
 def available() -> bool:
     """True when numba can be imported (the compiled backend can be used)."""
-    global _AVAILABLE
-    if _AVAILABLE is None:
-        try:
-            import numba  # noqa: F401
-        except ImportError:
-            _AVAILABLE = False
-        else:
-            _AVAILABLE = True
-    return _AVAILABLE
+    return _njit is not None
 
 
-def _build():
-    """Define and jit the kernels (numba imported here, not at module import)."""
-    from types import SimpleNamespace
+def _jit(fn):
+    return fn if _njit is None else _njit(cache=True, fastmath=False, nogil=True)(fn)
 
-    from numba import njit
 
-    jit = njit(cache=True, fastmath=False, nogil=True)
-    flat, never, still, two_pi = _FLAT, _NEVER, _STILL, 2.0 * np.pi
+@_jit
+def arc_pair(k_in, S, qx, qy, rho, ex, ey):
+    # _arc_gap_kernel for one pair, operation for operation.
+    k = _FLAT if abs(k_in) < _FLAT else k_in      # straight: a circle of radius 1e200 m
+    inv = 1.0 / k
+    kqx = k * qx
+    a = 1.0 - k * qy
+    q2 = qx * qx + qy * qy
+    m = math.sqrt(a * a + kqx * kqx)
+    d = abs(k * q2 - qy * 2.0) / (m + 1.0)
+    s_star = math.atan2(kqx, a) * inv
+    period = abs(inv) * _TWO_PI
+    ahead = (period if s_star < 0.0 else 0.0) + s_star
+    if ahead <= S:
+        g2 = d * d
+    else:
+        dx = ex - qx
+        dy = ey - qy
+        g2 = min(dx * dx + dy * dy, q2)
+    gap = math.sqrt(g2) - rho
+    if q2 <= rho * rho:
+        contact = 0.0
+    elif d <= rho:
+        h = math.sqrt(max((rho - d) * (rho + d), 0.0) / max(m, 1e-300))
+        x = abs(k) * (0.5 * h)
+        x = min(max(x, 1e-300), 1.0)
+        entry = s_star - h * (math.asin(x) / x)
+        entry = entry + (period if entry < 0.0 else 0.0)
+        contact = entry if entry < _NEVER else np.inf
+    else:
+        contact = np.inf
+    return gap, contact
 
-    @jit
-    def arc_pair(k_in, S, qx, qy, rho, ex, ey):
-        # _arc_gap_kernel for one pair, operation for operation.
-        k = flat if abs(k_in) < flat else k_in      # straight: a circle of radius 1e200 m
-        inv = 1.0 / k
-        kqx = k * qx
-        a = 1.0 - k * qy
-        q2 = qx * qx + qy * qy
-        m = math.sqrt(a * a + kqx * kqx)
-        d = abs(k * q2 - qy * 2.0) / (m + 1.0)
-        s_star = math.atan2(kqx, a) * inv
-        period = abs(inv) * two_pi
-        ahead = (period if s_star < 0.0 else 0.0) + s_star
-        if ahead <= S:
-            g2 = d * d
-        else:
-            dx = ex - qx
-            dy = ey - qy
-            g2 = min(dx * dx + dy * dy, q2)
-        gap = math.sqrt(g2) - rho
-        if q2 <= rho * rho:
-            contact = 0.0
-        elif d <= rho:
-            h = math.sqrt(max((rho - d) * (rho + d), 0.0) / max(m, 1e-300))
-            x = abs(k) * (0.5 * h)
-            x = min(max(x, 1e-300), 1.0)
-            entry = s_star - h * (math.asin(x) / x)
-            entry = entry + (period if entry < 0.0 else 0.0)
-            contact = entry if entry < never else np.inf
-        else:
-            contact = np.inf
-        return gap, contact
-
-    @jit
-    def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, cx, cy, rho, cap,
-                      gap, contact):
-        n = cx.size
-        qx = np.empty(n)
-        qy = np.empty(n)
-        surface = np.empty(n)
+@_jit
+def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, cx, cy, rho, cap,
+                  gap, contact):
+    n = cx.size
+    qx = np.empty(n)
+    qy = np.empty(n)
+    surface = np.empty(n)
+    for j in range(n):
+        dx = cx[j] - px
+        dy = cy[j] - py
+        qx[j] = c * dx + s * dy
+        qy[j] = c * dy - s * dx
+        surface[j] = math.sqrt(qx[j] * qx[j] + qy[j] * qy[j]) - rho[j]
+    for i in range(v.size):
+        reach = max(length[i] + cap, decide[i])
+        dx = ex_w[i] - px
+        dy = ey_w[i] - py
+        flip = -1.0 if v[i] < 0 else 1.0    # reversing: forwards with the heading turned
+        ex = (c * dx + s * dy) * flip
+        ey = (c * dy - s * dx) * flip
+        g_min = cap
+        c_min = np.inf
         for j in range(n):
-            dx = cx[j] - px
-            dy = cy[j] - py
-            qx[j] = c * dx + s * dy
-            qy[j] = c * dy - s * dx
-            surface[j] = math.sqrt(qx[j] * qx[j] + qy[j] * qy[j]) - rho[j]
-        for i in range(v.size):
-            reach = max(length[i] + cap, decide[i])
-            dx = ex_w[i] - px
-            dy = ey_w[i] - py
-            flip = -1.0 if v[i] < 0 else 1.0    # reversing: forwards with the heading turned
-            ex = (c * dx + s * dy) * flip
-            ey = (c * dy - s * dx) * flip
-            g_min = cap
+            if not reach > surface[j]:     # the exact skip, before any trigonometry
+                continue
+            g, t = arc_pair(k[i], length[i], qx[j] * flip, qy[j] * flip, rho[j], ex, ey)
+            g_min = min(g_min, g)
+            c_min = min(c_min, t)
+        if abs(v[i]) <= _STILL and c_min > 0.0:   # standing still: only what it touches
             c_min = np.inf
-            for j in range(n):
-                if not reach > surface[j]:     # the exact skip, before any trigonometry
-                    continue
-                g, t = arc_pair(k[i], length[i], qx[j] * flip, qy[j] * flip, rho[j], ex, ey)
-                g_min = min(g_min, g)
-                c_min = min(c_min, t)
-            if abs(v[i]) <= still and c_min > 0.0:   # standing still: only what it touches
-                c_min = np.inf
-            gap[i] = g_min
-            contact[i] = c_min
+        gap[i] = g_min
+        contact[i] = c_min
 
-    @jit
-    def polyline_pair(pos, i, cx, cy, vx, vy, dt, rho):
-        # polyline_gap for one (sample, obstacle) pair, operation for operation.
-        K = pos.shape[1] - 1
-        ax = pos[i, 0, 0] - cx
-        ay = pos[i, 0, 1] - cy
-        rr = rho * rho
-        d2_min = np.inf
-        first = np.inf
-        for kk in range(K):
-            t1 = dt * float(kk + 1)
-            bx = pos[i, kk + 1, 0] - (cx + vx * t1)
-            by = pos[i, kk + 1, 1] - (cy + vy * t1)
-            dx = bx - ax
-            dy = by - ay
-            dd = dx * dx + dy * dy
-            ad = ax * dx + ay * dy
-            aa = ax * ax + ay * ay
-            moves = dd > 0.0
-            dd_safe = dd if moves else 1.0
-            t = min(max(-ad / dd_safe, 0.0), 1.0) if moves else 0.0
-            d2 = max(aa + t * (2.0 * ad + t * dd), 0.0)
-            d2_min = min(d2_min, d2)
-            cc = aa - rr
-            disc = ad * ad - dd * cc
-            root = (-ad - math.sqrt(max(disc, 0.0))) / dd_safe
-            if cc <= 0.0:
-                frac = 0.0
-            elif moves and disc >= 0.0 and root >= 0.0 and root <= 1.0:
-                frac = root
-            else:
-                frac = np.inf
-            first = min(first, float(kk) + frac)
-            ax = bx
-            ay = by
-        if first == np.inf and ax * ax + ay * ay <= rr:
-            first = float(K)
-        return math.sqrt(d2_min) - rho, first
+@_jit
+def polyline_pair(pos, i, cx, cy, vx, vy, dt, rho):
+    # polyline_gap for one (sample, obstacle) pair, operation for operation.
+    K = pos.shape[1] - 1
+    ax = pos[i, 0, 0] - cx
+    ay = pos[i, 0, 1] - cy
+    rr = rho * rho
+    d2_min = np.inf
+    first = np.inf
+    for kk in range(K):
+        t1 = dt * float(kk + 1)
+        bx = pos[i, kk + 1, 0] - (cx + vx * t1)
+        by = pos[i, kk + 1, 1] - (cy + vy * t1)
+        dx = bx - ax
+        dy = by - ay
+        dd = dx * dx + dy * dy
+        ad = ax * dx + ay * dy
+        aa = ax * ax + ay * ay
+        moves = dd > 0.0
+        dd_safe = dd if moves else 1.0
+        t = min(max(-ad / dd_safe, 0.0), 1.0) if moves else 0.0
+        d2 = max(aa + t * (2.0 * ad + t * dd), 0.0)
+        d2_min = min(d2_min, d2)
+        cc = aa - rr
+        disc = ad * ad - dd * cc
+        root = (-ad - math.sqrt(max(disc, 0.0))) / dd_safe
+        if cc <= 0.0:
+            frac = 0.0
+        elif moves and disc >= 0.0 and root >= 0.0 and root <= 1.0:
+            frac = root
+        else:
+            frac = np.inf
+        first = min(first, float(kk) + frac)
+        ax = bx
+        ay = by
+    if first == np.inf and ax * ax + ay * ay <= rr:
+        first = float(K)
+    return math.sqrt(d2_min) - rho, first
 
-    @jit
-    def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
-        S = pos.shape[0]
-        n = cx.size
-        T = dt * (pos.shape[1] - 1)
+@_jit
+def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
+    S = pos.shape[0]
+    n = cx.size
+    T = dt * (pos.shape[1] - 1)
+    for i in range(S):
+        speed = abs(v[i])
+        g_min = cap
+        c_min = np.inf
+        for j in range(n):
+            dx = pos[i, 0, 0] - cx[j]
+            dy = pos[i, 0, 1] - cy[j]
+            r0 = math.sqrt(dx * dx + dy * dy)
+            # Nothing on the relative path comes nearer than r0 - T·(|v| + |u|): skip the
+            # pair when that stays above the cap (its gap would saturate, no contact).
+            reach = T * (speed + math.sqrt(vx[j] * vx[j] + vy[j] * vy[j]))
+            if r0 - rho[j] - reach > cap + 1e-9 * (1.0 + r0 + reach):
+                continue
+            g, f = polyline_pair(pos, i, cx[j], cy[j], vx[j], vy[j], dt, rho[j])
+            g_min = min(g_min, g)
+            c_min = min(c_min, f)
+        gap[i] = g_min
+        contact[i] = np.inf if c_min == np.inf else speed * dt * c_min
+
+@_jit
+def _block_sum(a, lo, n):
+    # numpy's pairwise summation of a block of n <= 128 (8 interleaved partial sums).
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@_jit
+def pairwise_sum(a, lo, n):
+    """numpy's pairwise summation of ``a[lo:lo + n]`` (numpy/_core/src/umath/loops_utils.h:
+    halves rounded down to a multiple of 8, blocks of at most 128), bit for bit.
+
+    Written with an explicit stack: numba's on-disk cache does not reload recursive functions.
+    """
+    if n <= _PW_BLOCK:
+        return _block_sum(a, lo, n)
+    f_lo = np.empty(64, np.int64)     # frames: (start, length, children pushed); depth < 64
+    f_n = np.empty(64, np.int64)
+    f_state = np.empty(64, np.int64)
+    vals = np.empty(64)
+    top, nv = 0, 0
+    f_lo[0], f_n[0], f_state[0] = lo, n, 0
+    while top >= 0:
+        m = f_n[top]
+        if m <= _PW_BLOCK:
+            vals[nv] = _block_sum(a, f_lo[top], m)
+            nv += 1
+            top -= 1
+            continue
+        half = m // 2
+        half -= half % 8
+        if f_state[top] == 0:           # the left half first
+            f_state[top] = 1
+            f_lo[top + 1], f_n[top + 1], f_state[top + 1] = f_lo[top], half, 0
+            top += 1
+        elif f_state[top] == 1:         # then the right half
+            f_state[top] = 2
+            f_lo[top + 1], f_n[top + 1], f_state[top + 1] = f_lo[top] + half, m - half, 0
+            top += 1
+        else:                           # left + right, as the recursion adds them
+            nv -= 1
+            vals[nv - 1] = vals[nv - 1] + vals[nv]
+            top -= 1
+    return vals[0]
+
+
+@_jit
+def score_kernel(raw, mask, v, omega, w, use_sum, normalised, scores):
+    # Rows 0 … w.size-1 enter G; every row is normalised (the result reports them all).
+    n_terms, S = raw.shape
+    for r in range(n_terms):
         for i in range(S):
-            speed = abs(v[i])
-            g_min = cap
-            c_min = np.inf
-            for j in range(n):
-                dx = pos[i, 0, 0] - cx[j]
-                dy = pos[i, 0, 1] - cy[j]
-                r0 = math.sqrt(dx * dx + dy * dy)
-                # Nothing on the relative path comes nearer than r0 - T·(|v| + |u|): skip the
-                # pair when that stays above the cap (its gap would saturate, no contact).
-                reach = T * (speed + math.sqrt(vx[j] * vx[j] + vy[j] * vy[j]))
-                if r0 - rho[j] - reach > cap + 1e-9 * (1.0 + r0 + reach):
-                    continue
-                g, f = polyline_pair(pos, i, cx[j], cy[j], vx[j], vy[j], dt, rho[j])
-                g_min = min(g_min, g)
-                c_min = min(c_min, f)
-            gap[i] = g_min
-            contact[i] = np.inf if c_min == np.inf else speed * dt * c_min
-
-    @jit
-    def pairwise_sum(a, lo, n):
-        # numpy's pairwise summation of a[lo:lo + n] (numpy/_core/src/umath/loops_utils.h).
-        if n < 8:
-            res = 0.0
-            for i in range(lo, lo + n):
-                res += a[i]
-            return res
-        if n <= _PW_BLOCK:
-            r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
-            r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
-            i = 8
-            while i < n - (n % 8):
-                r0 += a[lo + i]
-                r1 += a[lo + i + 1]
-                r2 += a[lo + i + 2]
-                r3 += a[lo + i + 3]
-                r4 += a[lo + i + 4]
-                r5 += a[lo + i + 5]
-                r6 += a[lo + i + 6]
-                r7 += a[lo + i + 7]
-                i += 8
-            res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-            while i < n:
-                res += a[lo + i]
-                i += 1
-            return res
-        n2 = n // 2
-        n2 -= n2 % 8
-        return pairwise_sum(a, lo, n2) + pairwise_sum(a, lo + n2, n - n2)
-
-    @jit
-    def score_kernel(raw, mask, v, omega, w, use_sum, normalised, scores):
-        # Rows 0 … w.size-1 enter G; every row is normalised (the result reports them all).
-        n_terms, S = raw.shape
-        for r in range(n_terms):
+            normalised[r, i] = raw[r, i] if mask[i] else 0.0
+        if use_sum:
+            total = pairwise_sum(normalised[r], 0, S)
             for i in range(S):
-                normalised[r, i] = raw[r, i] if mask[i] else 0.0
-            if use_sum:
-                total = pairwise_sum(normalised[r], 0, S)
-                for i in range(S):
-                    normalised[r, i] = 0.0 if total == 0.0 else normalised[r, i] / total
-        best = np.nan
-        for i in range(S):
-            if mask[i]:
-                g = 0.0
-                for r in range(w.size):
-                    g = g + w[r] * normalised[r, i]
-                scores[i] = g
-                if g == g and (best != best or g > best):   # NaN-skipping max (np.fmax)
-                    best = g
-            else:
-                scores[i] = np.nan
-        if best != best:
-            return -1
-        floor = best - _TIE * max(1.0, abs(best))
-        chosen = -1
-        for i in range(S):
-            if scores[i] >= floor:   # a tie: larger v, then smaller |ω|, then lower index
-                if chosen < 0 or v[i] > v[chosen] or (
-                        v[i] == v[chosen] and abs(omega[i]) < abs(omega[chosen])):
-                    chosen = i
-        return chosen
-
-    return SimpleNamespace(static=static_kernel, sampled=sampled_kernel, score=score_kernel,
-                           pairwise_sum=pairwise_sum)
+                normalised[r, i] = 0.0 if total == 0.0 else normalised[r, i] / total
+    best = np.nan
+    for i in range(S):
+        if mask[i]:
+            g = 0.0
+            for r in range(w.size):
+                g = g + w[r] * normalised[r, i]
+            scores[i] = g
+            if g == g and (best != best or g > best):   # NaN-skipping max (np.fmax)
+                best = g
+        else:
+            scores[i] = np.nan
+    if best != best:
+        return -1
+    floor = best - _TIE * max(1.0, abs(best))
+    chosen = -1
+    for i in range(S):
+        if scores[i] >= floor:   # a tie: larger v, then smaller |ω|, then lower index
+            if chosen < 0 or v[i] > v[chosen] or (
+                    v[i] == v[chosen] and abs(omega[i]) < abs(omega[chosen])):
+                chosen = i
+    return chosen
 
 
-def _kernels():
-    global _K
-    if _K is None:
-        if not available():
-            raise ImportError("the compiled window-search backend needs numba "
-                              "(pip install 'edwa-opt[fast]')")
-        _K = _build()
-    return _K
+def _require():
+    if not available():
+        raise ImportError("the compiled window-search backend needs numba "
+                          "(pip install 'edwa-opt[fast]')")
 
 
 def _arr(a, dtype=np.float64) -> np.ndarray:
@@ -285,13 +305,13 @@ def static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap):
     ``max(length + cap, decide)`` are skipped before any trigonometry; the others get the closed
     form of :func:`formulations.geometry.arc_gap`.
     """
-    K = _kernels()
+    _require()
     x, y, th = (float(c) for c in np.asarray(pose, dtype=float).reshape(3))
     end_xy = np.asarray(end_xy, dtype=float)
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     v = _arr(v)
     gap, contact = np.empty(v.size), np.empty(v.size)
-    K.static(x, y, math.cos(th), math.sin(th), v, _arr(k), _arr(length), _arr(decide),
+    static_kernel(x, y, math.cos(th), math.sin(th), v, _arr(k), _arr(length), _arr(decide),
              _arr(end_xy[:, 0]), _arr(end_xy[:, 1]), _arr(centers[:, 0]), _arr(centers[:, 1]),
              _arr(rho), float(cap), gap, contact)
     return gap, contact
@@ -305,12 +325,12 @@ def sampled_gaps(positions, v, dt, centers, velocities, rho, cap):
     with each (sample, obstacle) pair skipped when ``|r₀| − ρ − T·(|v| + |u|)``, a lower bound of
     its gap over the horizon, stays above ``cap`` (its gap would saturate and it has no contact).
     """
-    K = _kernels()
+    _require()
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     velocities = np.asarray(velocities, dtype=float).reshape(-1, 2)
     v = _arr(v)
     gap, contact = np.empty(v.size), np.empty(v.size)
-    K.sampled(_arr(positions), v, float(dt), _arr(centers[:, 0]), _arr(centers[:, 1]),
+    sampled_kernel(_arr(positions), v, float(dt), _arr(centers[:, 0]), _arr(centers[:, 1]),
               _arr(velocities[:, 0]), _arr(velocities[:, 1]), _arr(rho), float(cap), gap,
               contact)
     return gap, contact
@@ -338,24 +358,30 @@ def score_select(raw, admissible, commands, weights, use_sum: bool):
     chosen : int
         As :func:`formulations.search.select_sample` (-1 when nothing is admissible).
     """
-    K = _kernels()
+    _require()
     raw = _arr(raw)
     cmds = np.asarray(commands, dtype=float).reshape(-1, 2)
     normalised = np.empty_like(raw)
     scores = np.empty(raw.shape[1])
-    chosen = K.score(raw, _arr(admissible, np.bool_), _arr(cmds[:, 0]), _arr(cmds[:, 1]),
+    chosen = score_kernel(raw, _arr(admissible, np.bool_), _arr(cmds[:, 0]), _arr(cmds[:, 1]),
                      _arr(weights), bool(use_sum), normalised, scores)
     return normalised, scores, int(chosen)
 
 
+_WARM = False
+
+
 def warmup() -> bool:
-    """Compile (or load from the on-disk cache) every kernel with tiny inputs.
+    """Compile (or load from the on-disk cache) every kernel with tiny inputs, once a process.
 
     Returns False, doing nothing, when numba is not installed. Call it outside any timed step
     (a planner calls it when it is built).
     """
+    global _WARM
     if not available():
         return False
+    if _WARM:
+        return True
     v = np.array([0.5, -0.2])
     pose = np.zeros(3)
     end = np.array([[1.0, 0.1], [-0.5, 0.0]])
@@ -367,4 +393,5 @@ def warmup() -> bool:
     sampled_gaps(positions, v, 0.1, centers, np.array([[0.1, 0.0]]), rho, 0.9)
     score_select(np.ones((3, 2)), np.array([True, False]), np.array([[0.5, 0.0], [0.2, 0.1]]),
                  np.array([0.4, 0.3, 0.4]), True)
+    _WARM = True
     return True

@@ -178,6 +178,12 @@ class WindowSearchConfig:
                               progress_mode=self.progress_mode)
 
 
+def _warm_compiled_search() -> None:
+    """Compile or load the numba kernels the default ``backend="auto"`` search uses (once)."""
+    from formulations import search_kernel  # imports numba: only when a planner is built
+    search_kernel.warmup()
+
+
 class WindowSearchPlanner:
     """DWA / EDWA: each step, the admissible maximiser of G over a grid of V_c ∩ V_d.
 
@@ -203,6 +209,7 @@ class WindowSearchPlanner:
         self._weights = config.weights()
         self._settings = config.settings()
         self._workspace = Workspace()  # scratch memory reused by every step's search
+        _warm_compiled_search()        # the compiled backend's load is paid here, not in a step
 
     @property
     def dt(self) -> float:

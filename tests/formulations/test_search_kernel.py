@@ -1,0 +1,215 @@
+"""The compiled window-search backend (formulations.search_kernel) against the numpy reference.
+
+The numpy path of formulations.search is the reference: on every step of the fixture episodes
+and on random observations the compiled path must choose the identical command, find the same
+samples admissible (and for the same reasons), and give the same gaps, contact lengths and
+scores to 1e-12. The culling of the time-grid path is checked against the unculled
+polyline_gap, and numpy's pairwise summation (which the compiled eq. 12-14 reproduces) bit for
+bit.
+"""
+
+from __future__ import annotations
+
+import functools
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from formulations import search, search_kernel
+from formulations.costs import ObjectiveWeights
+from formulations.dynamics import rollout
+from formulations.geometry import polyline_gap
+from formulations.search import SearchSettings, window_search
+
+needs_numba = pytest.mark.skipif(not search_kernel.available(),
+                                 reason="numba is not installed (pip install 'edwa-opt[fast]'): "
+                                        "the compiled backend cannot be compared")
+
+
+def _assert_same(a, b, where=""):
+    """Two SearchResults agree: identical command, choice and admissibility; numbers to 1e-12."""
+    assert a.chosen == b.chosen, where
+    np.testing.assert_array_equal(a.command, b.command, err_msg=where)
+    np.testing.assert_array_equal(a.collision, b.collision, err_msg=where)
+    np.testing.assert_array_equal(a.braking, b.braking, err_msg=where)
+    for key in ("min_gap", "contact_length", "scores"):
+        x, y = getattr(a, key), getattr(b, key)
+        np.testing.assert_array_equal(np.isfinite(x), np.isfinite(y), err_msg=f"{where} {key}")
+        np.testing.assert_array_equal(np.isnan(x), np.isnan(y), err_msg=f"{where} {key}")
+        fin = np.isfinite(x)
+        np.testing.assert_allclose(y[fin], x[fin], rtol=0, atol=1e-12, err_msg=f"{where} {key}")
+    for key in search.SCORED_TERMS:
+        np.testing.assert_allclose(b.normalised[key], a.normalised[key], rtol=0, atol=1e-12,
+                                   err_msg=f"{where} {key}")
+
+
+def _both(*args, **kwargs):
+    return (window_search(*args, backend="numpy", **kwargs),
+            window_search(*args, backend="numba", **kwargs))
+
+
+# -- dispatch ---------------------------------------------------------------------------------
+
+def test_unknown_backend_is_refused():
+    with pytest.raises(ValueError, match="backend must be one of"):
+        window_search([0, 0, 0], [0, 0], [1, 0], [0, 0], [], [], SimpleNamespace(
+            v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0, angular_accel=4.0),
+            ObjectiveWeights(), SearchSettings(), backend="fortran")
+
+
+def test_without_numba_auto_is_numpy_and_numba_is_an_error(monkeypatch):
+    monkeypatch.setattr(search_kernel, "available", lambda: False)
+    assert search._kernel("auto") is None
+    assert search._kernel("numpy") is None
+    with pytest.raises(ImportError, match="numba"):
+        search._kernel("numba")
+    assert search_kernel.warmup() is False
+
+
+@needs_numba
+def test_auto_uses_the_compiled_kernels_when_numba_is_installed():
+    assert search._kernel("auto") is search_kernel
+    assert search_kernel.warmup() is True
+
+
+# -- the fixture episodes, replayed through both paths ---------------------------------------
+
+class _Recorder:
+    def __init__(self, planner):
+        self.planner, self.observations = planner, []
+        self.name, self.robot, self.dt = planner.name, planner.robot, planner.dt
+
+    def reset(self, observation=None):
+        self.planner.reset(observation)
+
+    def plan(self, observation):
+        self.observations.append(observation)
+        return self.planner.plan(observation)
+
+
+@needs_numba
+@pytest.mark.parametrize("planner", ["dwa", "edwa-error"])
+@pytest.mark.parametrize("fixture", ["classic", "paper_scene_1", "paper_scene_2"])
+def test_fixture_episodes_choose_identical_commands(planner, fixture, monkeypatch):
+    from edwa_opt import get_fixture, make_planner, simulate
+    from edwa_opt.planners import window_planner
+
+    # The episode is driven by the numpy reference; every observation is then searched by both.
+    monkeypatch.setattr(window_planner, "window_search",
+                        functools.partial(window_search, backend="numpy"))
+    p = make_planner(planner)
+    rec = _Recorder(p)
+    simulate(rec, get_fixture(fixture))
+    assert rec.observations
+    for step, o in enumerate(rec.observations):
+        a, b = _both(o.pose, o.velocity, o.goal, o.start, o.obstacle_centers,
+                     o.obstacle_radii, p.robot, p._weights, p._settings,
+                     velocities=o.obstacle_velocities, robot_radius=p.robot.radius)
+        _assert_same(a, b, f"{planner}/{fixture} step {step}")
+
+
+# -- random observations ------------------------------------------------------------------
+
+def _random_case(seed, reverse, prediction, dynamics, omega_rule, normalisation, progress,
+                 edwa):
+    rng = np.random.default_rng(seed)
+    v_min = -float(rng.uniform(0.1, 0.6)) if reverse else 0.0
+    lim = SimpleNamespace(v_min=v_min, v_max=float(rng.uniform(0.5, 1.5)),
+                          omega_max=float(rng.uniform(0.5, 3.0)),
+                          linear_accel=float(rng.uniform(0.5, 4.0)),
+                          angular_accel=float(rng.uniform(0.5, 5.0)))
+    pose = [*rng.uniform(0, 10, 2), float(rng.uniform(-np.pi, np.pi))]
+    velocity = [float(rng.uniform(lim.v_min, lim.v_max)),
+                float(rng.uniform(-lim.omega_max, lim.omega_max))]
+    n = int(rng.integers(0, 12))
+    # Some discs around the robot (near, touching or overlapping it), the rest anywhere.
+    near = rng.random(n) < 0.5
+    centers = np.where(near[:, None], np.asarray(pose[:2]) + rng.normal(0, 2.0, (n, 2)),
+                       rng.uniform(-2, 12, (n, 2)))
+    radii = rng.uniform(0.05, 0.8, n)
+    velocities = rng.normal(0, 0.4, (n, 2)) * (rng.random(n) < 0.6)[:, None]
+    weights = ObjectiveWeights(alpha=float(rng.uniform(0, 1)), beta=float(rng.uniform(0, 1)),
+                               gamma=float(rng.uniform(0, 1)),
+                               heading_term="dh" if edwa else "heading",
+                               reading=("paper", "error")[int(rng.integers(2))],
+                               safe_distance=float(rng.uniform(0.2, 2.0)),
+                               progress=float(rng.uniform(0, 1)) if progress else 0.0)
+    s = SearchSettings(dt=0.1, horizon_steps=int(rng.integers(1, 40)),
+                       n_v=int(rng.integers(2, 30)), n_omega=int(rng.integers(2, 40)),
+                       normalisation=normalisation, dynamics=dynamics, prediction=prediction,
+                       omega_rule=omega_rule, collision_margin=float(rng.uniform(0, 0.1)),
+                       progress_mode=("end", "mean")[int(rng.integers(2))])
+    return (pose, velocity, rng.uniform(0, 10, 2), rng.uniform(0, 10, 2), centers, radii, lim,
+            weights, s), dict(velocities=velocities, robot_radius=float(rng.uniform(0, 0.4)))
+
+
+@needs_numba
+@settings(max_examples=150)
+@given(seed=st.integers(0, 2**32 - 1), reverse=st.booleans(),
+       prediction=st.sampled_from(search.PREDICTIONS), dynamics=st.sampled_from(("exact", "euler")),
+       omega_rule=st.sampled_from(("printed", "angle", "off")),
+       normalisation=st.sampled_from(("sum", "none")), progress=st.booleans(), edwa=st.booleans())
+def test_random_observations_choose_identical_commands(seed, reverse, prediction, dynamics,
+                                                       omega_rule, normalisation, progress, edwa):
+    args, kwargs = _random_case(seed, reverse, prediction, dynamics, omega_rule, normalisation,
+                                progress, edwa)
+    a, b = _both(*args, **kwargs)
+    _assert_same(a, b, f"seed {seed}")
+
+
+@needs_numba
+def test_ties_break_alike():
+    """Symmetric samples (equal scores): both paths take the larger v, then the smaller |ω|,
+    then the lower index."""
+    lim = SimpleNamespace(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0,
+                          angular_accel=4.0)
+    cmds = [[0.5, 0.3], [0.5, -0.3], [0.5, 0.0], [0.2, 0.0], [0.5, 0.0]]
+    for weights in (ObjectiveWeights(alpha=0.0, beta=0.0, gamma=1.0), ObjectiveWeights()):
+        a, b = _both([0, 0, 0], [0.5, 0], [5, 0], [0, 0], [], [], lim, weights,
+                     SearchSettings(), commands=cmds)
+        _assert_same(a, b)
+    assert b.chosen == 2
+
+
+# -- the time-grid culling is exact, and numpy's summation order is kept ---------------------
+
+@settings(max_examples=80)
+@given(seed=st.integers(0, 2**32 - 1), kernel=st.booleans())
+def test_time_grid_culling_changes_nothing(seed, kernel):
+    """Culled time-grid gaps equal polyline_gap over every obstacle (saturated at the cap),
+    with numpy and with the compiled kernel."""
+    if kernel and not search_kernel.available():
+        pytest.skip("numba is not installed")
+    rng = np.random.default_rng(seed)
+    n, S, K, dt, cap = int(rng.integers(1, 15)), int(rng.integers(1, 20)), int(
+        rng.integers(1, 30)), 0.1, float(rng.uniform(1e-9, 1.5))
+    cmds = np.column_stack((rng.uniform(-1, 1, S), rng.uniform(-2, 2, S)))
+    pose = [*rng.uniform(0, 10, 2), float(rng.uniform(-np.pi, np.pi))]
+    positions = rollout(pose, cmds, dt, K, ("exact", "euler")[int(rng.integers(2))])
+    centers = rng.uniform(-5, 15, (n, 2))
+    velocities = rng.normal(0, 0.5, (n, 2))
+    rho = rng.uniform(0.1, 1.0, n)
+    t = dt * np.arange(K + 1)
+    rx = positions[None, :, :, 0] - (centers[:, 0:1] + velocities[:, 0:1] * t)[:, None, :]
+    ry = positions[None, :, :, 1] - (centers[:, 1:2] + velocities[:, 1:2] * t)[:, None, :]
+    g, steps = polyline_gap(rx, ry, rho[:, None])
+    steps = steps.min(axis=0)
+    with np.errstate(invalid="ignore"):
+        want_contact = np.where(np.isinf(steps), np.inf, np.abs(cmds[:, 0]) * dt * steps)
+    fn = search_kernel.sampled_gaps if kernel else search._sampled_gaps
+    gap, contact = fn(positions, cmds[:, 0], dt, centers, velocities, rho, cap)
+    np.testing.assert_allclose(gap, np.minimum(g.min(axis=0), cap), rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(np.isinf(contact), np.isinf(want_contact))
+    fin = np.isfinite(want_contact)
+    np.testing.assert_allclose(contact[fin], want_contact[fin], rtol=0, atol=1e-12)
+
+
+@needs_numba
+@pytest.mark.parametrize("n", [*range(0, 140), 255, 256, 257, 819, 1024, 4097, 8193, 20_000])
+def test_pairwise_sum_is_numpys_bit_for_bit(n):
+    a = np.random.default_rng(n).standard_normal(n) * 1e3
+    a[a > 500] = 0.0    # the masked zeros of eq. 12-14 take part in the sum
+    assert search_kernel.pairwise_sum(a, 0, n) == np.add.reduce(a)
