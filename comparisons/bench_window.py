@@ -8,15 +8,22 @@ Two measurements:
 - **scaling**: ``plan()`` on one fixed observation (robot mid-map at 0.5 m/s, obstacles drawn
   from a seeded generator), varying the number of samples (100 … 6,400), horizon steps
   (10 … 60) and obstacles (10 … 200) one at a time around the reference point of the targets
-  (~800 samples × 20 obstacles × 30 steps), with the time per sample and per sample·obstacle.
+  (~800 samples × 20 obstacles × 30 steps), with the time per sample and per sample·obstacle;
+- **backends**: the search alone (:func:`formulations.search.window_search`, as the planner
+  calls it) with ``backend="numpy"`` and ``backend="numba"`` (:mod:`formulations.search_kernel`)
+  on the same observations, calls interleaved so that both see the same load: at the reference
+  point (819 samples; median / p95 over repeated calls) and on the paper preset's closed loop
+  of ``paper_scene_1`` (median / p95 over the steps), with ``speedup`` the ratio of the
+  numpy CPU median to the compiled one. Without numba these rows are left out.
 
-The targets of the issue are a median at most 0.5 ms at the reference point on a 2-core machine
+The closed-loop and scaling rows time ``plan()`` with the default backend (``backend`` column:
+the compiled kernels when numba is installed). The targets of the issue are a median at most 0.5 ms at the reference point on a 2-core machine
 and a cost linear in samples × obstacles (a flat ``ns_per_pair`` column). The machine may be
 shared: every number is a median, the CPU (thread) time beside the wall-clock time is immune to
 being descheduled, the per-sample and per-pair columns use it, and ``numpy_ref_us`` (one
 16,000-element numpy addition, timed in the same run) tells how loaded the machine was.
 
-Run ``python -m comparisons.bench_window [--quick]`` or ``edwa-opt bench``.
+Run ``python -m comparisons.bench_window [--quick] [--backends]`` or ``edwa-opt bench``.
 """
 
 from __future__ import annotations
@@ -28,19 +35,21 @@ from typing import Sequence
 import numpy as np
 
 from edwa_opt import Observation, get_fixture, make_planner, simulate
+from formulations import search
+from formulations.search import window_search
 
 from .tables import format_rows
 
-__all__ = ["SAMPLES", "HORIZONS", "OBSTACLES", "REFERENCE", "closed_loop", "scaling_case", "run",
-           "format_table", "main"]
+__all__ = ["SAMPLES", "HORIZONS", "OBSTACLES", "REFERENCE", "closed_loop", "scaling_case",
+           "compare_backends", "run", "format_table", "main"]
 
 SAMPLES = (100, 200, 400, 800, 1600, 3200, 6400)
 HORIZONS = (10, 20, 30, 40, 60)
 OBSTACLES = (10, 20, 50, 100, 200)
 REFERENCE = {"samples": 800, "obstacles": 20, "horizon_steps": 30}
 COLUMNS = ("case", "planner", "scene", "samples", "obstacles", "horizon_steps", "steps",
-           "outcome", "median_ms", "p95_ms", "cpu_median_ms", "cpu_p95_ms", "us_per_sample",
-           "ns_per_pair", "numpy_ref_us")
+           "outcome", "backend", "median_ms", "p95_ms", "cpu_median_ms", "cpu_p95_ms",
+           "speedup", "us_per_sample", "ns_per_pair", "numpy_ref_us")
 
 
 def _numpy_reference(repeats: int = 2000) -> float:
@@ -148,6 +157,87 @@ def scaling_case(samples: int, obstacles: int, horizon_steps: int, *, planner: s
                 ns_per_pair=cpu_med / (n * max(obstacles, 1)) * 1e9)
 
 
+def _default_backend() -> str:
+    return "numpy" if search._kernel("auto") is None else "numba"
+
+
+def _search_call(planner, observation, backend: str):
+    """The planner's own search of ``observation`` (its settings and workspace) on ``backend``."""
+    o = observation
+    return lambda: window_search(o.pose, o.velocity, o.goal, o.start, o.obstacle_centers,
+                                 o.obstacle_radii, planner.robot, planner._weights,
+                                 planner._settings, velocities=o.obstacle_velocities,
+                                 robot_radius=planner.robot.radius,
+                                 workspace=planner._workspace, backend=backend)
+
+
+def _paired(calls: dict, repeats: int) -> dict:
+    """Per backend, (wall, cpu) arrays of ``repeats`` calls, the backends interleaved."""
+    out = {b: ([], []) for b in calls}
+    for _ in range(repeats):
+        for b, fn in calls.items():
+            w, c = _time_calls(fn, 1)
+            out[b][0].append(w)
+            out[b][1].append(c)
+    return {b: (np.array(w), np.array(c)) for b, (w, c) in out.items()}
+
+
+def compare_backends(quick: bool = False, planner: str = "dwa") -> list[dict]:
+    """numpy vs compiled search time at the reference point and on the paper preset.
+
+    Returns no rows when numba is not installed.
+    """
+    from formulations import search_kernel
+    if not search_kernel.warmup():   # compiled (or loaded) here, outside the timed calls
+        return []
+    backends = ("numpy", "numba")
+    rows = []
+
+    def emit(case, scene, samples, obstacles, horizon, steps, outcome, wall, cpu):
+        med = {b: float(np.median(cpu[b])) for b in backends}
+        for b in backends:
+            rows.append(_row(case=case, planner=planner, scene=scene, samples=samples,
+                             obstacles=obstacles, horizon_steps=horizon, steps=steps,
+                             outcome=outcome, backend=b,
+                             median_ms=float(np.median(wall[b]) * 1e3),
+                             p95_ms=float(np.percentile(wall[b], 95) * 1e3),
+                             cpu_median_ms=med[b] * 1e3,
+                             cpu_p95_ms=float(np.percentile(cpu[b], 95) * 1e3),
+                             speedup=med["numpy"] / med[b],
+                             us_per_sample=med[b] / samples * 1e6 if samples else None,
+                             ns_per_pair=med[b] / (samples * max(obstacles, 1)) * 1e9
+                             if samples else None))
+
+    # The reference point: one observation, repeated calls.
+    n_v, n_w = _counts(REFERENCE["samples"])
+    p = make_planner(planner, n_v=n_v, n_omega=n_w, horizon_steps=REFERENCE["horizon_steps"])
+    obs = _observation(REFERENCE["obstacles"])
+    calls = {b: _search_call(p, obs, b) for b in backends}
+    for fn in calls.values():
+        fn()
+    timed = _paired(calls, 30 if quick else 300)
+    emit("backends: search", "random", calls["numpy"]().n_samples, REFERENCE["obstacles"],
+         REFERENCE["horizon_steps"], None, None, {b: timed[b][0] for b in backends},
+         {b: timed[b][1] for b in backends})
+
+    # The paper preset: the closed loop of paper_scene_1, every step searched by both.
+    scenario = get_fixture("paper_scene_1")
+    rec = _Recorder(make_planner(planner))
+    log = simulate(rec, scenario)
+    per_step = {b: ([], []) for b in backends}
+    for o in rec.observations:
+        timed = _paired({b: _search_call(rec.planner, o, b) for b in backends},
+                        1 if quick else 5)
+        for b in backends:
+            per_step[b][0].append(np.median(timed[b][0]))
+            per_step[b][1].append(np.median(timed[b][1]))
+    emit("backends: search", "paper_scene_1", None, len(scenario.obstacles),
+         rec.planner.config.horizon_steps, log.n_steps, log.outcome,
+         {b: np.array(per_step[b][0]) for b in backends},
+         {b: np.array(per_step[b][1]) for b in backends})
+    return rows
+
+
 def run(quick: bool = False, planners: Sequence[str] = ("dwa", "edwa")) -> list[dict]:
     """Every measurement of this module as table rows (``quick``: fewer repetitions)."""
     ref = _numpy_reference(300 if quick else 2000)
@@ -165,6 +255,9 @@ def run(quick: bool = False, planners: Sequence[str] = ("dwa", "edwa")) -> list[
         rows.append(scaling_case(s, n, h, repeats=max(5, repeats * 800 // max(s * n // 20, 1))
                                  if s * n > 16_000 else repeats))
     for row in rows:
+        row["backend"] = _default_backend()
+    rows += compare_backends(quick)
+    for row in rows:
         row["numpy_ref_us"] = ref
     return rows
 
@@ -177,7 +270,19 @@ def format_table(rows: Sequence[dict]) -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--quick", action="store_true", help="fewer repetitions")
+    parser.add_argument("--backends", action="store_true",
+                        help="only the numpy-vs-compiled comparison of the search")
     args = parser.parse_args(argv)
+    if args.backends:
+        rows = compare_backends(args.quick)
+        if not rows:
+            print("numba is not installed: no compiled backend to compare")
+            return 0
+        ref = _numpy_reference(300 if args.quick else 2000)
+        for row in rows:
+            row["numpy_ref_us"] = ref
+        print(format_table(rows))
+        return 0
     print(format_table(run(quick=args.quick)))
     return 0
 

@@ -57,8 +57,9 @@ def _jit(fn):
 
 
 @_jit
-def arc_pair(k_in, S, qx, qy, rho, ex, ey):
-    # _arc_gap_kernel for one pair, operation for operation.
+def arc_pair(k_in, S, qx, qy, rho, ex, ey, cap):
+    # _arc_gap_kernel for one pair, operation for operation; (cap, inf) without trigonometry
+    # when the pair's whole circle stays farther than the cap from the disc.
     k = _FLAT if abs(k_in) < _FLAT else k_in      # straight: a circle of radius 1e200 m
     inv = 1.0 / k
     kqx = k * qx
@@ -66,6 +67,11 @@ def arc_pair(k_in, S, qx, qy, rho, ex, ey):
     q2 = qx * qx + qy * qy
     m = math.sqrt(a * a + kqx * kqx)
     d = abs(k * q2 - qy * 2.0) / (m + 1.0)
+    # d − ρ bounds the gap over the whole circle from below and d > ρ means no contact:
+    # such a pair saturates at the cap (the margin covers the rounding of the end
+    # distances, a few 1e-16 of |q|), so skipping it changes no result.
+    if d - rho > cap + 1e-9 * (1.0 + abs(qx) + abs(qy)):
+        return cap, np.inf
     s_star = math.atan2(kqx, a) * inv
     period = abs(inv) * _TWO_PI
     ahead = (period if s_star < 0.0 else 0.0) + s_star
@@ -88,6 +94,7 @@ def arc_pair(k_in, S, qx, qy, rho, ex, ey):
     else:
         contact = np.inf
     return gap, contact
+
 
 @_jit
 def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, cx, cy, rho, cap,
@@ -114,13 +121,15 @@ def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, cx, cy, rho, c
         for j in range(n):
             if not reach > surface[j]:     # the exact skip, before any trigonometry
                 continue
-            g, t = arc_pair(k[i], length[i], qx[j] * flip, qy[j] * flip, rho[j], ex, ey)
+            g, t = arc_pair(k[i], length[i], qx[j] * flip, qy[j] * flip, rho[j], ex, ey,
+                            cap)
             g_min = min(g_min, g)
             c_min = min(c_min, t)
         if abs(v[i]) <= _STILL and c_min > 0.0:   # standing still: only what it touches
             c_min = np.inf
         gap[i] = g_min
         contact[i] = c_min
+
 
 @_jit
 def polyline_pair(pos, i, cx, cy, vx, vy, dt, rho):
@@ -161,6 +170,7 @@ def polyline_pair(pos, i, cx, cy, vx, vy, dt, rho):
         first = float(K)
     return math.sqrt(d2_min) - rho, first
 
+
 @_jit
 def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
     S = pos.shape[0]
@@ -184,6 +194,7 @@ def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
             c_min = min(c_min, f)
         gap[i] = g_min
         contact[i] = np.inf if c_min == np.inf else speed * dt * c_min
+
 
 @_jit
 def _block_sum(a, lo, n):
@@ -293,8 +304,13 @@ def _require():
 
 
 def _arr(a, dtype=np.float64) -> np.ndarray:
-    """A C-contiguous, writable array of ``dtype`` (one compiled specialisation per kernel)."""
-    return np.require(a, dtype, ("C", "W"))
+    """A C-contiguous, writable array of ``dtype`` (one compiled specialisation per kernel:
+    numba types read-only and strided arrays apart). Cheaper than ``np.require``."""
+    if type(a) is np.ndarray and a.dtype == dtype:
+        flags = a.flags
+        if flags.c_contiguous and flags.writeable:
+            return a
+    return np.array(a, dtype=dtype, order="C")
 
 
 def static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap):
