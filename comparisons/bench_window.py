@@ -12,7 +12,8 @@ Two measurements:
 - **backends**: the search alone (:func:`formulations.search.window_search`, as the planner
   calls it) with ``backend="numpy"`` and ``backend="numba"`` (:mod:`formulations.search_kernel`)
   on the same observations, calls interleaved so that both see the same load: at the reference
-  point (819 samples; median / p95 over repeated calls) and on the paper preset's closed loop
+  point (819 samples; median / p95 over repeated calls; with the exact arcs and with the Euler
+  polyline, ``dynamics="euler"``) and on the paper preset's closed loop
   of ``paper_scene_1`` (median / p95 over the steps), with ``speedup`` the ratio of the
   numpy CPU median to the compiled one. Without numba these rows are left out.
 
@@ -208,17 +209,20 @@ def compare_backends(quick: bool = False, planner: str = "dwa") -> list[dict]:
                              ns_per_pair=med[b] / (samples * max(obstacles, 1)) * 1e9
                              if samples else None))
 
-    # The reference point: one observation, repeated calls.
+    # The reference point: one observation, repeated calls; exact arcs, then the Euler
+    # polyline (every obstacle on the time grid).
     n_v, n_w = _counts(REFERENCE["samples"])
-    p = make_planner(planner, n_v=n_v, n_omega=n_w, horizon_steps=REFERENCE["horizon_steps"])
     obs = _observation(REFERENCE["obstacles"])
-    calls = {b: _search_call(p, obs, b) for b in backends}
-    for fn in calls.values():
-        fn()
-    timed = _paired(calls, 30 if quick else 300)
-    emit("backends: search", "random", calls["numpy"]().n_samples, REFERENCE["obstacles"],
-         REFERENCE["horizon_steps"], None, None, {b: timed[b][0] for b in backends},
-         {b: timed[b][1] for b in backends})
+    for dynamics in ("exact", "euler"):
+        p = make_planner(planner, n_v=n_v, n_omega=n_w, dynamics=dynamics,
+                         horizon_steps=REFERENCE["horizon_steps"])
+        calls = {b: _search_call(p, obs, b) for b in backends}
+        for fn in calls.values():
+            fn()
+        timed = _paired(calls, 30 if quick else 300)
+        emit(f"backends: search ({dynamics})", "random", calls["numpy"]().n_samples,
+             REFERENCE["obstacles"], REFERENCE["horizon_steps"], None, None,
+             {b: timed[b][0] for b in backends}, {b: timed[b][1] for b in backends})
 
     # The paper preset: the closed loop of paper_scene_1, every step searched by both.
     scenario = get_fixture("paper_scene_1")
@@ -231,7 +235,7 @@ def compare_backends(quick: bool = False, planner: str = "dwa") -> list[dict]:
         for b in backends:
             per_step[b][0].append(np.median(timed[b][0]))
             per_step[b][1].append(np.median(timed[b][1]))
-    emit("backends: search", "paper_scene_1", None, len(scenario.obstacles),
+    emit("backends: search (paper preset)", "paper_scene_1", None, len(scenario.obstacles),
          rec.planner.config.horizon_steps, log.n_steps, log.outcome,
          {b: np.array(per_step[b][0]) for b in backends},
          {b: np.array(per_step[b][1]) for b in backends})

@@ -149,21 +149,28 @@ def polyline_pair(pos, i, cx, cy, vx, vy, dt, rho):
         dd = dx * dx + dy * dy
         ad = ax * dx + ay * dy
         aa = ax * ax + ay * ay
-        moves = dd > 0.0
-        dd_safe = dd if moves else 1.0
-        t = min(max(-ad / dd_safe, 0.0), 1.0) if moves else 0.0
-        d2 = max(aa + t * (2.0 * ad + t * dd), 0.0)
-        d2_min = min(d2_min, d2)
-        cc = aa - rr
-        disc = ad * ad - dd * cc
-        root = (-ad - math.sqrt(max(disc, 0.0))) / dd_safe
-        if cc <= 0.0:
-            frac = 0.0
-        elif moves and disc >= 0.0 and root >= 0.0 and root <= 1.0:
-            frac = root
+        # t = clip(−ad/dd, 0, 1) (0 when the relative position does not move), with the
+        # division only where it is not clipped: the same t, hence the same d².
+        if ad >= 0.0:
+            d2 = aa
+        elif -ad >= dd:
+            d2 = max(aa + (2.0 * ad + dd), 0.0)
         else:
-            frac = np.inf
-        first = min(first, float(kk) + frac)
+            t = min(max(-ad / dd, 0.0), 1.0)
+            d2 = max(aa + t * (2.0 * ad + t * dd), 0.0)
+        d2_min = min(d2_min, d2)
+        # The first contact: a later segment cannot start before this one's entry (≥ its k),
+        # so once found the root is no longer needed.
+        if first == np.inf:
+            cc = aa - rr
+            if cc <= 0.0:
+                first = float(kk)
+            elif dd > 0.0:
+                disc = ad * ad - dd * cc
+                if disc >= 0.0:
+                    root = (-ad - math.sqrt(disc)) / dd
+                    if root >= 0.0 and root <= 1.0:
+                        first = float(kk) + root
         ax = bx
         ay = by
     if first == np.inf and ax * ax + ay * ay <= rr:

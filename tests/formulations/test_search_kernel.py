@@ -213,3 +213,20 @@ def test_pairwise_sum_is_numpys_bit_for_bit(n):
     a = np.random.default_rng(n).standard_normal(n) * 1e3
     a[a > 500] = 0.0    # the masked zeros of eq. 12-14 take part in the sum
     assert search_kernel.pairwise_sum(a, 0, n) == np.add.reduce(a)
+
+
+@needs_numba
+def test_warmup_compiles_every_specialisation_a_search_uses():
+    """No search compiles a new specialisation after warmup() (no compile in a timed step)."""
+    search_kernel.warmup()
+    kernels = (search_kernel.static_kernel, search_kernel.sampled_kernel,
+               search_kernel.score_kernel)
+    before = [len(k.signatures) for k in kernels]
+    assert before == [1, 1, 1]
+    for seed, combo in enumerate([(False, "static", "exact", "printed", "sum", False, False),
+                                  (True, "constant_velocity", "exact", "angle", "none", True,
+                                   True),
+                                  (True, "static", "euler", "off", "sum", True, False)]):
+        args, kwargs = _random_case(seed, *combo)
+        window_search(*args, backend="numba", **kwargs)
+    assert [len(k.signatures) for k in kernels] == before
