@@ -176,13 +176,13 @@ def test_ties_break_alike():
 
 # -- the time-grid culling is exact, and numpy's summation order is kept ---------------------
 
-@settings(max_examples=80)
-@given(seed=st.integers(0, 2**32 - 1), kernel=st.booleans())
-def test_time_grid_culling_changes_nothing(seed, kernel):
+@pytest.mark.parametrize("kernel", [False, pytest.param(True, marks=needs_numba)],
+                         ids=["numpy", "numba"])
+@settings(max_examples=60)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_time_grid_culling_changes_nothing(kernel, seed):
     """Culled time-grid gaps equal polyline_gap over every obstacle (saturated at the cap),
     with numpy and with the compiled kernel."""
-    if kernel and not search_kernel.available():
-        pytest.skip("numba is not installed")
     rng = np.random.default_rng(seed)
     n, S, K, dt, cap = int(rng.integers(1, 15)), int(rng.integers(1, 20)), int(
         rng.integers(1, 30)), 0.1, float(rng.uniform(1e-9, 1.5))
@@ -208,11 +208,14 @@ def test_time_grid_culling_changes_nothing(seed, kernel):
 
 
 @needs_numba
-@pytest.mark.parametrize("n", [*range(0, 140), 255, 256, 257, 819, 1024, 4097, 8193, 20_000])
-def test_pairwise_sum_is_numpys_bit_for_bit(n):
-    a = np.random.default_rng(n).standard_normal(n) * 1e3
-    a[a > 500] = 0.0    # the masked zeros of eq. 12-14 take part in the sum
-    assert search_kernel.pairwise_sum(a, 0, n) == np.add.reduce(a)
+def test_pairwise_sum_is_numpys_bit_for_bit():
+    """Every block shape (below 8, up to 128, the halvings above) and a reduction numpy
+    buffers (> 8192): the same bits as numpy's sum over the sample axis."""
+    for n in [*range(0, 140), 255, 256, 257, 819, 1024, 4097, 8193, 20_000]:
+        a = np.random.default_rng(n).standard_normal(n) * 1e3
+        a[a > 500] = 0.0    # the masked zeros of eq. 12-14 take part in the sum
+        rows = np.stack((a, -a))
+        assert search_kernel.pairwise_sum(a, 0, n) == rows.sum(axis=-1)[0], n
 
 
 @needs_numba
