@@ -45,8 +45,8 @@ from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, b
                      dynamic_window, window_samples)
 
 __all__ = ["PREDICTIONS", "TIE_TOLERANCE", "SCORED_TERMS", "BACKENDS", "SearchSettings",
-           "SampleEvaluation",
-           "SearchResult", "evaluate_samples", "score_samples", "select_sample", "window_search"]
+           "SampleEvaluation", "SearchResult", "evaluate_samples", "score_samples",
+           "select_sample", "window_search"]
 
 PREDICTIONS: tuple[str, ...] = ("static", "constant_velocity")
 TIE_TOLERANCE = 1e-12
