@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import enum
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any, Mapping, Protocol, runtime_checkable
 
@@ -47,6 +48,44 @@ def _array(name: str, value, shape: tuple) -> np.ndarray:
     return arr
 
 
+def _seconds(value) -> float:
+    """A finite time in seconds from a Python or numpy number (or a 1-element array)."""
+    if isinstance(value, (bool, np.bool_)):
+        raise InputError(f"time must be a finite number of seconds, got {value!r}")
+    if isinstance(value, np.ndarray) and value.size == 1:
+        value = value.reshape(()).item()
+    if not isinstance(value, numbers.Real) or not math.isfinite(float(value)):
+        raise InputError(f"time must be a finite number of seconds, got {value!r}")
+    return float(value)
+
+
+def _flat(name: str, value) -> np.ndarray:
+    try:
+        return np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be numbers, got {value!r}") from None
+
+
+def _points(name: str, value, n: int | None = None) -> np.ndarray:
+    """(n, 2) points from (n, 2), (2, n) or 2·n flat values."""
+    if value is None:
+        return np.zeros((0, 2))
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be numbers, got {value!r}") from None
+    arr = np.squeeze(arr) if arr.ndim > 2 else arr
+    if arr.ndim == 2 and arr.shape[1] != 2 and arr.shape[0] == 2:
+        arr = arr.T  # (2, n): one row of x, one of y
+    if arr.size % 2:
+        raise InputError(f"{name} must hold (x, y) pairs, got {arr.size} values")
+    arr = arr.reshape(-1, 2)
+    if n is not None and arr.shape[0] != n:
+        raise InputError(f"{name} must hold {n} (x, y) pairs (one per centre), "
+                         f"got {arr.shape[0]}")
+    return arr
+
+
 @dataclass(frozen=True, slots=True)
 class Observation:
     """What a planner sees at one control step.
@@ -66,7 +105,7 @@ class Observation:
     obstacle_velocities : array_like, shape (n, 2), optional
         Obstacle velocities at ``time``, m/s (zeros when omitted).
     time : float
-        Simulated time, s.
+        Simulated time, s (a Python or numpy number).
 
     Raises
     ------
@@ -95,10 +134,74 @@ class Observation:
             raise InputError(f"obstacle_radii must be > 0 m, got {self.obstacle_radii.tolist()}")
         vel = np.zeros((n, 2)) if self.obstacle_velocities is None else self.obstacle_velocities
         set_(self, "obstacle_velocities", _array("obstacle_velocities", vel, (n, 2)))
-        if isinstance(self.time, bool) or not isinstance(self.time, (int, float)) \
-                or not math.isfinite(self.time):
-            raise InputError(f"time must be a finite number of seconds, got {self.time!r}")
-        set_(self, "time", float(self.time))
+        set_(self, "time", _seconds(self.time))
+
+    @classmethod
+    def from_arrays(cls, *, state, goal, start=None, centers=None, radii=None,
+                    velocities=None, time=0.0) -> "Observation":
+        """An observation from arrays of any common layout, for planners run outside
+        :func:`edwa_opt.simulate` (another simulator, a robot's own loop).
+
+        Every argument is flattened before it is checked, so column vectors (``(5, 1)``),
+        row vectors, lists, tuples and numpy scalars are all accepted; obstacle arrays may be
+        ``(n, 2)`` or ``(2, n)`` (transposed when only that reading fits).
+
+        Parameters
+        ----------
+        state : array_like, 5 values
+            ``[x, y, θ, v, ω]``; 3 values (a pose) are read as a robot at rest.
+        goal : array_like, 2 values
+        start : array_like, 2 or 3 values, optional
+            Episode start position (a pose's heading is dropped); the current position when
+            omitted (EDWA's max dist of eq. 11 is then measured from here).
+        centers : array_like, 2·n values, optional
+            Obstacle centres, m.
+        radii : array_like or float, optional
+            Obstacle radii, m; one number is used for every obstacle.
+        velocities : array_like, 2·n values, optional
+            Obstacle velocities, m/s (zeros when omitted).
+        time : float, numpy scalar or 1-element array
+            Seconds.
+
+        Returns
+        -------
+        Observation
+
+        Raises
+        ------
+        InputError
+            When a size does not fit (the message names the argument) or a value is not finite.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> obs = Observation.from_arrays(state=np.zeros((5, 1)), goal=[[8.0], [8.0]],
+        ...                               centers=[[3.0, 3.0]], radii=0.5, time=np.float32(0.3))
+        >>> obs.n_obstacles, round(obs.time, 6)
+        (1, 0.3)
+        """
+        state = _flat("state", state)
+        if state.size == 3:
+            state = np.concatenate((state, [0.0, 0.0]))
+        if state.size != 5:
+            raise InputError(f"state must hold 5 values [x, y, θ, v, ω] (or a 3-value pose), "
+                             f"got {state.size}")
+        goal = _flat("goal", goal)
+        start = state[:2] if start is None else _flat("start", start)
+        if start.size == 3:
+            start = start[:2]
+        centers = _points("centers", centers)
+        n = centers.shape[0]
+        if radii is None:
+            if n:
+                raise InputError(f"radii are needed for the {n} obstacle centres")
+            radii = np.zeros(0)
+        radii = _flat("radii", radii)
+        if radii.size == 1 and n != 1:
+            radii = np.full(n, radii[0])
+        vel = None if velocities is None else _points("velocities", velocities, n)
+        return cls(state=state, goal=goal, start=start, obstacle_centers=centers,
+                   obstacle_radii=radii, obstacle_velocities=vel, time=time)
 
     @property
     def pose(self) -> np.ndarray:

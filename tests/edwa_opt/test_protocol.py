@@ -107,3 +107,52 @@ def test_goal_seeking_follows_the_protocol():
     assert result.trajectory.shape == (planner.config.horizon_steps + 1, 3)
     np.testing.assert_array_equal(result.trajectory[0], [0.0, 0.0, 0.0])
     assert result.compute_time > 0 and result.n_evaluated == 1
+
+
+# -- Observation.from_arrays and numpy scalar times ------------------------------------------
+@pytest.mark.parametrize("t", [np.float64(0.3), np.float32(0.5), np.int64(2), np.array(1.5),
+                               np.array([0.7])])
+def test_numpy_scalar_times_are_accepted(t):
+    obs = Observation(state=np.zeros(5), goal=[1.0, 1.0], start=[0.0, 0.0], time=t)
+    assert isinstance(obs.time, float) and obs.time == pytest.approx(float(np.ravel(t)[0]))
+
+
+def test_from_arrays_accepts_column_vectors_lists_and_transposed_obstacles():
+    state = np.array([[1.0], [2.0], [0.5], [0.3], [0.1]])
+    centers_n2 = np.array([[3.0, 4.0], [5.0, 6.0], [7.0, 1.0]])
+    a = Observation.from_arrays(state=state, goal=[[8.0], [9.0]], start=(0.0, 0.0, 1.0),
+                                centers=centers_n2, radii=[[0.5], [0.4], [0.3]],
+                                velocities=np.zeros((3, 2)), time=np.float64(0.3))
+    b = Observation.from_arrays(state=state.ravel().tolist(), goal=np.array([8.0, 9.0]),
+                                start=[0.0, 0.0], centers=centers_n2.T, radii=[0.5, 0.4, 0.3],
+                                time=0.3)
+    for obs in (a, b):
+        np.testing.assert_array_equal(obs.state, state.ravel())
+        np.testing.assert_array_equal(obs.obstacle_centers, centers_n2)
+        np.testing.assert_array_equal(obs.obstacle_radii, [0.5, 0.4, 0.3])
+        np.testing.assert_array_equal(obs.start, [0.0, 0.0])
+        assert obs.time == 0.3 and obs.obstacle_velocities.shape == (3, 2)
+
+
+def test_from_arrays_defaults_pose_scalar_radius_and_start_here():
+    obs = Observation.from_arrays(state=[1.0, 2.0, 0.0], goal=[5.0, 5.0],
+                                  centers=[3.0, 3.0, 4.0, 4.0], radii=0.25)
+    np.testing.assert_array_equal(obs.state, [1.0, 2.0, 0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(obs.start, [1.0, 2.0])
+    np.testing.assert_array_equal(obs.obstacle_radii, [0.25, 0.25])
+    assert Observation.from_arrays(state=np.zeros(5), goal=[1, 1]).n_obstacles == 0
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(state=np.zeros(4)), r"state must hold 5 values"),
+    (dict(centers=[[1.0, 1.0]]), r"radii are needed"),
+    (dict(centers=[1.0, 2.0, 3.0], radii=0.5), r"centers must hold \(x, y\) pairs"),
+    (dict(centers=[[1.0, 1.0]], radii=0.5, velocities=np.zeros((2, 2))),
+     r"velocities must hold 1 \(x, y\) pairs"),
+    (dict(time=np.array([0.1, 0.2])), r"time must be a finite number"),
+    (dict(goal=[np.nan, 1.0]), r"goal must be finite"),
+])
+def test_from_arrays_errors_name_the_argument(kwargs, match):
+    args = {"state": np.zeros(5), "goal": [1.0, 1.0], **kwargs}
+    with pytest.raises(InputError, match=match):
+        Observation.from_arrays(**args)
