@@ -192,12 +192,16 @@ def _cmd_run(args) -> int:
         _say(f"{key:<{width}}  {text:<14}  {unit}".rstrip())
     if args.no_plots:
         return 0
+    from edwa_opt.export import export_episode
     from edwa_opt.plotting import animate_episode, save_figure
 
     from .figures import run_figure
 
+    # Every file of the run goes into `out` under one stem (the resolved configuration too).
     out = Path(args.out)
     stem = f"{scenario.name}_{args.planner}"
+    for path in export_episode(result.log, out, stem=stem, metrics=row).values():
+        _say(f"wrote {path}")
     png = save_figure(run_figure(scenario, result.log), out / f"{stem}.png")
     _say(f"wrote {png}")
     if not args.no_gif:

@@ -414,22 +414,104 @@ METRICS: Mapping[str, str] = MappingProxyType({
 })
 
 
-def episode_metrics(log: "EpisodeLog", *, energy_model: EnergyModel = DEFAULT_ENERGY_MODEL
-                    ) -> dict:
+def _log_from_arrays(states, commands, dt, *, goal=None, goal_tolerance=None, outcome=None,
+                     compute_times=None, clearance=None, statuses=None, requested=None,
+                     scenario="arrays", planner="unknown") -> "EpisodeLog":
+    """An :class:`~edwa_opt.simulator.EpisodeLog` holding plain arrays, for the metrics."""
+    from .simulator import OUTCOMES, EpisodeLog
+
+    commands = np.asarray(commands, dtype=float)
+    if commands.ndim != 2 or commands.shape[1] != 2:
+        if commands.ndim == 2 and commands.shape[0] == 2:
+            commands = commands.T  # (2, n)
+        else:
+            raise InputError(f"commands must have shape (n, 2) of [v, ω], got {commands.shape}")
+    n = commands.shape[0]
+    states = np.asarray(states, dtype=float)
+    if states.ndim != 2 or states.shape[1] not in (3, 5) or states.shape[0] != n + 1:
+        raise InputError(f"states must have shape (n + 1, 5) or (n + 1, 3): the initial state "
+                         f"and the state after each of the {n} commands, got {states.shape}")
+    if states.shape[1] == 3:  # poses: the robot starts at rest, then moves with the commands
+        states = np.hstack((states, np.vstack((np.zeros((1, 2)), commands))))
+    if not (np.all(np.isfinite(states)) and np.all(np.isfinite(commands))):
+        raise InputError("states and commands must be finite")
+    dt = require_number("dt", dt, lo=0.0, lo_open=True)
+    goal_arr = np.full(2, np.nan) if goal is None else np.asarray(goal, dtype=float).reshape(2)
+    tol = 0.0 if goal_tolerance is None else require_number("goal_tolerance", goal_tolerance,
+                                                            lo=0.0)
+
+    def per_step(name, values, fill):
+        if values is None:
+            return np.full(n, fill, dtype=float)
+        arr = np.asarray(values, dtype=float).reshape(-1)
+        if arr.size != n:
+            raise InputError(f"{name} must have one value per command ({n}), got {arr.size}")
+        return arr
+
+    gaps = per_step("clearance", clearance, math.inf)
+    if outcome is None:  # documented inference: contact, then arrival, else not arrived
+        reached = goal is not None and np.hypot(*(states[-1, :2] - goal_arr)) <= tol
+        outcome = "collision" if np.any(gaps < 0) else ("goal" if reached else "timeout")
+    if outcome not in OUTCOMES:
+        raise InputError(f"outcome must be one of {', '.join(OUTCOMES)}, got {outcome!r}")
+    req = commands if requested is None else np.asarray(requested, dtype=float).reshape(n, 2)
+    status_values = ((PlanStatus.OK.value,) * n if statuses is None
+                     else tuple(PlanStatus(s).value for s in statuses))
+    if len(status_values) != n:
+        raise InputError(f"statuses must have one entry per command ({n}), got "
+                         f"{len(status_values)}")
+    return EpisodeLog(
+        scenario=str(scenario), planner=str(planner), times=dt * np.arange(n + 1),
+        states=states, commands=commands, requested=req,
+        violations=np.any(np.abs(commands - req) > 1e-9, axis=1), statuses=status_values,
+        compute_times=per_step("compute_times", compute_times, math.nan),
+        objectives=np.full(n, math.nan), clearance=gaps,
+        obstacle_positions=np.zeros((n + 1, 0, 2)), obstacle_radii=np.zeros(0),
+        outcome=outcome, terminated=outcome != "timeout", truncated=outcome == "timeout",
+        message="", dt=dt, goal=goal_arr, start=states[0, :2].copy(), goal_tolerance=tol,
+        robot_radius=0.0)
+
+
+def episode_metrics(log: "EpisodeLog | None" = None, *, states=None, commands=None,
+                    dt: float | None = None, energy_model: EnergyModel = DEFAULT_ENERGY_MODEL,
+                    **arrays) -> dict:
     """Every metric of one episode as one flat dict of plain Python scalars.
+
+    Pass either an :class:`~edwa_opt.simulator.EpisodeLog` or plain arrays (an episode run
+    outside :func:`~edwa_opt.simulator.simulate`).
 
     Parameters
     ----------
-    log : EpisodeLog
+    log : EpisodeLog, optional
         The result of :func:`edwa_opt.simulator.simulate`.
+    states : array_like, shape (n + 1, 5) or (n + 1, 3), optional
+        With arrays: the initial state ``[x, y, θ, v, ω]`` and the state after each command
+        (poses only: the robot starts at rest and its velocities are the commands).
+    commands : array_like, shape (n, 2), optional
+        With arrays: the applied ``[v, ω]`` of each step.
+    dt : float, optional
+        With arrays: the control period, s.
     energy_model : EnergyModel
         Parameters of the ``energy`` entry.
+    **arrays
+        With arrays, optional: ``goal`` (2,), ``goal_tolerance`` (m), ``outcome`` (one of
+        ``goal``, ``collision``, ``timeout``, ``planner_error``), ``compute_times`` (n,),
+        ``clearance`` (n,), ``statuses`` (n,), ``requested`` (n, 2), ``scenario`` and
+        ``planner`` names. Without ``outcome`` it is ``collision`` when a clearance is
+        negative, ``goal`` when the final position is within ``goal_tolerance`` (0 by
+        default) of ``goal``, else ``timeout``. Missing compute times and a missing goal give
+        NaN entries; missing clearance gives inf.
 
     Returns
     -------
     dict
         The keys of :data:`METRICS`, in that order, with str, int, float or bool values.
         Signal statistics of an episode without steps are NaN (``steps`` is 0).
+
+    Raises
+    ------
+    InputError
+        For both a log and arrays, neither, or arrays of inconsistent lengths.
 
     Examples
     --------
@@ -438,10 +520,25 @@ def episode_metrics(log: "EpisodeLog", *, energy_model: EnergyModel = DEFAULT_EN
     >>> row = episode_metrics(simulate(make_planner("goal-seeking"), scene))
     >>> row["outcome"], row["success"], row["n_violations"]
     ('goal', True, 0)
+
+    The same from arrays (two steps at 0.5 m/s, then 1 m/s, straight ahead):
+
+    >>> row = episode_metrics(states=[[0, 0, 0], [0.05, 0, 0], [0.15, 0, 0]],
+    ...                       commands=[[0.5, 0.0], [1.0, 0.0]], dt=0.1, goal=[0.15, 0.0])
+    >>> row["outcome"], round(row["path_length"], 6)
+    ('goal', 0.15)
     """
+    given = states is not None or commands is not None or dt is not None or arrays
+    if log is not None and given:
+        raise InputError("pass either an EpisodeLog or arrays (states, commands, dt), not both")
+    if log is None:
+        if states is None or commands is None or dt is None:
+            raise InputError("episode_metrics needs an EpisodeLog, or states, commands and dt")
+        log = _log_from_arrays(states, commands, dt, **arrays)
     v, w = log.commands[:, 0], log.commands[:, 1]
     velocities = log.states[:, 3:5]  # initial velocity, then the applied commands
-    times = compute_time_stats(log.compute_times)
+    measured = np.asarray(log.compute_times, dtype=float)
+    times = compute_time_stats(measured[np.isfinite(measured)])  # NaN: not measured (arrays)
     n = log.n_steps
     statuses = [PlanStatus(s).value for s in log.statuses]
     counts = {f"n_{s.value}": statuses.count(s.value) for s in PlanStatus}
