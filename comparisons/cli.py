@@ -218,7 +218,8 @@ def _cmd_run_navigation(args) -> int:
     from edwa_opt.navigation_metrics import NAVIGATION_METRICS, navigation_metrics
 
     options = parse_options(args.set, (args.planner,), allow_bare=True).get(args.planner, {})
-    result = navigate(args.planner, args.scenario, max_steps=args.max_steps, **options)
+    result = navigate(args.planner, args.scenario, max_steps=args.max_steps,
+                      record_predictions=not args.no_gif, **options)
     row = navigation_metrics(result)
     units = {**METRICS, **NAVIGATION_METRICS}
     width = max(len(k) for k in row)
@@ -227,13 +228,23 @@ def _cmd_run_navigation(args) -> int:
         _say(f"{key:<{width}}  {text:<14}  {units.get(key, '')}".rstrip())
     if args.no_plots:
         return 0
-    from edwa_opt.plotting import save_figure
+    from edwa_opt.export import export_episode
+    from edwa_opt.navigation_fixtures import get_navigation_fixture
+    from edwa_opt.plotting import animate_episode, save_figure
 
-    from .section5 import section5_figure
+    from .section5 import map_background, section5_figure
 
-    png = save_figure(section5_figure(args.scenario, {args.planner: result}),
-                      Path(args.out) / f"{args.scenario}_{args.planner}.png")
-    _say(f"wrote {png} (no GIF for map-based experiments)")
+    out, stem = Path(args.out), f"{args.scenario}_{args.planner}"
+    for path in export_episode(result.log, out, stem=stem, metrics=row, units=units).values():
+        _say(f"wrote {path}")
+    png = save_figure(section5_figure(args.scenario, {args.planner: result}), out / f"{stem}.png")
+    _say(f"wrote {png}")
+    if not args.no_gif:
+        exp = get_navigation_fixture(args.scenario)
+        gif = out / f"{stem}.gif"
+        animate_episode(result.log, exp.scenario, gif, max_frames=args.frames,
+                        background=map_background(args.scenario), bounds=exp.grid.bounds)
+        _say(f"wrote {gif}")
     return 0
 
 

@@ -20,10 +20,12 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
-__all__ = ["PAPER_SCENES", "PAPER_PLANNERS", "PAPER_TABLE_1", "PAPER_TABLE_2", "PAPER_XI",
+__all__ = ["PAPER_DT", "PAPER_SCENES", "PAPER_PLANNERS", "PAPER_TABLE_1", "PAPER_TABLE_2", "PAPER_XI",
            "PAPER_TIME_INCREASE", "PAPER_ALIASES", "paper_value"]
 
 PAPER_SCENES = ("paper_scene_1", "paper_scene_2")
+#: The paper's control period, s: its running times are steps of this period (see above).
+PAPER_DT = 0.1
 PAPER_PLANNERS = ("dwa", "edwa")
 # Our planners that implement the paper's EDWA under another reading of eq. 10: they are set
 # beside the paper's EDWA numbers too.

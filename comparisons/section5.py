@@ -27,10 +27,13 @@ import numpy as np
 from edwa_opt.navigation import NavigationResult, navigate
 from edwa_opt.navigation_fixtures import get_navigation_fixture
 from edwa_opt.navigation_metrics import navigation_metrics
-from edwa_opt.plotting import plot_velocities, save_figure
+from edwa_opt.plotting import (draw_start_goal, fit_limits, place_legend, plot_velocities,
+                               save_figure)
 from edwa_opt.registry import available_planners
 
-__all__ = ["SECTION5_PLANNERS", "SECTION5_COLUMNS", "Section5Result", "run_section5",
+from .figures import comparable_duration
+
+__all__ = ["map_background", "SECTION5_PLANNERS", "SECTION5_COLUMNS", "Section5Result", "run_section5",
            "section5_figure", "main"]
 
 #: The planners compared, in this order, when registered.
@@ -134,25 +137,42 @@ def section5_figure(experiment: str, runs: Mapping[str, NavigationResult]):
         ball = first.log.obstacle_positions[:, 0]
         ax.plot(ball[:, 0], ball[:, 1], color="tab:purple", lw=1.0, label="ball (MO)")
         ax.add_patch(Circle(ball[-1], first.log.obstacle_radii[0], color="tab:purple", alpha=0.5))
+    paths = []
     for name, res in runs.items():
         xy = res.log.states[:, :2]
+        paths.append(xy)
         line, = ax.plot(xy[:, 0], xy[:, 1], lw=1.6, label=f"{name} ({res.log.outcome})")
         for event in res.events[1:]:
             ax.plot(event.path[:, 0], event.path[:, 1], color=line.get_color(), lw=0.6, ls=":")
-    sx, sy, _ = exp.scenario.start
-    ax.plot(sx, sy, "ko", ms=4)
-    ax.add_patch(Circle(exp.scenario.goal, exp.scenario.goal_tolerance, fill=False,
-                        color="tab:green"))
-    ax.set_aspect("equal")
+            paths.append(event.path)
+    draw_start_goal(ax, exp.scenario.start, exp.scenario.goal, exp.scenario.goal_tolerance,
+                    span=max(x1 - x0, y1 - y0))
+    fit_limits(ax, exp.grid.bounds, np.asarray(exp.scenario.start[:2]),
+               np.asarray(exp.scenario.goal), *paths)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_title(f"{experiment}: trajectories (dotted: re-planned global paths)")
-    ax.legend(loc="upper right", fontsize="small", framealpha=0.85)
+    place_legend(ax, "right")
     axes = bottom.subplots(2, 1, sharex=True)
     for res in runs.values():
         plot_velocities(res.log, axes)
+    span = comparable_duration([res.log for res in runs.values()])
+    if span is not None:
+        axes[0].set_xlim(0.0, 1.05 * span)
     axes[0].set_title("v and ω against time (Figure 11)")
     return fig
+
+
+def map_background(experiment: str):
+    """``background(ax)`` drawing the experiment's occupancy map (for
+    :func:`edwa_opt.plotting.animate_episode`)."""
+    exp = get_navigation_fixture(experiment)
+
+    def draw(ax) -> None:
+        x0, x1, y0, y1 = exp.grid.bounds
+        ax.imshow(exp.grid.occupied, origin="lower", extent=(x0, x1, y0, y1), cmap="Greys",
+                  vmin=0, vmax=1.6, interpolation="nearest", zorder=0)
+    return draw
 
 
 def main(argv: Sequence[str] | None = None) -> int:

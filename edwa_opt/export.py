@@ -131,22 +131,25 @@ def _json_value(value):
     return value
 
 
-def write_metrics_json(metrics: Mapping, path, *, message: str = "") -> Path:
+def write_metrics_json(metrics: Mapping, path, *, message: str = "",
+                       units: Mapping[str, str] | None = None) -> Path:
     """Metrics (a row of :func:`~edwa_opt.metrics.episode_metrics`) as JSON: ``{"metrics":
     {...}, "units": {...}, "message": ...}``; NaN becomes null and ±inf the strings
-    ``"inf"``/``"-inf"`` (JSON has neither)."""
+    ``"inf"``/``"-inf"`` (JSON has neither). ``units`` describes the keys
+    (:data:`~edwa_opt.metrics.METRICS` by default)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    units = METRICS if units is None else units
     doc = {"metrics": {k: _json_value(v) for k, v in metrics.items()},
-           "units": {k: METRICS[k] for k in metrics if k in METRICS},
+           "units": {k: units[k] for k in metrics if k in units},
            "message": message}
     path.write_text(json.dumps(doc, indent=2, ensure_ascii=False) + "\n")
     return path
 
 
 def export_episode(log: "EpisodeLog", directory, *, stem: str = "",
-                   parquet: bool | None = None, metrics: Mapping | None = None
-                   ) -> dict[str, Path]:
+                   parquet: bool | None = None, metrics: Mapping | None = None,
+                   units: Mapping[str, str] | None = None) -> dict[str, Path]:
     """Write an episode's per-step data and metrics into ``directory``.
 
     Files: ``steps.csv``, ``steps.parquet`` (see ``parquet``) and ``metrics.json``, each
@@ -165,6 +168,8 @@ def export_episode(log: "EpisodeLog", directory, *, stem: str = "",
         pyarrow is installed.
     metrics : mapping, optional
         The metrics to write; :func:`~edwa_opt.metrics.episode_metrics` of ``log`` by default.
+    units : mapping, optional
+        Meaning and unit of each metric key (:data:`~edwa_opt.metrics.METRICS` by default).
 
     Returns
     -------
@@ -184,5 +189,5 @@ def export_episode(log: "EpisodeLog", directory, *, stem: str = "",
         files["steps_parquet"] = write_steps_parquet(log, directory / f"{prefix}steps.parquet")
     files["metrics"] = write_metrics_json(episode_metrics(log) if metrics is None else metrics,
                                           directory / f"{prefix}metrics.json",
-                                          message=log.message)
+                                          message=log.message, units=units)
     return files

@@ -30,7 +30,8 @@ if TYPE_CHECKING:  # pragma: no cover
     from .scenario import Scenario
     from .simulator import EpisodeLog
 
-__all__ = ["plot_scene", "plot_velocities", "animate_episode", "save_figure"]
+__all__ = ["plot_scene", "plot_velocities", "animate_episode", "save_figure", "draw_start_goal",
+           "fit_limits", "place_legend"]
 
 STATIC_COLOR = "0.35"
 MOVING_COLOR = "tab:purple"   # the paper draws its moving obstacles in purple
@@ -55,33 +56,77 @@ def _as_logs(logs) -> list:
     return list(logs)
 
 
-def _draw_static_world(ax: "Axes", scenario: "Scenario") -> None:
-    """Map bounds, start (with its heading) and goal with its tolerance circle."""
-    from matplotlib.patches import Circle, Rectangle
+def draw_start_goal(ax: "Axes", start, goal, goal_tolerance: float, *,
+                    span: float | None = None) -> None:
+    """The start (a dot with its heading when ``start`` is a pose) and the goal (a star inside
+    its tolerance circle), both labelled for the legend."""
+    from matplotlib.patches import Circle
+
+    start = np.asarray(start, dtype=float).reshape(-1)
+    x, y = start[:2]
+    ax.plot([x], [y], marker="o", color=START_COLOR, ms=6, ls="none", label="start", zorder=5)
+    if start.size >= 3 and span:
+        th = start[2]
+        ax.annotate("", xy=(x + 0.06 * span * np.cos(th), y + 0.06 * span * np.sin(th)),
+                    xytext=(x, y), arrowprops=dict(arrowstyle="->", color=START_COLOR, lw=1.2),
+                    zorder=5)
+    gx, gy = np.asarray(goal, dtype=float).reshape(2)
+    ax.add_patch(Circle((gx, gy), goal_tolerance, fill=False, ls="--", lw=1.0, ec=GOAL_COLOR,
+                        zorder=4))
+    ax.plot([gx], [gy], marker="*", color=GOAL_COLOR, ms=14, ls="none",
+            label="goal", zorder=5)
+
+
+def fit_limits(ax: "Axes", box, *points, margin: float = 0.05) -> None:
+    """Set equal-aspect limits that contain the map ``box`` (xmin, xmax, ymin, ymax) and every
+    point of ``points`` (arrays of shape (..., 2)), with ``margin`` of the span around them,
+    so that no path leaving the map is clipped."""
+    xmin, xmax, ymin, ymax = (float(b) for b in box)
+    for p in points:
+        p = np.asarray(p, dtype=float).reshape(-1, 2)
+        p = p[np.all(np.isfinite(p), axis=1)]
+        if p.size:
+            xmin, xmax = min(xmin, p[:, 0].min()), max(xmax, p[:, 0].max())
+            ymin, ymax = min(ymin, p[:, 1].min()), max(ymax, p[:, 1].max())
+    pad = margin * max(xmax - xmin, ymax - ymin, 1e-9)
+    ax.set_xlim(xmin - pad, xmax + pad)
+    ax.set_ylim(ymin - pad, ymax + pad)
+    # Keep the limits: equal aspect changes the box, not the data limits.
+    ax.set_aspect("equal", adjustable="box")
+
+
+def place_legend(ax: "Axes", where: str = "right", **kwargs):
+    """A legend outside the axes, so that it never covers the map: ``"right"`` of it or
+    ``"below"`` it."""
+    if where == "right":
+        kw = dict(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    elif where == "below":
+        kw = dict(loc="upper center", bbox_to_anchor=(0.5, -0.12), borderaxespad=0.0, ncols=2)
+    else:
+        raise ValueError(f"where must be 'right' or 'below', got {where!r}")
+    return ax.legend(**{**kw, "fontsize": "small", "framealpha": 0.9, **kwargs})
+
+
+def _draw_static_world(ax: "Axes", scenario: "Scenario", *paths) -> None:
+    """Map bounds, start (with its heading) and goal with its tolerance circle; limits that
+    contain the map and every one of ``paths``."""
+    from matplotlib.patches import Rectangle
 
     xmin, xmax, ymin, ymax = scenario.bounds
     ax.add_patch(Rectangle((xmin, ymin), xmax - xmin, ymax - ymin, fill=False, lw=1.0,
                            ec="0.6", zorder=0))
-    x, y, th = scenario.start
     span = max(xmax - xmin, ymax - ymin)
-    ax.plot([x], [y], marker="o", color=START_COLOR, ms=6, ls="none", label="start", zorder=5)
-    ax.annotate("", xy=(x + 0.06 * span * np.cos(th), y + 0.06 * span * np.sin(th)), xytext=(x, y),
-                arrowprops=dict(arrowstyle="->", color=START_COLOR, lw=1.2), zorder=5)
-    gx, gy = scenario.goal
-    ax.add_patch(Circle((gx, gy), scenario.goal_tolerance, fill=False, ls="--", lw=1.0,
-                        ec=GOAL_COLOR, zorder=4))
-    ax.plot([gx], [gy], marker="*", color=GOAL_COLOR, ms=14, ls="none", label="goal", zorder=5)
-    margin = 0.05 * span
-    ax.set_xlim(min(xmin, x, gx) - margin, max(xmax, x, gx) + margin)
-    ax.set_ylim(min(ymin, y, gy) - margin, max(ymax, y, gy) + margin)
-    ax.set_aspect("equal")
+    draw_start_goal(ax, scenario.start, scenario.goal, scenario.goal_tolerance, span=span)
+    fit_limits(ax, scenario.bounds, np.asarray(scenario.start[:2]), np.asarray(scenario.goal),
+               *paths)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
 
 
 def plot_scene(scenario: "Scenario", logs: "EpisodeLog | Iterable[EpisodeLog]" = (),
                ax: "Axes | None" = None, *, duration: float | None = None, n_ghosts: int = 4,
-               title: str | None = None, legend: bool = True) -> "Figure":
+               title: str | None = None, legend: bool | str = True,
+               colors: Sequence | None = None) -> "Figure":
     """The scene and the robot's trajectories, like the paper's Figures 4 and 5 (a)-(c).
 
     Obstacles are drawn at t = 0: static ones in grey, moving ones in purple with their path
@@ -102,7 +147,14 @@ def plot_scene(scenario: "Scenario", logs: "EpisodeLog | Iterable[EpisodeLog]" =
         Faded discs per moving obstacle along its path (0 for none).
     title : str, optional
         Axes title; the scenario's name by default.
-    legend : bool
+    legend : bool or {"right", "below"}
+        A legend outside the map (True: to its right).
+    colors : sequence of matplotlib colours, optional
+        One per log (the property cycle by default), e.g. to keep a planner's colour across
+        panels.
+
+    The limits contain the map and every trajectory point, so a path that leaves the map is
+    drawn whole.
 
     Returns
     -------
@@ -112,10 +164,10 @@ def plot_scene(scenario: "Scenario", logs: "EpisodeLog | Iterable[EpisodeLog]" =
 
     logs = _as_logs(logs)
     if ax is None:
-        fig, axes = _figure()
+        fig, axes = _figure(figsize=(7.6, 6.0))
         ax = axes[0, 0]
     fig = ax.figure
-    _draw_static_world(ax, scenario)
+    _draw_static_world(ax, scenario, *(log.states[:, :2] for log in logs))
     obstacles = scenario.obstacles
     if duration is None:
         duration = (max(float(log.times[-1]) for log in logs) if logs
@@ -141,22 +193,23 @@ def plot_scene(scenario: "Scenario", logs: "EpisodeLog | Iterable[EpisodeLog]" =
         if np.any(moving):
             ax.plot([], [], ls="none", marker="o", ms=9, color=MOVING_COLOR,
                     label="moving obstacle (path dashed)")
-    for log in logs:
+    for i, log in enumerate(logs):
         xy = log.states[:, :2]
+        style = {} if colors is None else {"color": colors[i]}
         (line,) = ax.plot(xy[:, 0], xy[:, 1], lw=1.8, label=f"{log.planner} ({log.outcome})",
-                          zorder=3)
+                          zorder=3, **style)
         if log.outcome == "collision":
             ax.plot(xy[-1, 0], xy[-1, 1], marker="x", color="red", ms=10, mew=2.5, zorder=6)
         elif log.outcome != "goal":
             ax.plot(xy[-1, 0], xy[-1, 1], marker="s", color=line.get_color(), ms=5, zorder=6)
     ax.set_title(scenario.name if title is None else title)
     if legend:
-        ax.legend(loc="upper left", fontsize="small", framealpha=0.85)
+        place_legend(ax, "right" if legend is True else legend)
     return fig
 
 
 def plot_velocities(log: "EpisodeLog", axes: "Sequence[Axes] | None" = None, *,
-                    x: str = "time", label: str | None = None) -> "Figure":
+                    label: str | None = None, color=None) -> "Figure":
     """Linear and angular velocity against time, like the paper's Figures 4 and 5 (d)/(e).
 
     The applied commands are drawn as steps (each is held over one control period),
@@ -167,40 +220,39 @@ def plot_velocities(log: "EpisodeLog", axes: "Sequence[Axes] | None" = None, *,
     log : EpisodeLog
     axes : pair of matplotlib Axes, optional
         Axes for v and ω; a new figure with two stacked panels by default. Draw several logs
-        into the same pair to compare planners.
-    x : {"time", "step"}
-        Horizontal axis: simulated seconds, or control steps (the paper's "running time").
+        into the same pair to compare planners. The horizontal axis is simulated time in
+        seconds (steps × dt) in every figure.
     label : str, optional
         Legend label; the planner's name by default.
+    color : matplotlib colour, optional
+        The lines' colour (the property cycle by default).
 
     Returns
     -------
     matplotlib.figure.Figure
     """
-    if x not in ("time", "step"):
-        raise ValueError(f"x must be 'time' or 'step', got {x!r}")
     if axes is None:
         fig, grid = _figure(2, 1, figsize=(7.0, 4.8), sharex=True)
         axes = grid[:, 0]
     ax_v, ax_w = axes
     fig = ax_v.figure
     # k = 0 holds the initial velocity; command k is applied over [t_k, t_{k+1}].
-    horizontal = log.times if x == "time" else np.arange(log.times.size)
+    horizontal = log.times  # seconds, in every figure
     vel = log.states[:, 3:5]
     label = log.planner if label is None else label
     if log.n_steps:
         # (t_0, initial), then command k held from t_k to t_{k+1}.
         h = np.concatenate((horizontal[:1], horizontal))
         c = np.vstack((vel[:1], log.commands, log.commands[-1:]))
-        ax_v.step(h, c[:, 0], where="post", lw=1.3, label=label)
-        ax_w.step(h, c[:, 1], where="post", lw=1.3, label=label)
+        ax_v.step(h, c[:, 0], where="post", lw=1.3, label=label, color=color)
+        ax_w.step(h, c[:, 1], where="post", lw=1.3, label=label, color=color)
     else:
-        ax_v.plot(horizontal, vel[:, 0], marker="o", label=label)
-        ax_w.plot(horizontal, vel[:, 1], marker="o", label=label)
+        ax_v.plot(horizontal, vel[:, 0], marker="o", label=label, color=color)
+        ax_w.plot(horizontal, vel[:, 1], marker="o", label=label, color=color)
     ax_v.set_ylabel("v (m/s)")
     ax_w.set_ylabel("ω (rad/s)")
     ax_w.axhline(0.0, color="0.7", lw=0.8, zorder=0)
-    ax_w.set_xlabel("time (s)" if x == "time" else "step")
+    ax_w.set_xlabel("time (s)")
     for a in (ax_v, ax_w):
         a.grid(True, alpha=0.3)
     ax_v.legend(loc="best", fontsize="small")
@@ -210,7 +262,8 @@ def plot_velocities(log: "EpisodeLog", axes: "Sequence[Axes] | None" = None, *,
 
 def animate_episode(log: "EpisodeLog", scenario: "Scenario", path, *, fps: int = 10,
                     max_frames: int = 80, dpi: int = 80, show_predictions: bool = True,
-                    robot_draw_radius: float = 0.15) -> "Figure":
+                    robot_draw_radius: float = 0.15, background=None,
+                    bounds=None) -> "Figure":
     """Write an animated GIF of an episode.
 
     At most ``max_frames`` evenly spaced instants are drawn (the first and last always). The
@@ -233,10 +286,15 @@ def animate_episode(log: "EpisodeLog", scenario: "Scenario", path, *, fps: int =
     max_frames : int
         Upper bound on the number of frames (≥ 2).
     dpi : int
-        Resolution of the 5-inch square frames.
+        Resolution of the 6.8 × 5 inch frames.
     show_predictions : bool
     robot_draw_radius : float
         Radius the robot is drawn with when its own radius is smaller (a point robot), m.
+    background : callable, optional
+        ``background(ax)`` draws what does not move and the scenario does not hold (e.g. an
+        occupancy map of a navigation experiment), once, under everything else.
+    bounds : (xmin, xmax, ymin, ymax), optional
+        The map box the view must contain; the scenario's bounds by default.
 
     Returns
     -------
@@ -255,11 +313,15 @@ def animate_episode(log: "EpisodeLog", scenario: "Scenario", path, *, fps: int =
     if path.suffix.lower() != ".gif":
         raise ValueError(f"animate_episode writes a .gif file, got {path.name!r}")
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig, axes = _figure(figsize=(5.0, 5.0))
+    fig, axes = _figure(figsize=(6.8, 5.0))
     fig.set_dpi(dpi)
     canvas = FigureCanvasAgg(fig)
     ax = axes[0, 0]
-    _draw_static_world(ax, scenario)
+    if background is not None:
+        background(ax)
+    if bounds is not None:
+        scenario = scenario.replace(bounds=tuple(bounds))
+    _draw_static_world(ax, scenario, log.states[:, :2])
     positions = log.obstacle_positions                                   # (n+1, m, 2)
     moving = scenario.obstacles.moving_mask if len(scenario.obstacles) else np.zeros(0, bool)
     if moving.size != log.obstacle_radii.size:
@@ -288,7 +350,7 @@ def animate_episode(log: "EpisodeLog", scenario: "Scenario", path, *, fps: int =
                     fontsize="small", bbox=dict(fc="white", ec="none", alpha=0.8))
     for artist in (trail, prediction, robot, heading, clock):
         dynamic(artist)
-    ax.legend(loc="upper left", fontsize="small")
+    place_legend(ax, "right")
     ax.set_title(f"{log.scenario} · {log.planner} · {log.outcome}")
     canvas.draw()                     # everything but the animated artists
     background = canvas.copy_from_bbox(fig.bbox)

@@ -182,9 +182,9 @@ for label, planner in runs.items():
 plot_scene(scene2, logs, title="Scene 2: DWA, EDWA ('paper') and EDWA ('error')")
 """),
     ("code", r"""
-fig = plot_velocities(logs[0], x="step", label="dwa")
+fig = plot_velocities(logs[0], label="dwa")
 for label, log in zip(list(runs)[1:], logs[1:]):
-    plot_velocities(log, axes=fig.axes[:2], x="step", label=label)
+    plot_velocities(log, axes=fig.axes[:2], label=label)
 fig
 """),
     ("md", r"""

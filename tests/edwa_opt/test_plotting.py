@@ -80,14 +80,15 @@ def test_plot_velocities_holds_the_applied_commands(tmp_path, logs):
     assert path.read_bytes().startswith(PNG_MAGIC)
 
 
-def test_plot_velocities_compares_logs_on_shared_axes_by_step(logs):
-    fig = plotting.plot_velocities(logs[0], x="step")
-    out = plotting.plot_velocities(logs[1], axes=fig.axes, x="step", label="slow turn")
+def test_plot_velocities_compares_logs_on_shared_axes_in_seconds(logs):
+    fig = plotting.plot_velocities(logs[0])
+    out = plotting.plot_velocities(logs[1], axes=fig.axes, label="slow turn")
     assert out is fig and len(fig.axes[0].get_lines()) == 2
-    assert fig.axes[1].get_xlabel() == "step"
+    assert fig.axes[1].get_xlabel() == "time (s)"
     assert fig.axes[0].get_lines()[1].get_label() == "slow turn"
-    with pytest.raises(ValueError, match="x must be 'time' or 'step'"):
-        plotting.plot_velocities(logs[0], x="seconds")
+    # The step line ends at the last instant of its log, in seconds (steps · dt).
+    for line, log in zip(fig.axes[0].get_lines(), logs):
+        assert line.get_xdata()[-1] == pytest.approx(log.times[-1])
 
 
 def test_plot_velocities_of_an_episode_without_steps(make_scenario, scripted_planner):
