@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 from typing import Sequence
 
+from .tables import TEXT_WIDTH
 from edwa_opt.errors import (ConfigurationError, InputError, OptionalDependencyError,
                              PathPlanningError, ScenarioFileError, UnknownNameError)
 
@@ -142,16 +143,35 @@ def _add_execution(p: argparse.ArgumentParser, default_workers: int = 1) -> None
     g.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on the Dask distributed scheduler at ADDRESS, e.g. "
                         "tcp://host:8786 (needs the [dask] extra); overrides --workers")
-    g.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    g.add_argument("--no-progress", action="store_true", help="hide the progress bar (it is "
+                   "shown on stderr only when stderr is a terminal)")
+
+
+def _add_wide(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--wide", action="store_true", help=f"print every table column (tables "
+                   f"fit {TEXT_WIDTH} characters by default; the files hold every column)")
+
+
+def _width(args) -> int | None:
+    return None if getattr(args, "wide", False) else TEXT_WIDTH
 
 
 def _say(*parts) -> None:
     print(*parts, flush=True)
 
 
+def _say_wrapped(text: str, args) -> None:
+    """A long message wrapped to the table width (unless --wide)."""
+    import textwrap
+
+    width = _width(args)
+    _say(text if width is None else textwrap.fill(text, width, subsequent_indent="  ",
+                                                  break_on_hyphens=False))
+
+
 # -- paper ----------------------------------------------------------------------------------
 def _cmd_paper(args) -> int:
-    from .paper import PaperConfig, run_paper
+    from .paper import PaperConfig, paper_verdict, run_paper
 
     options = parse_options(args.set, args.planners)
     config = PaperConfig(planners=args.planners, scenes=args.scenes, max_steps=args.max_steps,
@@ -160,11 +180,12 @@ def _cmd_paper(args) -> int:
     with _executor(args) as ex:
         result = run_paper(config, args.out, ex, progress=not args.no_progress)
     for table in result.tables:
-        _say(table.to_text())
+        _say(table.to_text(_width(args)))
         _say()
-    _say(f"wrote {len(result.files)} files to {Path(args.out)}/ "
-         f"({', '.join(sorted(p.name for p in result.files.values()))}) "
-         f"in {time.perf_counter() - t0:.1f} s")
+    _say_wrapped(f"wrote {len(result.files)} files to {Path(args.out)}/ "
+                 f"({', '.join(sorted(p.name for p in result.files.values()))}) "
+                 f"in {time.perf_counter() - t0:.1f} s", args)
+    _say_wrapped(paper_verdict(result), args)
     return 0
 
 
@@ -263,11 +284,11 @@ def _cmd_sweep(args) -> int:
         result = run_sweep(config, args.out, ex, progress=not args.no_progress, log=_say,
                            comparisons=_comparisons(args.compare, config.planners))
     for table in result.tables[:3]:  # all scenes; the per-family tables are in summary.md
-        _say(table.to_text())
+        _say(table.to_text(_width(args)))
         _say()
-    _say(f"ran {result.ran} episodes, skipped {result.skipped} already done, in "
-         f"{time.perf_counter() - t0:.1f} s; results in {Path(args.out)}/ "
-         f"({', '.join(sorted(p.name for p in result.files.values()))})")
+    _say_wrapped(f"ran {result.ran} episodes, skipped {result.skipped} already done, in "
+                 f"{time.perf_counter() - t0:.1f} s; results in {Path(args.out)}/ "
+                 f"({', '.join(sorted(p.name for p in result.files.values()))})", args)
     return 0
 
 
@@ -305,8 +326,13 @@ def _call_run(module, quick: bool):
 def _cmd_bench(args) -> int:
     from .tables import Column, Table
 
+    from tqdm.auto import tqdm
+
     rows, missing = [], []
-    for name in BENCH_MODULES:
+    bar = tqdm(BENCH_MODULES, desc="bench", unit="benchmark",
+               disable=True if args.no_progress else None)
+    for name in bar:
+        bar.set_postfix_str(name.rpartition(".")[2])
         try:
             module = importlib.import_module(name)
         except ModuleNotFoundError as exc:
@@ -329,7 +355,7 @@ def _cmd_bench(args) -> int:
     table = Table("Per-step compute time benchmarks" + (" (quick)" if args.quick else ""),
                   tuple(Column(k, k, ".4g" if k in numeric else "") for k in keys), tuple(rows),
                   note=("not installed: " + ", ".join(missing)) if missing else "")
-    _say(table.to_text())
+    _say(table.to_text(_width(args)))
     out = Path(args.out)
     path = table.write_csv(out / "bench.csv")
     (out / "bench.md").write_text(table.to_markdown() + "\n")
@@ -387,6 +413,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="planner option (repeatable)")
     p.add_argument("--no-figures", action="store_true", help="skip Figures 4-7")
     p.add_argument("--out", default="results/paper", help="output directory")
+    _add_wide(p)
     _add_execution(p)
     p.set_defaults(func=_cmd_paper)
 
@@ -435,6 +462,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "edwa:dwa and nmpc:edwa)")
     p.add_argument("--out", default="results/sweep", help="output directory (resumed if it "
                    "holds a sweep with the same settings)")
+    _add_wide(p)
     _add_execution(p, default_workers=1)
     p.set_defaults(func=_cmd_sweep)
 
@@ -444,6 +472,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "(comparisons.bench_window, comparisons.bench_nmpc) and print one table.")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke test)")
     p.add_argument("--out", default="results/bench", help="output directory")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar (it is "
+                   "shown on stderr only when stderr is a terminal)")
+    _add_wide(p)
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("list", help="registered planners and fixtures")

@@ -182,7 +182,8 @@ def run_tasks(executor: Executor, fn: Callable[[Any], Any], items: Sequence[Any]
               on_result: Callable[[int, Any], None], *, progress: bool = True,
               desc: str = "episodes") -> int:
     """Run ``fn`` over ``items`` with ``executor``, calling ``on_result(index, result)`` in the
-    calling process as each finishes, under a progress bar with rate and ETA.
+    calling process as each finishes, under a progress bar with rate and ETA on stderr (only
+    when stderr is a terminal and ``progress``).
 
     Returns
     -------
@@ -192,7 +193,8 @@ def run_tasks(executor: Executor, fn: Callable[[Any], Any], items: Sequence[Any]
     from tqdm.auto import tqdm
 
     done = 0
-    with tqdm(total=len(items), desc=desc, unit="ep", disable=not progress,
+    # disable=None: tqdm hides the bar when stderr is not a terminal (a pipe, a CI log).
+    with tqdm(total=len(items), desc=desc, unit="ep", disable=None if progress else True,
               dynamic_ncols=True, smoothing=0.1) as bar:
         for i, result in executor.map_unordered(fn, items):
             on_result(i, result)

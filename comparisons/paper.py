@@ -124,6 +124,25 @@ def _ratio_increase(base, new) -> float:
     return (new - base) / base if base > 0 else math.nan
 
 
+def paper_verdict(result: "PaperResult") -> str:
+    """One line: how many episodes reached the goal and how many of the paper's claims hold
+    on our fixtures."""
+    rows = result.rows
+    reached = sum(1 for r in rows if r.get("outcome") == "goal")
+    claims = [r for t in result.tables if t.title.startswith("The paper's claims")
+              for r in t.rows]
+    judged = [r for r in claims if r.get("ours") in ("holds", "does not hold")]
+    held = sum(1 for r in judged if r["ours"] == "holds")
+    text = f"verdict: {reached} of {len(rows)} episodes reached the goal"
+    if claims:
+        text += (f"; {held} of {len(judged)} testable paper claims hold on our fixtures"
+                 + (f" ({len(claims) - len(judged)} not testable: an episode missed the goal)"
+                    if len(judged) < len(claims) else ""))
+    else:
+        text += "; no EDWA-vs-DWA pair was run, so no paper claim was tested"
+    return text
+
+
 def _holds(value: bool | None) -> str:
     return "—" if value is None else ("holds" if value else "does not hold")
 
@@ -195,14 +214,14 @@ def paper_tables(rows: Sequence[Mapping], planners: Sequence[str], scenes: Seque
         Column("steps", "steps", ".0f"), Column("paper_running_time", f"steps {p}", ".0f"),
         Column("sim_time", "sim time s", ".1f"),
         Column("compute_median_ms", "compute median ms", ".2f"),
-        Column("compute_p95_ms", "compute p95 ms", ".2f")), tuple(t1),
+        Column("compute_p95_ms", "compute p95 ms", ".2f", detail=True)), tuple(t1),
         note="Running time: control steps to the goal (the paper's Table 1 prints 376-399 "
              "with unit \"s\"; read as steps, see comparisons/paper_values.py). Compute times "
              "are wall-clock per planning step.")
     table_xi = Table(f"Eq. 15: stability improvement ξ = (σ1 − σ2)/σ1 over {baseline}", (
         Column("scene", "scene"), Column("planner", "planner"), Column("baseline", "baseline"),
-        Column("outcomes", "outcomes"), Column("sigma_baseline", "σ1", ".4f"),
-        Column("sigma", "σ2", ".4f"), Column("xi", "ξ", ".1%"),
+        Column("outcomes", "outcomes"), Column("sigma_baseline", "σ1", ".4f", detail=True),
+        Column("sigma", "σ2", ".4f", detail=True), Column("xi", "ξ", ".1%"),
         Column("paper_xi", f"ξ {p}", ".1%"), Column("time_increase", "time increase", ".1%"),
         Column("paper_time_increase", f"time increase {p}", ".1%")), tuple(t_xi),
         note="Time increase: (steps − steps of the baseline) / steps of the baseline. The "

@@ -227,7 +227,7 @@ def summary_tables(summary: Mapping[str, list[dict]], group: str = "all") -> tup
         entry[f"{r['outcome']}_ci"] = _interval(r["ci_low"], r["ci_high"], ".2f")
     rate_cols = [Column("planner", "planner"), Column("n", "episodes", "d")]
     for o in ("success", "collision", "timeout"):
-        rate_cols += [Column(o, o, ".2f"), Column(f"{o}_ci", "95% Wilson")]
+        rate_cols += [Column(o, o, ".2f"), Column(f"{o}_ci", "95% Wilson", detail=True)]
     means = [r for r in summary["summary"] if r["group"] == group]
     by_metric: dict[str, dict] = {}
     planners = sorted({r["planner"] for r in means})
@@ -238,13 +238,15 @@ def summary_tables(summary: Mapping[str, list[dict]], group: str = "all") -> tup
         entry[f"{r['planner']}_n"] = r["n"]
     mean_cols = [Column("metric", "metric (goal reached)")]
     for p in planners:
-        mean_cols += [Column(p, f"{p} mean", ".4g"), Column(f"{p}_ci", "95% t interval"),
-                      Column(f"{p}_n", "n", "d")]
+        mean_cols += [Column(p, f"{p} mean", ".4g"),
+                      Column(f"{p}_ci", "95% t interval", detail=True),
+                      Column(f"{p}_n", "n", "d", detail=True)]
     paired = [r for r in summary["paired"] if r["group"] == group]
     paired_cols = (Column("planner", "planner"), Column("baseline", "baseline"),
                    Column("metric", "metric"), Column("n_pairs", "pairs", "d"),
                    Column("median_diff", "median diff", ".4g"),
-                   Column("mean_diff", "mean diff", ".4g"), Column("statistic", "W", ".1f"),
+                   Column("mean_diff", "mean diff", ".4g", detail=True),
+                   Column("statistic", "W", ".1f", detail=True),
                    Column("p_value", "p", ".3g"), Column("note", "note"))
     label = "all scenes" if group == "all" else f"family {group}"
     return (

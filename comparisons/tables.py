@@ -7,6 +7,7 @@ when printed, with a per-column format so that the paper's columns and ours line
 from __future__ import annotations
 
 import math
+import textwrap
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -15,7 +16,10 @@ import numpy as np
 
 from .results import write_rows_csv
 
-__all__ = ["Column", "Table", "format_cell", "format_rows"]
+__all__ = ["Column", "Table", "format_cell", "format_rows", "TEXT_WIDTH"]
+
+#: Width of printed tables by default, characters (``--wide`` prints every column).
+TEXT_WIDTH = 100
 
 
 def format_cell(value, fmt: str = "") -> str:
@@ -31,11 +35,13 @@ def format_cell(value, fmt: str = "") -> str:
 
 @dataclass(frozen=True, slots=True)
 class Column:
-    """One column: the row key it shows, its header and its number format."""
+    """One column: the row key it shows, its header and its number format. A ``detail``
+    column is the first to be hidden when a printed table must fit a width."""
 
     key: str
     header: str
     fmt: str = ""
+    detail: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -50,21 +56,45 @@ class Table:
     def cells(self) -> list[list[str]]:
         return [[format_cell(r.get(c.key), c.fmt) for c in self.columns] for r in self.rows]
 
-    def to_text(self) -> str:
-        """Aligned plain text: text columns left-aligned, numeric columns right-aligned."""
+    def to_text(self, width: int | None = TEXT_WIDTH) -> str:
+        """Aligned plain text: text columns left-aligned, numeric columns right-aligned.
+
+        Parameters
+        ----------
+        width : int or None
+            Fit the table into this many characters: detail columns are hidden first, then
+            columns from the right (never the first), and a last line names what was hidden;
+            the title and note are wrapped. None prints every column on one line each.
+        """
         headers = [c.header for c in self.columns]
         body = self.cells()
         widths = [max([len(h)] + [len(row[i]) for row in body]) for i, h in enumerate(headers)]
+        shown = list(range(len(self.columns)))
+        if width is not None:
+            # Hiding order: detail columns right to left, then the others right to left.
+            order = [i for i in reversed(shown) if self.columns[i].detail] + \
+                    [i for i in reversed(shown) if not self.columns[i].detail and i > 0]
+            for i in order:
+                if sum(widths[j] for j in shown) + 2 * (len(shown) - 1) <= width:
+                    break
+                shown.remove(i)
         numeric = [bool(c.fmt) for c in self.columns]
 
         def line(cells):
-            return "  ".join(s.rjust(w) if num else s.ljust(w)
-                             for s, w, num in zip(cells, widths, numeric)).rstrip()
+            return "  ".join(cells[i].rjust(widths[i]) if numeric[i] else cells[i].ljust(widths[i])
+                             for i in shown).rstrip()
 
-        rule = "  ".join("-" * w for w in widths)
-        out = [self.title, line(headers), rule] + [line(r) for r in body]
+        def wrap(text):
+            return textwrap.wrap(text, width) if width is not None else [text]
+
+        rule = "  ".join("-" * widths[i] for i in shown)
+        out = wrap(self.title) + [line(headers), rule] + [line(r) for r in body]
         if self.note:
-            out.append(self.note)
+            out += wrap(self.note)
+        hidden = [self.columns[i].header for i in range(len(self.columns)) if i not in shown]
+        if hidden:
+            out += wrap(f"({len(hidden)} more columns: {', '.join(hidden)}; --wide shows "
+                        f"them, the CSV and Markdown files hold them)")
         return "\n".join(out)
 
     def to_markdown(self) -> str:

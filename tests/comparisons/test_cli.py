@@ -178,3 +178,35 @@ def test_scheduler_without_dask_installed_gives_an_install_hint(tmp_path, capsys
                             "--scheduler", "tcp://127.0.0.1:8786", "--out", str(tmp_path)], capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "pip install 'edwa-opt[dask]'" in err
+
+
+# -- widths and the paper verdict ------------------------------------------------------------
+def test_paper_output_fits_100_columns_and_ends_with_a_verdict(tmp_path, capsys):
+    args = ["paper", "--planners", "dwa,edwa-error,goal-seeking", "--no-figures", "--no-progress",
+            "--out", str(tmp_path)]
+    code, out, _ = run_cli(args, capsys)
+    assert code == 0
+    lines = out.rstrip("\n").splitlines()
+    assert max(len(line) for line in lines) <= 100
+    assert lines[-1].startswith("verdict: ") and "episodes reached the goal" in lines[-1]
+    assert "--wide shows them" in out                      # something was hidden, and said so
+    code, wide, _ = run_cli(args + ["--wide"], capsys)
+    assert code == 0 and max(len(line) for line in wide.splitlines()) > 100
+    assert "compute p95 ms" in wide and "--wide shows" not in wide
+
+
+def test_table_hides_detail_columns_first_then_from_the_right():
+    from comparisons.tables import Column, Table
+
+    cols = (Column("a", "first"), Column("b", "b" * 30), Column("c", "c" * 30, detail=True),
+            Column("d", "d" * 30))
+    table = Table("T " * 80, cols, ({"a": "x", "b": 1, "c": 2, "d": 3},))
+    text = table.to_text(70)
+    assert all(len(line) <= 70 for line in text.splitlines())
+    header = next(line for line in text.splitlines() if line.startswith("first"))
+    assert "b" * 30 in header and "d" * 30 in header and "c" * 30 not in header
+    narrow = table.to_text(40)
+    assert "first" in narrow and "d" * 30 not in narrow and "more columns" in narrow
+    assert all(len(line) <= 40 for line in narrow.splitlines())
+    assert table.to_text(None).splitlines()[0] == "T " * 80  # unwrapped, every column
+    assert "c" * 30 in table.to_text(None)
