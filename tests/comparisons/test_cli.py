@@ -206,7 +206,9 @@ def test_table_hides_detail_columns_first_then_from_the_right():
     header = next(line for line in text.splitlines() if line.startswith("first"))
     assert "b" * 30 in header and "d" * 30 in header and "c" * 30 not in header
     narrow = table.to_text(40)
-    assert "first" in narrow and "d" * 30 not in narrow and "more columns" in narrow
+    narrow_header = next(line for line in narrow.splitlines() if line.startswith("first"))
+    assert "d" * 30 not in narrow_header and "b" * 30 in narrow_header
+    assert "2 more columns" in narrow
     assert all(len(line) <= 40 for line in narrow.splitlines())
     assert table.to_text(None).splitlines()[0] == "T " * 80  # unwrapped, every column
     assert "c" * 30 in table.to_text(None)
