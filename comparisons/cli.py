@@ -204,7 +204,8 @@ def _cmd_run(args) -> int:
     task = EpisodeTask(scene_id=scenario.name, planner=args.planner, scene=scenario,
                        options=tuple(sorted(options.items())), max_steps=args.max_steps,
                        keep_log=True, record_predictions=not args.no_gif)
-    result = run_episode(task)
+    with _step_bar(args, args.max_steps or scenario.max_steps) as observer:
+        result = run_episode(task, observer=observer)
     row = {k: v for k, v in result.row.items() if k != "scene_id"}  # scene_id == scenario
     width = max(len(k) for k in row)
     for key, value in row.items():
@@ -230,6 +231,28 @@ def _cmd_run(args) -> int:
         animate_episode(result.log, scenario, gif, max_frames=args.frames)
         _say(f"wrote {gif}")
     return 0
+
+
+class _step_bar:
+    """A progress bar over the control steps of one episode (on stderr, only on a terminal):
+    a context manager giving the simulator's observer, which counts the steps."""
+
+    def __init__(self, args, total: int):
+        from tqdm.auto import tqdm
+
+        self.bar = tqdm(total=total, desc="run", unit="step", leave=False,
+                        disable=True if args.no_progress else None)
+
+    def __enter__(self):
+        from edwa_opt.simulator import observe
+
+        def observer(scenario, state, t):
+            self.bar.update(1)
+            return observe(scenario, state, t)
+        return observer
+
+    def __exit__(self, *exc):
+        self.bar.close()
 
 
 # -- run: navigation experiments (global path + local planner, the paper's Section 5) --------
@@ -431,6 +454,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", type=_positive_int, default=60, help="frames of the GIF")
     p.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
     p.add_argument("--no-plots", action="store_true", help="write no file at all")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar (it is "
+                   "shown on stderr only when stderr is a terminal)")
     p.add_argument("--out", default="results/run", help="output directory")
     p.set_defaults(func=_cmd_run)
 

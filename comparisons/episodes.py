@@ -86,12 +86,15 @@ class EpisodeResult:
     log: EpisodeLog | None = field(default=None)
 
 
-def run_episode(task: EpisodeTask) -> EpisodeResult:
-    """Build the scene and the planner, simulate, and measure (spawn-safe, top-level)."""
+def run_episode(task: EpisodeTask, *, observer=None) -> EpisodeResult:
+    """Build the scene and the planner, simulate, and measure (spawn-safe, top-level).
+
+    ``observer`` is passed to :func:`~edwa_opt.simulator.simulate` (in-process callers only,
+    e.g. a progress bar that counts the steps)."""
     scenario = task.scenario()
     planner = make_planner(task.planner, **dict(task.options))
     log = simulate(planner, scenario, max_steps=task.max_steps,
-                   record_predictions=task.record_predictions)
+                   record_predictions=task.record_predictions, observer=observer)
     metrics = episode_metrics(log)
     row = {"scene_id": task.scene_id, "planner": task.planner, **dict(task.columns)}
     row.update((k, v) for k, v in metrics.items() if k != "planner")

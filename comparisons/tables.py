@@ -62,8 +62,9 @@ class Table:
         Parameters
         ----------
         width : int or None
-            Fit the table into this many characters: detail columns are hidden first, then
-            columns from the right (never the first), and a last line names what was hidden;
+            Fit the table into this many characters: the detail columns are hidden first (all
+            of them), then columns from the right (never the first), and a last line names
+            what was hidden;
             the title and note are wrapped. None prints every column on one line each.
         """
         headers = [c.header for c in self.columns]
@@ -71,11 +72,16 @@ class Table:
         widths = [max([len(h)] + [len(row[i]) for row in body]) for i, h in enumerate(headers)]
         shown = list(range(len(self.columns)))
         if width is not None:
-            # Hiding order: detail columns right to left, then the others right to left.
-            order = [i for i in reversed(shown) if self.columns[i].detail] + \
-                    [i for i in reversed(shown) if not self.columns[i].detail and i > 0]
-            for i in order:
-                if sum(widths[j] for j in shown) + 2 * (len(shown) - 1) <= width:
+
+            def fits():
+                return sum(widths[j] for j in shown) + 2 * (len(shown) - 1) <= width
+
+            # Detail columns go all together (a table keeps or drops all its intervals), then
+            # the others from the right; the first column always stays.
+            if not fits():
+                shown = [i for i in shown if not self.columns[i].detail]
+            for i in reversed(shown[1:]):
+                if fits():
                     break
                 shown.remove(i)
         numeric = [bool(c.fmt) for c in self.columns]
@@ -91,10 +97,11 @@ class Table:
         out = wrap(self.title) + [line(headers), rule] + [line(r) for r in body]
         if self.note:
             out += wrap(self.note)
-        hidden = [self.columns[i].header for i in range(len(self.columns)) if i not in shown]
+        hidden = list(dict.fromkeys(self.columns[i].header for i in range(len(self.columns))
+                                    if i not in shown))
         if hidden:
-            out += wrap(f"({len(hidden)} more columns: {', '.join(hidden)}; --wide shows "
-                        f"them, the CSV and Markdown files hold them)")
+            out += wrap(f"(hidden: {', '.join(hidden)}; --wide shows every column, the CSV "
+                        f"and Markdown files hold them)")
         return "\n".join(out)
 
     def to_markdown(self) -> str:

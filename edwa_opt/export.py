@@ -131,6 +131,12 @@ def _json_value(value):
     return value
 
 
+def _json_default(value):
+    if isinstance(value, np.generic):  # numpy scalars from metrics computed elsewhere
+        return _json_value(value.item())
+    raise TypeError(f"metric value {value!r} of type {type(value).__name__} is not JSON")
+
+
 def write_metrics_json(metrics: Mapping, path, *, message: str = "",
                        units: Mapping[str, str] | None = None) -> Path:
     """Metrics (a row of :func:`~edwa_opt.metrics.episode_metrics`) as JSON: ``{"metrics":
@@ -143,7 +149,7 @@ def write_metrics_json(metrics: Mapping, path, *, message: str = "",
     doc = {"metrics": {k: _json_value(v) for k, v in metrics.items()},
            "units": {k: units[k] for k in metrics if k in units},
            "message": message}
-    path.write_text(json.dumps(doc, indent=2, ensure_ascii=False) + "\n")
+    path.write_text(json.dumps(doc, indent=2, ensure_ascii=False, default=_json_default) + "\n")
     return path
 
 

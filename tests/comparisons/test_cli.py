@@ -189,10 +189,10 @@ def test_paper_output_fits_100_columns_and_ends_with_a_verdict(tmp_path, capsys)
     lines = out.rstrip("\n").splitlines()
     assert max(len(line) for line in lines) <= 100
     assert lines[-1].startswith("verdict: ") and "episodes reached the goal" in lines[-1]
-    assert "--wide shows them" in out                      # something was hidden, and said so
+    assert "--wide shows every column" in out              # something was hidden, and said so
     code, wide, _ = run_cli(args + ["--wide"], capsys)
     assert code == 0 and max(len(line) for line in wide.splitlines()) > 100
-    assert "compute p95 ms" in wide and "--wide shows" not in wide
+    assert "compute p95 ms" in wide and "--wide shows" not in wide and "(hidden: " not in wide
 
 
 def test_table_hides_detail_columns_first_then_from_the_right():
@@ -208,7 +208,7 @@ def test_table_hides_detail_columns_first_then_from_the_right():
     narrow = table.to_text(40)
     narrow_header = next(line for line in narrow.splitlines() if line.startswith("first"))
     assert "d" * 30 not in narrow_header and "b" * 30 in narrow_header
-    assert "2 more columns" in narrow
+    assert f"(hidden: {'c' * 30}, {'d' * 30};" in narrow.replace("\n", " ")
     assert all(len(line) <= 40 for line in narrow.splitlines())
     assert table.to_text(None).splitlines()[0] == "T " * 80  # unwrapped, every column
     assert "c" * 30 in table.to_text(None)

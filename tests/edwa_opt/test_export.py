@@ -130,3 +130,14 @@ def test_log_and_arrays_together_is_an_error(log):
 
     with pytest.raises(InputError, match="not both"):
         episode_metrics(log, dt=0.1)
+
+
+def test_metrics_json_takes_numpy_scalars_and_names_the_units(tmp_path):
+    from edwa_opt.export import write_metrics_json
+
+    path = write_metrics_json({"steps": np.int64(3), "min_clearance": np.float32(np.inf),
+                               "extra": np.float64(np.nan)}, tmp_path / "m.json",
+                              units={"extra": "something, m"})
+    doc = json.loads(path.read_text())
+    assert doc["metrics"] == {"steps": 3, "min_clearance": "inf", "extra": None}
+    assert doc["units"] == {"extra": "something, m"}
