@@ -10,7 +10,7 @@ import numpy as np
 from formulations.costs import distance_weighted_heading, normalise
 from formulations.window import dynamic_window
 
-from ..plotting import GOAL_COLOR, _figure
+from ..plotting import GOAL_COLOR, _figure, place_legend
 from ._common import (_CHOSEN, TERM_LABELS, _draw_obstacles, _draw_robot, _is_search, _rectangle,
                       _scatter_categories, sample_categories, search_of)
 
@@ -358,7 +358,7 @@ def plot_choices(observation: "Observation", results: Mapping[str, object], robo
     ax_m.set_aspect("equal")
     ax_m.set_xlabel("x (m)")
     ax_m.set_ylabel("y (m)")
-    ax_m.legend(fontsize="x-small", loc="upper left")
+    place_legend(ax_m, "right", fontsize="x-small")  # outside: never over the trajectories
     ax_m.set_title("their predicted trajectories", fontsize="medium")
     if title:
         fig.suptitle(title)

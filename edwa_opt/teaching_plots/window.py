@@ -10,7 +10,7 @@ import numpy as np
 from formulations.dynamics import rollout
 from formulations.window import dynamic_window, velocity_box
 
-from ..plotting import GOAL_COLOR
+from ..plotting import GOAL_COLOR, place_legend
 from ._common import (_CHOSEN, CATEGORIES, CATEGORY_COLORS, _axes, _draw_obstacles, _draw_robot,
                       _reachable, _rectangle, _scatter_categories, sample_categories, search_of)
 
@@ -153,7 +153,7 @@ def plot_sampled_arcs(observation: "Observation", result, settings, *, ax: "Axes
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.legend(loc="upper left", fontsize="x-small", framealpha=0.9)
+    place_legend(ax, "right", fontsize="x-small")  # outside: never over the arcs
     ax.set_title(title if title is not None else
                  f"{res.n_samples} sampled arcs over T = "
                  f"{int(settings.horizon_steps) * float(settings.dt):.1f} s")
