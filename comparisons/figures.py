@@ -177,8 +177,13 @@ def run_figure(scenario: Scenario, log: EpisodeLog):
     time."""
     fig = _figure((12.0, 6.0))
     grid = fig.add_gridspec(2, 2, width_ratios=(1.0, 1.3))
-    plot_scene(scenario, [log], ax=fig.add_subplot(grid[:, 0]), legend="below",
+    ax = fig.add_subplot(grid[:, 0])
+    plot_scene(scenario, [log], ax=ax, legend=False,
                title=f"{scenario.name}: {log.planner} ({log.outcome}, {log.times[-1]:.1f} s)")
+    handles, labels = ax.get_legend_handles_labels()
+    # A figure legend below everything: the layout makes room for it (never over the map).
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(len(labels), 5),
+               fontsize="small")
     ax_v = fig.add_subplot(grid[0, 1])
     plot_velocities(log, axes=(ax_v, fig.add_subplot(grid[1, 1], sharex=ax_v)))
     return fig
