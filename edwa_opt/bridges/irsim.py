@@ -69,10 +69,16 @@ _HINT = "the IR-SIM bridge needs ir-sim: pip install 'edwa-opt[irsim]' (or pip i
 
 def import_irsim():
     """``import irsim``, or :class:`OptionalDependencyError` with the install line."""
-    try:
-        import irsim
-    except ImportError:
-        raise OptionalDependencyError(_HINT) from None
+    import contextlib
+    import io
+
+    # Importing irsim tries matplotlib's interactive backends in turn and prints each failure
+    # to stdout; that noise would land in a caller's output (a CLI table, a CSV on stdout).
+    with contextlib.redirect_stdout(io.StringIO()):
+        try:
+            import irsim
+        except ImportError:
+            raise OptionalDependencyError(_HINT) from None
     return irsim
 
 

@@ -44,6 +44,21 @@ def test_world_dict_holds_the_scenario():
 irsim = pytest.importorskip("irsim", reason="the irsim extra is not installed")
 
 
+def test_importing_irsim_through_the_bridge_prints_nothing():
+    # irsim prints every matplotlib backend it fails to load; the bridge keeps stdout clean.
+    import os
+    import subprocess
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[3]
+    env = {**os.environ, "PYTHONPATH": str(root), "MPLBACKEND": "Agg"}
+    proc = subprocess.run([sys.executable, "-c", "from edwa_opt.bridges.irsim import "
+                           "import_irsim; import_irsim()"], capture_output=True, text=True,
+                          env=env, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout == ""
+
+
 def test_world_file_loads_in_irsim(tmp_path):
     from edwa_opt.bridges.irsim import scenario_to_world
 
