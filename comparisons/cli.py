@@ -28,6 +28,7 @@ import time
 from pathlib import Path
 from typing import Sequence
 
+from .tables import TEXT_WIDTH
 from edwa_opt.errors import (ConfigurationError, InputError, OptionalDependencyError,
                              PathPlanningError, ScenarioFileError, UnknownNameError)
 
@@ -142,16 +143,35 @@ def _add_execution(p: argparse.ArgumentParser, default_workers: int = 1) -> None
     g.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on the Dask distributed scheduler at ADDRESS, e.g. "
                         "tcp://host:8786 (needs the [dask] extra); overrides --workers")
-    g.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    g.add_argument("--no-progress", action="store_true", help="hide the progress bar (it is "
+                   "shown on stderr only when stderr is a terminal)")
+
+
+def _add_wide(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--wide", action="store_true", help=f"print every table column (tables "
+                   f"fit {TEXT_WIDTH} characters by default; the files hold every column)")
+
+
+def _width(args) -> int | None:
+    return None if getattr(args, "wide", False) else TEXT_WIDTH
 
 
 def _say(*parts) -> None:
     print(*parts, flush=True)
 
 
+def _say_wrapped(text: str, args) -> None:
+    """A long message wrapped to the table width (unless --wide)."""
+    import textwrap
+
+    width = _width(args)
+    _say(text if width is None else textwrap.fill(text, width, subsequent_indent="  ",
+                                                  break_on_hyphens=False))
+
+
 # -- paper ----------------------------------------------------------------------------------
 def _cmd_paper(args) -> int:
-    from .paper import PaperConfig, run_paper
+    from .paper import PaperConfig, paper_verdict, run_paper
 
     options = parse_options(args.set, args.planners)
     config = PaperConfig(planners=args.planners, scenes=args.scenes, max_steps=args.max_steps,
@@ -160,11 +180,12 @@ def _cmd_paper(args) -> int:
     with _executor(args) as ex:
         result = run_paper(config, args.out, ex, progress=not args.no_progress)
     for table in result.tables:
-        _say(table.to_text())
+        _say(table.to_text(_width(args)))
         _say()
-    _say(f"wrote {len(result.files)} files to {Path(args.out)}/ "
-         f"({', '.join(sorted(p.name for p in result.files.values()))}) "
-         f"in {time.perf_counter() - t0:.1f} s")
+    _say_wrapped(f"wrote {len(result.files)} files to {Path(args.out)}/ "
+                 f"({', '.join(sorted(p.name for p in result.files.values()))}) "
+                 f"in {time.perf_counter() - t0:.1f} s", args)
+    _say_wrapped(paper_verdict(result), args)
     return 0
 
 
@@ -183,7 +204,8 @@ def _cmd_run(args) -> int:
     task = EpisodeTask(scene_id=scenario.name, planner=args.planner, scene=scenario,
                        options=tuple(sorted(options.items())), max_steps=args.max_steps,
                        keep_log=True, record_predictions=not args.no_gif)
-    result = run_episode(task)
+    with _step_bar(args, args.max_steps or scenario.max_steps) as observer:
+        result = run_episode(task, observer=observer)
     row = {k: v for k, v in result.row.items() if k != "scene_id"}  # scene_id == scenario
     width = max(len(k) for k in row)
     for key, value in row.items():
@@ -192,12 +214,16 @@ def _cmd_run(args) -> int:
         _say(f"{key:<{width}}  {text:<14}  {unit}".rstrip())
     if args.no_plots:
         return 0
+    from edwa_opt.export import export_episode
     from edwa_opt.plotting import animate_episode, save_figure
 
     from .figures import run_figure
 
+    # Every file of the run goes into `out` under one stem (the resolved configuration too).
     out = Path(args.out)
     stem = f"{scenario.name}_{args.planner}"
+    for path in export_episode(result.log, out, stem=stem, metrics=row).values():
+        _say(f"wrote {path}")
     png = save_figure(run_figure(scenario, result.log), out / f"{stem}.png")
     _say(f"wrote {png}")
     if not args.no_gif:
@@ -207,6 +233,28 @@ def _cmd_run(args) -> int:
     return 0
 
 
+class _step_bar:
+    """A progress bar over the control steps of one episode (on stderr, only on a terminal):
+    a context manager giving the simulator's observer, which counts the steps."""
+
+    def __init__(self, args, total: int):
+        from tqdm.auto import tqdm
+
+        self.bar = tqdm(total=total, desc="run", unit="step", leave=False,
+                        disable=True if args.no_progress else None)
+
+    def __enter__(self):
+        from edwa_opt.simulator import observe
+
+        def observer(scenario, state, t):
+            self.bar.update(1)
+            return observe(scenario, state, t)
+        return observer
+
+    def __exit__(self, *exc):
+        self.bar.close()
+
+
 # -- run: navigation experiments (global path + local planner, the paper's Section 5) --------
 def _cmd_run_navigation(args) -> int:
     from edwa_opt.metrics import METRICS
@@ -214,7 +262,8 @@ def _cmd_run_navigation(args) -> int:
     from edwa_opt.navigation_metrics import NAVIGATION_METRICS, navigation_metrics
 
     options = parse_options(args.set, (args.planner,), allow_bare=True).get(args.planner, {})
-    result = navigate(args.planner, args.scenario, max_steps=args.max_steps, **options)
+    result = navigate(args.planner, args.scenario, max_steps=args.max_steps,
+                      record_predictions=not args.no_gif, **options)
     row = navigation_metrics(result)
     units = {**METRICS, **NAVIGATION_METRICS}
     width = max(len(k) for k in row)
@@ -223,13 +272,23 @@ def _cmd_run_navigation(args) -> int:
         _say(f"{key:<{width}}  {text:<14}  {units.get(key, '')}".rstrip())
     if args.no_plots:
         return 0
-    from edwa_opt.plotting import save_figure
+    from edwa_opt.export import export_episode
+    from edwa_opt.navigation_fixtures import get_navigation_fixture
+    from edwa_opt.plotting import animate_episode, save_figure
 
-    from .section5 import section5_figure
+    from .section5 import map_background, section5_figure
 
-    png = save_figure(section5_figure(args.scenario, {args.planner: result}),
-                      Path(args.out) / f"{args.scenario}_{args.planner}.png")
-    _say(f"wrote {png} (no GIF for map-based experiments)")
+    out, stem = Path(args.out), f"{args.scenario}_{args.planner}"
+    for path in export_episode(result.log, out, stem=stem, metrics=row, units=units).values():
+        _say(f"wrote {path}")
+    png = save_figure(section5_figure(args.scenario, {args.planner: result}), out / f"{stem}.png")
+    _say(f"wrote {png}")
+    if not args.no_gif:
+        exp = get_navigation_fixture(args.scenario)
+        gif = out / f"{stem}.gif"
+        animate_episode(result.log, exp.scenario, gif, max_frames=args.frames,
+                        background=map_background(args.scenario), bounds=exp.grid.bounds)
+        _say(f"wrote {gif}")
     return 0
 
 
@@ -248,11 +307,11 @@ def _cmd_sweep(args) -> int:
         result = run_sweep(config, args.out, ex, progress=not args.no_progress, log=_say,
                            comparisons=_comparisons(args.compare, config.planners))
     for table in result.tables[:3]:  # all scenes; the per-family tables are in summary.md
-        _say(table.to_text())
+        _say(table.to_text(_width(args)))
         _say()
-    _say(f"ran {result.ran} episodes, skipped {result.skipped} already done, in "
-         f"{time.perf_counter() - t0:.1f} s; results in {Path(args.out)}/ "
-         f"({', '.join(sorted(p.name for p in result.files.values()))})")
+    _say_wrapped(f"ran {result.ran} episodes, skipped {result.skipped} already done, in "
+                 f"{time.perf_counter() - t0:.1f} s; results in {Path(args.out)}/ "
+                 f"({', '.join(sorted(p.name for p in result.files.values()))})", args)
     return 0
 
 
@@ -290,8 +349,13 @@ def _call_run(module, quick: bool):
 def _cmd_bench(args) -> int:
     from .tables import Column, Table
 
+    from tqdm.auto import tqdm
+
     rows, missing = [], []
-    for name in BENCH_MODULES:
+    bar = tqdm(BENCH_MODULES, desc="bench", unit="benchmark",
+               disable=True if args.no_progress else None)
+    for name in bar:
+        bar.set_postfix_str(name.rpartition(".")[2])
         try:
             module = importlib.import_module(name)
         except ModuleNotFoundError as exc:
@@ -314,7 +378,7 @@ def _cmd_bench(args) -> int:
     table = Table("Per-step compute time benchmarks" + (" (quick)" if args.quick else ""),
                   tuple(Column(k, k, ".4g" if k in numeric else "") for k in keys), tuple(rows),
                   note=("not installed: " + ", ".join(missing)) if missing else "")
-    _say(table.to_text())
+    _say(table.to_text(_width(args)))
     out = Path(args.out)
     path = table.write_csv(out / "bench.csv")
     (out / "bench.md").write_text(table.to_markdown() + "\n")
@@ -372,6 +436,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="planner option (repeatable)")
     p.add_argument("--no-figures", action="store_true", help="skip Figures 4-7")
     p.add_argument("--out", default="results/paper", help="output directory")
+    _add_wide(p)
     _add_execution(p)
     p.set_defaults(func=_cmd_paper)
 
@@ -389,6 +454,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", type=_positive_int, default=60, help="frames of the GIF")
     p.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
     p.add_argument("--no-plots", action="store_true", help="write no file at all")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar (it is "
+                   "shown on stderr only when stderr is a terminal)")
     p.add_argument("--out", default="results/run", help="output directory")
     p.set_defaults(func=_cmd_run)
 
@@ -420,6 +487,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "edwa:dwa and nmpc:edwa)")
     p.add_argument("--out", default="results/sweep", help="output directory (resumed if it "
                    "holds a sweep with the same settings)")
+    _add_wide(p)
     _add_execution(p, default_workers=1)
     p.set_defaults(func=_cmd_sweep)
 
@@ -429,6 +497,9 @@ def build_parser() -> argparse.ArgumentParser:
                        "(comparisons.bench_window, comparisons.bench_nmpc) and print one table.")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke test)")
     p.add_argument("--out", default="results/bench", help="output directory")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar (it is "
+                   "shown on stderr only when stderr is a terminal)")
+    _add_wide(p)
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("list", help="registered planners and fixtures")
