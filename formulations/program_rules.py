@@ -462,8 +462,8 @@ def evaluate_program_samples(commands, pose, goal, start, centers, radii, limits
     terms["heading_deg"] = program_heading(end_poses, goal, fold)
     if heading_rule == "program":
         terms["heading"] = terms["heading_deg"]
-        terms["Dh"] = distance_weighted_heading(terms["heading"], terms["Dist"], weights.reading)
-        terms["aim"] = terms["Dh"] if weights.heading_term == "dh" else terms["heading"]
+        terms["weighted_heading"] = distance_weighted_heading(terms["heading"], terms["goal_distance_ratio"], weights.reading)
+        terms["aim"] = terms["weighted_heading"] if weights.heading_term == "dh" else terms["heading"]
     if weights.progress > 0 and progress_mode == "mean":
         terms["progress"] = running_progress(positions[:, 1:], goal, start)
     terms["progress"] = floored_progress(terms["progress"])

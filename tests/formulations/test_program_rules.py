@@ -211,10 +211,10 @@ def test_evaluation_by_hand():
     assert ev.collision.tolist() == [True, False, False]
     assert ev.braking.tolist() == [False, True, False]
     assert ev.admissible.tolist() == [False, False, True]
-    np.testing.assert_allclose(ev.terms["dist"], [0.0, 0.3, 1.0], atol=1e-12)   # L = cap = 1
-    np.testing.assert_allclose(ev.terms["vel"], [1.0, 0.9, 0.0])
+    np.testing.assert_allclose(ev.terms["clearance"], [0.0, 0.3, 1.0], atol=1e-12)   # L = cap = 1
+    np.testing.assert_allclose(ev.terms["velocity"], [1.0, 0.9, 0.0])
     np.testing.assert_allclose(ev.terms["heading"], [180.0] * 3)
-    np.testing.assert_allclose(ev.terms["Dist"], [0.7, 0.73, 1.0], atol=1e-12)
+    np.testing.assert_allclose(ev.terms["goal_distance_ratio"], [0.7, 0.73, 1.0], atol=1e-12)
     assert np.all(np.isinf(ev.contact_length))
     assert not ev.end_poses.flags.writeable
 
@@ -301,7 +301,7 @@ def test_evaluation_progress_modes_and_robot_radius():
     np.testing.assert_allclose(mean.terms["progress"],
                                floored_progress(running_progress(states, (10, 0), (0, 0))))
     end = _evaluate(cmds, [[2.2, 0.3]], [0.5], weights=weights)
-    np.testing.assert_allclose(end.terms["progress"], np.maximum(1 - end.terms["Dist"], 0))
+    np.testing.assert_allclose(end.terms["progress"], np.maximum(1 - end.terms["goal_distance_ratio"], 0))
     fat = _evaluate(cmds, [[2.2, 0.3]], [0.5], robot_radius=0.2)
     raw = np.hypot(end.end_poses[:, 0] - 2.2, end.end_poses[:, 1] - 0.3) - 0.5
     np.testing.assert_allclose(end.end_clearance, np.minimum(raw, 1.0), atol=1e-12)
