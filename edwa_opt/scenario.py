@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from formulations.walls import as_walls
+
 from .errors import ConfigurationError, ScenarioFileError
 from .obstacles import ObstacleField, obstacle_from_dict
 from .validation import require_int, require_number
@@ -52,6 +54,11 @@ class Scenario:
         Step cap (≥ 1): the episode is truncated after this many control periods.
     description : str
         Free text: how the scene was built and why.
+    walls : sequence of ((ax, ay), (bx, by))
+        Static line-segment walls, m (see :mod:`formulations.walls`); stored as a tuple of
+        pairs of points. The simulator counts a robot disc touching or crossing one as a
+        collision. No walls by default (the paper's map has none); the map's bounds become
+        walls with ``walls=map_bounds_walls(*bounds)``.
     """
 
     name: str
@@ -64,6 +71,7 @@ class Scenario:
     dt: float = 0.1
     max_steps: int = 1000
     description: str = ""
+    walls: tuple = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -80,6 +88,17 @@ class Scenario:
         require_number("goal_tolerance", self.goal_tolerance, lo=0.0, lo_open=True)
         require_number("dt", self.dt, lo=0.0, lo_open=True, hi=10.0)
         object.__setattr__(self, "max_steps", require_int("max_steps", self.max_steps, lo=1))
+        try:
+            walls = as_walls(self.walls)
+        except (TypeError, ValueError) as exc:
+            raise ConfigurationError(f"walls: {exc}") from None
+        object.__setattr__(self, "walls", tuple(tuple(tuple(float(c) for c in p) for p in w)
+                                                for w in walls))
+
+    @property
+    def wall_array(self) -> np.ndarray:
+        """The walls as an array of shape (N, 2, 2), m."""
+        return as_walls(self.walls)
 
     @property
     def start_xy(self) -> np.ndarray:
@@ -111,6 +130,8 @@ class Scenario:
             "dt": self.dt,
             "max_steps": self.max_steps,
             "obstacles": self.obstacles.to_list(),
+            # only when there are walls: files of wall-less scenes stay as they were
+            **({"walls": [[list(p) for p in w] for w in self.walls]} if self.walls else {}),
         }
 
     @classmethod

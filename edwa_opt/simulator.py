@@ -1,7 +1,8 @@
 """The closed loop: observe, plan, saturate, integrate, move obstacles, check collision.
 
 An episode always ends: the goal is reached or a collision happens (``terminated``), or the
-step cap is hit (``truncated``); a planner that raises ends its episode with outcome
+step cap is hit (``truncated``); with a :class:`~edwa_opt.stuck.StuckCriterion` it also ends
+when the robot makes no progress (outcome ``"stuck"``, terminated); a planner that raises ends its episode with outcome
 ``"planner_error"`` instead of crashing a sweep. Loops count integer steps.
 """
 
@@ -16,17 +17,19 @@ import numpy as np
 
 from formulations.dynamics import rollout, unicycle_step
 from formulations.geometry import surface_distance
+from formulations.walls import arc_segment_clearance
 from formulations.window import clip_to_window
 
 from .errors import ConfigurationError
 from .protocol import Observation, PlanResult
 from .robot import PAPER_ROBOT, RobotLimits
 from .scenario import Scenario
+from .stuck import StuckCriterion, is_stuck, window_steps
 from .validation import require_int, require_number
 
-__all__ = ["OUTCOMES", "EpisodeLog", "simulate", "swept_clearance", "observe"]
+__all__ = ["OUTCOMES", "EpisodeLog", "simulate", "swept_clearance", "wall_clearance", "observe"]
 
-OUTCOMES = ("goal", "collision", "timeout", "planner_error")
+OUTCOMES = ("goal", "collision", "timeout", "planner_error", "stuck")
 _TOL = 1e-9  # numerical slack when counting limit violations
 
 
@@ -59,16 +62,16 @@ class EpisodeLog:
         Objective of the chosen plan per step.
     clearance : ndarray (n,)
         Smallest robot-to-obstacle gap over each step, checked continuously, m (inf without
-        obstacles).
+        obstacles); the scenario's walls count as obstacles.
     obstacle_positions : ndarray (n + 1, m, 2)
         Obstacle centres at t_k.
     obstacle_radii : ndarray (m,)
     predictions : tuple of ndarray
         The predicted trajectory of each step (kept when ``record_predictions``).
     outcome : str
-        One of ``"goal"``, ``"collision"``, ``"timeout"``, ``"planner_error"``.
+        One of ``"goal"``, ``"collision"``, ``"timeout"``, ``"planner_error"``, ``"stuck"``.
     terminated, truncated : bool
-        Terminated by goal, collision or planner error / truncated by the step cap.
+        Terminated by goal, collision, planner error or stuck / truncated by the step cap.
     message : str
         Why the episode ended (the planner's traceback for ``planner_error``).
     dt, goal_tolerance, goal, start : as in the scenario.
@@ -142,10 +145,24 @@ def swept_clearance(pose, command, t0: float, dt: float, scenario: Scenario,
     return float(gaps.min()) - lipschitz * h / 2
 
 
+def wall_clearance(pose, command, dt: float, scenario: Scenario, robot_radius: float) -> float:
+    """Smallest gap between the robot's disc and the scenario's walls while ``command`` is held
+    for ``dt`` seconds: exact, the closed-form arc-to-segment distance of
+    :func:`formulations.walls.arc_segment_clearance` (the plant moves on that arc). A robot whose
+    path crosses a wall gets ``-robot_radius`` (distance 0), and a point robot crossing one
+    ``-0.0``: :func:`simulate` counts a gap ≤ 0 to a wall as contact (walls have no thickness).
+    ``inf`` without walls."""
+    if not scenario.walls:
+        return math.inf
+    gap, _ = arc_segment_clearance(pose, np.asarray(command, dtype=float)[None], dt,
+                                   scenario.wall_array, robot_radius)
+    return float(gap.min())
+
+
 def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
              max_steps: int | None = None, record_predictions: bool = False,
              collision_resolution: float = 1e-3, observer=None,
-             extra_clearance=None) -> EpisodeLog:
+             extra_clearance=None, stuck: StuckCriterion | None = None) -> EpisodeLog:
     """Run ``planner`` on ``scenario`` in closed loop until goal, collision or the step cap.
 
     Parameters
@@ -169,6 +186,10 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         ``extra_clearance(pose, command, t0, dt, robot_radius, resolution) -> float``: the gap
         to ground-truth obstacles the scenario does not hold (e.g. an occupancy grid's walls),
         checked continuously like :func:`swept_clearance`; a step's clearance is the smaller.
+    stuck : StuckCriterion, optional
+        When given, the episode ends with outcome ``"stuck"`` as soon as the robot makes no
+        progress by that criterion (:mod:`edwa_opt.stuck`); without it (the default) a robot
+        that stands still runs into the step cap (``"timeout"``).
 
     Returns
     -------
@@ -184,6 +205,9 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     cap = scenario.max_steps if max_steps is None else max_steps
     cap = require_int("max_steps", cap, lo=1)  # 2.5 steps is an error, not 2
     require_number("collision_resolution", collision_resolution, lo=0.0, lo_open=True)
+    if stuck is not None and not isinstance(stuck, StuckCriterion):
+        raise ConfigurationError(f"stuck must be a StuckCriterion or None, got {stuck!r}")
+    look_back = window_steps(stuck, dt) + 1 if stuck is not None else 0
 
     state = scenario.start_state.astype(float)
     states, commands, requested, violations = [state.copy()], [], [], []
@@ -232,15 +256,24 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         if extra_clearance is not None:
             gap = min(gap, float(extra_clearance(state[:3], cmd, t, dt, robot.radius,
                                                  collision_resolution)))
-        clearance.append(gap)
+        wall_gap = wall_clearance(state[:3], cmd, dt, scenario, robot.radius)
+        clearance.append(min(gap, wall_gap))
         pose = unicycle_step(state[:3], cmd, dt)
         state = np.concatenate((pose, cmd))
         states.append(state.copy())
-        if gap < 0:
-            outcome, message = "collision", f"contact during step {k} (t = {t:.2f} s)"
+        if gap < 0 or wall_gap <= 0:
+            what = "contact" if gap < 0 else "contact with a wall"
+            outcome, message = "collision", f"{what} during step {k} (t = {t:.2f} s)"
             break
         if goal_distance(state) <= scenario.goal_tolerance:
             outcome, message = "goal", f"goal reached after {k + 1} steps"
+            break
+        if stuck is not None and is_stuck(np.array(states[-look_back:])[:, :2], scenario.goal,
+                                              dt, stuck):
+            outcome, message = "stuck", (
+                f"no progress after {k + 1} steps: moved less than {stuck.displacement:g} m "
+                f"and approached the goal by less than {stuck.progress:g} m in the last "
+                f"{stuck.window:g} s")
             break
 
     n = len(commands)

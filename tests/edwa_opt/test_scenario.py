@@ -170,3 +170,42 @@ def test_a_file_with_a_sudden_obstacle_loads_in_a_fresh_interpreter(tmp_path):
             "print(type(s.obstacles[0]).__name__)" % str(path))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "SuddenObstacle"
+
+
+# -- walls -------------------------------------------------------------------------------------
+def test_walls_round_trip_through_toml_and_json(make_scenario, tmp_path):
+    from formulations.walls import map_bounds_walls
+
+    walls = np.concatenate((map_bounds_walls(0, 10, 0, 10), [[[2.0, 1.0], [2.0, 4.5]]]))
+    s = make_scenario(walls=walls)
+    assert len(s.walls) == 5 and s.walls[4] == ((2.0, 1.0), (2.0, 4.5))
+    np.testing.assert_array_equal(s.wall_array, walls)
+    for suffix in (".toml", ".json"):
+        back = load_scenario(save_scenario(s, tmp_path / f"w{suffix}"))
+        assert back == s
+        np.testing.assert_array_equal(back.wall_array, walls)
+
+
+def test_scenes_without_walls_keep_their_files(make_scenario):
+    s = make_scenario()
+    assert s.walls == () and s.wall_array.shape == (0, 2, 2) and "walls" not in s.to_dict()
+
+
+@pytest.mark.parametrize("walls, match", [
+    ([[0, 0, 1]], r"walls: walls must have shape \(N, 2, 2\)"),
+    ([[[1, 1], [1, 1]]], r"walls: walls \[0\] have zero length"),
+    ([[[0, 0], [math.inf, 1]]], r"walls: walls must have finite coordinates"),
+    ("ab", r"walls:"),
+])
+def test_bad_walls_are_rejected_naming_the_field(make_scenario, walls, match):
+    with pytest.raises(ConfigurationError, match=match):
+        make_scenario(walls=walls)
+
+
+def test_bad_walls_in_a_file_name_the_file(make_scenario, tmp_path):
+    path = tmp_path / "bad.json"
+    data = make_scenario().to_dict()
+    data["walls"] = [[[0, 0], [0, 0]]]
+    path.write_text(json.dumps(data))
+    with pytest.raises(ScenarioFileError, match=r"bad.json: walls: .*zero length"):
+        load_scenario(path)

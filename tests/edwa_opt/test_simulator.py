@@ -155,7 +155,7 @@ def test_reset_failure_is_a_planner_error(make_scenario, scripted_planner):
 
 
 def test_outcomes_are_the_documented_ones():
-    assert OUTCOMES == ("goal", "collision", "timeout", "planner_error")
+    assert OUTCOMES == ("goal", "collision", "timeout", "planner_error", "stuck")
 
 
 # -- limits ------------------------------------------------------------------------------------
@@ -264,3 +264,53 @@ def test_a_sweep_survives_a_failing_planner(make_scenario, scripted_planner):
     planners = [scripted_planner([(0.5, 0.0)], raise_at=2), make_planner("goal-seeking")]
     outcomes = [simulate(p, make_scenario()).outcome for p in planners]
     assert outcomes == ["planner_error", "goal"]
+
+
+# -- walls -------------------------------------------------------------------------------------
+def test_crossing_a_wall_is_a_collision_even_for_a_point_robot(make_scenario, scripted_planner):
+    scene = make_scenario(goal=(9.0, 0.0), walls=[[[1.0, -1.0], [1.0, 1.0]]])
+    point = RobotLimits(radius=0.0)
+    log = simulate(scripted_planner([[1.0, 0.0]]), scene, point)
+    # the episode ends in the step during which the robot's centre reaches the wall
+    assert log.outcome == "collision" and "wall" in log.message
+    assert log.states[-2, 0] < 1.0 <= log.states[-1, 0]
+    disc = RobotLimits(radius=0.3)
+    log = simulate(scripted_planner([[1.0, 0.0]]), scene, disc)
+    assert log.outcome == "collision" and log.states[-2, 0] < 0.7 <= log.states[-1, 0]
+    assert log.clearance[-1] < 0 <= log.clearance[-2]
+
+
+def test_walls_beside_the_path_leave_the_episode_unchanged(make_scenario, scripted_planner):
+    scene = make_scenario(goal=(5.0, 0.0))
+    walled = scene.replace(walls=[[[0.0, 1.0], [6.0, 1.0]], [[0.0, -1.0], [6.0, -1.0]]])
+    a = simulate(scripted_planner([[1.0, 0.0]]), scene)
+    b = simulate(scripted_planner([[1.0, 0.0]]), walled)
+    assert a.outcome == b.outcome == "goal"
+    np.testing.assert_array_equal(a.states, b.states)
+    np.testing.assert_allclose(b.clearance, 1.0, atol=1e-12)   # point robot, walls 1 m away
+
+
+# -- stuck -------------------------------------------------------------------------------------
+def test_standing_still_is_stuck_only_when_asked(make_scenario, scripted_planner):
+    from edwa_opt.stuck import StuckCriterion
+
+    scene = make_scenario(max_steps=300)
+    log = simulate(scripted_planner([[0.0, 0.0]]), scene)
+    assert log.outcome == "timeout" and log.n_steps == 300
+    log = simulate(scripted_planner([[0.0, 0.5]]), scene, stuck=StuckCriterion(window=5.0))
+    # turning in place: stuck as soon as 5 s (50 steps) have passed
+    assert log.outcome == "stuck" and log.n_steps == 50 and log.terminated
+    assert not log.truncated and "no progress" in log.message
+
+
+def test_driving_to_the_goal_is_never_stuck(make_scenario, scripted_planner):
+    from edwa_opt.stuck import StuckCriterion
+
+    log = simulate(scripted_planner([[0.2, 0.0]]), make_scenario(goal=(5.0, 0.0), max_steps=400),
+                   stuck=StuckCriterion(window=2.0, displacement=0.3, progress=0.3))
+    assert log.outcome == "goal"
+
+
+def test_stuck_must_be_a_criterion(make_scenario, scripted_planner):
+    with pytest.raises(ConfigurationError, match="stuck must be a StuckCriterion"):
+        simulate(scripted_planner([[0.0, 0.0]]), make_scenario(), stuck=10.0)
