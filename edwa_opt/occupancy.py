@@ -118,9 +118,19 @@ class OccupancyGrid:
         return path
 
     @classmethod
-    def from_scenario(cls, scenario, resolution: float, *, bounds=None) -> "OccupancyGrid":
-        """Rasterise a scenario's static obstacles: a cell is occupied when any part of it lies
-        inside a static disc (moving obstacles are left to the sensor).
+    def from_scenario(cls, scenario, resolution: float, *, bounds=None,
+                      inflation: float = 0.0) -> "OccupancyGrid":
+        """Rasterise a scenario's static obstacles and walls exactly at the cell centres.
+
+        A cell is occupied iff its **centre** lies within ``radius + inflation`` of a static
+        disc, or within ``inflation`` of a wall, or the wall passes through the cell (a wall has
+        no thickness, and must block the grid even when ``inflation`` is below half a cell).
+        Moving obstacles are left to the sensor. With ``inflation`` the robot's radius (plus
+        any margin) this is the configuration space sampled at the cell centres, as a costmap
+        does: a passage wider than one cell in configuration space stays open, where marking
+        every partly covered cell (and inflating that) would close it. Grid paths through free
+        cell centres are then clear of the discs at those centres; use it with
+        ``GlobalPlanner(grid, robot_radius=0)`` (the inflation is already in the map).
 
         Parameters
         ----------
@@ -129,20 +139,41 @@ class OccupancyGrid:
             Cell side, m.
         bounds : (xmin, xmax, ymin, ymax), optional
             Mapped extent; the scenario's bounds when omitted.
+        inflation : float
+            Added to every disc's radius and around every wall, m (≥ 0).
         """
+        from scipy.spatial import cKDTree
+
+        from formulations.grid_paths import traverse_cells
+        from formulations.walls import point_segment_distance
+
         require_number("resolution", resolution, lo=0.0, lo_open=True)
+        inflation = require_number("inflation", inflation, lo=0.0, hi=1e6)
         xmin, xmax, ymin, ymax = scenario.bounds if bounds is None else bounds
         w = max(1, int(math.ceil((xmax - xmin) / resolution - 1e-9)))
         h = max(1, int(math.ceil((ymax - ymin) / resolution - 1e-9)))
         grid = cls(np.zeros((h, w), bool), resolution, (xmin, ymin))
+        occ = np.zeros(h * w, bool)
+        cells = np.argwhere(np.ones((h, w), bool))              # row-major, as occ
+        centres = grid.cell_centers(cells)
         discs = [o for o in scenario.obstacles if isinstance(o, StaticObstacle)]
-        if not discs:
-            return grid
-        centers = grid.to_grid([o.center for o in discs])
-        radii = np.array([o.radius for o in discs]) / resolution
-        cells = np.argwhere(np.ones((h, w), bool))
-        inside = (distance_to_cells(centers, cells) < radii[:, None]).any(axis=0)
-        return cls(inside.reshape(h, w), resolution, (xmin, ymin))
+        if discs:
+            # every disc's cells at once, through a tree of the cell centres (no loop over
+            # discs × cells); the radius gets a relative 1e-12 so that a centre exactly on the
+            # circle counts as within it, as the rule says
+            r = (np.array([o.radius for o in discs]) + inflation) * (1 + 1e-12)
+            hits = cKDTree(centres).query_ball_point(np.array([o.center for o in discs]), r)
+            idx = np.concatenate([np.asarray(i, dtype=int) for i in hits])
+            occ[idx] = True
+        walls = getattr(scenario, "wall_array", np.zeros((0, 2, 2)))
+        if len(walls):
+            if inflation > 0:
+                occ |= (point_segment_distance(centres, walls) <= inflation).any(axis=1)
+            crossed, _, valid = traverse_cells(grid.to_grid(walls[:, 0]), grid.to_grid(walls[:, 1]))
+            rc = crossed[valid]
+            inside = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
+            occ[rc[inside, 0] * w + rc[inside, 1]] = True
+        return cls(occ.reshape(h, w), resolution, (xmin, ymin))
 
     @classmethod
     def from_rectangles(cls, bounds, resolution: float, rectangles=(), *,

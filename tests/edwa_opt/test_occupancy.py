@@ -10,6 +10,7 @@ import pytest
 from PIL import Image
 
 from edwa_opt import ConfigurationError, Scenario, ScenarioFileError, StaticObstacle
+from edwa_opt.errors import PathPlanningError
 from edwa_opt.occupancy import OccupancyGrid
 
 
@@ -51,11 +52,54 @@ def test_from_scenario_rasterises_static_discs_only():
                   obstacles=[StaticObstacle((2.03, 1.96), 0.47)])
     grid = OccupancyGrid.from_scenario(sc, 0.1)
     assert grid.shape == (40, 40)
-    # Occupied exactly where a cell's square meets the disc.
+    # Occupied exactly where a cell's centre lies in the disc.
     centres = grid.cell_centers(np.argwhere(np.ones(grid.shape, bool))).reshape(40, 40, 2)
-    gap = np.maximum(np.abs(centres - (2.03, 1.96)) - 0.05, 0.0)
-    expected = np.hypot(gap[..., 0], gap[..., 1]) < 0.47
+    expected = np.hypot(*(centres - (2.03, 1.96)).transpose(2, 0, 1)) <= 0.47
     assert np.array_equal(grid.occupied, expected)
+    inflated = OccupancyGrid.from_scenario(sc, 0.1, inflation=0.2)
+    assert np.array_equal(inflated.occupied,
+                          np.hypot(*(centres - (2.03, 1.96)).transpose(2, 0, 1)) <= 0.67)
+
+
+def test_a_passage_just_wider_than_a_cell_stays_open():
+    from edwa_opt.navigation import GlobalPlanner
+    from formulations.geometry import surface_distance
+
+    # two discs whose gap is 0.62 m; a robot of radius 0.25 m leaves 0.12 m (1.2 cells) of
+    # configuration space between them, and the map is walled above and below the discs
+    sc = Scenario("gap", (0, 4, 0, 3.6), (0.5, 1.8, 0), (3.5, 1.8),
+                  obstacles=[StaticObstacle((2.0, 1.0), 0.5), StaticObstacle((2.0, 2.62), 0.5)],
+                  walls=[[[2.0, 0.0], [2.0, 0.5]], [[2.0, 3.12], [2.0, 3.6]]])
+    exact = OccupancyGrid.from_scenario(sc, 0.1, inflation=0.25)
+    path = GlobalPlanner(exact, robot_radius=0.0, smooth=False).plan((0.5, 1.8), (3.5, 1.8))
+    cells = exact.cell_of(path[1:-1])
+    centres = exact.cell_centers(cells)
+    gaps = surface_distance(centres, np.array([[2.0, 1.0], [2.0, 2.62]]), [0.5, 0.5], 0.25)
+    assert gaps.min() >= 0                                  # every cell on it is clear
+    # the walls close the ways round the discs: it goes through the gap, the row at y = 1.85
+    assert set(cells[np.isin(cells[:, 1], (19, 20)), 0].tolist()) == {18}
+    # marking partly covered cells and inflating those closes the same passage
+    covered = np.zeros(exact.shape, bool)
+    all_cells = np.argwhere(np.ones(exact.shape, bool))
+    sq = exact.cell_centers(all_cells).reshape(*exact.shape, 2)
+    for c in ((2.0, 1.0), (2.0, 2.62)):
+        g = np.maximum(np.abs(sq - c) - 0.05, 0.0)
+        covered |= np.hypot(g[..., 0], g[..., 1]) < 0.5
+    covered |= OccupancyGrid.from_scenario(sc, 0.1).occupied   # the walls' cells
+    conservative = OccupancyGrid(covered, 0.1).inflate(0.25)
+    assert conservative.occupied[:, 20].all()
+    with pytest.raises(PathPlanningError, match="no collision-free path"):
+        GlobalPlanner(conservative, robot_radius=0.0).plan((0.5, 1.8), (3.5, 1.8))
+
+
+def test_walls_are_rasterised_even_without_inflation():
+    sc = Scenario("w", (0, 2, 0, 2), (0.5, 0.5, 0), (1.5, 1.5),
+                  walls=[[[0.0, 0.0], [2.0, 2.0]]])
+    from formulations.grid_paths import shortest_grid_path
+
+    grid = OccupancyGrid.from_scenario(sc, 0.25)
+    _, length = shortest_grid_path(grid.free, (0, 7), (7, 0))      # across the diagonal wall
+    assert np.diag(grid.occupied).all() and length == np.inf
 
 
 def test_inflate_is_exact_for_a_single_cell():
