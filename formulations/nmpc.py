@@ -451,8 +451,16 @@ class NmpcProgram:
     def shift(self, w, lam_x, lam_g, p):
         """The warm start of the next step: primal and dual vectors moved one stage earlier,
         the initial state replaced by the current one, the last command repeated and the last
-        state extrapolated with it (duals of the last stage repeated)."""
+        state extrapolated with it (duals of the last stage repeated).
+
+        The guess's headings are unwrapped against the observed one: they are moved by the
+        multiple of 2π that brings the guess's current heading nearest to the observation, so
+        that a heading observed at −π + ε after +π − ε leaves no 2π jump between stage 0 and
+        stage 1 (the program depends on θ only through 2π-periodic functions, so the moved
+        guess is the same plan)."""
         w = np.asarray(w, dtype=float)[self.w_shift].copy()
+        theta = self.x_index[:, 2]
+        w[theta] += 2 * np.pi * np.round((float(p[2]) - w[theta[0]]) / (2 * np.pi))
         w[self.x_index[0, :5]] = np.asarray(p, dtype=float)[:5]
         # the repeated last stage would leave a gap of one step: extrapolate x_N instead
         last, u_last = w[self.x_index[-2]], w[self.u_index[-1]]

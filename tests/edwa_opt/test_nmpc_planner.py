@@ -263,3 +263,26 @@ def test_both_readings_reach_the_goal_on_more_random_scenes(reading, seed):
 def test_other_solvers_reach_the_goal_on_classic(solver):
     log = simulate(make_planner("nmpc", solver=solver), get_fixture("classic"))
     assert log.outcome == "goal", log.message
+
+
+def test_closed_loop_with_a_wrapped_heading_equals_the_unwrapped_one():
+    """The plant's heading runs from π − 0.4 past π; an observer that wraps it to (−π, π]
+    must not change the NMPC's path (the warm start is unwrapped against it)."""
+    import math
+    from dataclasses import replace
+
+    from edwa_opt import Scenario, StaticObstacle
+
+    scene = Scenario("wrap", (-8, 2, -4, 4), (0.0, 0.0, math.pi - 0.4), (-6.0, -1.5),
+                     obstacles=[StaticObstacle((-3.0, 0.2), 0.5)], max_steps=40)
+
+    def wrapped(scenario, state, t):
+        s = np.array(state, dtype=float)
+        s[2] = math.atan2(math.sin(s[2]), math.cos(s[2]))
+        return replace(observe(scenario, state, t), state=s)
+
+    plain = simulate(make_planner("nmpc"), scene)
+    assert plain.states[:, 2].min() < math.pi < plain.states[:, 2].max()   # it crosses π
+    wrap = simulate(make_planner("nmpc"), scene, observer=wrapped)
+    assert plain.n_steps == wrap.n_steps == 40
+    np.testing.assert_allclose(wrap.states, plain.states, atol=1e-7)

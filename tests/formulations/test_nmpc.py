@@ -419,3 +419,21 @@ def test_compiled_code_is_cached_on_disk(tmp_path):
     w0 = program.guess_from_commands([0.2, 0.0], p)
     a, b = NmpcSolver(program, "ipopt").solve(p, w0), second.solve(p, w0)
     assert a.converged and b.converged and b.cost == pytest.approx(a.cost, abs=1e-9)
+
+
+def test_shift_unwraps_the_guess_heading_against_the_observed_one(program):
+    state = np.array([0.5, 0.2, 0.6, 0.4, 0.1])
+    p = _parameters(program, state)
+    sol = NmpcSolver(program, "ipopt").solve(
+        p, program.guess_from_commands(program.best_constant_command(p), p), cold=True)
+    moved = np.concatenate((sol.poses[1], sol.commands[0]))
+    theta = program.x_index[:, 2]
+    plain = program.shift(sol.w, sol.lam_x, sol.lam_g, _parameters(program, moved))[0]
+    for turns in (-1, 1, 3):   # the same heading observed 2π·turns away
+        wrapped = moved + np.array([0, 0, 2 * math.pi * turns, 0, 0])
+        w = program.shift(sol.w, sol.lam_x, sol.lam_g, _parameters(program, wrapped))[0]
+        np.testing.assert_allclose(w[theta], plain[theta] + 2 * math.pi * turns, atol=1e-12)
+        other = np.setdiff1d(np.arange(w.size), theta)
+        np.testing.assert_array_equal(w[other], plain[other])
+        # no 2π jump between stage 0 (observed) and stage 1 (guess)
+        assert abs(w[theta[1]] - w[theta[0]]) < 1.0
