@@ -25,12 +25,16 @@ class PlanStatus(str, enum.Enum):
         No admissible command exists (every sample collides or cannot brake); braking command.
     ``SOLVER_FAILURE``
         A numerical solver failed and nothing earlier was reusable; braking command.
+    ``RECOVERY``
+        A recovery behaviour's command (rotate, back up, wait; :mod:`edwa_opt.recovery`),
+        issued by a wrapper because the planner made no progress, not the planner's optimum.
     """
 
     OK = "ok"
     FALLBACK = "fallback"
     INFEASIBLE = "infeasible"
     SOLVER_FAILURE = "solver_failure"
+    RECOVERY = "recovery"
 
 
 def _array(name: str, value, shape: tuple) -> np.ndarray:

@@ -67,7 +67,8 @@ def test_observation_without_obstacles():
 
 
 def test_plan_status_values():
-    assert [s.value for s in PlanStatus] == ["ok", "fallback", "infeasible", "solver_failure"]
+    assert [s.value for s in PlanStatus] == ["ok", "fallback", "infeasible", "solver_failure",
+                                            "recovery"]
     assert PlanStatus("infeasible") is PlanStatus.INFEASIBLE
     assert PlanStatus.OK == "ok"
 
