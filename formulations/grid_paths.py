@@ -32,6 +32,7 @@ __all__ = [
     "cumulative_length",
     "point_at_length",
     "project_onto_polyline",
+    "taut_path",
 ]
 
 SQRT2 = math.sqrt(2.0)
@@ -402,3 +403,47 @@ def project_onto_polyline(points: np.ndarray, p):
     if p.ndim == 1:
         return float(s[0]), float(dist[0])
     return s, dist
+
+
+def taut_path(free: np.ndarray, points: np.ndarray, max_iterations: int = 8,
+              tol: float = 1e-6) -> np.ndarray:
+    """Pull a collision-free polyline taut: subdivide it into pieces of at most one cell and
+    shortcut it again (:func:`shortcut_path`), until its length stops decreasing.
+
+    Shortcutting alone may only jump between the vertices it is given, and greedily to the
+    farthest visible one, so an 8-connected grid path comes out a few per cent longer than
+    the shortest path of its homotopy class (2.6 % round a disc). Subdividing lets the next
+    pass cut the corners between vertices, and the passes alternate in direction (goal to
+    start every other time) so that a greedy jump that was too far one way is undone from
+    the other end. The result keeps both ends, is never longer than the input and every
+    segment is free.
+
+    Parameters
+    ----------
+    free : ndarray (H, W) of bool
+    points : ndarray (k, 2)
+        A collision-free polyline in grid units (e.g. :func:`shortcut_path`'s output).
+    max_iterations : int
+    tol : float
+        Stop after two passes in a row that shorten the path by less than this, grid units.
+    """
+    path = np.asarray(points, dtype=float)
+    length = cumulative_length(path)[-1]
+    stalled = 0
+    for i in range(max_iterations):
+        seg = np.diff(path, axis=0)
+        pieces = np.maximum(1, np.ceil(np.linalg.norm(seg, axis=1))).astype(int)
+        owner = np.repeat(np.arange(len(seg)), pieces)
+        frac = (np.arange(owner.size) - np.repeat(np.cumsum(pieces) - pieces, pieces)) \
+            / np.repeat(pieces, pieces)
+        dense = np.vstack((path[owner] + frac[:, None] * seg[owner], path[-1:]))
+        shorter = shortcut_path(free, dense[::-1])[::-1] if i % 2 else shortcut_path(free, dense)
+        new = cumulative_length(shorter)[-1]
+        # a pass may gain little and the next a lot (it cuts the corners the last one made),
+        # so stop after two passes without gain
+        stalled = stalled + 1 if new > length - tol else 0
+        if new < length:
+            path, length = shorter, new
+        if stalled >= 2:
+            break
+    return path

@@ -233,3 +233,22 @@ def test_polyline_helpers():
     s, dist = project_onto_polyline(pts, np.array([[4.0, 1.0], [-1.0, 0.0], [1.0, -2.0]]))
     np.testing.assert_allclose(s, [4.0, 0.0, 1.0])
     np.testing.assert_allclose(dist, [1.0, 1.0, 2.0])
+
+
+def test_taut_path_approaches_the_shortest_path_round_a_disc():
+    from formulations.grid_paths import (cumulative_length, segments_free, shortcut_path,
+                                         shortest_grid_path, taut_path)
+
+    # a disc of radius 50 cells centred 250 cells ahead: tangents and arc, in grid units
+    h, w = 300, 600
+    v, u = np.mgrid[0:h, 0:w] + 0.5
+    free = np.hypot(u - 300.0, v - 150.0) > 50.0
+    cells, _ = shortest_grid_path(free, (150, 50), (150, 549))
+    pts = np.vstack(([50.0, 150.5], cells[:, ::-1] + 0.5, [549.0, 150.5]))
+    rough = shortcut_path(free, pts)
+    taut = taut_path(free, rough)
+    exact = 2 * np.sqrt(250.0 ** 2 - 50.0 ** 2) + 50.0 * (np.pi - 2 * np.arccos(50 / 250))
+    assert cumulative_length(taut)[-1] <= cumulative_length(rough)[-1]
+    assert abs(cumulative_length(taut)[-1] - exact) < 1.5          # within 1.5 cells of 510
+    assert np.all(segments_free(free, taut[:-1], taut[1:]))
+    np.testing.assert_array_equal(taut[[0, -1]], rough[[0, -1]])
