@@ -353,11 +353,11 @@ def test_episode_metrics_uses_applied_not_requested_commands(make_log):
     assert row["n_violations"] == 3
 
 
-@pytest.mark.parametrize("outcome", ["goal", "collision", "timeout", "planner_error"])
+@pytest.mark.parametrize("outcome", ["goal", "collision", "timeout", "planner_error", "stuck"])
 def test_outcome_flags(make_log, outcome):
     row = episode_metrics(make_log([(0.3, 0.0)], outcome=outcome))
     flags = {"goal": "success", "collision": "collision", "timeout": "timeout",
-             "planner_error": "planner_error"}
+             "planner_error": "planner_error", "stuck": "stuck"}
     assert [k for k in flags.values() if row[k]] == [flags[outcome]]
 
 
