@@ -451,21 +451,20 @@ class NmpcProgram:
     def shift(self, w, lam_x, lam_g, p):
         """The warm start of the next step: primal and dual vectors moved one stage earlier,
         the initial state replaced by the current one, the last command repeated and the last
-        state extrapolated with it (duals of the last stage repeated).
-
-        The guess's headings are unwrapped against the observed one: they are moved by the
-        multiple of 2π that brings the guess's current heading nearest to the observation, so
-        that a heading observed at −π + ε after +π − ε leaves no 2π jump between stage 0 and
-        stage 1 (the program depends on θ only through 2π-periodic functions, so the moved
-        guess is the same plan)."""
+        state extrapolated with it (duals of the last stage repeated)."""
         w = np.asarray(w, dtype=float)[self.w_shift].copy()
-        theta = self.x_index[:, 2]
-        w[theta] += 2 * np.pi * np.round((float(p[2]) - w[theta[0]]) / (2 * np.pi))
         w[self.x_index[0, :5]] = np.asarray(p, dtype=float)[:5]
         # the repeated last stage would leave a gap of one step: extrapolate x_N instead
         last, u_last = w[self.x_index[-2]], w[self.u_index[-1]]
         w[self.x_index[-1, :3]] = unicycle_step(last[:3], u_last, self.spec.dt, self.spec.method)
         w[self.x_index[-1, 3:5]] = u_last
+        # Unwrap the guess's headings against the observed one: a heading observed at −π + ε
+        # after +π − ε would leave a 2π jump between stage 0 and stage 1. Stages 1…N move by
+        # the multiple of 2π that brings stage 1 nearest to stage 0 (one step apart, far less
+        # than π); θ enters the program only through 2π-periodic functions, so it is the
+        # same plan.
+        theta = self.x_index[:, 2]
+        w[theta[1:]] += 2 * np.pi * np.round((w[theta[0]] - w[theta[1]]) / (2 * np.pi))
         # ... and keep m ≤ d at the new last state, so that the guess stays feasible
         s = self.spec
         if s.n_obstacles:
