@@ -1,7 +1,8 @@
 """The closed loop: observe, plan, saturate, integrate, move obstacles, check collision.
 
 An episode always ends: the goal is reached or a collision happens (``terminated``), or the
-step cap is hit (``truncated``); a planner that raises ends its episode with outcome
+step cap is hit (``truncated``); with a :class:`~edwa_opt.stuck.StuckCriterion` it also ends
+when the robot makes no progress (outcome ``"stuck"``, terminated); a planner that raises ends its episode with outcome
 ``"planner_error"`` instead of crashing a sweep. Loops count integer steps.
 """
 
@@ -16,17 +17,20 @@ import numpy as np
 
 from formulations.dynamics import rollout, unicycle_step
 from formulations.geometry import surface_distance
+from formulations.walls import arc_segment_clearance
 from formulations.window import clip_to_window
 
 from .errors import ConfigurationError
 from .protocol import Observation, PlanResult
 from .robot import PAPER_ROBOT, RobotLimits
 from .scenario import Scenario
+from .stuck import StuckCriterion, is_stuck, window_steps
 from .validation import require_choice, require_int, require_number
 
-__all__ = ["OUTCOMES", "PLANTS", "EpisodeLog", "simulate", "swept_clearance", "observe"]
+__all__ = ["OUTCOMES", "PLANTS", "EpisodeLog", "simulate", "swept_clearance", "wall_clearance",
+           "observe"]
 
-OUTCOMES = ("goal", "collision", "timeout", "planner_error")
+OUTCOMES = ("goal", "collision", "timeout", "planner_error", "stuck")
 PLANTS = ("exact", "euler")
 """How the simulator moves the robot over a step (:mod:`formulations.dynamics`): the exact arc
 of the held command, or the classic DWA program's Euler step (the position moves along the
@@ -63,16 +67,16 @@ class EpisodeLog:
         Objective of the chosen plan per step.
     clearance : ndarray (n,)
         Smallest robot-to-obstacle gap over each step, checked continuously, m (inf without
-        obstacles).
+        obstacles); the scenario's walls count as obstacles.
     obstacle_positions : ndarray (n + 1, m, 2)
         Obstacle centres at t_k.
     obstacle_radii : ndarray (m,)
     predictions : tuple of ndarray
         The predicted trajectory of each step (kept when ``record_predictions``).
     outcome : str
-        One of ``"goal"``, ``"collision"``, ``"timeout"``, ``"planner_error"``.
+        One of ``"goal"``, ``"collision"``, ``"timeout"``, ``"planner_error"``, ``"stuck"``.
     terminated, truncated : bool
-        Terminated by goal, collision or planner error / truncated by the step cap.
+        Terminated by goal, collision, planner error or stuck / truncated by the step cap.
     message : str
         Why the episode ended (the planner's traceback for ``planner_error``).
     dt, goal_tolerance, goal, start : as in the scenario.
@@ -150,10 +154,25 @@ def swept_clearance(pose, command, t0: float, dt: float, scenario: Scenario,
     return float(gaps.min()) - lipschitz * h / 2
 
 
+def wall_clearance(pose, command, dt: float, scenario: Scenario, robot_radius: float) -> float:
+    """Smallest gap between the robot's disc and the scenario's walls while ``command`` is held
+    for ``dt`` seconds: exact, the closed-form arc-to-segment distance of
+    :func:`formulations.walls.arc_segment_clearance` (the plant moves on that arc). A robot whose
+    path crosses a wall gets ``-robot_radius`` (distance 0), and a point robot crossing one
+    ``-0.0``: :func:`simulate` counts a gap ≤ 0 to a wall as contact (walls have no thickness).
+    ``inf`` without walls."""
+    if not scenario.walls:
+        return math.inf
+    gap, _ = arc_segment_clearance(pose, np.asarray(command, dtype=float)[None], dt,
+                                   scenario.wall_array, robot_radius)
+    return float(gap.min())
+
+
 def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
              max_steps: int | None = None, record_predictions: bool = False,
              collision_resolution: float = 1e-3, observer=None,
-             extra_clearance=None, plant: str = "exact") -> EpisodeLog:
+             extra_clearance=None, plant: str = "exact",
+             stuck: StuckCriterion | None = None) -> EpisodeLog:
     """Run ``planner`` on ``scenario`` in closed loop until goal, collision or the step cap.
 
     Parameters
@@ -183,6 +202,10 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         :func:`formulations.dynamics.unicycle_step` with ``method="euler"``: the robot drives
         straight along its current heading for dt, then its heading turns by ω·dt, and the
         collision check sweeps that straight segment.
+    stuck : StuckCriterion, optional
+        When given, the episode ends with outcome ``"stuck"`` as soon as the robot makes no
+        progress by that criterion (:mod:`edwa_opt.stuck`); without it (the default) a robot
+        that stands still runs into the step cap (``"timeout"``).
 
     Returns
     -------
@@ -199,6 +222,9 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     cap = require_int("max_steps", cap, lo=1)  # 2.5 steps is an error, not 2
     require_number("collision_resolution", collision_resolution, lo=0.0, lo_open=True)
     require_choice("plant", plant, PLANTS)
+    if stuck is not None and not isinstance(stuck, StuckCriterion):
+        raise ConfigurationError(f"stuck must be a StuckCriterion or None, got {stuck!r}")
+    look_back = window_steps(stuck, dt) + 1 if stuck is not None else 0
 
     state = scenario.start_state.astype(float)
     states, commands, requested, violations = [state.copy()], [], [], []
@@ -250,15 +276,24 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         if extra_clearance is not None:
             gap = min(gap, float(extra_clearance(state[:3], swept, t, dt, robot.radius,
                                                  collision_resolution)))
-        clearance.append(gap)
+        wall_gap = wall_clearance(state[:3], swept, dt, scenario, robot.radius)
+        clearance.append(min(gap, wall_gap))
         pose = unicycle_step(state[:3], cmd, dt, method=plant)
         state = np.concatenate((pose, cmd))
         states.append(state.copy())
-        if gap < 0:
-            outcome, message = "collision", f"contact during step {k} (t = {t:.2f} s)"
+        if gap < 0 or wall_gap <= 0:
+            what = "contact" if gap < 0 else "contact with a wall"
+            outcome, message = "collision", f"{what} during step {k} (t = {t:.2f} s)"
             break
         if goal_distance(state) <= scenario.goal_tolerance:
             outcome, message = "goal", f"goal reached after {k + 1} steps"
+            break
+        if stuck is not None and is_stuck(np.array(states[-look_back:])[:, :2], scenario.goal,
+                                              dt, stuck):
+            outcome, message = "stuck", (
+                f"no progress after {k + 1} steps: moved less than {stuck.displacement:g} m "
+                f"and approached the goal by less than {stuck.progress:g} m in the last "
+                f"{stuck.window:g} s")
             break
 
     n = len(commands)

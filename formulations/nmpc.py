@@ -478,6 +478,13 @@ class NmpcProgram:
         last, u_last = w[self.x_index[-2]], w[self.u_index[-1]]
         w[self.x_index[-1, :3]] = unicycle_step(last[:3], u_last, self.spec.dt, self.spec.method)
         w[self.x_index[-1, 3:5]] = u_last
+        # Unwrap the guess's headings against the observed one: a heading observed at −π + ε
+        # after +π − ε would leave a 2π jump between stage 0 and stage 1. Stages 1…N move by
+        # the multiple of 2π that brings stage 1 nearest to stage 0 (one step apart, far less
+        # than π); θ enters the program only through 2π-periodic functions, so it is the
+        # same plan.
+        theta = self.x_index[:, 2]
+        w[theta[1:]] += 2 * np.pi * np.round((w[theta[0]] - w[theta[1]]) / (2 * np.pi))
         # ... and keep m ≤ d at the new last state, so that the guess stays feasible
         s = self.spec
         if s.n_obstacles:
