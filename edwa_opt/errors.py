@@ -12,8 +12,8 @@ __all__ = [
 ]
 
 
-class ConfigurationError(ValueError):
-    """Invalid configuration: a field outside its allowed range, an unknown option."""
+# One class for every layer: a range error raised in formulations is an edwa_opt error too.
+from formulations.checks import ConfigurationError  # noqa: E402
 
 
 class InputError(ValueError):

@@ -140,6 +140,10 @@ class PlanResult:
         Wall-clock seconds spent in ``plan``.
     info : Mapping[str, Any]
         Planner-specific extras (all samples' scores, solver statistics, ...).
+    config : Mapping[str, Any]
+        The planner's fully resolved configuration (:func:`edwa_opt.resolved_config`), a
+        read-only mapping built once per planner and shared by its results; empty when the
+        planner does not give it.
     """
 
     command: np.ndarray
@@ -151,6 +155,7 @@ class PlanResult:
     n_evaluated: int = 0
     compute_time: float = 0.0
     info: Mapping[str, Any] = field(default_factory=dict)
+    config: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         cmd = np.array(self.command, dtype=float).reshape(2)

@@ -2,21 +2,29 @@
 
 A spec names a planner class and its configuration dataclass by import path, so that building
 one planner never imports another's dependencies (CasADi is imported only when an NMPC planner
-is built). The configuration dataclass's defaults are the ``paper`` preset; a spec may override
-some of them (``edwa`` is ``dwa``'s search with ``heading_term="dh"``), and keyword options
-passed to :func:`make_planner` override both.
+is built). A configuration starts from a preset (:mod:`edwa_opt.presets`, ``"paper"`` unless
+another is named); a spec may override some flat options (``edwa`` is ``dwa``'s search with
+``heading_term="dh"``), and keyword options passed to :func:`make_planner` override both.
+Flat options map to the composed configuration through one alias table
+(:func:`edwa_opt.planner_spec.option_paths`).
+
+The built-in specs are data (:mod:`edwa_opt.planners.builtin`), imported here: the registry
+imports the planners package, never the other way round.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import importlib
-from dataclasses import dataclass, field
+import inspect
 from types import MappingProxyType
-from typing import Any, Callable, Mapping
+from typing import Any, Mapping
 
+from .config_io import from_plain, section_types, to_plain
 from .errors import ConfigurationError
-from .robot import PAPER_ROBOT, RobotLimits
+from .planner_spec import RENAMED_OPTIONS, PlannerSpec, resolve_target
+from .planners.builtin import BUILTIN_SPECS
+from .presets import Preset, get_preset
+from .robot import RobotLimits
 from .validation import unknown_name
 
 __all__ = [
@@ -25,64 +33,19 @@ __all__ = [
     "unregister_planner",
     "make_planner",
     "make_config",
+    "make_planner_from_config",
+    "resolved_config",
     "available_planners",
     "planner_spec",
 ]
 
-
-def _resolve(target: str | Callable) -> Any:
-    if not isinstance(target, str):
-        return target
-    module, _, attr = target.partition(":")
-    return getattr(importlib.import_module(module), attr)
-
-
-@dataclass(frozen=True, slots=True)
-class PlannerSpec:
-    """How to build one registered planner.
-
-    Parameters
-    ----------
-    name : str
-        The name passed to :func:`make_planner`.
-    entry_point : str or callable
-        ``"module:Class"`` or a callable ``(robot=..., config=..., name=...) -> Planner``.
-    config : str or type
-        ``"module:Config"`` or the frozen dataclass holding the planner's options.
-    defaults : Mapping[str, Any]
-        Option values that differ from the config dataclass's defaults for this name.
-    description : str
-        One line shown by ``edwa-opt`` and in error messages.
-    """
-
-    name: str
-    entry_point: str | Callable
-    config: str | type
-    defaults: Mapping[str, Any] = field(default_factory=dict)
-    description: str = ""
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "defaults", MappingProxyType(dict(self.defaults)))
-
-    def config_class(self) -> type:
-        cls = _resolve(self.config)
-        if not dataclasses.is_dataclass(cls):
-            raise ConfigurationError(f"planner {self.name!r}: config must be a dataclass")
-        return cls
-
-    def option_names(self) -> tuple[str, ...]:
-        return tuple(f.name for f in dataclasses.fields(self.config_class()) if f.init)
-
-
-_REGISTRY: dict[str, PlannerSpec] = {}
+_REGISTRY: dict[str, PlannerSpec] = {spec.name: spec for spec in BUILTIN_SPECS}
 
 
 def register_planner(spec: PlannerSpec) -> PlannerSpec:
     """Add a planner to the registry; registering a name twice raises."""
     if not isinstance(spec, PlannerSpec):
         raise TypeError(f"register_planner expects a PlannerSpec, got {type(spec).__name__}")
-    # Load the built-ins first, so that a clash with one is reported here, not later.
-    _ensure_builtins()
     if spec.name in _REGISTRY:
         raise ConfigurationError(f"a planner named {spec.name!r} is already registered")
     _REGISTRY[spec.name] = spec
@@ -91,44 +54,109 @@ def register_planner(spec: PlannerSpec) -> PlannerSpec:
 
 def unregister_planner(name: str) -> None:
     """Remove a planner (mainly for tests that register temporary ones)."""
-    _ensure_builtins()
     if name not in _REGISTRY:
         raise unknown_name("planner", name, _REGISTRY)
     del _REGISTRY[name]
 
 
-def _ensure_builtins() -> None:
-    # The built-in planners register themselves when edwa_opt.planners is imported.
-    importlib.import_module("edwa_opt.planners")
-
-
 def available_planners() -> tuple[str, ...]:
     """Names of every registered planner, sorted."""
-    _ensure_builtins()
     return tuple(sorted(_REGISTRY))
 
 
 def planner_spec(name: str) -> PlannerSpec:
     """The spec registered under ``name`` (unknown names raise with the nearest match)."""
-    _ensure_builtins()
     try:
         return _REGISTRY[name]
-    except KeyError:
+    except (KeyError, TypeError):
         raise unknown_name("planner", name, _REGISTRY) from None
 
 
-def make_config(name: str, **options):
-    """The configuration a planner named ``name`` would be built with (validated)."""
+def _base_config(cls: type, preset: Preset):
+    from_preset = getattr(cls, "from_preset", None)
+    return from_preset(preset) if from_preset is not None else cls()
+
+
+def _check_names(name: str, options: Mapping[str, Any], paths: Mapping[str, str],
+                 sections: Mapping[str, type]) -> None:
+    for key in options:
+        if key in paths or key in sections:
+            continue
+        if key in RENAMED_OPTIONS and RENAMED_OPTIONS[key] in paths:
+            raise ConfigurationError(
+                f"option {key!r} was renamed {RENAMED_OPTIONS[key]!r} (planner {name!r})")
+        valid = sorted(paths)
+        import difflib
+
+        near = difflib.get_close_matches(key, valid, n=1)
+        hint = f" Did you mean {near[0]!r}?" if near else ""
+        raise ConfigurationError(f"unknown option {key!r} for planner {name!r}.{hint} "
+                                 f"Valid options: {', '.join(valid)}")
+
+
+def _apply(config, options: Mapping[str, Any], paths: Mapping[str, str],
+           sections: Mapping[str, type]):
+    """``config`` with whole sections, then flat options, replaced (each validated)."""
+    whole = {k: v for k, v in options.items()
+             if k in sections and isinstance(v, sections[k])}
+    flat = {k: v for k, v in options.items() if k not in whole}
+    top: dict[str, Any] = dict(whole)
+    nested: dict[str, dict[str, Any]] = {}
+    for key, value in flat.items():
+        section, _, leaf = paths[key].rpartition(".")
+        if section:
+            nested.setdefault(section, {})[leaf] = value
+        else:
+            top[key] = value
+    config = dataclasses.replace(config, **top) if top else config
+    changes = {s: dataclasses.replace(getattr(config, s), **leaves)
+               for s, leaves in nested.items()}
+    return dataclasses.replace(config, **changes) if changes else config
+
+
+def make_config(name: str, preset: str | Preset = "paper", **options):
+    """The configuration a planner named ``name`` would be built with (validated).
+
+    Parameters
+    ----------
+    name : str
+        A registered planner.
+    preset : str or Preset
+        Where the defaults come from (:func:`edwa_opt.available_presets`).
+    **options
+        Flat options (see :meth:`PlannerSpec.option_names`), or whole sections
+        (``objective=ObjectiveWeights(...)``).
+
+    Raises
+    ------
+    ConfigurationError
+        For an unknown option (the message names the nearest and lists the valid ones), an
+        old option name (the message names the new one) or a value out of range.
+    """
     spec = planner_spec(name)
-    valid = spec.option_names()
-    unknown = sorted(set(options) - set(valid))
-    if unknown:
-        raise ConfigurationError(
-            f"unknown option(s) {unknown} for planner {name!r}; valid options: {', '.join(valid)}")
-    return spec.config_class()(**{**spec.defaults, **options})
+    cls = spec.config_class()
+    paths, sections = spec.option_paths(), section_types(cls)
+    _check_names(name, spec.defaults, paths, sections)
+    _check_names(name, options, paths, sections)
+    config = _base_config(cls, get_preset(preset))
+    config = _apply(config, spec.defaults, paths, sections)
+    return _apply(config, options, paths, sections)
 
 
-def make_planner(name: str, robot: RobotLimits | None = None, **options):
+def _build(spec: PlannerSpec, robot: RobotLimits, config, preset_name: str):
+    factory = resolve_target(spec.entry_point)
+    kwargs = {"robot": robot, "config": config, "name": spec.name}
+    try:
+        accepts_preset = "preset" in inspect.signature(factory).parameters
+    except (TypeError, ValueError):
+        accepts_preset = False
+    if accepts_preset:
+        kwargs["preset"] = preset_name
+    return factory(**kwargs)
+
+
+def make_planner(name: str, robot: RobotLimits | None = None, preset: str | Preset = "paper",
+                 **options):
     """Build a registered planner by name.
 
     Parameters
@@ -136,14 +164,17 @@ def make_planner(name: str, robot: RobotLimits | None = None, **options):
     name : str
         One of :func:`available_planners`.
     robot : RobotLimits, optional
-        Robot limits; the paper's (:data:`edwa_opt.robot.PAPER_ROBOT`) when omitted.
+        Robot limits; the preset's robot when omitted.
+    preset : str or Preset
+        The defaults (``"paper"``; see :func:`edwa_opt.available_presets`).
     **options
-        Fields of the planner's configuration dataclass, overriding the paper preset.
+        Flat options overriding the preset (``horizon_steps=20``, ``alpha=0.5``, ...), or
+        whole sections (``objective=ObjectiveWeights(...)``).
 
     Raises
     ------
     UnknownNameError
-        For an unknown name (the message suggests the nearest and lists all).
+        For an unknown planner or preset name (the message suggests the nearest, lists all).
     ConfigurationError
         For an unknown option or an option outside its allowed range.
 
@@ -152,10 +183,58 @@ def make_planner(name: str, robot: RobotLimits | None = None, **options):
     >>> from edwa_opt import make_planner
     >>> make_planner("goal-seeking").name
     'goal-seeking'
+    >>> make_planner("dwa", horizon_steps=20).config.search.horizon_steps
+    20
     """
-    robot = PAPER_ROBOT if robot is None else robot
+    preset_obj = get_preset(preset)
+    robot = preset_obj.robot if robot is None else robot
     if not isinstance(robot, RobotLimits):
         raise ConfigurationError(f"robot must be a RobotLimits, got {type(robot).__name__}")
     spec = planner_spec(name)
-    config = make_config(name, **options)
-    return _resolve(spec.entry_point)(robot=robot, config=config, name=name)
+    config = make_config(name, preset_obj, **options)
+    return _build(spec, robot, config, preset_obj.name)
+
+
+def resolved_config(planner) -> dict:
+    """The fully resolved configuration of a planner, as plain data.
+
+    ``{"planner": name, "preset": preset name, "robot": {...}, "config": {section: {...}}}``,
+    with only dicts, lists, str, float, int, bool and None (it round-trips through JSON; for
+    TOML drop the None entries with :func:`edwa_opt.config_io.drop_none`, which
+    :func:`make_planner_from_config` restores). A planner without some of the attributes
+    (a third-party one) gives what it has, at least ``{"planner": name}``.
+    """
+    out: dict[str, Any] = {"planner": str(getattr(planner, "name", type(planner).__name__))}
+    preset = getattr(planner, "preset", None)
+    if isinstance(preset, str):
+        out["preset"] = preset
+    robot = getattr(planner, "robot", None)
+    if isinstance(robot, RobotLimits):
+        out["robot"] = to_plain(robot)
+    config = getattr(planner, "config", None)
+    if dataclasses.is_dataclass(config) and not isinstance(config, type):
+        out["config"] = to_plain(config)
+    return out
+
+
+def config_view(planner) -> Mapping[str, Any]:
+    """:func:`resolved_config` as a read-only mapping (built once per planner, shared by every
+    :class:`~edwa_opt.protocol.PlanResult` it returns)."""
+    return MappingProxyType(resolved_config(planner))
+
+
+def make_planner_from_config(data: Mapping[str, Any]):
+    """Rebuild a planner from :func:`resolved_config`'s dict (after JSON or TOML).
+
+    The configuration is rebuilt field by field (no preset is consulted, so a planner made
+    with an unregistered preset rebuilds too); the preset's name is kept as a label.
+    """
+    if not isinstance(data, Mapping) or "planner" not in data:
+        raise ConfigurationError("a planner configuration needs at least a 'planner' entry")
+    spec = planner_spec(data["planner"])
+    preset_name = data.get("preset", "paper")
+    robot = RobotLimits(**data["robot"]) if "robot" in data else get_preset(preset_name).robot
+    if "config" not in data:
+        return make_planner(spec.name, robot=robot, preset=preset_name)
+    config = from_plain(spec.config_class(), data["config"])
+    return _build(spec, robot, config, preset_name)

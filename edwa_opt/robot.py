@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, replace
 
-from .errors import ConfigurationError
 from .validation import require_number
 
 __all__ = ["RobotLimits", "PAPER_ROBOT"]
@@ -34,41 +32,35 @@ class RobotLimits:
     --------
     >>> RobotLimits.paper().omega_max
     2.0
-    >>> RobotLimits(v_max=-1.0)
+    >>> RobotLimits.paper().replace(v_max=-1.0)
     Traceback (most recent call last):
     ...
-    edwa_opt.errors.ConfigurationError: v_max must be in (0, inf], got -1.0
+    formulations.checks.ConfigurationError: v_max must be in (0, inf), got -1.0
     """
 
-    v_min: float = 0.0
-    v_max: float = 1.0
-    omega_max: float = 2.0
-    linear_accel: float = 3.0
-    angular_accel: float = 4.0
-    radius: float = 0.0
+    v_min: float
+    v_max: float
+    omega_max: float
+    linear_accel: float
+    angular_accel: float
+    radius: float
 
     def __post_init__(self) -> None:
-        require_number("v_max", self.v_max, lo=0.0, lo_open=True)
-        require_number("v_min", self.v_min, hi=self.v_max)
-        require_number("omega_max", self.omega_max, lo=0.0, lo_open=True)
-        require_number("linear_accel", self.linear_accel, lo=0.0, lo_open=True)
-        require_number("angular_accel", self.angular_accel, lo=0.0, lo_open=True)
-        require_number("radius", self.radius, lo=0.0)
-        for name in ("v_min", "v_max", "omega_max", "linear_accel", "angular_accel", "radius"):
-            if math.isinf(getattr(self, name)):
-                raise ConfigurationError(f"{name} must be finite, got {getattr(self, name)!r}")
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        put("v_max", require_number("v_max", self.v_max, 0.0, lo_open=True))
+        put("v_min", require_number("v_min", self.v_min, hi=self.v_max))
+        for name in ("omega_max", "linear_accel", "angular_accel"):
+            put(name, require_number(name, getattr(self, name), 0.0, lo_open=True))
+        put("radius", require_number("radius", self.radius, 0.0))
 
     @classmethod
     def paper(cls) -> "RobotLimits":
-        """The limits of the paper's Section 4.
+        """The robot of the ``paper`` preset (the limits of the paper's Section 4; the reasons
+        are in :mod:`edwa_opt.presets`): v ∈ [0, 1.0] m/s, |ω| ≤ 2.0 rad/s, a = 3.0 m/s²,
+        b = 4.0 rad/s², a point robot."""
+        from .presets import get_preset
 
-        v ∈ [0, 1.0] m/s, |ω| ≤ 2.0 rad/s (printed "m/s"), a = 3.0 m/s², b = 4.0 rad/s². The
-        robot is a point (radius 0): the paper's obstacle "influence radius" of 0.5 m is read as
-        already including the robot, as in the classic DWA program. v_min = 0 because the paper
-        samples v ∈ [0, ...] and never drives backwards in simulation.
-        """
-        return cls(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0,
-                   angular_accel=4.0, radius=0.0)
+        return get_preset("paper").robot
 
     def replace(self, **changes) -> "RobotLimits":
         """A copy with some fields changed (validated again)."""
@@ -78,4 +70,9 @@ class RobotLimits:
         return asdict(self)
 
 
-PAPER_ROBOT = RobotLimits.paper()
+def __getattr__(name: str):
+    # PAPER_ROBOT is read from the preset registry when first asked for (the presets module
+    # imports this one, so it cannot be computed at import time).
+    if name == "PAPER_ROBOT":
+        return RobotLimits.paper()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -72,6 +72,9 @@ class EpisodeLog:
     message : str
         Why the episode ended (the planner's traceback for ``planner_error``).
     dt, goal_tolerance, goal, start : as in the scenario.
+    config : dict
+        The planner's resolved configuration (:func:`edwa_opt.resolved_config`: planner, preset,
+        robot, config), a plain dict that round-trips through JSON.
     """
 
     scenario: str
@@ -97,6 +100,7 @@ class EpisodeLog:
     goal_tolerance: float
     robot_radius: float
     predictions: tuple = field(default=())
+    config: dict = field(default_factory=dict)
 
     @property
     def n_steps(self) -> int:
@@ -257,4 +261,15 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         terminated=outcome != "timeout", truncated=outcome == "timeout", message=message,
         dt=dt, goal=np.array(scenario.goal), start=np.array(scenario.start[:2]),
         goal_tolerance=scenario.goal_tolerance, robot_radius=robot.radius,
-        predictions=tuple(predictions))
+        predictions=tuple(predictions), config=_episode_config(planner, name))
+
+
+def _episode_config(planner, name: str) -> dict:
+    """The planner's resolved configuration (what a third-party planner can say about itself,
+    at least its name); never raises, so a strange planner cannot end the episode's log."""
+    from .registry import resolved_config
+
+    try:
+        return resolved_config(planner)
+    except Exception:  # noqa: BLE001 - a log must be returned whatever the planner holds
+        return {"planner": name}

@@ -1,47 +1,18 @@
-"""Small checks used by the configuration dataclasses; messages name the field and the range."""
+"""Checks used by the configuration dataclasses: the number validator of
+:mod:`formulations.checks` (one implementation for every layer) and the unknown-name error."""
 
 from __future__ import annotations
 
 import difflib
-import math
-import numbers
 from typing import Iterable
 
-from .errors import ConfigurationError, UnknownNameError
+from formulations.checks import (require_bool, require_choice, require_int, require_number,
+                                 require_optional_int)
 
+from .errors import UnknownNameError
 
-def require_number(name: str, value, *, lo: float = -math.inf, hi: float = math.inf,
-                   lo_open: bool = False, hi_open: bool = False) -> float:
-    """Return ``value`` as a float when it is a finite number inside the given interval."""
-    lo_b, hi_b = ("(" if lo_open else "["), (")" if hi_open else "]")
-    interval = f"{lo_b}{lo:g}, {hi:g}{hi_b}"
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
-        raise ConfigurationError(f"{name} must be a number in {interval}, got {value!r}")
-    value = float(value)
-    below = value <= lo if lo_open else value < lo
-    above = value >= hi if hi_open else value > hi
-    if below or above or (math.isinf(value) and not (math.isinf(lo) or math.isinf(hi))):
-        raise ConfigurationError(f"{name} must be in {interval}, got {value!r}")
-    return value
-
-
-def require_int(name: str, value, *, lo: int = 0, hi: int | None = None) -> int:
-    """Return ``value`` as a plain int when it is an integer in [lo, hi] (numpy integers, as
-    drawn by a sweep, are accepted; bools and floats are not)."""
-    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise ConfigurationError(f"{name} must be an integer >= {lo}, got {value!r}")
-    value = int(value)
-    if value < lo or (hi is not None and value > hi):
-        rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
-        raise ConfigurationError(f"{name} must be an integer {rng}, got {value!r}")
-    return value
-
-
-def require_choice(name: str, value, choices: Iterable[str]) -> str:
-    choices = tuple(choices)
-    if value not in choices:
-        raise ConfigurationError(f"{name} must be one of {choices}, got {value!r}")
-    return value
+__all__ = ["require_number", "require_int", "require_optional_int", "require_choice",
+           "require_bool", "unknown_name"]
 
 
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError:

@@ -293,6 +293,8 @@ def normalise(values, mode: str = "sum", mask=None) -> np.ndarray:
 class ObjectiveWeights:
     """Weights and variant of the objective G (eq. 5 for DWA, eq. 9 for EDWA).
 
+    No defaults: the values come from a preset (:mod:`edwa_opt.presets`, with their reasons).
+
     Parameters
     ----------
     alpha, beta, gamma : float
@@ -310,27 +312,25 @@ class ObjectiveWeights:
         :data:`PROGRESS_MODES`) is the planner's ``progress_mode`` setting.
     """
 
-    alpha: float = 0.4
-    beta: float = 0.3
-    gamma: float = 0.4
-    heading_term: Literal["heading", "dh"] = "heading"
-    reading: Literal["paper", "error"] = "paper"
-    safe_distance: float = 1.0
-    progress: float = 0.0
+    alpha: float
+    beta: float
+    gamma: float
+    heading_term: Literal["heading", "dh"]
+    reading: Literal["paper", "error"]
+    safe_distance: float
+    progress: float
 
     def __post_init__(self) -> None:
+        from .checks import require_choice, require_number
+
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         for name in ("alpha", "beta", "gamma"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
-                raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
-        if self.heading_term not in HEADING_TERMS:
-            raise ValueError(f"heading_term must be one of {HEADING_TERMS}, got {self.heading_term!r}")
-        if self.reading not in READINGS:
-            raise ValueError(f"reading must be one of {READINGS}, got {self.reading!r}")
-        if not (isinstance(self.safe_distance, (int, float)) and self.safe_distance > 0):
-            raise ValueError(f"safe_distance must be > 0 m, got {self.safe_distance!r}")
-        if not (isinstance(self.progress, (int, float)) and self.progress >= 0):
-            raise ValueError(f"progress must be >= 0, got {self.progress!r}")
+            put(name, require_number(name, getattr(self, name), 0.0, 1.0))
+        put("heading_term", require_choice("heading_term", self.heading_term, HEADING_TERMS))
+        put("reading", require_choice("reading", self.reading, READINGS))
+        put("safe_distance", require_number("safe_distance", self.safe_distance, 0.0,
+                                            lo_open=True))
+        put("progress", require_number("progress", self.progress, 0.0))
 
 
 def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,

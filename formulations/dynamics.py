@@ -30,15 +30,21 @@ import numpy as np
 
 from . import backend as B
 
-__all__ = ["Method", "METHODS", "unicycle_step", "rollout", "arc_pose"]
+__all__ = ["Integrator", "INTEGRATORS", "PREDICTIONS", "unicycle_step", "rollout", "arc_pose"]
 
-Method = Literal["exact", "euler"]
-METHODS: tuple[str, ...] = ("exact", "euler")
+Integrator = Literal["exact", "euler"]
+INTEGRATORS: tuple[str, ...] = ("exact", "euler")
+"""Discretisations of the unicycle (the ``integrator`` option of every planner)."""
+PREDICTIONS: tuple[str, ...] = ("static", "constant_velocity")
+"""Obstacle motion over a horizon (the ``prediction`` option of every planner): the observed
+snapshot held still (the paper's), or moved at the observed velocity, c + t·v."""
 
 
-def _check_method(method: str) -> None:
-    if method not in METHODS:
-        raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+def _check_integrator(integrator: str) -> None:
+    if integrator not in INTEGRATORS:
+        from .checks import ConfigurationError
+
+        raise ConfigurationError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
 
 
 def arc_pose(x, y, theta, v, omega, t):
@@ -56,7 +62,7 @@ def arc_pose(x, y, theta, v, omega, t):
     return x + step * B.cos(theta + half), y + step * B.sin(theta + half), theta + omega * t
 
 
-def unicycle_step(pose, command, dt: float, method: Method = "exact"):
+def unicycle_step(pose, command, dt: float, integrator: Integrator = "exact"):
     """Advance a pose by one control period under a constant command.
 
     Parameters
@@ -67,7 +73,7 @@ def unicycle_step(pose, command, dt: float, method: Method = "exact"):
         ``[v, ω]`` in m/s, rad/s.
     dt : float
         Control period, s.
-    method : {"exact", "euler"}
+    integrator : {"exact", "euler"}
         Discretisation (see the module docstring).
 
     Returns
@@ -83,25 +89,25 @@ def unicycle_step(pose, command, dt: float, method: Method = "exact"):
     >>> np.round(p, 12).tolist()
     [1.0, 1.0, 1.570796326795]
     """
-    _check_method(method)
+    _check_integrator(integrator)
     if B.is_symbolic(pose, command):
         import casadi as ca
 
         x, y, th = pose[0], pose[1], pose[2]
         v, w = command[0], command[1]
-        if method == "exact":
+        if integrator == "exact":
             return ca.vertcat(*arc_pose(x, y, th, v, w, dt))
         return ca.vertcat(x + v * dt * ca.cos(th), y + v * dt * ca.sin(th), th + w * dt)
     pose = np.asarray(pose, dtype=float)
     command = np.asarray(command, dtype=float)
     x, y, th = pose[..., 0], pose[..., 1], pose[..., 2]
     v, w = command[..., 0], command[..., 1]
-    if method == "exact":
+    if integrator == "exact":
         return np.stack(arc_pose(x, y, th, v, w, dt), axis=-1)
     return np.stack((x + v * dt * np.cos(th), y + v * dt * np.sin(th), th + w * dt), axis=-1)
 
 
-def rollout(pose, commands, dt: float, n_steps: int, method: Method = "exact") -> np.ndarray:
+def rollout(pose, commands, dt: float, n_steps: int, integrator: Integrator = "exact") -> np.ndarray:
     """Roll S constant commands out over ``n_steps`` control periods, in closed form.
 
     Parameters
@@ -114,7 +120,7 @@ def rollout(pose, commands, dt: float, n_steps: int, method: Method = "exact") -
         Control period, s.
     n_steps : int
         Number of periods T (the prediction horizon is ``n_steps * dt``).
-    method : {"exact", "euler"}
+    integrator : {"exact", "euler"}
 
     Returns
     -------
@@ -127,7 +133,7 @@ def rollout(pose, commands, dt: float, n_steps: int, method: Method = "exact") -
     Euler method sums the per-step displacements with a cumulative sum, which reproduces the
     step-by-step recursion of the classic program exactly.
     """
-    _check_method(method)
+    _check_integrator(integrator)
     if int(n_steps) != n_steps or n_steps < 0:
         raise ValueError(f"n_steps must be a non-negative integer, got {n_steps!r}")
     n_steps = int(n_steps)
@@ -139,7 +145,7 @@ def rollout(pose, commands, dt: float, n_steps: int, method: Method = "exact") -
     w = commands[:, 1:2]
     k = np.arange(n_steps + 1, dtype=float)[None, :]
     out = np.empty((commands.shape[0], n_steps + 1, 3))
-    if method == "exact":
+    if integrator == "exact":
         xs, ys, ths = arc_pose(pose[0], pose[1], pose[2], v, w, k * dt)
         out[..., 0], out[..., 1], out[..., 2] = xs, ys, ths
         return out

@@ -39,12 +39,11 @@ from .dynamics import unicycle_step
 from .geometry import surface_distance
 from .nmpc_inputs import obstacle_reach_gaps, obstacle_slots, predict_obstacles, rollout_sequence
 from .nmpc_solvers import NmpcSolution, NmpcSolver
-from .nmpc_spec import PREDICTIONS, PROGRESS_MODES, NmpcSpec, block_starts, terminal_cost_matrix
+from .nmpc_spec import NmpcSettings, NmpcSpec, block_starts, terminal_cost_matrix
 from .window import braking_command, dynamic_window, window_samples
 
 __all__ = [
-    "PREDICTIONS",
-    "PROGRESS_MODES",
+    "NmpcSettings",
     "NmpcSpec",
     "NmpcProgram",
     "build_program",
@@ -94,7 +93,7 @@ class NmpcProgram:
 
     def __init__(self, spec: NmpcSpec):
         self.spec = spec
-        s, n, N = spec, spec.n_obstacles, spec.n_steps
+        s, n, N = spec, spec.max_obstacles, spec.n_steps
         self.state_names = ("x", "y", "theta", "v_prev", "omega_prev", "clearance") \
             + (("slack",) if s.has_slack else ())
         nx, nu = len(self.state_names), 2
@@ -112,7 +111,7 @@ class NmpcProgram:
         # ------------------------------------------------------------------ dynamics
         def transition(x, u):
             """x_{k+1} = F(x_k, u_k): the shared unicycle step; u_k becomes 'previous'."""
-            return ca.vertcat(unicycle_step(x[:3], u, s.dt, s.method), u, x[5:])
+            return ca.vertcat(unicycle_step(x[:3], u, s.dt, s.integrator), u, x[5:])
 
         # ------------------------------------------------------------------ objective
         # J = −G + w_s·(1/N)·Σ_k ‖(u_k − u_{k−1}) / (a·dt, b·dt)‖² + w_σ·σ (+ w_T·eᵀPe), with
@@ -151,7 +150,7 @@ class NmpcProgram:
                 add(X[0][:5] - x0, 0.0, 0.0, "initial", k)
                 if s.has_slack:
                     # m ≥ margin − σ, σ ≥ 0 penalised: the soft collision constraint
-                    add(X[0][5:6] + X[0][6:7], s.margin, ca.inf, "slack", k)
+                    add(X[0][5:6] + X[0][6:7], s.collision_margin, ca.inf, "slack", k)
             if k < N:
                 # V_d as rate limits, or a constant command inside a block (move blocking)
                 if k in starts:
@@ -164,7 +163,7 @@ class NmpcProgram:
                 add(d - X[k][5], 0.0, ca.inf, "obstacle", k)
             if k == N and n > 0 and s.terminal_braking:
                 # d_Nj − v²/(2a) ≥ margin (− σ): able to stop after the horizon (cf. V_m, eq. 3)
-                add(d - self._braking_distance(X[N][3]) + slack, s.margin, ca.inf, "braking", k)
+                add(d - self._braking_distance(X[N][3]) + slack, s.collision_margin, ca.inf, "braking", k)
 
         self.nlp = {"x": ca.vertcat(*w), "p": P, "f": f, "g": ca.vertcat(*g)}
         self.n_w, self.n_g = self.nlp["x"].shape[0], self.nlp["g"].shape[0]
@@ -174,7 +173,7 @@ class NmpcProgram:
         # ------------------------------------------------------------------ bounds
         lo_x = np.full(nx, -np.inf)
         hi_x = np.full(nx, np.inf)
-        lo_x[5], hi_x[5] = (-np.inf if s.has_slack else s.margin), s.clearance_cap
+        lo_x[5], hi_x[5] = (-np.inf if s.has_slack else s.collision_margin), s.clearance_cap
         if s.has_slack:
             lo_x[6] = 0.0
         lo_u = np.array([s.v_min, -s.omega_max])
@@ -205,7 +204,7 @@ class NmpcProgram:
 
     # ---------------------------------------------------------------- building blocks
     def _split_parameters(self, p):
-        n = self.spec.n_obstacles
+        n = self.spec.max_obstacles
         o = 9
         centers = ca.reshape(p[o:o + 2 * n], 2, n).T if n else ca.SX(0, 2)
         velocities = ca.reshape(p[o + 2 * n:o + 4 * n], 2, n).T if n else ca.SX(0, 2)
@@ -276,9 +275,9 @@ class NmpcProgram:
         x0, goal, start, centers, velocities, radii = self._split_parameters(P)
         pose, poses = x0[:3], []
         for k in range(N):
-            pose = unicycle_step(pose, U[:, k], s.dt, s.method)
+            pose = unicycle_step(pose, U[:, k], s.dt, s.integrator)
             poses.append(pose)
-        if s.n_obstacles:
+        if s.max_obstacles:
             gaps = [self._surface_distance(poses[k][:2], (k + 1) * s.dt, centers, velocities,
                                            radii) for k in range(N)]
             l_min = ca.mmin(ca.vertcat(*gaps))
@@ -287,11 +286,11 @@ class NmpcProgram:
         else:
             l_min = brake = ca.DM(np.inf)
         m = ca.fmin(s.clearance_cap, l_min)
-        slack = ca.fmax(0.0, s.margin - ca.fmin(m, brake)) if s.has_slack else 0.0
+        slack = ca.fmax(0.0, s.collision_margin - ca.fmin(m, brake)) if s.has_slack else 0.0
         previous = [x0[3:5]] + [U[:, k] for k in range(N - 1)]
         cost, _ = self._cost(poses, [U[:, k] for k in range(N)], previous, m, slack, goal,
                              start, x0[:2])
-        feasible = ca.if_else(ca.fmin(l_min, brake) >= s.margin - 1e-9, 1.0, 0.0) \
+        feasible = ca.if_else(ca.fmin(l_min, brake) >= s.collision_margin - 1e-9, 1.0, 0.0) \
             if not s.has_slack else 1.0
         return ca.Function("sequence_cost", [U, P], [cost, feasible, l_min])
 
@@ -299,7 +298,7 @@ class NmpcProgram:
     def parameters(self, state, goal, start, centers=(), velocities=(), radii=()) -> np.ndarray:
         """Pack the per-step data into p; obstacles must fill exactly ``n_obstacles`` slots
         (see :func:`obstacle_slots`)."""
-        n = self.spec.n_obstacles
+        n = self.spec.max_obstacles
         centers = np.asarray(centers, dtype=float).reshape(-1, 2)
         velocities = np.asarray(velocities, dtype=float).reshape(-1, 2)
         radii = np.asarray(radii, dtype=float).reshape(-1)
@@ -338,7 +337,7 @@ class NmpcProgram:
 
     def predicted_obstacles(self, p) -> tuple[np.ndarray, np.ndarray]:
         """Predicted centres (N+1, n, 2) and radii (n,) encoded in a parameter vector."""
-        n, o = self.spec.n_obstacles, 9
+        n, o = self.spec.max_obstacles, 9
         p = np.asarray(p, dtype=float)
         centers = p[o:o + 2 * n].reshape(n, 2)
         velocities = p[o + 2 * n:o + 4 * n].reshape(n, 2)
@@ -347,7 +346,7 @@ class NmpcProgram:
 
     def node_clearance(self, poses, p) -> float:
         """Smallest surface distance of the predicted states k = 1 … N to the obstacles, m."""
-        if self.spec.n_obstacles == 0:
+        if self.spec.max_obstacles == 0:
             return math.inf
         centers, radii = self.predicted_obstacles(p)
         poses = np.asarray(poses, dtype=float)
@@ -358,7 +357,7 @@ class NmpcProgram:
     def braking_gap(self, poses, commands, p) -> float:
         """min_j d_Nj − v²/(2a) at the last predicted state (v the last command), m: what the
         terminal braking constraint requires to be at least the margin (inf without it)."""
-        if self.spec.n_obstacles == 0 or not self.spec.terminal_braking:
+        if self.spec.max_obstacles == 0 or not self.spec.terminal_braking:
             return math.inf
         centers, radii = self.predicted_obstacles(p)
         last = np.asarray(poses, dtype=float)[-1, :2]
@@ -415,16 +414,16 @@ class NmpcProgram:
         s = self.spec
         p = np.asarray(p, dtype=float)
         commands = np.broadcast_to(np.asarray(commands, dtype=float), (s.n_steps, 2))
-        poses = rollout_sequence(p[:3], commands, s.dt, s.method)
+        poses = rollout_sequence(p[:3], commands, s.dt, s.integrator)
         m = min(s.clearance_cap, self.node_clearance(poses, p))
         w = np.zeros(self.n_w)
         xs = np.zeros((s.n_steps + 1, self.nx))
         xs[:, :3] = poses
         xs[0, 3:5] = p[3:5]
         xs[1:, 3:5] = commands
-        xs[:, 5] = m if s.has_slack else max(m, s.margin)
+        xs[:, 5] = m if s.has_slack else max(m, s.collision_margin)
         if s.has_slack:
-            xs[:, 6] = max(0.0, s.margin - m, s.margin - self.braking_gap(poses, commands, p))
+            xs[:, 6] = max(0.0, s.collision_margin - m, s.collision_margin - self.braking_gap(poses, commands, p))
         w[self.x_index] = xs
         w[self.u_index] = commands
         return w
@@ -456,22 +455,22 @@ class NmpcProgram:
         w[self.x_index[0, :5]] = np.asarray(p, dtype=float)[:5]
         # the repeated last stage would leave a gap of one step: extrapolate x_N instead
         last, u_last = w[self.x_index[-2]], w[self.u_index[-1]]
-        w[self.x_index[-1, :3]] = unicycle_step(last[:3], u_last, self.spec.dt, self.spec.method)
+        w[self.x_index[-1, :3]] = unicycle_step(last[:3], u_last, self.spec.dt, self.spec.integrator)
         w[self.x_index[-1, 3:5]] = u_last
         # ... and keep m ≤ d at the new last state, so that the guess stays feasible
         s = self.spec
-        if s.n_obstacles:
+        if s.max_obstacles:
             centers, radii = self.predicted_obstacles(p)
             d_last = float(surface_distance(w[self.x_index[-1, :2]], centers[-1], radii,
                                             s.robot_radius).min())
             m = min(float(w[self.x_index[0, 5]]), d_last)
             if not s.has_slack:
-                m = max(m, s.margin)
+                m = max(m, s.collision_margin)
             w[self.x_index[:, 5]] = m
             if s.has_slack:
                 brake = self.braking_gap(w[self.x_index[:, :3]], w[self.u_index], p)
-                w[self.x_index[:, 6]] = max(float(w[self.x_index[0, 6]]), s.margin - m,
-                                            s.margin - brake)
+                w[self.x_index[:, 6]] = max(float(w[self.x_index[0, 6]]), s.collision_margin - m,
+                                            s.collision_margin - brake)
         return w, np.asarray(lam_x, dtype=float)[self.w_shift], \
             np.asarray(lam_g, dtype=float)[self.g_shift]
 

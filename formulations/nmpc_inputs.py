@@ -5,16 +5,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .dynamics import unicycle_step
+from .dynamics import PREDICTIONS, unicycle_step
 from .geometry import surface_distance
-from .nmpc_spec import PREDICTIONS
 
 __all__ = ["rollout_sequence", "predict_obstacles", "obstacle_reach_gaps", "obstacle_slots"]
 
 _FAR = 1.0e3  # m: where unused obstacle slots are parked, far beyond any horizon's reach
 
 
-def rollout_sequence(pose, commands, dt: float, method: str = "exact") -> np.ndarray:
+def rollout_sequence(pose, commands, dt: float, integrator: str = "exact") -> np.ndarray:
     """Poses under a piecewise-constant command sequence (vectorised over steps and samples).
 
     Parameters
@@ -23,7 +22,7 @@ def rollout_sequence(pose, commands, dt: float, method: str = "exact") -> np.nda
     commands : array_like, shape (..., N, 2)
         One command per period.
     dt : float
-    method : {"exact", "euler"}
+    integrator : {"exact", "euler"}
 
     Returns
     -------
@@ -41,7 +40,7 @@ def rollout_sequence(pose, commands, dt: float, method: str = "exact") -> np.nda
         (np.zeros(commands.shape[:-2] + (1,)), np.cumsum(commands[..., 1], axis=-1)), axis=-1)
     starts = np.zeros(commands.shape[:-1] + (3,))
     starts[..., 2] = theta[..., :-1]
-    steps = unicycle_step(starts, commands, dt, method)
+    steps = unicycle_step(starts, commands, dt, integrator)
     out = np.empty(commands.shape[:-2] + (commands.shape[-2] + 1, 3))
     out[..., 0, :2] = pose[:2]
     out[..., 1:, :2] = pose[:2] + np.cumsum(steps[..., :2], axis=-2)

@@ -47,7 +47,7 @@ import numpy as np
 __all__ = ["SOLVERS", "default_options", "cold_start_options", "NmpcSolver", "NmpcSolution",
            "default_cache_dir"]
 
-SOLVERS: tuple[str, ...] = ("ipopt", "fatrop", "sqpmethod")
+from .nmpc_spec import SOLVERS  # noqa: E402  (defined without CasADi)
 
 
 def default_options(solver: str) -> dict:

@@ -8,50 +8,90 @@ NMPC's own options; :func:`block_starts` lays out move blocking and
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
-from typing import Literal
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Literal, Mapping
 
 import numpy as np
 
-from .costs import ObjectiveWeights
-from .dynamics import METHODS
+from .checks import (ConfigurationError, require_bool, require_choice, require_int,
+                     require_number)
+from .costs import PROGRESS_MODES, ObjectiveWeights
+from .dynamics import INTEGRATORS, PREDICTIONS
 
-__all__ = ["PREDICTIONS", "PROGRESS_MODES", "NmpcSpec", "block_starts", "terminal_cost_matrix"]
+__all__ = ["SOLVERS", "SolverSettings", "NmpcSettings", "NmpcSpec", "block_starts",
+           "terminal_cost_matrix"]
 
-PREDICTIONS: tuple[str, ...] = ("static", "constant_velocity")
-PROGRESS_MODES: tuple[str, ...] = ("end", "mean")
+SOLVERS: tuple[str, ...] = ("ipopt", "fatrop", "sqpmethod")
+"""CasADi ``nlpsol`` plugins the NMPC can use (see :mod:`formulations.nmpc_solvers`); defined
+here, without CasADi, so that configurations can be checked without importing it."""
 
 
 @dataclass(frozen=True, slots=True)
-class NmpcSpec:
-    """Everything that fixes the NLP's structure (the program is rebuilt only if this changes).
+class SolverSettings:
+    """Which NLP solver solves the program, and how (see :mod:`formulations.nmpc_solvers`).
 
     Parameters
     ----------
-    n_steps : int
-        N, control periods in the horizon (T = N·dt), ≥ 1.
+    name : {"ipopt", "fatrop", "sqpmethod"}
+    options : Mapping
+        Merged into the plugin's options; the key ``"casadi"`` holds ``nlpsol``'s own.
+    jit : bool
+        Compile the NLP's functions to C, cached on disk (``cache_dir``).
+    cache_dir : str or None
+        Compiled-code cache directory (``$EDWA_OPT_CACHE`` or ``~/.cache/edwa-opt`` if None).
+    """
+
+    name: str
+    options: Mapping[str, Any]
+    jit: bool
+    cache_dir: str | None = None
+
+    def __post_init__(self) -> None:
+        require_choice("solver", self.name, SOLVERS)
+        if not isinstance(self.options, Mapping):
+            raise ConfigurationError(
+                f"solver_options must be a mapping, got {type(self.options).__name__}")
+        # A copy (a plain dict, so that the settings pickle for worker processes).
+        object.__setattr__(self, "options", dict(self.options))
+        object.__setattr__(self, "jit", require_bool("jit", self.jit))
+        if self.cache_dir is not None and not isinstance(self.cache_dir, str):
+            raise ConfigurationError(f"cache_dir must be a path string or None, got "
+                                     f"{self.cache_dir!r}")
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, SolverSettings):
+            return NotImplemented
+        return (self.name, self.options, self.jit, self.cache_dir) == \
+            (other.name, other.options, other.jit, other.cache_dir)
+
+    def __hash__(self) -> int:
+        return hash((self.name, repr(sorted(self.options.items())), self.jit, self.cache_dir))
+
+
+@dataclass(frozen=True, slots=True)
+class NmpcSettings:
+    """The NMPC program's own settings: horizon, obstacle model, penalties (no robot, no
+    objective weights). No defaults for preset quantities: the values come from a preset
+    (:mod:`edwa_opt.presets`, where each has its reason).
+
+    Parameters
+    ----------
     dt : float
         Control period, s (> 0).
-    v_min, v_max, omega_max : float
-        Velocity box V_c (eq. 1): v ∈ [v_min, v_max] m/s, |ω| ≤ omega_max rad/s.
-    linear_accel, angular_accel : float
-        a, b (m/s², rad/s²): rate limits |Δv| ≤ a·dt, |Δω| ≤ b·dt per period (V_d, eq. 2).
-    robot_radius : float
-        m (≥ 0).
-    weights : ObjectiveWeights
-        α, β, γ, heading term, reading of eq. 10, safe distance L, progress weight: the same
-        object the window search takes (default: EDWA's eq. 9, the printed reading, progress
-        1, as the ``nmpc`` planner's preset).
-    n_obstacles : int
-        Obstacle slots (≥ 0); unused slots are parked far away.
+    horizon_steps : int
+        N, control periods in the horizon (T = N·dt), ≥ 1.
+    integrator : {"exact", "euler"}
+        Discretisation of :func:`formulations.dynamics.unicycle_step`.
     prediction : {"static", "constant_velocity"}
         Obstacle positions over the horizon: the snapshot (the paper's) or c + t·v.
-    margin : float
+    collision_margin : float
         Required surface distance at every predicted state, m (≥ 0), on top of both radii.
-    blocks : int or None
-        K blocks of constant command (move blocking, 1 ≤ K ≤ N); None means K = N. K = 1 is
-        the window search's decision space: one constant command inside V_c ∩ V_d.
+    max_obstacles : int
+        Obstacle slots (≥ 0); unused slots are parked far away.
+    progress_mode : {"end", "mean"}
+        Where the goal-progress reward 1 − Dist (weight ``weights.progress``) is measured: at
+        the plan's end, as the window search does, or averaged over the predicted states.
     slack_weight : float
         Weight of the exactly-penalised (L1) slack σ on the obstacle constraints; 0 makes them
         hard. Any weight above the constraint's multiplier recovers the hard solution when one
@@ -67,98 +107,133 @@ class NmpcSpec:
         to the goal): |θ| and ‖p − goal‖ have kinks exactly where the optimum likes to sit (the
         end pointing at the goal, or on it), which stalls Newton-type solvers; sqrt(·² + ε²) − ε
         moves the objective by less than ε/π in heading and ε/‖goal − start‖ in Dist.
-    progress_mode : {"end", "mean"}
-        Where the goal-progress reward 1 − Dist (weight ``weights.progress``) is measured: at
-        the plan's end, as the window search does, or averaged over the predicted states.
     terminal_braking : bool
         Require, at the last predicted state, a surface distance of at least
-        ``margin + v²/(2a)`` to every obstacle (v the last command): the robot can still brake
-        to a stop beyond the horizon. It is the NMPC's form of DWA's braking admissibility V_m
-        (eq. 3), and what keeps the receding horizon from driving into a state whose every
-        continuation collides (seen without it: a plan hugging an obstacle at full speed).
+        ``collision_margin + v²/(2a)`` to every obstacle (v the last command): the robot can
+        still brake to a stop beyond the horizon. It is the NMPC's form of DWA's braking
+        admissibility V_m (eq. 3), and what keeps the receding horizon from driving into a
+        state whose every continuation collides.
     terminal_weight : float
         Weight of the LQR terminal cost (:func:`terminal_cost_matrix`), 0 disables it.
+    blocks : int or None
+        K blocks of constant command (move blocking, 1 ≤ K ≤ N); None means K = N. K = 1 is
+        the window search's decision space: one constant command inside V_c ∩ V_d.
     terminal_speed : float or None
         Reference speed of the terminal cost's linearisation, m/s (> 0; v_max/2 when None).
-    method : {"exact", "euler"}
-        Discretisation of :func:`formulations.dynamics.unicycle_step`.
     """
 
-    n_steps: int = 30
-    dt: float = 0.1
-    v_min: float = 0.0
-    v_max: float = 1.0
-    omega_max: float = 2.0
-    linear_accel: float = 3.0
-    angular_accel: float = 4.0
-    robot_radius: float = 0.0
-    weights: ObjectiveWeights = field(
-        default_factory=lambda: ObjectiveWeights(heading_term="dh", reading="paper",
-                                                 progress=1.0))
-    n_obstacles: int = 20
-    prediction: Literal["static", "constant_velocity"] = "static"
-    margin: float = 0.01
+    dt: float
+    horizon_steps: int
+    integrator: Literal["exact", "euler"]
+    prediction: Literal["static", "constant_velocity"]
+    collision_margin: float
+    max_obstacles: int
+    progress_mode: Literal["end", "mean"]
+    slack_weight: float
+    smoothness: float
+    sharpness: float
+    kink_smoothing: float
+    terminal_braking: bool
+    terminal_weight: float
     blocks: int | None = None
-    slack_weight: float = 1000.0
-    smoothness: float = 1e-3
-    sharpness: float = 20.0
-    kink_smoothing: float = 0.05
-    progress_mode: Literal["end", "mean"] = "mean"
-    terminal_braking: bool = True
-    terminal_weight: float = 0.0
     terminal_speed: float | None = None
-    method: Literal["exact", "euler"] = "exact"
 
     def __post_init__(self) -> None:
-        def number(name, lo, lo_open=False):
-            value = getattr(self, name)
-            ok = isinstance(value, (int, float)) and not isinstance(value, bool) \
-                and math.isfinite(value) and (value > lo if lo_open else value >= lo)
-            if not ok:
-                raise ValueError(f"{name} must be a finite number {'>' if lo_open else '>='} "
-                                 f"{lo:g}, got {value!r}")
-
-        if isinstance(self.n_steps, bool) or not isinstance(self.n_steps, int) or self.n_steps < 1:
-            raise ValueError(f"n_steps must be an integer >= 1, got {self.n_steps!r}")
-        if isinstance(self.n_obstacles, bool) or not isinstance(self.n_obstacles, int) \
-                or self.n_obstacles < 0:
-            raise ValueError(f"n_obstacles must be an integer >= 0, got {self.n_obstacles!r}")
-        for name in ("dt", "v_max", "omega_max", "linear_accel", "angular_accel", "sharpness"):
-            number(name, 0.0, lo_open=True)
-        for name in ("robot_radius", "margin", "slack_weight", "smoothness", "terminal_weight",
-                     "kink_smoothing"):
-            number(name, 0.0)
-        number("v_min", -math.inf)
-        if self.v_min > self.v_max:
-            raise ValueError(f"v_min must be <= v_max = {self.v_max}, got {self.v_min!r}")
-        if not isinstance(self.weights, ObjectiveWeights):
-            raise ValueError(f"weights must be an ObjectiveWeights, got {self.weights!r}")
-        if self.prediction not in PREDICTIONS:
-            raise ValueError(f"prediction must be one of {PREDICTIONS}, got {self.prediction!r}")
-        if self.progress_mode not in PROGRESS_MODES:
-            raise ValueError(f"progress_mode must be one of {PROGRESS_MODES}, got "
-                             f"{self.progress_mode!r}")
-        if self.method not in METHODS:
-            raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
-        if not isinstance(self.terminal_braking, bool):
-            raise ValueError(f"terminal_braking must be True or False, got "
-                             f"{self.terminal_braking!r}")
-        if self.blocks is not None and (isinstance(self.blocks, bool)
-                                        or not isinstance(self.blocks, int)
-                                        or not 1 <= self.blocks <= self.n_steps):
-            raise ValueError(f"blocks must be None or an integer in [1, {self.n_steps}], "
-                             f"got {self.blocks!r}")
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        put("dt", require_number("dt", self.dt, 0.0, 10.0, lo_open=True))
+        put("horizon_steps", require_int("horizon_steps", self.horizon_steps, 1, 10_000))
+        put("integrator", require_choice("integrator", self.integrator, INTEGRATORS))
+        put("prediction", require_choice("prediction", self.prediction, PREDICTIONS))
+        put("max_obstacles", require_int("max_obstacles", self.max_obstacles, 0))
+        put("progress_mode", require_choice("progress_mode", self.progress_mode,
+                                            PROGRESS_MODES))
+        for name in ("collision_margin", "slack_weight", "smoothness", "kink_smoothing",
+                     "terminal_weight"):
+            put(name, require_number(name, getattr(self, name), 0.0))
+        put("sharpness", require_number("sharpness", self.sharpness, 0.0, lo_open=True))
+        put("terminal_braking", require_bool("terminal_braking", self.terminal_braking))
+        if self.blocks is not None:
+            put("blocks", require_int("blocks", self.blocks, 1, self.horizon_steps))
         if self.terminal_speed is not None:
-            number("terminal_speed", 0.0, lo_open=True)
+            put("terminal_speed", require_number("terminal_speed", self.terminal_speed, 0.0,
+                                                 lo_open=True))
+
+    @property
+    def horizon(self) -> float:
+        """T = horizon_steps · dt, s."""
+        return self.horizon_steps * self.dt
+
+
+_ROBOT_FIELDS = ("v_min", "v_max", "omega_max", "linear_accel", "angular_accel")
+
+
+@dataclass(frozen=True, slots=True)
+class NmpcSpec:
+    """Everything that fixes the NLP's structure (the program is rebuilt only if this changes):
+    the robot's box and rates, the objective, and the program's settings.
+
+    Every attribute of :class:`NmpcSettings` reads through (``spec.dt``,
+    ``spec.collision_margin``, ...); ``spec.n_steps`` is N = ``settings.horizon_steps``.
+
+    Parameters
+    ----------
+    v_min, v_max, omega_max : float
+        Velocity box V_c (eq. 1): v ∈ [v_min, v_max] m/s, |ω| ≤ omega_max rad/s.
+    linear_accel, angular_accel : float
+        a, b (m/s², rad/s²): rate limits |Δv| ≤ a·dt, |Δω| ≤ b·dt per period (V_d, eq. 2).
+    robot_radius : float
+        m (≥ 0).
+    weights : ObjectiveWeights
+        α, β, γ, heading term, reading of eq. 10, safe distance L, progress weight: the same
+        object the window search takes.
+    settings : NmpcSettings
+        Horizon, obstacle model and the NMPC's own options.
+    """
+
+    v_min: float
+    v_max: float
+    omega_max: float
+    linear_accel: float
+    angular_accel: float
+    robot_radius: float
+    weights: ObjectiveWeights
+    settings: NmpcSettings
+
+    def __post_init__(self) -> None:
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        for name in ("v_max", "omega_max", "linear_accel", "angular_accel"):
+            put(name, require_number(name, getattr(self, name), 0.0, lo_open=True))
+        put("v_min", require_number("v_min", self.v_min, hi=self.v_max))
+        put("robot_radius", require_number("robot_radius", self.robot_radius, 0.0))
+        if not isinstance(self.weights, ObjectiveWeights):
+            raise ConfigurationError(f"weights must be an ObjectiveWeights, got {self.weights!r}")
+        if not isinstance(self.settings, NmpcSettings):
+            raise ConfigurationError(f"settings must be an NmpcSettings, got {self.settings!r}")
 
     @classmethod
-    def from_limits(cls, limits, robot_radius: float | None = None, **options) -> "NmpcSpec":
+    def from_parts(cls, limits, weights: ObjectiveWeights, settings: NmpcSettings,
+                   robot_radius: float | None = None) -> "NmpcSpec":
         """A spec whose box and rates come from a limits object (``RobotLimits`` or any object
-        with ``v_min, v_max, omega_max, linear_accel, angular_accel`` and optionally ``radius``)."""
+        with ``v_min, v_max, omega_max, linear_accel, angular_accel`` and optionally
+        ``radius``), with the objective and the program's settings as given."""
         radius = getattr(limits, "radius", 0.0) if robot_radius is None else robot_radius
-        return cls(v_min=limits.v_min, v_max=limits.v_max, omega_max=limits.omega_max,
-                   linear_accel=limits.linear_accel, angular_accel=limits.angular_accel,
-                   robot_radius=radius, **options)
+        return cls(**{name: getattr(limits, name) for name in _ROBOT_FIELDS},
+                   robot_radius=radius, weights=weights, settings=settings)
+
+    def replace_settings(self, **changes) -> "NmpcSpec":
+        """A copy with some of the program's settings changed."""
+        return dataclasses.replace(self, settings=dataclasses.replace(self.settings, **changes))
+
+    def __getattr__(self, name: str):
+        # Only reached for names that are not the spec's own fields: the settings' fields.
+        if name in NmpcSettings.__dataclass_fields__:
+            return getattr(self.settings, name)
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    @property
+    def n_steps(self) -> int:
+        """N = ``settings.horizon_steps``."""
+        return self.settings.horizon_steps
 
     @property
     def n_blocks(self) -> int:
@@ -188,14 +263,14 @@ class NmpcSpec:
 
         An obstacle farther than this from every predicted state meets m ≤ d_kj through m's
         bound 2·L (:attr:`clearance_cap`, where the clearance has saturated) and the terminal
-        braking row through d_Nj ≥ margin + v²/(2a) for every admissible v: its rows are
+        braking row through d_Nj ≥ collision_margin + v²/(2a) for every admissible v: its rows are
         implied by the others and removing it changes neither the feasible set nor the
         objective (see :func:`formulations.nmpc_inputs.obstacle_reach_gaps`).
         """
         cap = self.clearance_cap
         if not self.terminal_braking:
             return cap
-        return max(cap, self.margin + self.max_speed**2 / (2 * self.linear_accel))
+        return max(cap, self.collision_margin + self.max_speed**2 / (2 * self.linear_accel))
 
     @property
     def max_speed(self) -> float:

@@ -7,10 +7,10 @@ One step of the search, for the robot at pose (x, y, θ) moving at (v₀, ω₀)
    V_c ∩ V_d; :func:`~formulations.window.window_samples` grids it, containing its corners,
    the current command (when inside) and the hardest braking command.
 2. **Prediction**: each sample (v, ω) is held for the horizon T = ``horizon_steps · dt``. With
-   the ``exact`` dynamics the path is a circular arc and, for static obstacles, its clearance
+   the ``exact`` integrator the path is a circular arc and, for static obstacles, its clearance
    and its arc length to first contact are computed in closed form over the continuous arc
    (:func:`~formulations.geometry.arc_gap`); obstacles predicted to move
-   (``prediction="constant_velocity"``) and the ``euler`` dynamics are evaluated on the time
+   (``prediction="constant_velocity"``) and the ``euler`` integrator are evaluated on the time
    grid (:func:`~formulations.geometry.polyline_gap`, relative motion linear between
    instants), with contacts beyond the horizon unknown (treated as none).
 3. **Admissibility** (eq. 3-4): a sample is inadmissible when its trajectory comes within
@@ -37,17 +37,17 @@ from typing import Mapping
 
 import numpy as np
 
+from .checks import require_choice, require_int, require_number, require_optional_int
 from .costs import (NORMALISATIONS, PROGRESS_MODES, ObjectiveWeights, floored_progress,
                     normalise, objective, objective_terms, running_progress)
-from .dynamics import METHODS, arc_pose, rollout
+from .dynamics import INTEGRATORS, PREDICTIONS, arc_pose, rollout
 from .geometry import Workspace, arc_gap, local_coordinates, polyline_gap
 from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, braking_length,
                      dynamic_window, window_samples)
 
-__all__ = ["PREDICTIONS", "TIE_TOLERANCE", "SCORED_TERMS", "SearchSettings", "SampleEvaluation",
+__all__ = ["TIE_TOLERANCE", "SCORED_TERMS", "SearchSettings", "SampleEvaluation",
            "SearchResult", "evaluate_samples", "score_samples", "select_sample", "window_search"]
 
-PREDICTIONS: tuple[str, ...] = ("static", "constant_velocity")
 TIE_TOLERANCE = 1e-12
 """Scores within this fraction of max(1, |best|) of the best count as ties."""
 SCORED_TERMS: tuple[str, ...] = ("aim", "dist", "vel", "progress")
@@ -56,18 +56,12 @@ SCORED_TERMS: tuple[str, ...] = ("aim", "dist", "vel", "progress")
 _STILL = 1e-12  # m/s: slower samples are treated as standing still
 
 
-def _check(name: str, ok: bool, expected: str, value) -> None:
-    if not ok:
-        raise ValueError(f"{name} must be {expected}, got {value!r}")
-
-
-def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
-
-
 @dataclass(frozen=True, slots=True)
 class SearchSettings:
     """How the window is sampled, predicted and checked (everything except the objective).
+
+    No defaults for preset quantities: the values come from a preset (:mod:`edwa_opt.presets`,
+    where each has its reason); only the optional sample counts default to None.
 
     Parameters
     ----------
@@ -81,7 +75,7 @@ class SearchSettings:
         Sample counts per axis (≥ 2) used instead of ``dv`` / ``domega`` when given.
     normalisation : {"sum", "none"}
         Eq. 12-14 over the admissible samples, or raw terms.
-    dynamics : {"exact", "euler"}
+    integrator : {"exact", "euler"}
         Prediction of the robot (:mod:`formulations.dynamics`).
     prediction : {"static", "constant_velocity"}
         Obstacles held at their observed positions, or moved at their observed velocities.
@@ -97,42 +91,35 @@ class SearchSettings:
         (:func:`formulations.costs.floored_progress`) so that eq. 12-14 stay well defined.
     """
 
-    dt: float = 0.1
-    horizon_steps: int = 30
-    dv: float = 0.05
-    domega: float = math.pi / 30
+    dt: float
+    horizon_steps: int
+    dv: float
+    domega: float
+    normalisation: str
+    integrator: str
+    prediction: str
+    omega_rule: str
+    collision_margin: float
+    progress_mode: str
     n_v: int | None = None
     n_omega: int | None = None
-    normalisation: str = "sum"
-    dynamics: str = "exact"
-    prediction: str = "static"
-    omega_rule: str = "printed"
-    collision_margin: float = 0.01
-    progress_mode: str = "end"
 
     def __post_init__(self) -> None:
-        _check("dt", _is_number(self.dt) and self.dt > 0, "a number in (0, inf) s", self.dt)
-        _check("horizon_steps", isinstance(self.horizon_steps, int)
-               and not isinstance(self.horizon_steps, bool) and self.horizon_steps >= 1,
-               "an integer >= 1", self.horizon_steps)
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        put("dt", require_number("dt", self.dt, 0.0, 10.0, lo_open=True))
+        put("horizon_steps", require_int("horizon_steps", self.horizon_steps, 1, 10_000))
         for name in ("dv", "domega"):
-            value = getattr(self, name)
-            _check(name, _is_number(value) and value > 0, "a number in (0, inf)", value)
+            put(name, require_number(name, getattr(self, name), 0.0, lo_open=True))
         for name in ("n_v", "n_omega"):
-            value = getattr(self, name)
-            _check(name, value is None or (isinstance(value, int) and not isinstance(value, bool)
-                                           and value >= 2), "None or an integer >= 2", value)
-        _check("normalisation", self.normalisation in NORMALISATIONS,
-               f"one of {NORMALISATIONS}", self.normalisation)
-        _check("dynamics", self.dynamics in METHODS, f"one of {METHODS}", self.dynamics)
-        _check("prediction", self.prediction in PREDICTIONS, f"one of {PREDICTIONS}",
-               self.prediction)
-        _check("omega_rule", self.omega_rule in OMEGA_RULES, f"one of {OMEGA_RULES}",
-               self.omega_rule)
-        _check("collision_margin", _is_number(self.collision_margin)
-               and self.collision_margin >= 0, "a number in [0, inf) m", self.collision_margin)
-        _check("progress_mode", self.progress_mode in PROGRESS_MODES, f"one of {PROGRESS_MODES}",
-               self.progress_mode)
+            put(name, require_optional_int(name, getattr(self, name), 2, 100_000))
+        put("normalisation", require_choice("normalisation", self.normalisation,
+                                            NORMALISATIONS))
+        put("integrator", require_choice("integrator", self.integrator, INTEGRATORS))
+        put("prediction", require_choice("prediction", self.prediction, PREDICTIONS))
+        put("omega_rule", require_choice("omega_rule", self.omega_rule, OMEGA_RULES))
+        put("collision_margin", require_number("collision_margin", self.collision_margin, 0.0))
+        put("progress_mode", require_choice("progress_mode", self.progress_mode,
+                                            PROGRESS_MODES))
 
     @property
     def horizon(self) -> float:
@@ -290,11 +277,11 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
     cap = max(weights.safe_distance - settings.collision_margin, 1e-9)
 
     positions = None
-    if settings.dynamics == "exact":
+    if settings.integrator == "exact":
         ex, ey, eth = arc_pose(pose[0], pose[1], pose[2], v, omega, T)
         end_poses = np.stack((ex, ey, eth), axis=-1)
     else:
-        positions = rollout(pose, cmds, dt, steps, settings.dynamics)
+        positions = rollout(pose, cmds, dt, steps, settings.integrator)
         end_poses = positions[:, -1]
 
     gap = np.full(n_samples, np.inf)
@@ -307,7 +294,7 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
     if settings.prediction == "constant_velocity" and velocities is not None and n_obstacles:
         vel = np.asarray(velocities, dtype=float).reshape(-1, 2)
         sampled = np.any(vel != 0.0, axis=1)
-    if settings.dynamics != "exact":
+    if settings.integrator != "exact":
         sampled[:] = True
     n_sampled = int(np.count_nonzero(sampled))
     if n_obstacles > n_sampled:
@@ -321,7 +308,7 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
                                     Workspace() if workspace is None else workspace)
     if n_sampled:
         if positions is None:
-            positions = rollout(pose, cmds, dt, steps, settings.dynamics)
+            positions = rollout(pose, cmds, dt, steps, settings.integrator)
         vel = np.zeros_like(centers) if vel is None else vel
         g, c = _sampled_gaps(positions, v, dt, centers[sampled], vel[sampled], rho[sampled])
         gap, contact = np.minimum(gap, g), np.minimum(contact, c)
@@ -525,7 +512,7 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     chosen = select_sample(scores, ev.commands)
     command = ev.commands[chosen].copy() if chosen >= 0 else brake
     trajectory = rollout(pose, command[None], settings.dt, settings.horizon_steps,
-                         settings.dynamics)[0]
+                         settings.integrator)[0]
     return SearchResult(commands=ev.commands, window=tuple(float(c) for c in window),
                         end_poses=ev.end_poses, min_gap=ev.min_gap,
                         contact_length=ev.contact_length, terms=ev.terms, normalised=normalised,

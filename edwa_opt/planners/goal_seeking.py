@@ -21,7 +21,8 @@ __all__ = ["GoalSeekingConfig", "GoalSeekingPlanner"]
 
 @dataclass(frozen=True, slots=True)
 class GoalSeekingConfig:
-    """Options of the goal-seeking planner.
+    """Options of the goal-seeking planner (from a preset: its gains and the shared dt and
+    horizon).
 
     Parameters
     ----------
@@ -35,24 +36,35 @@ class GoalSeekingConfig:
         Steps of the predicted trajectory reported in the result (≥ 1).
     """
 
-    k_v: float = 1.0
-    k_omega: float = 2.0
-    dt: float = 0.1
-    horizon_steps: int = 30
+    k_v: float
+    k_omega: float
+    dt: float
+    horizon_steps: int
 
     def __post_init__(self) -> None:
-        require_number("k_v", self.k_v, lo=0.0, lo_open=True)
-        require_number("k_omega", self.k_omega, lo=0.0, lo_open=True)
-        require_number("dt", self.dt, lo=0.0, lo_open=True)
-        require_int("horizon_steps", self.horizon_steps, lo=1)
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        put("k_v", require_number("k_v", self.k_v, 0.0, lo_open=True))
+        put("k_omega", require_number("k_omega", self.k_omega, 0.0, lo_open=True))
+        put("dt", require_number("dt", self.dt, 0.0, 10.0, lo_open=True))
+        put("horizon_steps", require_int("horizon_steps", self.horizon_steps, 1, 10_000))
+
+    @classmethod
+    def from_preset(cls, preset) -> "GoalSeekingConfig":
+        """The preset's gains, control period and horizon."""
+        return cls(k_v=preset.goal_seeking.k_v, k_omega=preset.goal_seeking.k_omega,
+                   dt=preset.timing.dt, horizon_steps=preset.timing.horizon_steps)
 
 
 class GoalSeekingPlanner:
     """Turn towards the goal and drive at a speed proportional to the distance, slowing down
     while the heading error is large; the command is saturated to V_c ∩ V_d."""
 
-    def __init__(self, robot: RobotLimits, config: GoalSeekingConfig, name: str = "goal-seeking"):
-        self.robot, self.config, self.name = robot, config, name
+    def __init__(self, robot: RobotLimits, config: GoalSeekingConfig, name: str = "goal-seeking",
+                 preset: str | None = None):
+        from ..registry import config_view
+
+        self.robot, self.config, self.name, self.preset = robot, config, name, preset
+        self._config_view = config_view(self)  # once per planner, shared by every result
 
     @property
     def dt(self) -> float:
@@ -71,4 +83,5 @@ class GoalSeekingPlanner:
         traj = rollout(observation.pose, cmd[None], self.config.dt, self.config.horizon_steps)[0]
         return PlanResult(command=cmd, status=PlanStatus.OK, message="proportional control",
                           trajectory=traj, objective=-abs(err), terms={"heading_error": abs(err)},
-                          n_evaluated=1, compute_time=time.perf_counter() - t0)
+                          n_evaluated=1, compute_time=time.perf_counter() - t0,
+                          config=self._config_view)

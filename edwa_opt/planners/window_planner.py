@@ -4,178 +4,74 @@ One class serves both names: ``dwa`` scores the heading of eq. 7 (eq. 5), ``edwa
 distance-weighted heading Dh of eq. 10 (eq. 9); the registry's spec for ``edwa`` only changes
 ``heading_term`` (see :mod:`edwa_opt.planners`).
 
-The paper preset, and why each value
-------------------------------------
-Every field of :class:`WindowSearchConfig` defaults to the paper's simulation (Section 4).
-Values the paper prints unusably are resolved as :file:`DESIGN.md` ("Paper parameters") says:
-
-==================  ==============  ===========================================================
-field               default         reason
-==================  ==============  ===========================================================
-robot               paper limits    ``RobotLimits.paper()``: v ∈ [0, 1] m/s, |ω| ≤ 2 rad/s
-                                    (printed "m/s"), a = 3 m/s², b = 4 rad/s², point robot
-                                    (the obstacles' 0.5 m "influence radius" includes it).
-alpha/beta/gamma    0.4 / 0.3 / 0.4 Section 4, as printed.
-dt                  0.1 s           Section 4 ("unit time").
-horizon_steps       30 (3.0 s)      Not in the paper; the classic DWA sample program's
-                                    prediction time, which the paper's MATLAB follows.
-dv                  0.05 m/s        Printed "5 m/s", impossible for v ≤ 1 m/s: read as 5 cm/s.
-domega              π/30 rad/s      Printed "6 rad/s", wider than the window: read as 6 °/s.
-n_v / n_omega       None            Use the resolutions; counts may replace them.
-safe_distance       1.0 m           L of eq. 6, not printed: twice the obstacle radius, where
-                                    the classic program saturates its clearance.
-normalisation       "sum"           Eq. 12-14.
-heading_term        "heading"       DWA (eq. 5); the ``edwa`` spec sets "dh" (eq. 9).
-reading             "paper"         Eq. 10 as printed, Dh = Dist·heading; "error" weights the
-                                    heading error instead (see formulations.costs).
-progress            0.0             Not in the paper: optional goal-progress reward, off. The
-                                    NMPC needs it (progress 1.0, mode "mean"); setting the
-                                    same here puts EDWA on the NMPC's footing.
-progress_mode       "end"           Where the progress reward is measured: "end", 1 − Dist at
-                                    the trajectory end; "mean", 1 − Dist averaged over the
-                                    predicted states (costs.running_progress, the NMPC's
-                                    definition and option name). Floored at 0 for eq. 12-14.
-dynamics            "exact"         The arcs the simulator integrates; "euler" is the classic
-                                    program's step.
-prediction          "static"        The paper scores a snapshot of the obstacles;
-                                    "constant_velocity" moves them at their observed velocity.
-omega_rule          "printed"       Eq. 3's ω condition as printed (see
-                                    formulations.window.braking_admissible); with the 3 s
-                                    horizon V_m removes nothing the collision check keeps.
-collision_margin    0.01 m          Not in the paper: a predicted graze closer than 1 cm counts
-                                    as contact, above the simulator's conservative 1 mm check.
-==================  ==============  ===========================================================
+Defaults
+--------
+Every value comes from a preset (:mod:`edwa_opt.presets`, ``"paper"`` unless another is
+named), where each has its reason; :class:`WindowSearchConfig` is composed of the two
+formulations dataclasses the search takes, :class:`~formulations.costs.ObjectiveWeights` and
+:class:`~formulations.search.SearchSettings`.
 """
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 
 import numpy as np
 
-from formulations.costs import (HEADING_TERMS, NORMALISATIONS, PROGRESS_MODES, READINGS,
-                                ObjectiveWeights)
-from formulations.dynamics import METHODS, rollout
+from formulations.costs import ObjectiveWeights
+from formulations.dynamics import rollout
 from formulations.geometry import Workspace
-from formulations.search import PREDICTIONS, SearchResult, SearchSettings, window_search
-from formulations.window import OMEGA_RULES, braking_command
+from formulations.search import SearchResult, SearchSettings, window_search
+from formulations.window import braking_command
 
+from ..errors import ConfigurationError
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
-from ..validation import require_choice, require_int, require_number
-from .preset import PAPER_PRESET
 
 __all__ = ["WindowSearchConfig", "WindowSearchPlanner"]
 
 
 @dataclass(frozen=True, slots=True)
 class WindowSearchConfig:
-    """Options of the ``dwa`` and ``edwa`` planners; the defaults are the paper preset (see
-    the module docstring for the reason behind each value).
+    """Options of the ``dwa`` and ``edwa`` planners: the objective and the search settings.
 
     Parameters
     ----------
-    alpha, beta, gamma : float
-        Weights of the heading (or Dh), clearance and velocity terms, each in [0, 1].
-    heading_term : {"heading", "dh"}
-        DWA's heading (eq. 5) or EDWA's Dh (eq. 9).
-    reading : {"paper", "error"}
-        Reading of eq. 10 when ``heading_term="dh"``.
-    progress : float
-        Weight (≥ 0) of the optional goal-progress reward (the term the NMPC uses; 0 disables
-        it). Floored at 0 (:func:`formulations.costs.floored_progress`): samples that end (or,
-        with ``"mean"``, stay on average) farther from the goal than the start get none.
-    progress_mode : {"end", "mean"}
-        ``"end"``: 1 − Dist at the trajectory's end; ``"mean"``: 1 − Dist averaged over the
-        predicted states (:func:`formulations.costs.running_progress`), as the NMPC's
-        ``progress_mode``.
-    safe_distance : float
-        L of eq. 6, m (> 0).
-    normalisation : {"sum", "none"}
-        Eq. 12-14 over the admissible samples, or raw terms.
-    dt : float
-        Control period, s (> 0); must equal the scenario's.
-    horizon_steps : int
-        Prediction horizon in periods (≥ 1).
-    dv, domega : float
-        Grid resolutions, m/s and rad/s (> 0).
-    n_v, n_omega : int or None
-        Sample counts per axis (≥ 2) replacing the resolutions.
-    dynamics : {"exact", "euler"}
-    prediction : {"static", "constant_velocity"}
-    omega_rule : {"printed", "angle", "off"}
-    collision_margin : float
-        m (≥ 0).
+    objective : ObjectiveWeights
+        α, β, γ, heading term (DWA's eq. 5 or EDWA's eq. 9), reading of eq. 10, L, progress.
+    search : SearchSettings
+        dt (must equal the scenario's), horizon_steps, grid, integrator, obstacle prediction,
+        eq. 3's ω rule, collision margin, progress mode.
+
+    Flat options (``make_planner("dwa", horizon_steps=20)``) are the fields of both sections.
 
     Examples
     --------
-    >>> WindowSearchConfig(dv=0.0)
+    >>> from edwa_opt import make_config
+    >>> make_config("dwa", dv=0.0)
     Traceback (most recent call last):
     ...
-    edwa_opt.errors.ConfigurationError: dv must be in (0, inf], got 0.0
+    formulations.checks.ConfigurationError: dv must be in (0, inf), got 0.0
     """
 
-    alpha: float = PAPER_PRESET.alpha
-    beta: float = PAPER_PRESET.beta
-    gamma: float = PAPER_PRESET.gamma
-    heading_term: str = "heading"
-    reading: str = "paper"
-    progress: float = 0.0
-    progress_mode: str = "end"
-    safe_distance: float = PAPER_PRESET.safe_distance
-    normalisation: str = "sum"
-    dt: float = PAPER_PRESET.dt
-    horizon_steps: int = PAPER_PRESET.horizon_steps
-    dv: float = 0.05
-    domega: float = math.pi / 30
-    n_v: int | None = None
-    n_omega: int | None = None
-    dynamics: str = "exact"
-    prediction: str = "static"
-    omega_rule: str = "printed"
-    collision_margin: float = PAPER_PRESET.margin
+    objective: ObjectiveWeights
+    search: SearchSettings
 
     def __post_init__(self) -> None:
-        for name in ("alpha", "beta", "gamma"):
-            require_number(name, getattr(self, name), lo=0.0, hi=1.0)
-        require_choice("heading_term", self.heading_term, HEADING_TERMS)
-        require_choice("reading", self.reading, READINGS)
-        require_number("progress", self.progress, lo=0.0, hi=math.inf, hi_open=True)
-        require_choice("progress_mode", self.progress_mode, PROGRESS_MODES)
-        require_number("safe_distance", self.safe_distance, lo=0.0, lo_open=True, hi=math.inf,
-                       hi_open=True)
-        require_choice("normalisation", self.normalisation, NORMALISATIONS)
-        require_number("dt", self.dt, lo=0.0, lo_open=True, hi=10.0)
-        require_int("horizon_steps", self.horizon_steps, lo=1, hi=10_000)
-        require_number("dv", self.dv, lo=0.0, lo_open=True)
-        require_number("domega", self.domega, lo=0.0, lo_open=True)
-        for name in ("n_v", "n_omega"):
-            if getattr(self, name) is not None:
-                require_int(name, getattr(self, name), lo=2, hi=100_000)
-        require_choice("dynamics", self.dynamics, METHODS)
-        require_choice("prediction", self.prediction, PREDICTIONS)
-        require_choice("omega_rule", self.omega_rule, OMEGA_RULES)
-        require_number("collision_margin", self.collision_margin, lo=0.0, hi=math.inf,
-                       hi_open=True)
+        for name, cls in (("objective", ObjectiveWeights), ("search", SearchSettings)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigurationError(f"{name} must be a {cls.__name__}, got "
+                                         f"{getattr(self, name)!r}")
 
-    def weights(self) -> ObjectiveWeights:
-        """The objective (eq. 5 or 9) these options describe."""
-        return ObjectiveWeights(alpha=float(self.alpha), beta=float(self.beta),
-                                gamma=float(self.gamma), heading_term=self.heading_term,
-                                reading=self.reading, safe_distance=float(self.safe_distance),
-                                progress=float(self.progress))
+    @classmethod
+    def from_preset(cls, preset) -> "WindowSearchConfig":
+        """The preset's objective and search settings."""
+        return cls(objective=preset.objective, search=preset.search_settings())
 
-    def settings(self) -> SearchSettings:
-        """The sampling, prediction and admissibility settings these options describe."""
-        return SearchSettings(dt=float(self.dt), horizon_steps=self.horizon_steps,
-                              dv=float(self.dv), domega=float(self.domega), n_v=self.n_v,
-                              n_omega=self.n_omega, normalisation=self.normalisation,
-                              dynamics=self.dynamics, prediction=self.prediction,
-                              omega_rule=self.omega_rule,
-                              collision_margin=float(self.collision_margin),
-                              progress_mode=self.progress_mode)
+    @property
+    def dt(self) -> float:
+        return self.search.dt
 
 
 class WindowSearchPlanner:
@@ -198,15 +94,19 @@ class WindowSearchPlanner:
     ('goal', 200)
     """
 
-    def __init__(self, robot: RobotLimits, config: WindowSearchConfig, name: str = "dwa"):
-        self.robot, self.config, self.name = robot, config, name
-        self._weights = config.weights()
-        self._settings = config.settings()
+    def __init__(self, robot: RobotLimits, config: WindowSearchConfig, name: str = "dwa",
+                 preset: str | None = None):
+        from ..registry import config_view
+
+        self.robot, self.config, self.name, self.preset = robot, config, name, preset
+        self._weights = config.objective
+        self._settings = config.search
+        self._config_view = config_view(self)  # once per planner, shared by every result
         self._workspace = Workspace()  # scratch memory reused by every step's search
 
     @property
     def dt(self) -> float:
-        return self.config.dt
+        return self.config.search.dt
 
     def reset(self, observation: Observation | None = None) -> None:
         """Stateless between steps: nothing to forget."""
@@ -252,13 +152,14 @@ class WindowSearchPlanner:
         }
         return PlanResult(command=res.command, status=status, message=message,
                           trajectory=res.trajectory, objective=res.objective, terms=terms,
-                          n_evaluated=n, compute_time=time.perf_counter() - t0, info=info)
+                          n_evaluated=n, compute_time=time.perf_counter() - t0, info=info,
+                          config=self._config_view)
 
     def _brake(self, observation: Observation, status: PlanStatus, message: str,
                t0: float) -> PlanResult:
         v, w = observation.velocity
-        cmd = braking_command(float(v), float(w), self.robot, self.config.dt)
-        traj = rollout(observation.pose, cmd[None], self.config.dt, self.config.horizon_steps,
-                       self.config.dynamics)[0]
+        s = self._settings
+        cmd = braking_command(float(v), float(w), self.robot, s.dt)
+        traj = rollout(observation.pose, cmd[None], s.dt, s.horizon_steps, s.integrator)[0]
         return PlanResult(command=cmd, status=status, message=message, trajectory=traj,
-                          compute_time=time.perf_counter() - t0)
+                          compute_time=time.perf_counter() - t0, config=self._config_view)

@@ -105,7 +105,8 @@ def plot_sampled_arcs(observation: "Observation", result, settings, *, ax: "Axes
     observation : Observation
     result : SearchResult or PlanResult
     settings
-        Anything with ``dt`` (s), ``horizon_steps`` and ``dynamics`` (the planner's config).
+        The search's :class:`~formulations.search.SearchSettings`, or the planner's config
+        (its ``search`` section is used).
     ax : Axes, optional
     reach : float, optional
         Half-width of the view around the robot, m (by default 1.25 times the farthest
@@ -122,8 +123,9 @@ def plot_sampled_arcs(observation: "Observation", result, settings, *, ax: "Axes
     fig, grid = _axes(ax)
     ax = grid.flat[0]
     cmds = np.asarray(res.commands)
+    settings = getattr(settings, "search", settings)
     paths = rollout(observation.pose, cmds, float(settings.dt), int(settings.horizon_steps),
-                    getattr(settings, "dynamics", "exact"))                  # (S, T+1, 3)
+                    settings.integrator)                                      # (S, T+1, 3)
     cats = sample_categories(res)
     _draw_obstacles(ax, observation)
     for i, name in enumerate(CATEGORIES):

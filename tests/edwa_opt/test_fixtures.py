@@ -134,11 +134,11 @@ def test_random_scene_too_dense_raises():
     (dict(seed=1.5), r"seed must be an integer"),
     (dict(seed=0, n_static=-2), r"n_static must be an integer >= 0"),
     (dict(seed=0, n_moving=1.0), r"n_moving must be an integer"),
-    (dict(seed=0, clear_radius=-1.0), r"clear_radius must be in \[0, inf\]"),
-    (dict(seed=0, min_gap=-0.1), r"min_gap must be in \[0, inf\]"),
-    (dict(seed=0, radius=0.0), r"radius must be in \(0, inf\]"),
-    (dict(seed=0, radius=(0.5, 0.2)), r"radius \(upper\) must be in \[0.5, inf\]"),
-    (dict(seed=0, speed=(0.3, 0.1)), r"speed \(upper\) must be in \[0.3, inf\]"),
+    (dict(seed=0, clear_radius=-1.0), r"clear_radius must be in \[0, inf\)"),
+    (dict(seed=0, min_gap=-0.1), r"min_gap must be in \[0, inf\)"),
+    (dict(seed=0, radius=0.0), r"radius must be in \(0, inf\)"),
+    (dict(seed=0, radius=(0.5, 0.2)), r"radius \(upper\) must be in \[0.5, inf\)"),
+    (dict(seed=0, speed=(0.3, 0.1)), r"speed \(upper\) must be in \[0.3, inf\)"),
 ])
 def test_random_scene_rejects_bad_arguments(kwargs, match):
     with pytest.raises(ConfigurationError, match=match):

@@ -130,7 +130,7 @@ def test_bump_and_dip_like_an_avoidance_manoeuvre():
 def test_dramatic_changes_edge_cases():
     assert dramatic_changes([], 0.005) == 0
     assert dramatic_changes([0.0, 1.0], 0.005) == 0
-    with pytest.raises(ConfigurationError, match=r"threshold must be in \(0, inf\]"):
+    with pytest.raises(ConfigurationError, match=r"threshold must be in \(0, inf\)"):
         dramatic_changes([0, 1, 0], 0.0)
     with pytest.raises(InputError, match="signal must be finite"):
         dramatic_changes([0, math.inf, 0], 0.005)
@@ -179,11 +179,11 @@ NO_ROLL = EnergyModel(mass=10.0, inertia=0.3, rolling_coefficient=0.0, track_wid
 
 
 def test_energy_model_validation():
-    for kwargs, match in [(dict(mass=0.0), r"mass must be in \(0, inf\]"),
-                          (dict(inertia=-1.0), r"inertia must be in \[0, inf\]"),
+    for kwargs, match in [(dict(mass=0.0), r"mass must be in \(0, inf\)"),
+                          (dict(inertia=-1.0), r"inertia must be in \[0, inf\)"),
                           (dict(rolling_coefficient=-0.1), r"rolling_coefficient must be in"),
-                          (dict(gravity=0.0), r"gravity must be in \(0, inf\]"),
-                          (dict(track_width=0.0), r"track_width must be in \(0, inf\]"),
+                          (dict(gravity=0.0), r"gravity must be in \(0, inf\)"),
+                          (dict(track_width=0.0), r"track_width must be in \(0, inf\)"),
                           (dict(regeneration=1.5), r"regeneration must be in \[0, 1\]"),
                           (dict(mass=math.inf), r"mass must be finite"),
                           (dict(mass="heavy"), r"mass must be a number")]:

@@ -49,7 +49,7 @@ class Recorder:
 def _room(goal=(4.5, 1.0), start=(0.5, 1.0), rectangles=(), sensor=None, **nav):
     grid = OccupancyGrid.from_rectangles((0, 5, 0, 2), 0.05, rectangles, border=0.1)
     sc = Scenario("room", (0, 5, 0, 2), (*start, 0.0), goal, dt=0.1, max_steps=300)
-    return NavigationExperiment("room", grid, sc, RobotLimits(radius=0.2, v_max=0.5),
+    return NavigationExperiment("room", grid, sc, RobotLimits.paper().replace(radius=0.2, v_max=0.5),
                                 sensor=sensor, navigation=NavigationConfig(**nav))
 
 
@@ -292,7 +292,7 @@ def test_navigation_metrics_row(scripted_planner):
 def test_experiment_planner_defaults_apply_only_where_accepted_and_yield_to_the_caller():
     exp = get_navigation_fixture("corridor_sudden_obstacle")
     assert exp.planner_defaults == {"max_obstacles": 20}
-    assert exp.build_planner("nmpc").config.max_obstacles == 20
-    assert exp.build_planner("nmpc", max_obstacles=12).config.max_obstacles == 12
+    assert exp.build_planner("nmpc").config.program.max_obstacles == 20
+    assert exp.build_planner("nmpc", max_obstacles=12).config.program.max_obstacles == 12
     dwa = exp.build_planner("dwa")                      # no such option: left out, no error
     assert dwa.robot == exp.robot

@@ -3,6 +3,7 @@ equal footing with EDWA, and closed loops on the fixtures."""
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 
@@ -11,11 +12,11 @@ import pytest
 
 from edwa_opt import (ConfigurationError, Observation, PlanStatus, get_fixture, make_config,
                       make_planner, observe, random_scene, simulate)
-from edwa_opt.planners.nmpc import NmpcConfig
 from edwa_opt.robot import PAPER_ROBOT
 from formulations.dynamics import rollout
-from formulations.search import SearchSettings, evaluate_samples
+from formulations.search import evaluate_samples
 from formulations.window import braking_command, dynamic_window
+from tests import paper
 
 
 def _in_window(command, state, dt=0.1, tol=1e-9):
@@ -35,7 +36,11 @@ def first_observation(scene):
 
 # ------------------------------------------------------------------ configuration
 @pytest.mark.parametrize("options, match", [
-    ({"horizon": 3.05}, "horizon must be an integer multiple of dt"),
+    ({"horizon": 3.0}, "'horizon' was renamed 'horizon_steps'"),
+    ({"margin": 0.1}, "'margin' was renamed 'collision_margin'"),
+    ({"method": "euler"}, "'method' was renamed 'integrator'"),
+    ({"n_obstacles": 3}, "'n_obstacles' was renamed 'max_obstacles'"),
+    ({"horizon_steps": 2.5}, "horizon_steps must be an integer"),
     ({"alpha": 1.5}, "alpha"),
     ({"reading": "literal"}, "reading must be one of"),
     ({"solver": "cplex"}, "solver must be one of"),
@@ -51,7 +56,7 @@ def first_observation(scene):
 ])
 def test_config_errors_name_the_field(options, match):
     with pytest.raises(ConfigurationError, match=match):
-        NmpcConfig(**options)
+        make_config("nmpc", **options)
 
 
 def test_solver_option_rejected_by_casadi_is_a_configuration_error():
@@ -60,7 +65,8 @@ def test_solver_option_rejected_by_casadi_is_a_configuration_error():
 
 
 def test_unknown_planner_option_lists_the_valid_ones():
-    with pytest.raises(ConfigurationError, match="valid options: .*solver_options"):
+    with pytest.raises(ConfigurationError, match="Did you mean 'solver'.*Valid options: "
+                                                 ".*solver_options"):
         make_config("nmpc", solvr="ipopt")
 
 
@@ -75,11 +81,15 @@ def test_importing_edwa_opt_does_not_import_casadi():
 def test_registered_variants_share_the_window_search_preset():
     nmpc, dwa, seeded, edwa = (make_config(n) for n in ("nmpc", "nmpc-dwa", "nmpc-seeded",
                                                          "edwa"))
-    assert (nmpc.heading_term, dwa.heading_term, seeded.seeding) == ("dh", "heading", "grid")
-    assert nmpc.dt == edwa.dt and nmpc.n_steps == edwa.horizon_steps == 30
-    assert (nmpc.alpha, nmpc.beta, nmpc.gamma, nmpc.safe_distance) == \
-        (edwa.alpha, edwa.beta, edwa.gamma, edwa.safe_distance)
-    assert nmpc.prediction == edwa.prediction and nmpc.margin == edwa.collision_margin
+    assert (nmpc.objective.heading_term, dwa.objective.heading_term, seeded.seeding) == \
+        ("dh", "heading", "grid")
+    p, s = nmpc.program, edwa.search
+    assert p.dt == s.dt and p.horizon_steps == s.horizon_steps == 30
+    assert dataclasses.replace(nmpc.objective, progress=0.0) == edwa.objective
+    assert (p.prediction, p.integrator, p.collision_margin) == \
+        (s.prediction, s.integrator, s.collision_margin)
+    # the seeding search is the window search on the NMPC's own sections
+    assert seeded.seed_search() == dataclasses.replace(s, progress_mode="end")
 
 
 # ------------------------------------------------------------------ one step
@@ -104,7 +114,7 @@ def _slots(planner, obs):
     key = obstacle_reach_gaps(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
                               obs.obstacle_radii, planner.spec)
     c, v, r, _ = obstacle_slots(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
-                                obs.obstacle_radii, planner.spec.n_obstacles,
+                                obs.obstacle_radii, planner.spec.max_obstacles,
                                 planner.spec.robot_radius, key=key,
                                 cutoff=planner.spec.influence_distance)
     return c, v, r
@@ -120,7 +130,7 @@ def test_culling_reports_the_obstacles_that_matter(first_observation):
     gaps = obstacle_reach_gaps(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
                                obs.obstacle_radii, planner.spec)
     relevant = int(np.sum(gaps < planner.spec.influence_distance))
-    assert 2 < relevant <= planner.spec.n_obstacles  # paper_scene_1's start
+    assert 2 < relevant <= planner.spec.max_obstacles  # paper_scene_1's start
     result = planner.plan(obs)
     assert result.info["relevant_obstacles"] == relevant
     assert result.info["culling_exact"] and result.info["dropped_obstacles"] == 0
@@ -137,8 +147,8 @@ def test_constant_command_plan_is_scored_identically_by_the_window_search(first_
     result = planner.plan(obs)
     assert result.status is PlanStatus.OK
     command = result.info["commands"][0]
-    settings = SearchSettings(normalisation="none", collision_margin=0.0)
-    weights = planner.config.objective_weights()
+    settings = paper.settings(normalisation="none", collision_margin=0.0)
+    weights = planner.config.objective
     ev = evaluate_samples(command[None], obs.pose, obs.goal, obs.start, obs.obstacle_centers,
                           obs.obstacle_radii, PAPER_ROBOT, weights, settings)
     for key in ("heading", "Dist", "Dh", "vel", "aim"):

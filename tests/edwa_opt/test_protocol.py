@@ -77,10 +77,11 @@ def test_plan_result_has_fixed_fields_and_defaults():
     assert r.command.shape == (2,) and r.status is PlanStatus.OK and r.success
     assert r.message == "" and r.trajectory.shape == (0, 3) and math.isnan(r.objective)
     assert dict(r.terms) == {} and r.n_evaluated == 0 and r.compute_time == 0.0
+    assert dict(r.config) == {}
     with pytest.raises(ValueError):
         r.command[0] = 1.0
     fields = {"command", "status", "message", "trajectory", "objective", "terms", "n_evaluated",
-              "compute_time", "info"}
+              "compute_time", "info", "config"}
     assert set(PlanResult.__dataclass_fields__) == fields
 
 

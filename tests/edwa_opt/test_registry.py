@@ -8,7 +8,7 @@ import pytest
 
 from edwa_opt import (PAPER_ROBOT, ConfigurationError, PlannerSpec, RobotLimits,
                       UnknownNameError, available_planners, make_config, make_planner,
-                      planner_spec, register_planner, unregister_planner)
+                      get_preset, planner_spec, register_planner, unregister_planner)
 from edwa_opt.planners.goal_seeking import GoalSeekingConfig, GoalSeekingPlanner
 from edwa_opt.protocol import Planner
 
@@ -54,8 +54,8 @@ def test_make_planner_builds_goal_seeking_with_the_paper_robot():
     p = make_planner("goal-seeking")
     assert isinstance(p, GoalSeekingPlanner) and isinstance(p, Planner)
     assert p.name == "goal-seeking" and p.robot == PAPER_ROBOT
-    assert p.config == GoalSeekingConfig() and p.dt == 0.1
-    robot = RobotLimits(v_max=0.5)
+    assert p.config == GoalSeekingConfig.from_preset(get_preset("paper")) and p.dt == 0.1
+    robot = RobotLimits.paper().replace(v_max=0.5)
     q = make_planner("goal-seeking", robot=robot, k_v=0.5)
     assert q.robot is robot and q.config.k_v == 0.5
 
@@ -72,16 +72,16 @@ def test_unknown_name_suggests_the_nearest_and_lists_all():
 
 def test_unknown_option_lists_the_valid_ones():
     with pytest.raises(ConfigurationError,
-                       match=r"unknown option\(s\) \['k_w'\] for planner 'goal-seeking'; "
-                             r"valid options: k_v, k_omega, dt, horizon_steps"):
+                       match=r"unknown option 'k_w' for planner 'goal-seeking'\. Did you mean "
+                             r"'k_v'\? Valid options: dt, horizon_steps, k_omega, k_v"):
         make_planner("goal-seeking", k_w=1.0)
 
 
 @pytest.mark.parametrize("options, match", [
-    (dict(k_v=0.0), r"k_v must be in \(0, inf\]"),
-    (dict(k_omega=-1.0), r"k_omega must be in \(0, inf\]"),
+    (dict(k_v=0.0), r"k_v must be in \(0, inf\)"),
+    (dict(k_omega=-1.0), r"k_omega must be in \(0, inf\)"),
     (dict(dt="fast"), r"dt must be a number"),
-    (dict(horizon_steps=0), r"horizon_steps must be an integer >= 1"),
+    (dict(horizon_steps=0), r"horizon_steps must be an integer \[1, 10000\]"),
 ])
 def test_option_out_of_range_names_the_field(options, match):
     with pytest.raises(ConfigurationError, match=match):

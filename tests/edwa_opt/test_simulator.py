@@ -74,7 +74,8 @@ def test_robot_radius_counts(make_scenario, scripted_planner):
     point = simulate(scripted_planner([(0.5, 0.0)]), scene, max_steps=60)
     assert point.outcome == "timeout"
     assert point.clearance.min() == pytest.approx(0.1, abs=1.1e-3)
-    disc = simulate(scripted_planner([(0.5, 0.0)]), scene, RobotLimits(radius=0.2), max_steps=60)
+    disc = simulate(scripted_planner([(0.5, 0.0)]), scene, RobotLimits.paper().replace(radius=0.2),
+                    max_steps=60)
     assert disc.outcome == "collision" and disc.robot_radius == 0.2
 
 
@@ -193,7 +194,7 @@ def test_dt_mismatch_raises(make_scenario, scripted_planner):
 @pytest.mark.parametrize("kwargs, match", [
     (dict(max_steps=0), r"max_steps must be an integer >= 1"),
     (dict(max_steps=2.5), r"max_steps must be an integer >= 1, got 2.5"),
-    (dict(collision_resolution=0.0), r"collision_resolution must be in \(0, inf\]"),
+    (dict(collision_resolution=0.0), r"collision_resolution must be in \(0, inf\)"),
 ])
 def test_bad_simulate_arguments(make_scenario, scripted_planner, kwargs, match):
     with pytest.raises(ConfigurationError, match=match):

@@ -11,6 +11,7 @@ from edwa_opt import PAPER_ROBOT, get_fixture, make_planner, observe, simulate
 
 tp = pytest.importorskip("edwa_opt.teaching_plots")
 from edwa_opt.plotting import save_figure  # noqa: E402
+from tests import paper
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -158,12 +159,11 @@ def test_cost_terms_heat_maps_hold_the_search_terms(tmp_path, result):
 
 
 def test_cost_terms_of_a_sample_list_that_is_not_a_grid_are_dots(tmp_path, result):
-    from formulations.costs import ObjectiveWeights
-    from formulations.search import SearchSettings, window_search
+    from formulations.search import window_search
 
     obs_cmds = np.array([[0.5, 0.0], [0.6, 0.1], [0.7, 0.3]])
     res = window_search([3.0, 3.2, math.pi / 4], [0.7, 0.3], [10, 10], [0, 0], [[5, 5]], [0.5],
-                        PAPER_ROBOT, ObjectiveWeights(), SearchSettings(), commands=obs_cmds)
+                        PAPER_ROBOT, paper.weights(), paper.settings(), commands=obs_cmds)
     fig = tp.plot_cost_terms_over_window(res, ("vel",))
     np.testing.assert_allclose(fig.axes[0].collections[0].get_offsets(), obs_cmds)
 
@@ -172,7 +172,7 @@ def test_normalisation_effect_shares_sum_to_one(tmp_path):
     planner = make_planner("edwa")
     obs = observe(get_fixture("paper_scene_1"), np.array([3.0, 3.2, math.pi / 4, 0.7, 0.3]), 0.0)
     result = planner.plan(obs)
-    fig = tp.plot_normalisation_effect(result, planner.config.weights())
+    fig = tp.plot_normalisation_effect(result, planner.config.objective)
     _png(fig, tmp_path / "norm.png")
     left, right = fig.axes[:2]
     n_ok = int(result.info["search"].admissible.sum())

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -34,22 +35,23 @@ def test_both_names_are_registered_and_share_one_class():
 
 def test_the_paper_preset_is_the_default():
     c = make_config("dwa")
-    assert (c.alpha, c.beta, c.gamma) == (0.4, 0.3, 0.4)
-    assert c.dt == 0.1 and c.horizon_steps == 30
-    assert c.dv == 0.05 and c.domega == pytest.approx(math.radians(6.0))
-    assert c.safe_distance == 1.0 and c.normalisation == "sum"
-    assert c.heading_term == "heading" and c.reading == "paper" and c.progress == 0.0
-    assert c.dynamics == "exact" and c.prediction == "static"
-    assert make_config("edwa") == WindowSearchConfig(heading_term="dh")
+    o, s = c.objective, c.search
+    assert (o.alpha, o.beta, o.gamma) == (0.4, 0.3, 0.4)
+    assert s.dt == 0.1 and s.horizon_steps == 30
+    assert s.dv == 0.05 and s.domega == pytest.approx(math.radians(6.0))
+    assert o.safe_distance == 1.0 and s.normalisation == "sum"
+    assert o.heading_term == "heading" and o.reading == "paper" and o.progress == 0.0
+    assert s.integrator == "exact" and s.prediction == "static"
+    assert make_config("edwa") == WindowSearchConfig(
+        objective=dataclasses.replace(o, heading_term="dh"), search=s)
 
 
 def test_every_option_is_overridable_by_keyword():
     p = make_planner("edwa", reading="error", n_v=5, n_omega=7, prediction="constant_velocity",
-                     dynamics="euler", progress=0.2, horizon_steps=12)
-    assert p.config.reading == "error" and p.config.heading_term == "dh"
-    w, s = p.config.weights(), p.config.settings()
+                     integrator="euler", progress=0.2, horizon_steps=12)
+    w, s = p.config.objective, p.config.search
     assert w.reading == "error" and w.progress == 0.2 and w.heading_term == "dh"
-    assert (s.n_v, s.n_omega, s.dynamics, s.horizon_steps) == (5, 7, "euler", 12)
+    assert (s.n_v, s.n_omega, s.integrator, s.horizon_steps) == (5, 7, "euler", 12)
     res = p.plan(_ring_observation(v=0.0))
     assert res.trajectory.shape == (13, 3)
 
@@ -63,9 +65,12 @@ def test_every_option_is_overridable_by_keyword():
     ("normalisation", "softmax", "normalisation must be one of"),
     ("dt", -0.1, r"dt must be in \(0, 10\]"),
     ("horizon_steps", 0, r"horizon_steps must be an integer \[1, 10000\]"),
-    ("dv", 0.0, r"dv must be in \(0, inf\]"),
+    ("dv", 0.0, r"dv must be in \(0, inf\)"),
     ("n_omega", 1, r"n_omega must be an integer \[2, 100000\]"),
-    ("dynamics", "rk4", r"dynamics must be one of \('exact', 'euler'\)"),
+    ("integrator", "rk4", r"integrator must be one of \('exact', 'euler'\)"),
+    ("horizon_steps", np.float64(20.0), "horizon_steps must be an integer"),
+    ("alpha", float("nan"), r"alpha must be a number in \[0, 1\], got nan"),
+    ("alpha", True, r"alpha must be a number in \[0, 1\], got True"),
     ("prediction", "oracle", "prediction must be one of"),
     ("omega_rule", "soft", r"omega_rule must be one of \('printed', 'angle', 'off'\)"),
     ("collision_margin", -0.01, r"collision_margin must be in \[0, inf\)"),
@@ -78,14 +83,38 @@ def test_invalid_options_raise_at_construction(option, value, message):
 
 def test_progress_mode_reaches_the_search_settings():
     planner = make_planner("edwa", progress=1.0, progress_mode="mean")
-    assert planner.config.settings().progress_mode == "mean"
-    assert planner.config.weights().progress == 1.0
-    assert make_planner("edwa").config.settings().progress_mode == "end"
+    assert planner.config.search.progress_mode == "mean"
+    assert planner.config.objective.progress == 1.0
+    assert make_planner("edwa").config.search.progress_mode == "end"
 
 
-def test_unknown_option_lists_the_valid_ones():
-    with pytest.raises(ConfigurationError, match=r"unknown option\(s\) \['horizon'\].*horizon_steps"):
-        make_planner("edwa", horizon=3.0)
+def test_numpy_scalars_are_accepted_and_stored_as_python_numbers():
+    p = make_planner("dwa", horizon_steps=np.int64(20), alpha=np.float64(0.5))
+    assert p.config.search.horizon_steps == 20 and type(p.config.search.horizon_steps) is int
+    assert type(p.config.objective.alpha) is float
+    assert p.plan(_ring_observation(v=0.0)).trajectory.shape == (21, 3)
+
+
+def test_unknown_option_names_the_nearest_and_lists_the_valid_ones():
+    with pytest.raises(ConfigurationError, match=r"unknown option 'horizon_step' for planner "
+                                                 r"'edwa'\. Did you mean 'horizon_steps'\?"
+                                                 r".*Valid options: .*omega_rule"):
+        make_planner("edwa", horizon_step=3)
+
+
+@pytest.mark.parametrize("old, new", [("dynamics", "integrator"), ("horizon", "horizon_steps")])
+def test_old_option_names_say_what_they_were_renamed(old, new):
+    with pytest.raises(ConfigurationError, match=f"'{old}' was renamed '{new}'"):
+        make_planner("edwa", **{old: 3})
+
+
+def test_a_whole_section_may_be_passed():
+    base = make_config("dwa").objective
+    p = make_planner("dwa", objective=dataclasses.replace(base, alpha=0.9))
+    assert p.config.objective.alpha == 0.9 and p.config.search == make_config("dwa").search
+    # a flat option on top of the section wins
+    q = make_planner("edwa", objective=dataclasses.replace(base, alpha=0.9), beta=0.1)
+    assert (q.config.objective.alpha, q.config.objective.beta) == (0.9, 0.1)
 
 
 @pytest.mark.parametrize("name", PLANNERS)

@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from formulations.dynamics import METHODS, arc_pose, rollout, unicycle_step
+from formulations.dynamics import INTEGRATORS, arc_pose, rollout, unicycle_step
 
 finite = dict(allow_nan=False, allow_infinity=False)
 coords = st.floats(-20, 20, **finite)
@@ -49,7 +49,7 @@ def reference_step(pose, command, dt):
     ((0.0, 0.0, 0.1 * math.pi), (1.0, 1e-7), 0.1),
 ])
 def test_exact_step_matches_solve_ivp(pose, command, dt):
-    got = unicycle_step(pose, command, dt, method="exact")
+    got = unicycle_step(pose, command, dt, integrator="exact")
     np.testing.assert_allclose(got, reference_step(pose, command, dt), rtol=0, atol=1e-9)
 
 
@@ -95,15 +95,15 @@ def test_quarter_turn_by_hand():
 
 def test_euler_step_by_hand():
     # Position along the current heading, then the heading update (classic DWA program).
-    p = unicycle_step([1.0, 2.0, 0.5], [2.0, 1.0], 0.1, method="euler")
+    p = unicycle_step([1.0, 2.0, 0.5], [2.0, 1.0], 0.1, integrator="euler")
     np.testing.assert_allclose(p, [1.0 + 0.2 * math.cos(0.5), 2.0 + 0.2 * math.sin(0.5), 0.6],
                                atol=1e-15)
 
 
 @given(x=coords, y=coords, th=angles, v=speeds, w=turns, dt=st.floats(1e-3, 0.2, **finite))
 def test_euler_is_first_order_close_to_exact(x, y, th, v, w, dt):
-    e = unicycle_step([x, y, th], [v, w], dt, method="euler")
-    a = unicycle_step([x, y, th], [v, w], dt, method="exact")
+    e = unicycle_step([x, y, th], [v, w], dt, integrator="euler")
+    a = unicycle_step([x, y, th], [v, w], dt, integrator="exact")
     # |exact − euler| = |v|·dt·|sinc(ω dt/2) e^{iω dt/2} − 1| ≤ |v|·|ω|·dt²/2.
     assert np.hypot(*(e[:2] - a[:2])) <= abs(v * w) * dt**2 / 2 + 1e-12
     assert e[2] == pytest.approx(a[2], abs=1e-15)
@@ -117,11 +117,11 @@ def test_step_broadcasts_over_batches(rng):
     np.testing.assert_array_equal(batch, one_by_one)
 
 
-def test_unknown_method_raises():
-    with pytest.raises(ValueError, match="method must be one of"):
-        unicycle_step([0, 0, 0], [1, 0], 0.1, method="rk4")
-    with pytest.raises(ValueError, match="method must be one of"):
-        rollout([0, 0, 0], [[1, 0]], 0.1, 3, method="midpoint")
+def test_unknown_integrator_raises():
+    with pytest.raises(ValueError, match="integrator must be one of"):
+        unicycle_step([0, 0, 0], [1, 0], 0.1, integrator="rk4")
+    with pytest.raises(ValueError, match="integrator must be one of"):
+        rollout([0, 0, 0], [[1, 0]], 0.1, 3, integrator="midpoint")
 
 
 # -- properties of the exact step ---------------------------------------------------------
@@ -152,18 +152,18 @@ def test_chord_never_exceeds_arc_length(v, w, dt):
 
 # -- rollouts ----------------------------------------------------------------------------
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", INTEGRATORS)
 def test_rollout_equals_repeated_steps(method, rng):
     pose = np.array([0.5, -1.0, 0.3])
     commands = np.column_stack((rng.uniform(-1, 1, 9), rng.uniform(-2, 2, 9)))
     commands[0, 1] = 0.0  # include a straight line
-    traj = rollout(pose, commands, 0.1, 30, method=method)
+    traj = rollout(pose, commands, 0.1, 30, integrator=method)
     assert traj.shape == (9, 31, 3)
     for s, cmd in enumerate(commands):
         p = pose.copy()
         np.testing.assert_array_equal(traj[s, 0], pose)
         for k in range(1, 31):
-            p = unicycle_step(p, cmd, 0.1, method=method)
+            p = unicycle_step(p, cmd, 0.1, integrator=method)
             np.testing.assert_allclose(traj[s, k], p, rtol=0, atol=1e-12)
 
 
@@ -171,7 +171,7 @@ def test_euler_rollout_equals_the_classic_recursion():
     """The classic DWA program's motion(): x += v·dt·cos θ; y += v·dt·sin θ; θ += ω·dt."""
     x, y, th = 0.0, 0.0, math.pi / 2
     v, w, dt = 0.8, -0.6, 0.1
-    traj = rollout([x, y, th], [[v, w]], dt, 50, method="euler")[0]
+    traj = rollout([x, y, th], [[v, w]], dt, 50, integrator="euler")[0]
     for k in range(1, 51):
         x += v * dt * math.cos(th)
         y += v * dt * math.sin(th)
@@ -211,15 +211,15 @@ def casadi_steps():
     ca = pytest.importorskip("casadi")
     x, u = ca.SX.sym("x", 3), ca.SX.sym("u", 2)
     dt = ca.SX.sym("dt")
-    funcs = {m: ca.Function(f"step_{m}", [x, u, dt], [unicycle_step(x, u, dt, method=m)])
-             for m in METHODS}
+    funcs = {m: ca.Function(f"step_{m}", [x, u, dt], [unicycle_step(x, u, dt, integrator=m)])
+             for m in INTEGRATORS}
     jacs = {m: ca.Function(f"jac_{m}", [x, u, dt],
-                           [ca.jacobian(unicycle_step(x, u, dt, method=m), ca.vertcat(x, u))])
-            for m in METHODS}
+                           [ca.jacobian(unicycle_step(x, u, dt, integrator=m), ca.vertcat(x, u))])
+            for m in INTEGRATORS}
     return ca, funcs, jacs
 
 
-@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("method", INTEGRATORS)
 def test_numpy_and_casadi_agree(method, casadi_steps, rng):
     ca, funcs, _ = casadi_steps
     poses = rng.uniform([-5, -5, -math.pi], [5, 5, math.pi], (40, 3))
@@ -227,7 +227,7 @@ def test_numpy_and_casadi_agree(method, casadi_steps, rng):
     commands[:4, 1] = [0.0, 1e-9, -1e-5, 5e-3]  # straight, and either side of the Taylor switch
     for p, c in zip(poses, commands):
         sym = np.array(funcs[method](p, c, 0.1)).ravel()
-        np.testing.assert_allclose(sym, unicycle_step(p, c, 0.1, method=method), rtol=0,
+        np.testing.assert_allclose(sym, unicycle_step(p, c, 0.1, integrator=method), rtol=0,
                                    atol=1e-14)
 
 

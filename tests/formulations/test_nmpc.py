@@ -18,6 +18,7 @@ from formulations.nmpc import (NmpcSpec, block_starts, build_program, obstacle_s
                                predict_obstacles, rollout_sequence, terminal_cost_matrix)
 from formulations.nmpc_solvers import NmpcSolver, default_options
 from formulations.window import dynamic_window, window_samples
+from tests import paper
 
 GOAL, START = np.array([10.0, 10.0]), np.array([0.0, 0.0])
 OBSTACLES = np.array([[2.0, 1.2], [3.5, 3.0], [1.0, 3.0], [5.0, 5.5]])
@@ -25,7 +26,7 @@ RADII = np.full(4, 0.5)
 
 
 def _parameters(program, state, centers=OBSTACLES, radii=RADII, velocities=None):
-    n = program.spec.n_obstacles
+    n = program.spec.max_obstacles
     velocities = np.zeros_like(centers) if velocities is None else velocities
     c, v, r, _ = obstacle_slots(state[:2], centers, velocities, radii, n)
     return program.parameters(state, GOAL, START, c, v, r)
@@ -41,13 +42,13 @@ def _random_state(rng):
 
 @pytest.fixture(scope="module")
 def program():
-    return build_program(NmpcSpec(n_obstacles=6))
+    return build_program(paper.nmpc_spec(max_obstacles=6))
 
 
 @pytest.fixture(scope="module")
 def constant_program():
     """K = 1: one constant command inside V_c ∩ V_d, DWA's decision space."""
-    return build_program(NmpcSpec(n_obstacles=6, blocks=1))
+    return build_program(paper.nmpc_spec(max_obstacles=6, blocks=1))
 
 
 # ------------------------------------------------------------------ cost-term additions
@@ -166,7 +167,7 @@ def test_program_layout(program):
     s = program.spec
     assert program.nx == 7 and program.nu == 2
     assert program.n_w == (s.n_steps + 1) * program.nx + s.n_steps * program.nu
-    assert program.n_p == 9 + 5 * s.n_obstacles
+    assert program.n_p == 9 + 5 * s.max_obstacles
     # gaps, initial state and interior-of-block rates are the equality rows
     assert sum(program.equality) == s.n_steps * program.nx + 5
     # the stage shift moves stage k+1 into stage k and repeats the last stage
@@ -181,14 +182,15 @@ def test_program_layout(program):
 
 
 @pytest.mark.parametrize("options, match", [
-    ({"n_steps": 0}, "n_steps"), ({"dt": 0.0}, "dt"), ({"blocks": 31}, "blocks"),
-    ({"prediction": "psychic"}, "prediction"), ({"margin": -0.1}, "margin"),
+    ({"horizon_steps": 0}, "horizon_steps"), ({"dt": 0.0}, "dt"), ({"blocks": 31}, "blocks"),
+    ({"prediction": "psychic"}, "prediction"), ({"collision_margin": -0.1}, "collision_margin"),
     ({"v_min": 2.0}, "v_min"), ({"progress_mode": "sometimes"}, "progress_mode"),
-    ({"weights": 1.0}, "weights"), ({"method": "rk4"}, "method"),
+    ({"weights": 1.0}, "weights"), ({"integrator": "rk4"}, "integrator"),
+    ({"max_obstacles": -1}, "max_obstacles"), ({"sharpness": 0.0}, "sharpness"),
 ])
 def test_spec_rejects_bad_values(options, match):
     with pytest.raises(ValueError, match=match):
-        NmpcSpec(**options)
+        paper.nmpc_spec(**options)
 
 
 def test_sequence_cost_is_the_objective_built_from_the_shared_terms(program):
@@ -212,7 +214,7 @@ def test_sequence_cost_is_the_objective_built_from_the_shared_terms(program):
     braking = gaps[-1].min() - commands[-1, 0] ** 2 / (2 * s.linear_accel)   # d_N − v²/(2a)
     assert program.braking_gap(poses, commands, p) == pytest.approx(braking, abs=1e-12)
     expected = -objective(terms, s.weights) + s.smoothness * rate + s.slack_weight * max(
-        0.0, s.margin - m, s.margin - braking)
+        0.0, s.collision_margin - m, s.collision_margin - braking)
     assert cost[0] == pytest.approx(expected, abs=1e-10)
 
 
@@ -233,9 +235,9 @@ def test_every_constraint_holds_at_the_solution(program):
         # dynamics gaps within the solver's tolerance, accumulated over N steps
         assert sol.poses == pytest.approx(rollout_sequence(state[:3], u, s.dt), abs=2e-5)
         gaps = surface_distance(sol.poses[1:, None, :2], OBSTACLES[None], RADII)
-        assert gaps.min() >= s.margin - 1e-5 and sol.slack <= 1e-6
+        assert gaps.min() >= s.collision_margin - 1e-5 and sol.slack <= 1e-6
         # able to stop after the horizon: d_N ≥ margin + v²/(2a)
-        assert gaps[-1].min() - u[-1, 0] ** 2 / (2 * s.linear_accel) >= s.margin - 1e-5
+        assert gaps[-1].min() - u[-1, 0] ** 2 / (2 * s.linear_accel) >= s.collision_margin - 1e-5
         # m is eq. 6's l: no larger than the smallest gap and, where the smooth clearance
         # still has a slope, equal to it (beyond L the term is flat and m may lag behind)
         assert sol.clearance <= gaps.min() + 1e-6
@@ -245,7 +247,7 @@ def test_every_constraint_holds_at_the_solution(program):
 
 
 def test_move_blocking_holds_the_command_inside_each_block():
-    program = build_program(NmpcSpec(n_obstacles=6, blocks=3))
+    program = build_program(paper.nmpc_spec(max_obstacles=6, blocks=3))
     state = np.array([0.0, 0.0, 0.3, 0.2, 0.0])
     p = _parameters(program, state)
     sol = NmpcSolver(program, "fatrop").solve(p, program.guess_from_commands([0.3, 0.0], p))
@@ -347,7 +349,7 @@ def test_iteration_limit_gives_a_non_converged_solution_not_an_exception(program
 def test_unknown_solver_and_merged_options():
     with pytest.raises(ValueError, match="solver must be one of"):
         default_options("cplex")
-    program = build_program(NmpcSpec(n_steps=5, n_obstacles=1))
+    program = build_program(paper.nmpc_spec(horizon_steps=5, max_obstacles=1))
     solver = NmpcSolver(program, "ipopt", {"tol": 1e-4, "casadi": {"print_time": False}})
     assert solver.options["ipopt"]["tol"] == 1e-4
     assert solver.options["ipopt"]["mu_strategy"] == "adaptive"  # defaults kept
@@ -376,7 +378,7 @@ def test_stationarity_vanishes_at_a_solution_and_not_at_a_shifted_guess(program)
 
 
 def test_constant_velocity_prediction_keeps_clear_of_the_moved_obstacles():
-    program = build_program(NmpcSpec(n_obstacles=2, prediction="constant_velocity"))
+    program = build_program(paper.nmpc_spec(max_obstacles=2, prediction="constant_velocity"))
     # an obstacle crossing the straight path to the goal
     centers, velocities = np.array([[3.0, 0.5], [8.0, 8.0]]), np.array([[0.0, 0.3], [0.0, 0.0]])
     state = np.array([0.0, 2.0, 0.0, 1.0, 0.0])
@@ -386,14 +388,14 @@ def test_constant_velocity_prediction_keeps_clear_of_the_moved_obstacles():
     assert sol.converged, sol.message
     moved = predict_obstacles(centers, velocities, 30, 0.1, "constant_velocity")
     gaps = surface_distance(sol.poses[1:, None, :2], moved[1:], np.array([0.5, 0.5]))
-    assert gaps.min() >= program.spec.margin - 1e-5
+    assert gaps.min() >= program.spec.collision_margin - 1e-5
     static = surface_distance(sol.poses[1:, None, :2], centers[None], np.array([0.5, 0.5]))
     assert not np.allclose(gaps, static)  # the prediction did move them
 
 
 def test_terminal_cost_enters_the_objective():
-    base = NmpcSpec(n_obstacles=1)
-    with_terminal = NmpcSpec(n_obstacles=1, terminal_weight=1.0)
+    base = paper.nmpc_spec(max_obstacles=1)
+    with_terminal = paper.nmpc_spec(max_obstacles=1, terminal_weight=1.0)
     state = np.array([1.0, 1.0, 0.3, 0.5, 0.0])
     costs = []
     for spec in (base, with_terminal):
@@ -409,7 +411,7 @@ def test_terminal_cost_enters_the_objective():
 
 @pytest.mark.slow
 def test_compiled_code_is_cached_on_disk(tmp_path):
-    program = build_program(NmpcSpec(n_steps=3, n_obstacles=1))
+    program = build_program(paper.nmpc_spec(horizon_steps=3, max_obstacles=1))
     first = NmpcSolver(program, "ipopt", jit=True, cache_dir=tmp_path)
     second = NmpcSolver(program, "ipopt", jit=True, cache_dir=tmp_path)
     assert not first.cache_hit and first.compile_time > 0

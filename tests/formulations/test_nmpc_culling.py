@@ -10,18 +10,19 @@ from formulations.costs import ObjectiveWeights
 from formulations.geometry import surface_distance
 from formulations.nmpc import (NmpcSpec, build_program, make_solver, obstacle_reach_gaps,
                                obstacle_slots, predict_obstacles, rollout_sequence)
+from tests import paper
 
 GOAL, START = np.array([8.0, 6.0]), np.array([0.0, 0.0])
 
 
 def test_influence_distance_is_the_cap_or_the_braking_distance():
-    spec = NmpcSpec()  # L = 1, v_max = 1, a = 3: the cap 2·L dominates
+    spec = paper.nmpc_spec()  # L = 1, v_max = 1, a = 3: the cap 2·L dominates
     assert spec.influence_distance == pytest.approx(2.0)
-    fast = NmpcSpec(v_max=4.0, linear_accel=1.0, margin=0.05)
+    fast = paper.nmpc_spec(v_max=4.0, linear_accel=1.0, collision_margin=0.05)
     assert fast.influence_distance == pytest.approx(0.05 + 16.0 / 2.0)
-    assert NmpcSpec(v_max=4.0, linear_accel=1.0, terminal_braking=False).influence_distance \
+    assert paper.nmpc_spec(v_max=4.0, linear_accel=1.0, terminal_braking=False).influence_distance \
         == pytest.approx(2.0)
-    assert NmpcSpec(v_min=-2.0, v_max=1.0).max_speed == 2.0
+    assert paper.nmpc_spec(v_min=-2.0, v_max=1.0).max_speed == 2.0
 
 
 @pytest.mark.parametrize("prediction", ["static", "constant_velocity"])
@@ -29,7 +30,7 @@ def test_reach_gaps_bound_every_predicted_distance(prediction):
     """Random admissible command sequences never bring a predicted state closer to a
     predicted obstacle than the bound (triangle inequality over the horizon)."""
     rng = np.random.default_rng(7)
-    spec = NmpcSpec(n_steps=20, v_min=-0.5, prediction=prediction, robot_radius=0.2)
+    spec = paper.nmpc_spec(horizon_steps=20, v_min=-0.5, prediction=prediction, robot_radius=0.2)
     centers = rng.uniform(-4.0, 4.0, (12, 2))
     velocities = rng.uniform(-0.8, 0.8, (12, 2))
     radii = rng.uniform(0.1, 0.6, 12)
@@ -80,10 +81,10 @@ def test_culled_program_has_the_same_optimum(prediction):
     """Where culling is exact (no relevant obstacle left out), the program with 4 slots and
     the program with a slot for every obstacle give every admissible plan the same objective,
     and the full program's optimum is the culled program's optimum."""
-    weights = ObjectiveWeights(heading_term="dh", reading="paper", progress=1.0)
-    common = dict(n_steps=15, weights=weights, prediction=prediction, robot_radius=0.1)
-    full = build_program(NmpcSpec(n_obstacles=15, **common))
-    culled = build_program(NmpcSpec(n_obstacles=4, **common))
+    weights = paper.weights(heading_term="dh", reading="paper", progress=1.0)
+    common = dict(horizon_steps=15, weights=weights, prediction=prediction, robot_radius=0.1)
+    full = build_program(paper.nmpc_spec(max_obstacles=15, **common))
+    culled = build_program(paper.nmpc_spec(max_obstacles=4, **common))
     solvers = make_solver(full), make_solver(culled)
     rng = np.random.default_rng(3)
     spec = culled.spec
@@ -113,4 +114,4 @@ def test_culled_program_has_the_same_optimum(prediction):
         # u_0 up to the solver's tolerance on a flat objective (ω is weighted by little more
         # than the 1e-3 smoothness term near the optimum)
         assert np.max(np.abs(a.commands[0] - b.commands[0])) < 5e-3
-        assert full.node_clearance(b.poses, p_full) >= spec.margin - 1e-6
+        assert full.node_clearance(b.poses, p_full) >= spec.collision_margin - 1e-6

@@ -16,10 +16,11 @@ from formulations.geometry import arc_clearance
 from formulations.search import (TIE_TOLERANCE, SearchSettings, evaluate_samples, score_samples,
                                  select_sample, window_search)
 from formulations.window import braking_admissible, braking_command, dynamic_window
+from tests import paper
 
 PAPER = SimpleNamespace(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0, angular_accel=4.0)
-DWA = ObjectiveWeights()
-EDWA = ObjectiveWeights(heading_term="dh")
+DWA = paper.weights()
+EDWA = paper.weights(heading_term="dh")
 
 
 # -- a three-sample example, scored by hand ------------------------------------------------
@@ -40,7 +41,7 @@ def _three_samples():
 
 
 def _search(weights, normalisation):
-    s = SearchSettings(normalisation=normalisation, collision_margin=0.0)
+    s = paper.settings(normalisation=normalisation, collision_margin=0.0)
     return window_search([0, 0, 0], [0.5, 0.0], [3, 3], [0, 0], [[2.0, 1.2]], [0.5], PAPER,
                          weights, s, commands=[[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]])
 
@@ -95,7 +96,7 @@ def test_sum_normalisation_cancels_a_common_factor(seed, c, n):
 def test_edwa_with_equal_dist_picks_what_dwa_picks_on_real_samples(x, y, th, v, w, seed):
     rng = np.random.default_rng(seed)
     centers, radii = rng.uniform(0, 10, (8, 2)), np.full(8, 0.5)
-    s = SearchSettings()
+    s = paper.settings()
     cmds = window_search([x, y, th], [v, w], [10, 10], [0, 0], centers, radii, PAPER, DWA,
                          s).commands
     ev = evaluate_samples(cmds, [x, y, th], [10, 10], [0, 0], centers, radii, PAPER, DWA, s)
@@ -108,7 +109,7 @@ def test_edwa_with_equal_dist_picks_what_dwa_picks_on_real_samples(x, y, th, v, 
 
 def test_normalisation_runs_over_admissible_samples_only():
     # The v = 1 sample runs into a disc placed on its path: it is not scored and not summed.
-    s = SearchSettings()
+    s = paper.settings()
     res = window_search([0, 0, 0], [0.5, 0.0], [3, 3], [0, 0], [[2.8, 0.0]], [0.5], PAPER, DWA,
                         s, commands=[[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]])
     np.testing.assert_array_equal(res.admissible, [True, True, False])
@@ -135,7 +136,7 @@ def test_boxed_in_robot_brakes_and_reports_infeasible():
     angles = np.linspace(0, 2 * np.pi, 16, endpoint=False)
     centers = 1.5 * np.column_stack((np.cos(angles), np.sin(angles)))
     res = window_search([0, 0, 0], [1.0, 0.0], [10, 10], [0, 0], centers, np.full(16, 0.5),
-                        PAPER, DWA, SearchSettings())
+                        PAPER, DWA, paper.settings())
     assert not res.feasible and res.chosen == -1
     assert np.all(res.collision)
     np.testing.assert_allclose(res.command, braking_command(1.0, 0.0, PAPER, 0.1))
@@ -146,7 +147,7 @@ def test_boxed_in_robot_brakes_and_reports_infeasible():
 
 def test_starting_inside_an_obstacle_is_infeasible():
     res = window_search([0, 0, 0], [0.0, 0.0], [10, 10], [0, 0], [[0.2, 0.0]], [0.5], PAPER,
-                        EDWA, SearchSettings())
+                        EDWA, paper.settings())
     assert not res.feasible
     np.testing.assert_allclose(res.command, [0.0, 0.0])
 
@@ -154,7 +155,7 @@ def test_starting_inside_an_obstacle_is_infeasible():
 def test_braking_reason_appears_when_the_horizon_is_shorter_than_the_stop():
     # One step of prediction (0.1 m at 1 m/s) stops short of a disc entered after 0.12 m, but
     # stopping from 1 m/s takes 1/6 m: V_m removes the sample, the horizon check does not.
-    s = SearchSettings(horizon_steps=1, collision_margin=0.0)
+    s = paper.settings(horizon_steps=1, collision_margin=0.0)
     res = window_search([0, 0, 0], [1.0, 0.0], [10, 0], [0, 0], [[0.62, 0.0]], [0.5], PAPER,
                         DWA, s, commands=[[1.0, 0.0], [0.7, 0.0]])
     np.testing.assert_allclose(res.contact_length, [0.12, 0.12])
@@ -170,7 +171,7 @@ def test_long_horizon_makes_braking_redundant():
     for _ in range(20):
         centers = rng.uniform(-4, 4, (12, 2))
         res = window_search([0, 0, 0], [rng.uniform(0, 1), rng.uniform(-2, 2)], [10, 10],
-                            [0, 0], centers, np.full(12, 0.5), PAPER, DWA, SearchSettings())
+                            [0, 0], centers, np.full(12, 0.5), PAPER, DWA, paper.settings())
         assert not np.any(res.braking & ~res.collision)
 
 
@@ -184,7 +185,7 @@ def test_chosen_command_lies_in_the_window_and_is_admissible(x, y, th, v, w, see
     rng = np.random.default_rng(seed)
     centers, radii = rng.uniform(0, 10, (15, 2)), rng.uniform(0.2, 0.8, 15)
     limits = SimpleNamespace(**{**vars(PAPER), "v_min": -0.5}) if reverse else PAPER
-    s = SearchSettings(omega_rule=rule, horizon_steps=steps)
+    s = paper.settings(omega_rule=rule, horizon_steps=steps)
     res = window_search([x, y, th], [v, w], [10, 10], [0, 0], centers, radii, limits,
                         EDWA if edwa else DWA, s)
     v_lo, v_hi, w_lo, w_hi = dynamic_window(v, w, limits, 0.1)
@@ -209,14 +210,14 @@ def test_constant_velocity_prediction_sees_a_crossing_obstacle():
     # t = 2 s, when the robot driving straight at 1 m/s gets there too.
     common = dict(commands=[[1.0, 0.0]], velocities=[[0.0, 1.0]])
     args = ([0, 0, 0], [1.0, 0.0], [10, 0], [0, 0], [[2.0, -2.0]], [0.3], PAPER, DWA)
-    static = window_search(*args, SearchSettings(prediction="static"), **common)
-    moving = window_search(*args, SearchSettings(prediction="constant_velocity"), **common)
+    static = window_search(*args, paper.settings(prediction="static"), **common)
+    moving = window_search(*args, paper.settings(prediction="constant_velocity"), **common)
     assert static.feasible and not moving.feasible
     assert moving.contact_length[0] == pytest.approx(2.0 - 0.31 / math.sqrt(2), abs=0.02)
 
 
 def test_euler_prediction_scores_the_euler_rollout():
-    s = SearchSettings(dynamics="euler")
+    s = paper.settings(integrator="euler")
     cmds = [[0.5, 1.0], [0.8, -0.6]]
     res = window_search([1, 2, 0.3], [0.6, 0.0], [10, 10], [0, 0], [[3.0, 3.0]], [0.5], PAPER,
                         DWA, s, commands=cmds)
@@ -230,26 +231,29 @@ def test_euler_prediction_scores_the_euler_rollout():
 
 def test_no_obstacles_gives_full_clearance_and_heads_for_the_goal():
     res = window_search([0, 0, 0], [1.0, 0.0], [10, 0], [0, 0], [], [], PAPER, EDWA,
-                        SearchSettings())
+                        paper.settings())
     assert np.all(res.terms["dist"] == 1.0) and res.feasible
     np.testing.assert_allclose(res.command, [1.0, 0.0])
 
 
 @pytest.mark.parametrize("field, value, message", [
-    ("dt", 0.0, r"dt must be a number in \(0, inf\) s"),
-    ("horizon_steps", 0, "horizon_steps must be an integer >= 1"),
-    ("horizon_steps", 2.0, "horizon_steps must be an integer >= 1"),
-    ("dv", -0.1, r"dv must be a number in \(0, inf\)"),
-    ("n_v", 1, "n_v must be None or an integer >= 2"),
+    ("dt", 0.0, r"dt must be in \(0, 10\]"),
+    ("dt", float("nan"), "dt must be a number"),
+    ("dt", True, "dt must be a number"),
+    ("horizon_steps", 0, r"horizon_steps must be an integer \[1, 10000\]"),
+    ("horizon_steps", 2.0, "horizon_steps must be an integer"),
+    ("dv", -0.1, r"dv must be in \(0, inf\)"),
+    ("dv", float("inf"), "dv must be finite"),
+    ("n_v", 1, r"n_v must be an integer \[2, 100000\]"),
     ("normalisation", "max", r"normalisation must be one of \('sum', 'none'\)"),
-    ("dynamics", "rk4", r"dynamics must be one of \('exact', 'euler'\)"),
+    ("integrator", "rk4", r"integrator must be one of \('exact', 'euler'\)"),
     ("prediction", "oracle", "prediction must be one of"),
     ("omega_rule", "x", "omega_rule must be one of"),
-    ("collision_margin", -1.0, r"collision_margin must be a number in \[0, inf\) m"),
+    ("collision_margin", -1.0, r"collision_margin must be in \[0, inf\)"),
 ])
 def test_settings_are_validated(field, value, message):
     with pytest.raises(ValueError, match=message):
-        SearchSettings(**{field: value})
+        paper.settings(**{field: value})
 
 
 def test_reversing_samples_see_the_obstacles_behind():
@@ -258,14 +262,14 @@ def test_reversing_samples_see_the_obstacles_behind():
     limits = SimpleNamespace(v_min=-0.5, v_max=1.0, omega_max=2.0, linear_accel=3.0,
                              angular_accel=4.0)
     res = window_search([0, 0, 0], [0.0, 0.0], [-10, 0], [0, 0], [[-0.8, 0.0]], [0.3], limits,
-                        DWA, SearchSettings(), commands=[[-0.3, 0.0], [-0.2, 0.0], [0.3, 0.0]])
+                        DWA, paper.settings(), commands=[[-0.3, 0.0], [-0.2, 0.0], [0.3, 0.0]])
     np.testing.assert_array_equal(res.collision, [True, True, False])
     np.testing.assert_allclose(res.contact_length[:2], 0.8 - 0.31)
     # A reversing turn that just misses the disc: the exact arc and the Euler polyline agree
     # to within the Euler step's error (the searched gap includes the 1 cm margin's offset).
     gap, _ = arc_clearance([0, 0, 0], [[-0.3, 0.4]], 3.0, [[-0.8, 0.0]], [0.3])
     euler = window_search([0, 0, 0], [0.0, 0.0], [-10, 0], [0, 0], [[-0.8, 0.0]], [0.3], limits,
-                          DWA, SearchSettings(dynamics="euler"), commands=[[-0.3, 0.4]])
+                          DWA, paper.settings(integrator="euler"), commands=[[-0.3, 0.4]])
     assert 0 < gap[0, 0] < 0.1 and not euler.collision[0]
     assert euler.min_gap[0] == pytest.approx(gap[0, 0], abs=0.02)
 
@@ -279,7 +283,7 @@ def test_culled_evaluation_agrees_with_the_full_closed_form(x, y, th, v, w, seed
     rng = np.random.default_rng(seed)
     centers, radii = rng.uniform(0, 10, (25, 2)), rng.uniform(0.2, 0.8, 25)
     limits = SimpleNamespace(**{**vars(PAPER), "v_min": -0.5})
-    s = SearchSettings(horizon_steps=steps)
+    s = paper.settings(horizon_steps=steps)
     cmds = window_search([x, y, th], [v, w], [10, 10], [0, 0], centers, radii, limits, DWA,
                          s).commands
     ev = evaluate_samples(cmds, [x, y, th], [10, 10], [0, 0], centers, radii, limits, DWA, s)

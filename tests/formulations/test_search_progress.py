@@ -17,6 +17,7 @@ from formulations.nmpc import NmpcSpec, build_program, obstacle_slots
 from formulations.nmpc_spec import PROGRESS_MODES as NMPC_PROGRESS_MODES
 from formulations.search import (SCORED_TERMS, SearchSettings, evaluate_samples, score_samples,
                                  select_sample, window_search)
+from tests import paper
 
 PAPER = SimpleNamespace(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0, angular_accel=4.0)
 REVERSING = SimpleNamespace(v_min=-0.5, v_max=1.0, omega_max=2.0, linear_accel=3.0,
@@ -27,9 +28,9 @@ REVERSING = SimpleNamespace(v_min=-0.5, v_max=1.0, omega_max=2.0, linear_accel=3
 
 def test_progress_modes_are_the_nmpcs():
     assert costs.PROGRESS_MODES == NMPC_PROGRESS_MODES == ("end", "mean")
-    assert SearchSettings().progress_mode == "end"
+    assert paper.settings().progress_mode == "end"
     with pytest.raises(ValueError, match=r"progress_mode must be one of \('end', 'mean'\)"):
-        SearchSettings(progress_mode="start")
+        paper.settings(progress_mode="start")
 
 
 # -- a three-sample example, by hand ---------------------------------------------------------
@@ -39,8 +40,8 @@ def _straight(mode, normalisation="sum"):
     two steps; straight samples v = -1, 0, 1, 1.5 m/s with v ∈ [-1, 1.5]."""
     limits = SimpleNamespace(v_min=-1.0, v_max=1.5, omega_max=2.0, linear_accel=3.0,
                              angular_accel=4.0)
-    weights = ObjectiveWeights(alpha=0.0, beta=0.0, gamma=0.4, progress=1.0)
-    s = SearchSettings(dt=1.0, horizon_steps=2, normalisation=normalisation,
+    weights = paper.weights(alpha=0.0, beta=0.0, gamma=0.4, progress=1.0)
+    s = paper.settings(dt=1.0, horizon_steps=2, normalisation=normalisation,
                        progress_mode=mode, collision_margin=0.0)
     return window_search([0, 0, 0], [0, 0], [4, 0], [0, 0], [], [], limits, weights, s,
                          commands=[[-1.0, 0.0], [0.0, 0.0], [1.0, 0.0], [1.5, 0.0]])
@@ -65,16 +66,16 @@ def test_three_sample_progress_by_hand(dynamics):
     np.testing.assert_allclose(end.scores, 0.4 * vel_n + np.array([0, 0, 0.4, 0.6]), atol=1e-12)
     assert mean.chosen == end.chosen == 3
     if dynamics == "euler":  # straight lines: the Euler rollout is the same path
-        s = SearchSettings(dt=1.0, horizon_steps=2, progress_mode="mean", dynamics="euler",
+        s = paper.settings(dt=1.0, horizon_steps=2, progress_mode="mean", integrator="euler",
                            collision_margin=0.0)
         ev = evaluate_samples([[1.0, 0.0], [1.5, 0.0]], [0, 0, 0], [4, 0], [0, 0], [], [],
-                              PAPER, ObjectiveWeights(progress=1.0), s)
+                              PAPER, paper.weights(progress=1.0), s)
         np.testing.assert_allclose(ev.terms["progress"], [3 / 8, 9 / 16], atol=1e-12)
 
 
 def test_progress_weight_zero_leaves_the_mode_without_effect():
     a, b = (window_search([1, 2, 0.3], [0.4, 0.2], [10, 10], [0, 0], [[3, 3]], [0.5], PAPER,
-                          ObjectiveWeights(heading_term="dh"), SearchSettings(progress_mode=m))
+                          paper.weights(heading_term="dh"), paper.settings(progress_mode=m))
             for m in ("end", "mean"))
     np.testing.assert_array_equal(a.scores, b.scores)
 
@@ -85,8 +86,8 @@ def test_progress_weight_zero_leaves_the_mode_without_effect():
 def test_constant_trajectory_scores_the_same_in_edwa_and_in_the_nmpc(command):
     """A constant command's trajectory, scored by the window search (progress_mode "mean",
     the robot's v_min < 0) and by the NMPC program's own terms: same progress and vel."""
-    weights = ObjectiveWeights(heading_term="dh", progress=1.0)
-    spec = NmpcSpec(n_obstacles=2, v_min=REVERSING.v_min, weights=weights, progress_mode="mean")
+    weights = paper.weights(heading_term="dh", progress=1.0)
+    spec = paper.nmpc_spec(max_obstacles=2, v_min=REVERSING.v_min, weights=weights, progress_mode="mean")
     program = build_program(spec)
     goal, start = np.array([10.0, 10.0]), np.array([0.0, 0.0])
     centers, radii = np.array([[4.0, 1.0], [1.0, 4.5]]), np.array([0.5, 0.5])
@@ -95,7 +96,7 @@ def test_constant_trajectory_scores_the_same_in_edwa_and_in_the_nmpc(command):
     p = program.parameters(state, goal, start, c, v, r)
     nmpc = program.terms(program.guess_from_commands(np.array(command), p), p)
     ev = evaluate_samples(np.array([command]), state[:3], goal, start, centers, radii, REVERSING,
-                          weights, SearchSettings(normalisation="none", progress_mode="mean",
+                          weights, paper.settings(normalisation="none", progress_mode="mean",
                                                   collision_margin=0.0))
     assert nmpc["progress"] > 0   # where the window search's floor does not act
     for key in ("progress", "vel", "heading", "Dist", "Dh", "aim"):
@@ -116,7 +117,7 @@ def test_velocity_over_the_box():
     assert floored_progress([0.3, -0.2, 0.0]).tolist() == [0.3, 0.0, 0.0]
     # objective_terms' old signature still works, and keeps the signed 1 - Dist (the NMPC's)
     terms = objective_terms(np.array([[-5.0, 0.0, 0.0]]), np.array([0.5]), np.array([2.0]),
-                            [10, 0], [0, 0], 1.0, ObjectiveWeights())
+                            [10, 0], [0, 0], 1.0, paper.weights())
     assert terms["progress"][0] == pytest.approx(-0.5) and terms["vel"][0] == 0.5
 
 
@@ -132,9 +133,9 @@ def test_reversing_robot_keeps_normalised_terms_in_unit_interval(x, y, th, v, w,
     Dist > 1 and a heading away from the goal."""
     rng = np.random.default_rng(seed)
     centers = rng.uniform(-4, 10, (12, 2))
-    weights = ObjectiveWeights(heading_term="dh" if edwa else "heading", progress=1.0)
+    weights = paper.weights(heading_term="dh" if edwa else "heading", progress=1.0)
     res = window_search([x, y, th], [v, w], [10, 10], [0, 0], centers, np.full(12, 0.5),
-                        REVERSING, weights, SearchSettings(n_v=9, n_omega=11, progress_mode=mode))
+                        REVERSING, weights, paper.settings(n_v=9, n_omega=11, progress_mode=mode))
     ok = res.admissible
     if not ok.any():
         return
@@ -155,11 +156,11 @@ def test_paper_robot_choice_is_unchanged(seed):
     pose = np.array([*rng.uniform(0, 6, 2), rng.uniform(-3, 3)])
     vel = np.array([rng.uniform(0, 1), rng.uniform(-2, 2)])
     centers = rng.uniform(0, 10, (15, 2))
-    for weights in (ObjectiveWeights(), ObjectiveWeights(heading_term="dh"),
-                    ObjectiveWeights(heading_term="dh", reading="error"),
-                    ObjectiveWeights(heading_term="dh", progress=0.5)):
+    for weights in (paper.weights(), paper.weights(heading_term="dh"),
+                    paper.weights(heading_term="dh", reading="error"),
+                    paper.weights(heading_term="dh", progress=0.5)):
         res = window_search(pose, vel, [10, 10], [0, 0], centers, np.full(15, 0.5), PAPER,
-                            weights, SearchSettings())
+                            weights, paper.settings())
         np.testing.assert_array_equal(res.terms["vel"], res.commands[:, 0] / PAPER.v_max)
         old = dict(res.terms, progress=1 - res.terms["Dist"])
         _, scores = score_samples(old, res.admissible, weights, "sum")

@@ -1,0 +1,381 @@
+"""Presets: every default value of every built-in planner, written once, each with its reason.
+
+A :class:`Preset` is a frozen tree of sections. The planners' configurations are built from it
+(:func:`edwa_opt.make_config`), so a value shared by several planners (dt, the horizon, the
+weights, L, the collision margin, the integrator, the obstacle prediction) is stated once and
+reaches every planner: the window search (``dwa``, ``edwa``, ``edwa-error``), the NMPC
+(``nmpc``, ``nmpc-dwa``, ``nmpc-seeded`` and its seeding search) and ``goal-seeking``.
+
+Presets are named entries of a registry (:func:`register_preset`, :func:`get_preset`,
+:func:`available_presets`): a second setting of the experiments is one new entry, usually
+``dataclasses.replace`` of the ``paper`` preset. :attr:`Preset.reasons` maps each field's path
+(``"search.dv"``) to why it has its value; :meth:`Preset.describe` prints the table.
+
+The NMPC's reasons were measured in closed loop with Fatrop on ``classic``, ``paper_scene_1``,
+``paper_scene_2`` and ``random_scene(seed, 15, 5)`` for seeds 1-8
+(``python -m comparisons.bench_nmpc`` reproduces the timing part).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any, Mapping
+
+from formulations.costs import ObjectiveWeights
+from formulations.nmpc_spec import NmpcSettings, SolverSettings
+from formulations.search import SearchSettings
+
+from .errors import ConfigurationError
+from .robot import RobotLimits
+from .validation import (require_bool, require_choice, require_number, require_optional_int,
+                         unknown_name)
+
+__all__ = ["Timing", "SearchGrid", "NmpcPreset", "GoalSeekingGains", "Preset", "SEEDINGS",
+           "PAPER", "register_preset", "get_preset", "available_presets", "unregister_preset"]
+
+SEEDINGS: tuple[str, ...] = ("none", "grid")
+"""How the NMPC's first solve of a step is started: ``"grid"`` from the best EDWA sample."""
+
+
+@dataclass(frozen=True, slots=True)
+class Timing:
+    """What every planner shares: the control period and the prediction.
+
+    Parameters
+    ----------
+    dt : float
+        Control period, s.
+    horizon_steps : int
+        Prediction horizon in control periods (T = horizon_steps · dt).
+    integrator : {"exact", "euler"}
+        Discretisation of the unicycle over the horizon.
+    prediction : {"static", "constant_velocity"}
+        Obstacle motion over the horizon.
+    collision_margin : float
+        A predicted gap below this counts as contact, m.
+    """
+
+    dt: float
+    horizon_steps: int
+    integrator: str
+    prediction: str
+    collision_margin: float
+
+
+@dataclass(frozen=True, slots=True)
+class SearchGrid:
+    """The window search's own settings (grid, normalisation, eq. 3's ω rule, progress)."""
+
+    dv: float
+    domega: float
+    normalisation: str
+    omega_rule: str
+    progress_mode: str
+    n_v: int | None = None
+    n_omega: int | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class NmpcPreset:
+    """The NMPC's own settings: its objective's progress term, the program, the solver and the
+    per-step strategy (see :class:`formulations.nmpc_spec.NmpcSettings`)."""
+
+    progress: float
+    progress_mode: str
+    max_obstacles: int
+    slack_weight: float
+    smoothness: float
+    sharpness: float
+    kink_smoothing: float
+    terminal_braking: bool
+    terminal_weight: float
+    solver: SolverSettings
+    seeding: str
+    warm_start: bool
+    retry: bool
+    blocks: int | None = None
+    terminal_speed: float | None = None
+
+    def __post_init__(self) -> None:
+        require_number("progress", self.progress, 0.0)
+        require_choice("seeding", self.seeding, SEEDINGS)
+        require_bool("warm_start", self.warm_start)
+        require_bool("retry", self.retry)
+        require_optional_int("blocks", self.blocks, 1)
+        if not isinstance(self.solver, SolverSettings):
+            raise ConfigurationError(f"nmpc.solver must be a SolverSettings, got {self.solver!r}")
+
+
+@dataclass(frozen=True, slots=True)
+class GoalSeekingGains:
+    """Gains of the proportional goal-seeking baseline, 1/s."""
+
+    k_v: float
+    k_omega: float
+
+    def __post_init__(self) -> None:
+        require_number("k_v", self.k_v, 0.0, lo_open=True)
+        require_number("k_omega", self.k_omega, 0.0, lo_open=True)
+
+
+@dataclass(frozen=True, slots=True)
+class Preset:
+    """One named setting of every planner's defaults.
+
+    Parameters
+    ----------
+    name : str
+        Registry name (``make_planner(..., preset=name)``).
+    robot : RobotLimits
+        The robot planners are built for when none is given.
+    timing : Timing
+        dt, horizon, integrator, obstacle prediction, collision margin: shared by all planners.
+    objective : ObjectiveWeights
+        α, β, γ, heading term, reading of eq. 10, L, progress weight (the window search's; the
+        NMPC replaces the progress weight by ``nmpc.progress``; planner specs such as
+        ``edwa`` set the heading term).
+    search : SearchGrid
+        The window search's grid and options.
+    nmpc : NmpcPreset
+        The NMPC's program, solver and strategy.
+    goal_seeking : GoalSeekingGains
+    reasons : Mapping[str, str]
+        Why each value: field path (``"timing.dt"``) → reason.
+    description : str
+        One line for listings.
+    """
+
+    name: str
+    robot: RobotLimits
+    timing: Timing
+    objective: ObjectiveWeights
+    search: SearchGrid
+    nmpc: NmpcPreset
+    goal_seeking: GoalSeekingGains
+    reasons: Mapping[str, str] = field(default_factory=dict)
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigurationError(f"preset name must be a non-empty string, got {self.name!r}")
+        object.__setattr__(self, "reasons", MappingProxyType(dict(self.reasons)))
+        unknown = sorted(set(self.reasons) - set(self.paths()))
+        if unknown:
+            raise ConfigurationError(f"preset {self.name!r}: reasons for unknown fields {unknown}")
+        # Validate every derived configuration now, not when a planner is first built.
+        self.search_settings()
+        self.nmpc_settings()
+
+    # ------------------------------------------------------------ derived configurations
+    def search_settings(self) -> SearchSettings:
+        """The window search's :class:`~formulations.search.SearchSettings`."""
+        t, g = self.timing, self.search
+        return SearchSettings(dt=t.dt, horizon_steps=t.horizon_steps, dv=g.dv, domega=g.domega,
+                              normalisation=g.normalisation, integrator=t.integrator,
+                              prediction=t.prediction, omega_rule=g.omega_rule,
+                              collision_margin=t.collision_margin,
+                              progress_mode=g.progress_mode, n_v=g.n_v, n_omega=g.n_omega)
+
+    def nmpc_objective(self) -> ObjectiveWeights:
+        """The NMPC's objective: the shared one with the NMPC's progress weight."""
+        return dataclasses.replace(self.objective, progress=self.nmpc.progress)
+
+    def nmpc_settings(self) -> NmpcSettings:
+        """The NMPC program's :class:`~formulations.nmpc_spec.NmpcSettings`."""
+        t, n = self.timing, self.nmpc
+        return NmpcSettings(
+            dt=t.dt, horizon_steps=t.horizon_steps, integrator=t.integrator,
+            prediction=t.prediction, collision_margin=t.collision_margin,
+            max_obstacles=n.max_obstacles, progress_mode=n.progress_mode,
+            slack_weight=n.slack_weight, smoothness=n.smoothness, sharpness=n.sharpness,
+            kink_smoothing=n.kink_smoothing, terminal_braking=n.terminal_braking,
+            terminal_weight=n.terminal_weight, blocks=n.blocks, terminal_speed=n.terminal_speed)
+
+    # ------------------------------------------------------------ reporting
+    def to_dict(self) -> dict:
+        """The preset as plain nested dicts (reasons and description left out)."""
+        from .config_io import to_plain
+
+        return {f.name: to_plain(getattr(self, f.name)) for f in dataclasses.fields(self)
+                if f.name not in ("reasons", "description")}
+
+    def paths(self) -> tuple[str, ...]:
+        """Every value's path, ``"section.field"`` (``"robot.v_max"``, ``"nmpc.solver.name"``)."""
+        out = []
+
+        def walk(prefix, obj):
+            for f in dataclasses.fields(obj):
+                value = getattr(obj, f.name)
+                if dataclasses.is_dataclass(value):
+                    walk(f"{prefix}{f.name}.", value)
+                else:
+                    out.append(prefix + f.name)
+
+        for f in dataclasses.fields(self):
+            if f.name not in ("name", "reasons", "description"):
+                walk(f"{f.name}.", getattr(self, f.name))
+        return tuple(out)
+
+    def value(self, path: str) -> Any:
+        """The value at ``path`` (``"timing.dt"``)."""
+        obj = self
+        for part in path.split("."):
+            obj = getattr(obj, part)
+        return obj
+
+    def describe(self) -> str:
+        """A plain-text table: path, value, reason."""
+        rows = [(p, repr(self.value(p)), self.reasons.get(p, "")) for p in self.paths()]
+        width = max(len(p) for p, _, _ in rows)
+        vwidth = max(len(v) for _, v, _ in rows)
+        head = f"preset {self.name!r}" + (f": {self.description}" if self.description else "")
+        return "\n".join([head] + [f"  {p:<{width}}  {v:<{vwidth}}  {r}".rstrip()
+                                   for p, v, r in rows])
+
+
+_PAPER_REASONS = {
+    "robot.v_min": "The paper samples v ∈ [0, ...] and never drives backwards in simulation.",
+    "robot.v_max": "Section 4: v ≤ 1.0 m/s.",
+    "robot.omega_max": "Section 4: |ω| ≤ 2.0 rad/s (printed \"m/s\").",
+    "robot.linear_accel": "Section 4: a = 3.0 m/s².",
+    "robot.angular_accel": "Section 4: b = 4.0 rad/s².",
+    "robot.radius": "A point robot: the obstacles' 0.5 m \"influence radius\" is read as already "
+                    "including the robot, as in the classic DWA program.",
+    "timing.dt": "Section 4 (\"unit time\").",
+    "timing.horizon_steps": "30 periods = 3.0 s. Not in the paper; the classic DWA sample "
+                            "program's prediction time, which the paper's MATLAB follows.",
+    "timing.integrator": "The arcs the simulator integrates; \"euler\" is the classic program's "
+                         "step.",
+    "timing.prediction": "The paper scores a snapshot of the obstacles; \"constant_velocity\" "
+                         "moves them at their observed velocity.",
+    "timing.collision_margin": "Not in the paper: a predicted graze closer than 1 cm counts as "
+                               "contact, above the simulator's conservative 1 mm check.",
+    "objective.alpha": "Section 4, as printed.",
+    "objective.beta": "Section 4, as printed.",
+    "objective.gamma": "Section 4, as printed.",
+    "objective.heading_term": "DWA (eq. 5); the edwa, edwa-error and nmpc specs set \"dh\" "
+                              "(eq. 9).",
+    "objective.reading": "Eq. 10 as printed, Dh = Dist·heading; \"error\" weights the heading "
+                         "error instead (see formulations.costs). For the NMPC, a reward that "
+                         "grows with the end's distance from the goal is exploited by a "
+                         "continuous optimiser: with progress 0.5 the robot never reached the "
+                         "goal (0 of 5 scenes) where \"error\" reached 4 of 5; with progress 1 "
+                         "the exploitation is outweighed: 11 of 11 scenes reached in 163-241 "
+                         "steps, clearance ≥ 0.93 m (\"error\" also 11 of 11, but with limit "
+                         "cycles around obstacle pockets on three random seeds).",
+    "objective.safe_distance": "L of eq. 6, not printed: twice the obstacle radius, where the "
+                               "classic program saturates its clearance.",
+    "objective.progress": "Not in the paper: optional goal-progress reward, off for the window "
+                          "search. Setting the NMPC's value here puts EDWA on its footing.",
+    "search.dv": "Printed \"5 m/s\", impossible for v ≤ 1 m/s: read as 5 cm/s.",
+    "search.domega": "Printed \"6 rad/s\", wider than the window: read as 6 °/s = π/30 rad/s.",
+    "search.normalisation": "Eq. 12-14.",
+    "search.omega_rule": "Eq. 3's ω condition as printed (formulations.window."
+                         "braking_admissible); with the 3 s horizon V_m removes nothing the "
+                         "collision check keeps.",
+    "search.progress_mode": "Where the progress reward is measured: \"end\", 1 − Dist at the "
+                            "trajectory end; \"mean\", averaged over the predicted states "
+                            "(costs.running_progress, the NMPC's). Floored at 0 for eq. 12-14.",
+    "search.n_v": "None: the resolution dv decides the count.",
+    "search.n_omega": "None: the resolution domega decides the count.",
+    "nmpc.progress": "The paper's terms were designed for one constant arc. Over N free "
+                     "commands \"heading at the end\" is met by any plan that turns towards "
+                     "the goal in its last steps, and vel does not care about direction: "
+                     "with no progress term the robot drove away from the goal at full speed "
+                     "(paper_scene_1: 14 m from it after 600 steps). With progress 2 both "
+                     "readings reach every scene, passing closer to obstacles (0.08 m).",
+    "nmpc.progress_mode": "Measured at the plan's end only (\"end\") the plan keeps postponing "
+                          "the approach and the robot orbits about 1.9 m from the goal "
+                          "(timeouts on all five scenes tried); averaging Dist over the "
+                          "predicted states (\"mean\") reached every scene.",
+    "nmpc.max_obstacles": "Exact culling leaves 7-10 obstacles that matter on the benchmark "
+                          "scenes (median; at most 17); every solver row is per slot and "
+                          "stage, so 10 slots instead of 20 cut Fatrop's time per step by "
+                          "about a third, with the same closed-loop outcomes.",
+    "nmpc.slack_weight": "An L1 penalty is exact only above the constraint's multiplier: with "
+                         "weight 10 a plan cut 0.3 m into an obstacle.",
+    "nmpc.smoothness": "A regulariser of the Hessian that breaks ties between equally good "
+                       "plans without moving the optimum noticeably.",
+    "nmpc.sharpness": "s of the smooth clearance: within e^-20 of eq. 6 at 2·L.",
+    "nmpc.kink_smoothing": "|θ| and the distance to the goal have kinks where optima sit; with "
+                           "0.01 the p95 of the iterations per step on paper_scene_1 was 60, "
+                           "with 0.05 it was 35; 0.05 rad moves the heading term by ≤ 0.016.",
+    "nmpc.terminal_braking": "The NMPC's counterpart of V_m (eq. 3): without it a plan may end "
+                             "at full speed next to an obstacle, and the next step has no "
+                             "clear continuation.",
+    "nmpc.terminal_weight": "Off: the terminal braking row already keeps the receding horizon "
+                            "safe.",
+    "nmpc.solver.name": "Fatrop converged as reliably as IPOPT on the same scenes, 3-5 times "
+                        "faster per step here.",
+    "nmpc.solver.options": "The plugins' measured options (formulations.nmpc_solvers).",
+    "nmpc.solver.jit": "Off: compiling costs seconds per program; on for long runs.",
+    "nmpc.solver.cache_dir": "None: $EDWA_OPT_CACHE or ~/.cache/edwa-opt.",
+    "nmpc.seeding": "\"none\"; the nmpc-seeded spec sets \"grid\" (the hybrid planner).",
+    "nmpc.warm_start": "The previous solution shifted by one step is a good guess.",
+    "nmpc.retry": "After a failed solve, one cold retry before falling back.",
+    "nmpc.blocks": "None: no move blocking (K = N).",
+    "nmpc.terminal_speed": "None: v_max/2.",
+    "goal_seeking.k_v": "A baseline without obstacle avoidance: 1/s from distance to speed.",
+    "goal_seeking.k_omega": "2/s from heading error to turn rate.",
+}
+
+PAPER = Preset(
+    name="paper",
+    description="the paper's Section 4 simulation, with DESIGN.md's readings of its misprints",
+    robot=RobotLimits(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0,
+                      angular_accel=4.0, radius=0.0),
+    timing=Timing(dt=0.1, horizon_steps=30, integrator="exact", prediction="static",
+                  collision_margin=0.01),
+    objective=ObjectiveWeights(alpha=0.4, beta=0.3, gamma=0.4, heading_term="heading",
+                               reading="paper", safe_distance=1.0, progress=0.0),
+    search=SearchGrid(dv=0.05, domega=math.pi / 30, normalisation="sum", omega_rule="printed",
+                      progress_mode="end"),
+    nmpc=NmpcPreset(progress=1.0, progress_mode="mean", max_obstacles=10, slack_weight=1000.0,
+                    smoothness=1e-3, sharpness=20.0, kink_smoothing=0.05,
+                    terminal_braking=True, terminal_weight=0.0,
+                    solver=SolverSettings(name="fatrop", options={}, jit=False),
+                    seeding="none", warm_start=True, retry=True),
+    goal_seeking=GoalSeekingGains(k_v=1.0, k_omega=2.0),
+    reasons=_PAPER_REASONS,
+)
+"""The ``paper`` preset: the values every planner had before presets existed."""
+
+_PRESETS: dict[str, Preset] = {}
+
+
+def register_preset(preset: Preset) -> Preset:
+    """Add a preset to the registry; registering a name twice raises."""
+    if not isinstance(preset, Preset):
+        raise TypeError(f"register_preset expects a Preset, got {type(preset).__name__}")
+    if preset.name in _PRESETS:
+        raise ConfigurationError(f"a preset named {preset.name!r} is already registered")
+    _PRESETS[preset.name] = preset
+    return preset
+
+
+def unregister_preset(name: str) -> None:
+    """Remove a preset (mainly for tests that register temporary ones)."""
+    if name not in _PRESETS:
+        raise unknown_name("preset", name, _PRESETS)
+    del _PRESETS[name]
+
+
+def get_preset(name: str | Preset) -> Preset:
+    """The preset registered under ``name`` (a Preset is returned as is)."""
+    if isinstance(name, Preset):
+        return name
+    try:
+        return _PRESETS[name]
+    except (KeyError, TypeError):
+        raise unknown_name("preset", name, _PRESETS) from None
+
+
+def available_presets() -> tuple[str, ...]:
+    """Names of every registered preset, sorted."""
+    return tuple(sorted(_PRESETS))
+
+
+register_preset(PAPER)

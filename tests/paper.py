@@ -1,0 +1,44 @@
+"""The ``paper`` preset's values for tests that call formulations directly.
+
+The formulations dataclasses carry no preset values; tests take them from the one preset
+(:data:`edwa_opt.presets.PAPER`) instead of retyping numbers, changing only what they test.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from edwa_opt.presets import PAPER
+from formulations.costs import ObjectiveWeights
+from formulations.nmpc_spec import NmpcSpec
+from formulations.search import SearchSettings
+
+ROBOT = PAPER.robot
+_SPEC_ROBOT = ("v_min", "v_max", "omega_max", "linear_accel", "angular_accel", "robot_radius")
+
+
+def weights(**changes) -> ObjectiveWeights:
+    """The paper preset's objective (DWA's heading term, no progress) with ``changes``."""
+    return dataclasses.replace(PAPER.objective, **changes)
+
+
+def settings(**changes) -> SearchSettings:
+    """The paper preset's window-search settings with ``changes``."""
+    return dataclasses.replace(PAPER.search_settings(), **changes)
+
+
+def nmpc_weights(**changes) -> ObjectiveWeights:
+    """The ``nmpc`` planner's objective (Dh, progress 1) with ``changes``."""
+    return dataclasses.replace(PAPER.nmpc_objective(), heading_term="dh", **changes)
+
+
+def nmpc_spec(weights: ObjectiveWeights | None = None, **changes) -> NmpcSpec:
+    """The ``nmpc`` planner's spec for the paper robot, with robot fields (``v_max``,
+    ``robot_radius``, ...) and program settings (``horizon_steps``, ``max_obstacles``, ...)
+    changed."""
+    robot = {k: changes.pop(k) for k in list(changes) if k in _SPEC_ROBOT}
+    radius = robot.pop("robot_radius", None)
+    limits = dataclasses.replace(ROBOT, **robot)
+    return NmpcSpec.from_parts(limits, weights or nmpc_weights(),
+                               dataclasses.replace(PAPER.nmpc_settings(), **changes),
+                               robot_radius=radius)
