@@ -196,10 +196,16 @@ def _cmd_run(args) -> int:
 
     from .figures import run_figure
 
+    from .results import write_config_json
+
     out = Path(args.out)
     stem = f"{scenario.name}_{args.planner}"
     png = save_figure(run_figure(scenario, result.log), out / f"{stem}.png")
     _say(f"wrote {png}")
+    config = write_config_json(out / "config.json", {
+        "preset": result.log.config.get("preset", "paper"),
+        "planners": {args.planner: result.log.config}})
+    _say(f"wrote {config}")
     if not args.no_gif:
         gif = out / f"{stem}.gif"
         animate_episode(result.log, scenario, gif, max_frames=args.frames)

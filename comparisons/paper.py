@@ -29,7 +29,7 @@ from edwa_opt.validation import require_int
 from .episodes import EpisodeTask, run_episode
 from .executors import Executor, SerialExecutor, run_tasks
 from .paper_values import PAPER_SCENES, paper_value
-from .results import write_rows_csv
+from .results import write_config_json, write_rows_csv
 from .stats import as_float
 from .tables import Column, Table, markdown_document
 
@@ -132,7 +132,7 @@ def _is_edwa(planner: str) -> bool:
     """True for the paper's EDWA: DWA's window search with the distance-weighted heading."""
     try:
         return (planner_spec(planner).config == planner_spec("dwa").config
-                and make_config(planner).heading_term == "dh")
+                and make_config(planner).objective.heading_term == "dh")
     except (KeyError, ValueError):
         return False
 
@@ -252,6 +252,10 @@ def run_paper(config: PaperConfig, out, executor: Executor | None = None, *,
     logs = {(t.scene_id, t.planner): results[i].log for i, t in enumerate(tasks)}
     tables = paper_tables(rows, config.planners, config.scenes, config.baseline)
     files = {"episodes": write_rows_csv(out / "episodes.csv", rows)}
+    # The configuration each planner actually ran with, as its episode logs recorded it.
+    used = {t.planner: results[i].log.config for i, t in enumerate(tasks)}
+    files["config"] = write_config_json(out / "config.json", {
+        "preset": next(iter(used.values()), {}).get("preset", "paper"), "planners": used})
     for name, table in zip(("table1", "xi", "table2", "claims"), tables):
         files[name] = table.write_csv(out / f"{name}.csv")
     md_path = out / "results.md"

@@ -16,16 +16,18 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 from pathlib import Path
-from typing import Callable, Iterable, Mapping, Sequence
+from typing import Any, Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
 from edwa_opt.errors import ConfigurationError
 
-__all__ = ["EpisodeStore", "format_value", "write_rows_csv", "write_parquet"]
+__all__ = ["EpisodeStore", "format_value", "write_rows_csv", "write_parquet", "run_configuration",
+           "write_config_json", "first_differences"]
 
 
 def format_value(value) -> str:
@@ -219,3 +221,44 @@ def write_parquet(path, rows: Sequence[Mapping[str, str]], columns: Sequence[str
     path = Path(path)
     pq.write_table(table, path)
     return path
+
+
+def run_configuration(planners: Sequence[str], options: Mapping[str, Mapping[str, Any]] | None = None,
+                      preset: str = "paper") -> dict:
+    """The resolved configuration of every planner of a run (:func:`edwa_opt.resolve_config`),
+    as written to ``config.json``: ``{"preset": name, "planners": {planner: {...}}}``."""
+    from edwa_opt.registry import resolve_config
+
+    options = options or {}
+    return {"preset": preset,
+            "planners": {name: resolve_config(name, preset=preset, **dict(options.get(name, {})))
+                         for name in planners}}
+
+
+def write_config_json(path, configuration: Mapping[str, Any]) -> Path:
+    """Write a run's resolved configuration as indented, key-sorted JSON."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(configuration, indent=2, sort_keys=True) + "\n")
+    return path
+
+
+def first_differences(old: Any, new: Any, prefix: str = "", limit: int = 3) -> list[str]:
+    """Dotted paths of the first entries (in sorted key order) where two nested dicts differ."""
+    out: list[str] = []
+
+    def walk(a, b, path):
+        if len(out) >= limit:
+            return
+        if isinstance(a, Mapping) and isinstance(b, Mapping):
+            for key in sorted(set(a) | set(b), key=str):
+                walk(a.get(key, _MISSING), b.get(key, _MISSING), f"{path}.{key}" if path else
+                     str(key))
+        elif a != b:
+            out.append(path or "(root)")
+
+    walk(old, new, prefix)
+    return out
+
+
+_MISSING = object()

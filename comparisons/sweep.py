@@ -20,8 +20,11 @@ Outputs in ``out``:
   goal), ``rates.csv`` (success / collision / timeout rates with Wilson intervals),
   ``paired.csv`` (Wilcoxon signed-rank tests of EDWA − DWA and NMPC − EDWA on the scenes both
   solved), each for all scenes together (group ``all``) and per family, and ``summary.md``.
-- ``sweep.json``: the settings that define the episodes; rerunning into the same directory
-  with other settings is refused instead of mixing two experiments.
+- ``sweep.json``: the settings that define the episodes, with the fully resolved
+  configuration of every planner (:func:`edwa_opt.resolve_config`); a rerun into the same
+  directory resumes only when these match (a planner may be added), and is refused with the
+  first differing keys otherwise, instead of mixing two experiments. ``config.json``: the
+  resolved configuration of this run's planners and the preset's name.
 """
 
 from __future__ import annotations
@@ -40,7 +43,8 @@ from edwa_opt.validation import require_int, require_number
 from . import stats
 from .episodes import EpisodeTask, RandomSceneSpec, run_episode
 from .executors import Executor, SerialExecutor, run_tasks
-from .results import EpisodeStore, write_parquet, write_rows_csv
+from .results import (EpisodeStore, first_differences, run_configuration, write_config_json,
+                      write_parquet, write_rows_csv)
 from .tables import Column, Table, markdown_document
 
 __all__ = ["MOTIONS", "SweepConfig", "SweepResult", "scene_seed", "sweep_tasks", "run_sweep",
@@ -135,11 +139,15 @@ class SweepConfig:
         return out
 
     def defining(self) -> dict:
-        """The settings that decide what an episode of a given key is (see ``sweep.json``)."""
+        """The settings that decide what an episode of a given key is (see ``sweep.json``):
+        the scenes' settings and every planner's fully resolved configuration."""
         return {"base_seed": self.base_seed, "max_steps": self.max_steps,
                 "moving_fraction": self.moving_fraction,
-                "options": {k: {o: repr(v) for o, v in sorted(opts.items())}
-                            for k, opts in sorted(self.options.items())}}
+                "planners": self.configuration()["planners"]}
+
+    def configuration(self) -> dict:
+        """The resolved configuration of every planner (``config.json``)."""
+        return run_configuration(self.planners, self.options)
 
 
 @dataclass(frozen=True, slots=True)
@@ -182,6 +190,10 @@ def sweep_tasks(config: SweepConfig) -> list[EpisodeTask]:
 
 
 def _check_manifest(path: Path, config: SweepConfig) -> None:
+    """Refuse to resume a directory whose episodes were made with other settings; record ours.
+
+    The scene settings must be equal, and every planner that both runs have must have the same
+    resolved configuration (a planner may be added to a sweep directory)."""
     defining = config.defining()
     if path.exists():
         try:
@@ -189,15 +201,32 @@ def _check_manifest(path: Path, config: SweepConfig) -> None:
         except (OSError, ValueError, AttributeError):
             raise ConfigurationError(f"{path}: unreadable sweep settings; remove it or use "
                                      "another --out") from None
-        if previous != defining:
-            diff = sorted(k for k in defining if previous is None or previous.get(k) != defining[k])
+        previous = previous if isinstance(previous, dict) else {}
+        old_planners = previous.get("planners") if isinstance(previous.get("planners"),
+                                                               dict) else {}
+        scenes = {k: v for k, v in defining.items() if k != "planners"}
+        diff = sorted(k for k in scenes if previous.get(k, object()) != scenes[k])
+        if diff:
             raise ConfigurationError(
                 f"{path.parent} holds a sweep with other settings ({', '.join(diff)}); "
                 "use another --out directory")
+        if "planners" not in previous:
+            raise ConfigurationError(
+                f"{path.parent} holds a sweep without recorded planner configurations (made "
+                "before they were recorded); use another --out directory")
+        for name, resolved in defining["planners"].items():
+            if name in old_planners and old_planners[name] != resolved:
+                keys = first_differences(old_planners[name], resolved)
+                raise ConfigurationError(
+                    f"{path.parent} holds a sweep whose planner {name!r} had another "
+                    f"configuration (first differing keys: {', '.join(keys)}); use another "
+                    "--out directory")
+        defining = {**defining, "planners": {**old_planners, **defining["planners"]}}
     record = {"defining": defining, "last_run": {
         k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(config).items()}}
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(record, indent=2, default=str) + "\n")
+    write_config_json(path.parent / "config.json", config.configuration())
 
 
 def summarise(rows: Sequence[Mapping], comparisons=stats.DEFAULT_COMPARISONS,
@@ -311,7 +340,7 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
     all_rows = store.finalise(lambda r: (order.get(store.key_of(r), len(order)),
                                          store.key_of(r)))
     rows = [r for r in all_rows if store.key_of(r) in order]
-    files = {"episodes": store.path}
+    files = {"episodes": store.path, "config": out / "config.json"}
     parquet = write_parquet(out / "episodes.parquet", all_rows, store.columns or [])
     if parquet is not None:
         files["parquet"] = parquet

@@ -35,6 +35,7 @@ __all__ = [
     "make_config",
     "make_planner_from_config",
     "resolved_config",
+    "resolve_config",
     "available_planners",
     "planner_spec",
 ]
@@ -215,6 +216,16 @@ def resolved_config(planner) -> dict:
     if dataclasses.is_dataclass(config) and not isinstance(config, type):
         out["config"] = to_plain(config)
     return out
+
+
+def resolve_config(name: str, robot: RobotLimits | None = None,
+                   preset: str | Preset = "paper", **options) -> dict:
+    """What :func:`resolved_config` of ``make_planner(name, robot, preset, **options)`` gives,
+    without building the planner (no solver is constructed)."""
+    preset_obj = get_preset(preset)
+    robot = preset_obj.robot if robot is None else robot
+    return {"planner": name, "preset": preset_obj.name, "robot": to_plain(robot),
+            "config": to_plain(make_config(name, preset_obj, **options))}
 
 
 def config_view(planner) -> Mapping[str, Any]:

@@ -60,9 +60,10 @@ scene = get_fixture("paper_scene_1")
 state = np.array([3.0, 3.2, math.pi / 4, 0.7, 0.3])       # x, y, θ, v, ω
 obs = observe(scene, state, 0.0)
 planner = make_planner("dwa")                              # the paper preset
-print("dt =", planner.config.dt, "s, horizon =", planner.config.horizon_steps, "steps,",
-      "grid spacing dv =", planner.config.dv, "m/s, dω =", round(planner.config.domega, 4), "rad/s")
-print("V_c ∩ V_d =", np.round(dynamic_window(0.7, 0.3, robot, planner.config.dt), 3))
+search_settings = planner.config.search                    # formulations.search.SearchSettings
+print("dt =", search_settings.dt, "s, horizon =", search_settings.horizon_steps, "steps,",
+      "grid spacing dv =", search_settings.dv, "m/s, dω =", round(search_settings.domega, 4), "rad/s")
+print("V_c ∩ V_d =", np.round(dynamic_window(0.7, 0.3, robot, search_settings.dt), 3))
 """),
     ("md", r"""
 ## The search: which samples are admissible
@@ -129,7 +130,7 @@ print("admissible:", int(search_v.admissible.sum()), "| colliding:", int(search_
       "of", search_v.n_samples)
 # The search's V_m is formulations.window.braking_admissible of the arc lengths to contact:
 recomputed = braking_admissible(search_v.commands[:, 0], search_v.commands[:, 1],
-                                search_v.contact_length, weak_brakes, short.config.omega_rule)
+                                search_v.contact_length, weak_brakes, short.config.search.omega_rule)
 print("braking_admissible agrees with the search:", bool(np.array_equal(~recomputed, search_v.braking)))
 """),
     ("code", r"""

@@ -46,7 +46,7 @@ obs = observe(scene, np.array([3.0, 3.2, math.pi / 4, 0.7, 0.3]), 0.0)
 dwa, edwa = make_planner("dwa"), make_planner("edwa")
 result = edwa.plan(obs)
 search = result.info["search"]
-weights = edwa.config.weights()
+weights = edwa.config.objective
 print(weights)
 tp.plot_cost_terms_over_window(result)
 """),

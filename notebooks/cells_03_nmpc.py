@@ -89,14 +89,12 @@ the paper; a continuous optimiser without it tends to park short of the goal, se
 `NMPC-NOTES.md`).
 """),
     ("code", r"""
-w = nmpc.config.objective_weights()
-edwa = make_planner("edwa", alpha=w.alpha, beta=w.beta, gamma=w.gamma, reading=w.reading,
-                    safe_distance=w.safe_distance, progress=w.progress)
+edwa = make_planner("edwa", objective=nmpc.config.objective)   # the NMPC's objective section
 print("same robot limits:      ", nmpc.robot == edwa.robot == PAPER_ROBOT)
 print("same control period:    ", nmpc.dt == edwa.dt)
-print("same horizon (steps):   ", nmpc.config.n_steps == edwa.config.horizon_steps)
-print("same objective weights: ", nmpc.config.objective_weights() == edwa.config.weights())
-print(nmpc.config.objective_weights())
+print("same horizon (steps):   ", nmpc.config.program.horizon_steps == edwa.config.search.horizon_steps)
+print("same objective weights: ", nmpc.config.objective == edwa.config.objective)
+print(nmpc.config.objective)
 """),
     ("md", r"""
 Both plan from the same observation; the NMPC's `PlanResult.terms` are the raw cost terms of its
