@@ -18,7 +18,7 @@ from .protocol import Observation, Planner, PlanResult, PlanStatus
 from .presets import PAPER, Preset, available_presets, get_preset, register_preset
 from .registry import (PlannerSpec, available_planners, make_config, make_planner,
                        make_planner_from_config, planner_spec, register_planner,
-                       resolved_config, unregister_planner)
+                       resolve_config, resolved_config, unregister_planner)
 from .robot import PAPER_ROBOT, RobotLimits
 from .scenario import Scenario, load_scenario, save_scenario
 from .simulator import EpisodeLog, observe, simulate
@@ -34,7 +34,7 @@ __all__ = [
     "random_scene", "BouncingObstacle", "ObstacleField", "StaticObstacle", "WaypointObstacle",
     "Observation", "Planner", "PlanResult", "PlanStatus", "PlannerSpec", "available_planners",
     "make_config", "make_planner", "planner_spec", "register_planner", "unregister_planner",
-    "make_planner_from_config", "resolved_config", "Preset", "PAPER", "available_presets",
+    "make_planner_from_config", "resolve_config", "resolved_config", "Preset", "PAPER", "available_presets",
     "get_preset", "register_preset",
     "PAPER_ROBOT", "RobotLimits", "Scenario", "load_scenario", "save_scenario", "EpisodeLog",
     "observe", "simulate", "METRICS", "OMEGA_CHANGE_THRESHOLD", "V_CHANGE_THRESHOLD",

@@ -9,11 +9,14 @@ from __future__ import annotations
 
 import dataclasses
 import typing
+from types import MappingProxyType
 from typing import Any, Mapping
 
 from .errors import ConfigurationError
+from .robot import RobotLimits
 
-__all__ = ["to_plain", "from_plain", "drop_none", "section_types"]
+__all__ = ["to_plain", "from_plain", "drop_none", "section_types", "resolved_config",
+           "config_view"]
 
 
 def to_plain(value: Any) -> Any:
@@ -67,3 +70,31 @@ def from_plain(cls: type, data: Mapping[str, Any]):
         elif f.default is None:
             kwargs[f.name] = None
     return cls(**kwargs)
+
+
+def resolved_config(planner) -> dict:
+    """The fully resolved configuration of a planner, as plain data.
+
+    ``{"planner": name, "preset": preset name, "robot": {...}, "config": {section: {...}}}``,
+    with only dicts, lists, str, float, int, bool and None (it round-trips through JSON; for
+    TOML drop the None entries with :func:`drop_none`, which
+    :func:`edwa_opt.make_planner_from_config` restores). A planner without some of the attributes
+    (a third-party one) gives what it has, at least ``{"planner": name}``.
+    """
+    out: dict[str, Any] = {"planner": str(getattr(planner, "name", type(planner).__name__))}
+    preset = getattr(planner, "preset", None)
+    if isinstance(preset, str):
+        out["preset"] = preset
+    robot = getattr(planner, "robot", None)
+    if isinstance(robot, RobotLimits):
+        out["robot"] = to_plain(robot)
+    config = getattr(planner, "config", None)
+    if dataclasses.is_dataclass(config) and not isinstance(config, type):
+        out["config"] = to_plain(config)
+    return out
+
+
+def config_view(planner) -> Mapping[str, Any]:
+    """:func:`resolved_config` as a read-only mapping (built once per planner, shared by every
+    :class:`~edwa_opt.protocol.PlanResult` it returns)."""
+    return MappingProxyType(resolved_config(planner))

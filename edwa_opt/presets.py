@@ -28,6 +28,7 @@ from formulations.costs import ObjectiveWeights
 from formulations.nmpc_spec import NmpcSettings, SolverSettings
 from formulations.search import SearchSettings
 
+from .config_io import to_plain
 from .errors import ConfigurationError
 from .robot import RobotLimits
 from .validation import (require_bool, require_choice, require_number, require_optional_int,
@@ -197,8 +198,6 @@ class Preset:
     # ------------------------------------------------------------ reporting
     def to_dict(self) -> dict:
         """The preset as plain nested dicts (reasons and description left out)."""
-        from .config_io import to_plain
-
         return {f.name: to_plain(getattr(self, f.name)) for f in dataclasses.fields(self)
                 if f.name not in ("reasons", "description")}
 

@@ -16,10 +16,9 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-from types import MappingProxyType
 from typing import Any, Mapping
 
-from .config_io import from_plain, section_types, to_plain
+from .config_io import config_view, from_plain, resolved_config, section_types, to_plain
 from .errors import ConfigurationError
 from .planner_spec import RENAMED_OPTIONS, PlannerSpec, resolve_target
 from .planners.builtin import BUILTIN_SPECS
@@ -196,28 +195,6 @@ def make_planner(name: str, robot: RobotLimits | None = None, preset: str | Pres
     return _build(spec, robot, config, preset_obj.name)
 
 
-def resolved_config(planner) -> dict:
-    """The fully resolved configuration of a planner, as plain data.
-
-    ``{"planner": name, "preset": preset name, "robot": {...}, "config": {section: {...}}}``,
-    with only dicts, lists, str, float, int, bool and None (it round-trips through JSON; for
-    TOML drop the None entries with :func:`edwa_opt.config_io.drop_none`, which
-    :func:`make_planner_from_config` restores). A planner without some of the attributes
-    (a third-party one) gives what it has, at least ``{"planner": name}``.
-    """
-    out: dict[str, Any] = {"planner": str(getattr(planner, "name", type(planner).__name__))}
-    preset = getattr(planner, "preset", None)
-    if isinstance(preset, str):
-        out["preset"] = preset
-    robot = getattr(planner, "robot", None)
-    if isinstance(robot, RobotLimits):
-        out["robot"] = to_plain(robot)
-    config = getattr(planner, "config", None)
-    if dataclasses.is_dataclass(config) and not isinstance(config, type):
-        out["config"] = to_plain(config)
-    return out
-
-
 def resolve_config(name: str, robot: RobotLimits | None = None,
                    preset: str | Preset = "paper", **options) -> dict:
     """What :func:`resolved_config` of ``make_planner(name, robot, preset, **options)`` gives,
@@ -226,12 +203,6 @@ def resolve_config(name: str, robot: RobotLimits | None = None,
     robot = preset_obj.robot if robot is None else robot
     return {"planner": name, "preset": preset_obj.name, "robot": to_plain(robot),
             "config": to_plain(make_config(name, preset_obj, **options))}
-
-
-def config_view(planner) -> Mapping[str, Any]:
-    """:func:`resolved_config` as a read-only mapping (built once per planner, shared by every
-    :class:`~edwa_opt.protocol.PlanResult` it returns)."""
-    return MappingProxyType(resolved_config(planner))
 
 
 def make_planner_from_config(data: Mapping[str, Any]):

@@ -18,6 +18,7 @@ from formulations.dynamics import rollout, unicycle_step
 from formulations.geometry import surface_distance
 from formulations.window import clip_to_window
 
+from .config_io import resolved_config
 from .errors import ConfigurationError
 from .protocol import Observation, PlanResult
 from .robot import PAPER_ROBOT, RobotLimits
@@ -267,8 +268,6 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
 def _episode_config(planner, name: str) -> dict:
     """The planner's resolved configuration (what a third-party planner can say about itself,
     at least its name); never raises, so a strange planner cannot end the episode's log."""
-    from .registry import resolved_config
-
     try:
         return resolved_config(planner)
     except Exception:  # noqa: BLE001 - a log must be returned whatever the planner holds

@@ -12,6 +12,7 @@ from formulations.backend import wrap_angle
 from formulations.dynamics import rollout
 from formulations.window import clip_to_window
 
+from ..config_io import config_view
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
 from ..validation import require_int, require_number
@@ -61,8 +62,6 @@ class GoalSeekingPlanner:
 
     def __init__(self, robot: RobotLimits, config: GoalSeekingConfig, name: str = "goal-seeking",
                  preset: str | None = None):
-        from ..registry import config_view
-
         self.robot, self.config, self.name, self.preset = robot, config, name, preset
         self._config_view = config_view(self)  # once per planner, shared by every result
 

@@ -27,6 +27,7 @@ from formulations.nmpc_spec import NmpcSettings, SolverSettings
 from formulations.search import SearchSettings
 from formulations.window import braking_command, clip_to_window, dynamic_window
 
+from ..config_io import config_view
 from ..errors import ConfigurationError
 from ..presets import SEEDINGS, SearchGrid
 from ..protocol import Observation, PlanResult, PlanStatus
@@ -150,8 +151,6 @@ class NmpcPlanner:
                  preset: str | None = None):
         from formulations.nmpc import NmpcSpec, build_program
         from formulations.nmpc_solvers import NmpcSolver
-
-        from ..registry import config_view
 
         t0 = time.perf_counter()
         self.robot, self.config, self.name, self.preset = robot, config, name, preset

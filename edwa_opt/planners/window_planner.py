@@ -25,6 +25,7 @@ from formulations.geometry import Workspace
 from formulations.search import SearchResult, SearchSettings, window_search
 from formulations.window import braking_command
 
+from ..config_io import config_view
 from ..errors import ConfigurationError
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
@@ -96,8 +97,6 @@ class WindowSearchPlanner:
 
     def __init__(self, robot: RobotLimits, config: WindowSearchConfig, name: str = "dwa",
                  preset: str | None = None):
-        from ..registry import config_view
-
         self.robot, self.config, self.name, self.preset = robot, config, name, preset
         self._weights = config.objective
         self._settings = config.search

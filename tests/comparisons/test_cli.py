@@ -11,6 +11,7 @@ import pytest
 from comparisons.cli import main, parse_options
 from edwa_opt.errors import ConfigurationError
 from edwa_opt.fixtures import get_fixture
+from edwa_opt.registry import resolve_config
 from edwa_opt.scenario import save_scenario
 
 
@@ -107,6 +108,9 @@ def test_run_prints_metrics_and_writes_plot_and_gif(tmp_path, capsys):
     assert int(lines["steps"]) <= 40 and "omega_std" in lines
     assert (tmp_path / "mine_goal-seeking.png").stat().st_size > 0
     assert (tmp_path / "mine_goal-seeking.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+    recorded = json.loads((tmp_path / "config.json").read_text())
+    assert recorded == {"preset": "paper",
+                        "planners": {"goal-seeking": resolve_config("goal-seeking")}}
 
 
 def test_sweep_command_prints_the_summary(tmp_path, capsys):
@@ -117,6 +121,8 @@ def test_sweep_command_prints_the_summary(tmp_path, capsys):
     code, out, _ = run_cli(["sweep", "--planners", "goal-seeking", "-K", "1", "--densities", "4",
                             "--max-steps", "30", "--no-progress", "--out", str(tmp_path)], capsys)
     assert "ran 0 episodes, skipped 2" in out
+    recorded = json.loads((tmp_path / "config.json").read_text())
+    assert recorded["planners"]["goal-seeking"] == resolve_config("goal-seeking")
 
 
 def test_interrupt_exits_130_with_a_resume_hint(tmp_path, capsys, monkeypatch):

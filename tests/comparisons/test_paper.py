@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import json
 import math
 import shutil
 import subprocess
@@ -14,6 +15,7 @@ from comparisons.paper import PAPER_DEFAULT_PLANNERS, PaperConfig, paper_tables
 from comparisons.paper_values import (PAPER_TABLE_1, PAPER_TABLE_2, PAPER_TIME_INCREASE,
                                       PAPER_XI, paper_value)
 from edwa_opt import available_planners
+from edwa_opt.registry import resolve_config
 from edwa_opt.errors import ConfigurationError
 
 # The paper command's real default: dwa, edwa and nmpc.
@@ -61,6 +63,9 @@ def test_paper_command_writes_every_table_and_figure(tmp_path, capsys):
     assert {"omega_std", "paper_omega_std", "steps", "paper_running_time"} <= set(table1[0])
     markdown = (tmp_path / "results.md").read_text()
     assert "| scene | planner |" in markdown and "σ(ω) paper" in markdown
+    recorded = json.loads((tmp_path / "config.json").read_text())
+    assert recorded == {"preset": "paper",
+                        "planners": {p: resolve_config(p) for p in PLANNERS}}
 
 
 def test_console_script_paper_runs(tmp_path):

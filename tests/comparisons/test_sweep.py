@@ -190,3 +190,52 @@ def test_paired_summary_agrees_with_the_episode_rows(tmp_path):
     assert float(paired[0]["median_diff"]) == pytest.approx(expected["median_diff"])
     assert float(paired[0]["p_value"]) == pytest.approx(expected["p_value"])
     assert any("Paired Wilcoxon" in t.title and t.rows for t in result.tables)
+
+
+def test_resume_needs_the_resolved_configuration_not_the_same_overrides(tmp_path):
+    """Options that spell out the preset's own value give the same resolved configuration:
+    the sweep resumes. Another value is refused, naming the first differing key."""
+    config = {**SMALL, "n_scenes": 1, "densities": (4,), "motions": ("static",)}
+    first = run_sweep(SweepConfig(**config), tmp_path, progress=False)
+    assert first.ran == 2
+    same = SweepConfig(**config, options={"dwa": {"horizon_steps": 30, "alpha": 0.4}})
+    again = run_sweep(same, tmp_path, progress=False, log=lambda *_: None)
+    assert (again.ran, again.skipped) == (0, 2)
+    with pytest.raises(ConfigurationError, match=r"planner 'dwa' had another configuration "
+                                                 r"\(first differing keys: "
+                                                 r"config\.objective\.alpha\)"):
+        run_sweep(SweepConfig(**config, options={"dwa": {"alpha": 0.5}}), tmp_path,
+                  progress=False)
+
+
+def test_resume_is_refused_when_the_preset_changed_under_the_same_overrides(tmp_path,
+                                                                           monkeypatch):
+    import dataclasses
+
+    from edwa_opt import presets
+
+    config = SweepConfig(**{**SMALL, "n_scenes": 1, "densities": (4,), "motions": ("static",)})
+    run_sweep(config, tmp_path, progress=False)
+    paper = presets.get_preset("paper")
+    changed = dataclasses.replace(paper, timing=dataclasses.replace(paper.timing,
+                                                                    horizon_steps=20))
+    monkeypatch.setitem(presets._PRESETS, "paper", changed)
+    with pytest.raises(ConfigurationError, match=r"first differing keys: "
+                                                 r"config\.search\.horizon_steps"):
+        run_sweep(config, tmp_path, progress=False)
+
+
+def test_a_planner_may_be_added_to_a_sweep_directory_and_config_json_lists_the_run(tmp_path):
+    import json
+
+    from edwa_opt import resolve_config
+
+    config = {**SMALL, "n_scenes": 1, "densities": (4,), "motions": ("static",)}
+    run_sweep(SweepConfig(**{**config, "planners": ("dwa",)}), tmp_path, progress=False)
+    both = run_sweep(SweepConfig(**config), tmp_path, progress=False, log=lambda *_: None)
+    assert (both.ran, both.skipped) == (1, 1)
+    recorded = json.loads((tmp_path / "config.json").read_text())
+    assert recorded == {"preset": "paper",
+                        "planners": {p: resolve_config(p) for p in PLANNERS}}
+    manifest = json.loads((tmp_path / "sweep.json").read_text())["defining"]["planners"]
+    assert set(manifest) == set(PLANNERS)
