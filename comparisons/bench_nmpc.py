@@ -77,7 +77,8 @@ def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: in
     return {
         "case": "closed_loop", "planner": planner, "solver": solver,
         "reading": nmpc.config.objective.reading, "scene": scene, "obstacles": len(sc.obstacles),
-        "horizon_steps": nmpc.config.program.horizon_steps, "outcome": log.outcome, "steps": log.n_steps,
+        "horizon_steps": nmpc.config.program.horizon_steps, "outcome": log.outcome,
+        "steps": log.n_steps,
         "min_clearance": float(np.min(log.clearance)) if log.n_steps else float("nan"),
         "median_ms": float(np.median(wall_ms)), "p95_ms": float(np.percentile(wall_ms, 95)),
         "max_ms": float(np.max(wall_ms)), "cpu_median_ms": float(np.median(cpu_ms)),

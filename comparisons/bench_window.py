@@ -98,7 +98,7 @@ def closed_loop(planner: str = "dwa", scene: str = "paper_scene_1", repeats: int
     wall, cpu = np.array([_time_calls(lambda o=o: rec.planner.plan(o), repeats)
                           for o in rec.observations]).T
     return _row(case="closed loop", planner=planner, scene=scene, samples=None,
-                obstacles=len(scenario.obstacles), horizon_steps=rec.planner.config.horizon_steps,
+                obstacles=len(scenario.obstacles), horizon_steps=rec.planner.config.search.horizon_steps,
                 steps=log.n_steps, outcome=log.outcome,
                 median_ms=float(np.median(wall) * 1e3), p95_ms=float(np.percentile(wall, 95) * 1e3),
                 cpu_median_ms=float(np.median(cpu) * 1e3),

@@ -331,11 +331,15 @@ def _cmd_bench(args) -> int:
 # -- list -----------------------------------------------------------------------------------
 def _cmd_list(args) -> int:
     from edwa_opt.fixtures import FIXTURES
+    from edwa_opt.presets import available_presets, get_preset
     from edwa_opt.registry import available_planners, planner_spec
 
     _say("planners:")
     for name in available_planners():
         _say(f"  {name:<14} {planner_spec(name).description}")
+    _say("presets (every default, with its reason: edwa_opt.get_preset(name).describe()):")
+    for name in available_presets():
+        _say(f"  {name:<14} {get_preset(name).description}")
     _say("fixtures:")
     for name, factory in FIXTURES.items():
         doc = (factory.__doc__ or "").strip().splitlines()[0]

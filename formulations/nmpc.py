@@ -65,8 +65,17 @@ class NmpcProgram:
 
     Examples
     --------
-    >>> import numpy as np
-    >>> program = build_program(NmpcSpec(n_steps=10, n_obstacles=1))
+    >>> from formulations.costs import ObjectiveWeights
+    >>> weights = ObjectiveWeights(alpha=0.4, beta=0.3, gamma=0.4, heading_term="dh",
+    ...                            reading="paper", safe_distance=1.0, progress=1.0)
+    >>> settings = NmpcSettings(dt=0.1, horizon_steps=10, integrator="exact",
+    ...                         prediction="static", collision_margin=0.01, max_obstacles=1,
+    ...                         progress_mode="mean", slack_weight=1000.0, smoothness=1e-3,
+    ...                         sharpness=20.0, kink_smoothing=0.05, terminal_braking=True,
+    ...                         terminal_weight=0.0)
+    >>> program = build_program(NmpcSpec(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0,
+    ...                                  angular_accel=4.0, robot_radius=0.0, weights=weights,
+    ...                                  settings=settings))
     >>> p = program.parameters([0, 0, 0, 0, 0], goal=[5, 0], start=[0, 0],
     ...                        centers=[[2.5, 0.6]], velocities=[[0, 0]], radii=[0.3])
     >>> solution = make_solver(program).solve(p, program.braking_guess(p), cold=True)
