@@ -9,14 +9,13 @@ from __future__ import annotations
 
 import dataclasses
 import typing
-from types import MappingProxyType
 from typing import Any, Mapping
 
 from .errors import ConfigurationError
 from .robot import RobotLimits
 
 __all__ = ["to_plain", "from_plain", "drop_none", "section_types", "resolved_config",
-           "config_view"]
+           "config_view", "ReadOnlyConfig"]
 
 
 def to_plain(value: Any) -> Any:
@@ -94,7 +93,55 @@ def resolved_config(planner) -> dict:
     return out
 
 
+class ReadOnlyConfig(Mapping):
+    """A read-only, picklable view of a resolved configuration (nested mappings read-only too,
+    lists as tuples); ``dict(view)`` or :meth:`to_dict` gives plain data back."""
+
+    __slots__ = ("_data",)
+
+    def __init__(self, data: Mapping[str, Any]):
+        object.__setattr__(self, "_data", {k: _freeze(v) for k, v in data.items()})
+
+    def __getitem__(self, key):
+        return self._data[key]
+
+    def __iter__(self):
+        return iter(self._data)
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def __setattr__(self, name, value):
+        raise AttributeError("a ReadOnlyConfig cannot be changed")
+
+    def __reduce__(self):
+        return (ReadOnlyConfig, (self.to_dict(),))
+
+    def __repr__(self) -> str:
+        return f"ReadOnlyConfig({self.to_dict()!r})"
+
+    def to_dict(self) -> dict:
+        """Plain nested dicts and lists (JSON-ready)."""
+        return {k: _thaw(v) for k, v in self._data.items()}
+
+
+def _freeze(value):
+    if isinstance(value, Mapping):
+        return ReadOnlyConfig(value)
+    if isinstance(value, list):
+        return tuple(_freeze(v) for v in value)
+    return value
+
+
+def _thaw(value):
+    if isinstance(value, ReadOnlyConfig):
+        return value.to_dict()
+    if isinstance(value, tuple):
+        return [_thaw(v) for v in value]
+    return value
+
+
 def config_view(planner) -> Mapping[str, Any]:
     """:func:`resolved_config` as a read-only mapping (built once per planner, shared by every
     :class:`~edwa_opt.protocol.PlanResult` it returns)."""
-    return MappingProxyType(resolved_config(planner))
+    return ReadOnlyConfig(resolved_config(planner))

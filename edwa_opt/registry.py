@@ -79,7 +79,10 @@ def _base_config(cls: type, preset: Preset):
 
 def _check_names(name: str, options: Mapping[str, Any], paths: Mapping[str, str],
                  sections: Mapping[str, type]) -> None:
-    for key in options:
+    for key, value in options.items():
+        if key in sections and key not in paths and not isinstance(value, sections[key]):
+            raise ConfigurationError(f"{key} must be a {sections[key].__name__} (a whole section) "
+                                     f"for planner {name!r}, got {type(value).__name__}")
         if key in paths or key in sections:
             continue
         if key in RENAMED_OPTIONS and RENAMED_OPTIONS[key] in paths:

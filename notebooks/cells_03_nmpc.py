@@ -68,7 +68,7 @@ The planner builds the program once; its sizes and constraint rows:
 nmpc = make_planner("nmpc")
 program = nmpc.program
 print(f"N = {nmpc.spec.n_steps} steps of dt = {nmpc.spec.dt} s (T = {nmpc.spec.horizon} s), "
-      f"{nmpc.spec.n_obstacles} obstacle slots")
+      f"{nmpc.spec.max_obstacles} obstacle slots")
 print(f"state size {program.nx} {program.state_names}, input size {program.nu}")
 print(f"decision variables {program.n_w}, constraints {program.n_g}, parameters {program.n_p}")
 print("constraint rows by kind:", dict(collections.Counter(kind for _, kind, _ in program.g_keys)))
@@ -146,7 +146,7 @@ for k in steps:
     # the program's obstacle slots and parameter vector, filled as the planner fills them
     centers, velocities, radii, _ = obstacle_slots(o.pose, o.obstacle_centers,
                                                    o.obstacle_velocities, o.obstacle_radii,
-                                                   k1.spec.n_obstacles, k1.spec.robot_radius)
+                                                   k1.spec.max_obstacles, k1.spec.robot_radius)
     p = k1.program.parameters(o.state, o.goal, o.start, centers, velocities, radii)
     window = dynamic_window(o.state[3], o.state[4], k1.robot, k1.dt)
     best_per_grid, best_command = [], None

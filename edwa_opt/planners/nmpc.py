@@ -15,6 +15,7 @@ imported: the configuration dataclass is pure Python.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -94,7 +95,12 @@ class NmpcConfig:
         require_choice("seeding", self.seeding, SEEDINGS)
         object.__setattr__(self, "warm_start", require_bool("warm_start", self.warm_start))
         object.__setattr__(self, "retry", require_bool("retry", self.retry))
-        self.seed_search()  # validate the seeding grid with the program's timing now
+        try:  # validate the seeding grid with the program's timing now, by its flat names
+            self.seed_search()
+        except ConfigurationError as exc:
+            grid = {f.name for f in dataclasses.fields(SearchGrid)}
+            name = str(exc).split(" ", 1)[0]
+            raise ConfigurationError(f"seed_{exc}" if name in grid else str(exc)) from None
 
     @classmethod
     def from_preset(cls, preset) -> "NmpcConfig":

@@ -247,6 +247,28 @@ def test_plan_results_and_episode_logs_carry_the_configuration():
     assert log.config == resolved_config(planner)
 
 
+def test_the_recorded_configuration_pickles_and_copies():
+    import copy
+    import pickle
+
+    planner = make_planner("dwa")
+    view = planner.plan(Observation(state=[0, 0, 0, 0, 0], goal=[5, 5], start=[0, 0])).config
+    assert pickle.loads(pickle.dumps(view)) == view == copy.deepcopy(view)
+    assert view.to_dict() == resolved_config(planner)
+    assert json.loads(json.dumps(view.to_dict())) == resolved_config(planner)
+    with pytest.raises(TypeError):
+        view["config"]["search"]["dt"] = 1.0               # nested sections are read-only too
+    clone = copy.deepcopy(planner)
+    assert resolved_config(clone) == resolved_config(planner)
+
+
+def test_section_names_and_prefixed_names_in_errors():
+    with pytest.raises(ConfigurationError, match="objective must be a ObjectiveWeights"):
+        make_config("dwa", objective={"alpha": 0.5})
+    with pytest.raises(ConfigurationError, match=r"seed_dv must be in \(0, inf\)"):
+        make_config("nmpc-seeded", seed_dv=0.0)
+
+
 def test_a_third_party_planner_gives_what_it_can():
     from edwa_opt.protocol import PlanResult, PlanStatus
 
