@@ -15,6 +15,7 @@ imports the planners package, never the other way round.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import inspect
 from typing import Any, Mapping
 
@@ -89,8 +90,6 @@ def _check_names(name: str, options: Mapping[str, Any], paths: Mapping[str, str]
             raise ConfigurationError(
                 f"option {key!r} was renamed {RENAMED_OPTIONS[key]!r} (planner {name!r})")
         valid = sorted(paths)
-        import difflib
-
         near = difflib.get_close_matches(key, valid, n=1)
         hint = f" Did you mean {near[0]!r}?" if near else ""
         raise ConfigurationError(f"unknown option {key!r} for planner {name!r}.{hint} "
