@@ -19,7 +19,7 @@ import difflib
 import inspect
 from typing import Any, Mapping
 
-from .config_io import config_view, from_plain, resolved_config, section_types, to_plain
+from .config_io import from_plain, resolved_config, section_types, to_plain
 from .errors import ConfigurationError
 from .planner_spec import RENAMED_OPTIONS, PlannerSpec, resolve_target
 from .planners.builtin import BUILTIN_SPECS

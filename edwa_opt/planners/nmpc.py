@@ -19,7 +19,6 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
-from typing import Any, Mapping
 
 import numpy as np
 

@@ -9,12 +9,12 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from formulations.costs import (ObjectiveWeights, clearance, goal_distance_ratio, heading,
+from formulations.costs import (clearance, goal_distance_ratio, heading,
                                 heading_error, objective, objective_terms, running_progress,
                                 smooth_clearance)
 from formulations.dynamics import rollout, unicycle_step
 from formulations.geometry import surface_distance
-from formulations.nmpc import (NmpcSpec, block_starts, build_program, obstacle_slots,
+from formulations.nmpc import (block_starts, build_program, obstacle_slots,
                                predict_obstacles, rollout_sequence, terminal_cost_matrix)
 from formulations.nmpc_solvers import NmpcSolver, default_options
 from formulations.window import dynamic_window, window_samples

@@ -6,9 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from formulations.costs import ObjectiveWeights
 from formulations.geometry import surface_distance
-from formulations.nmpc import (NmpcSpec, build_program, make_solver, obstacle_reach_gaps,
+from formulations.nmpc import (build_program, make_solver, obstacle_reach_gaps,
                                obstacle_slots, predict_obstacles, rollout_sequence)
 from tests import paper
 

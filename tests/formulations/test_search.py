@@ -10,10 +10,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formulations.costs import ObjectiveWeights, distance_weighted_heading
+from formulations.costs import distance_weighted_heading
 from formulations.dynamics import rollout
 from formulations.geometry import arc_clearance
-from formulations.search import (TIE_TOLERANCE, SearchSettings, evaluate_samples, score_samples,
+from formulations.search import (TIE_TOLERANCE, evaluate_samples, score_samples,
                                  select_sample, window_search)
 from formulations.window import braking_admissible, braking_command, dynamic_window
 from tests import paper

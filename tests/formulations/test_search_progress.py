@@ -12,10 +12,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from formulations import costs
-from formulations.costs import ObjectiveWeights, floored_progress, objective_terms, velocity
-from formulations.nmpc import NmpcSpec, build_program, obstacle_slots
+from formulations.costs import floored_progress, objective_terms, velocity
+from formulations.nmpc import build_program, obstacle_slots
 from formulations.nmpc_spec import PROGRESS_MODES as NMPC_PROGRESS_MODES
-from formulations.search import (SCORED_TERMS, SearchSettings, evaluate_samples, score_samples,
+from formulations.search import (SCORED_TERMS, evaluate_samples, score_samples,
                                  select_sample, window_search)
 from tests import paper
 
