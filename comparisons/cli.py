@@ -219,6 +219,8 @@ def _cmd_run(args) -> int:
 
     from .figures import run_figure
 
+    from .results import write_config_json
+
     # Every file of the run goes into `out` under one stem (the resolved configuration too).
     out = Path(args.out)
     stem = f"{scenario.name}_{args.planner}"
@@ -226,6 +228,10 @@ def _cmd_run(args) -> int:
         _say(f"wrote {path}")
     png = save_figure(run_figure(scenario, result.log), out / f"{stem}.png")
     _say(f"wrote {png}")
+    config = write_config_json(out / "config.json", {
+        "preset": result.log.config.get("preset", "paper"),
+        "planners": {args.planner: result.log.config}})
+    _say(f"wrote {config}")
     if not args.no_gif:
         gif = out / f"{stem}.gif"
         animate_episode(result.log, scenario, gif, max_frames=args.frames)
@@ -389,11 +395,15 @@ def _cmd_bench(args) -> int:
 # -- list -----------------------------------------------------------------------------------
 def _cmd_list(args) -> int:
     from edwa_opt.fixtures import FIXTURES
+    from edwa_opt.presets import available_presets, get_preset
     from edwa_opt.registry import available_planners, planner_spec
 
     _say("planners:")
     for name in available_planners():
         _say(f"  {name:<14} {planner_spec(name).description}")
+    _say("presets (every default, with its reason: edwa_opt.get_preset(name).describe()):")
+    for name in available_presets():
+        _say(f"  {name:<14} {get_preset(name).description}")
     _say("fixtures:")
     for name, factory in FIXTURES.items():
         doc = (factory.__doc__ or "").strip().splitlines()[0]

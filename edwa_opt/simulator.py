@@ -20,6 +20,7 @@ from formulations.geometry import surface_distance
 from formulations.walls import arc_segment_clearance
 from formulations.window import clip_to_window
 
+from .config_io import resolved_config
 from .errors import ConfigurationError
 from .protocol import Observation, PlanResult
 from .robot import PAPER_ROBOT, RobotLimits
@@ -83,6 +84,9 @@ class EpisodeLog:
     plant : str
         How the robot was moved, one of :data:`PLANTS` (the ``plant`` argument of
         :func:`simulate`).
+    config : dict
+        The planner's resolved configuration (:func:`edwa_opt.resolved_config`: planner, preset,
+        robot, config), a plain dict that round-trips through JSON.
     """
 
     scenario: str
@@ -109,6 +113,7 @@ class EpisodeLog:
     robot_radius: float
     predictions: tuple = field(default=())
     plant: str = "exact"
+    config: dict = field(default_factory=dict)
 
     @property
     def n_steps(self) -> int:
@@ -199,7 +204,7 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     plant : {"exact", "euler"}
         How the robot moves over a step (:data:`PLANTS`): ``"exact"`` (the default) integrates
         the held command's arc exactly; ``"euler"`` is the classic DWA program's step,
-        :func:`formulations.dynamics.unicycle_step` with ``method="euler"``: the robot drives
+        :func:`formulations.dynamics.unicycle_step` with ``integrator="euler"``: the robot drives
         straight along its current heading for dt, then its heading turns by ω·dt, and the
         collision check sweeps that straight segment.
     stuck : StuckCriterion, optional
@@ -278,7 +283,7 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
                                                  collision_resolution)))
         wall_gap = wall_clearance(state[:3], swept, dt, scenario, robot.radius)
         clearance.append(min(gap, wall_gap))
-        pose = unicycle_step(state[:3], cmd, dt, method=plant)
+        pose = unicycle_step(state[:3], cmd, dt, integrator=plant)
         state = np.concatenate((pose, cmd))
         states.append(state.copy())
         if gap < 0 or wall_gap <= 0:
@@ -310,4 +315,14 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         terminated=outcome != "timeout", truncated=outcome == "timeout", message=message,
         dt=dt, goal=np.array(scenario.goal), start=np.array(scenario.start[:2]),
         goal_tolerance=scenario.goal_tolerance, robot_radius=robot.radius,
-        predictions=tuple(predictions), plant=plant)
+        predictions=tuple(predictions), plant=plant,
+        config=_episode_config(planner, name))
+
+
+def _episode_config(planner, name: str) -> dict:
+    """The planner's resolved configuration (what a third-party planner can say about itself,
+    at least its name); never raises, so a strange planner cannot end the episode's log."""
+    try:
+        return resolved_config(planner)
+    except Exception:  # noqa: BLE001 - a log must be returned whatever the planner holds
+        return {"planner": name}

@@ -8,9 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import unicycle_step
+from .dynamics import PREDICTIONS, unicycle_step
 from .geometry import surface_distance
-from .nmpc_spec import PREDICTIONS
 
 __all__ = ["PARAMETER_FIELDS", "ParameterLayout", "rollout_sequence", "predict_obstacles", "obstacle_reach_gaps", "obstacle_slots"]
 
@@ -35,7 +34,7 @@ class ParameterLayout:
 
     Parameters
     ----------
-    n_obstacles : int
+    max_obstacles : int
         Obstacle slots n (≥ 0).
 
     Examples
@@ -48,18 +47,18 @@ class ParameterLayout:
     [[2.0, 1.0]]
     """
 
-    n_obstacles: int
+    max_obstacles: int
 
     def __post_init__(self) -> None:
-        n = self.n_obstacles
+        n = self.max_obstacles
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-            raise ValueError(f"n_obstacles must be an integer >= 0, got {n!r}")
-        object.__setattr__(self, "n_obstacles", int(n))
+            raise ValueError(f"max_obstacles must be an integer >= 0, got {n!r}")
+        object.__setattr__(self, "max_obstacles", int(n))
 
     @property
     def shapes(self) -> dict[str, tuple[int, ...]]:
         """Shape of every field, in order."""
-        n = self.n_obstacles
+        n = self.max_obstacles
         return {"state": (5,), "goal": (2,), "start": (2,), "centers": (n, 2),
                 "velocities": (n, 2), "radii": (n,)}
 
@@ -76,10 +75,10 @@ class ParameterLayout:
     @property
     def size(self) -> int:
         """Length of p: 9 + 5·n."""
-        return 9 + 5 * self.n_obstacles
+        return 9 + 5 * self.max_obstacles
 
     def pack(self, state, goal, start, centers=(), velocities=(), radii=()) -> np.ndarray:
-        """p from the per-step data; the obstacles must fill exactly ``n_obstacles`` slots
+        """p from the per-step data; the obstacles must fill exactly ``max_obstacles`` slots
         (see :func:`obstacle_slots`).
 
         Raises
@@ -87,7 +86,7 @@ class ParameterLayout:
         ValueError
             When a field has the wrong number of entries.
         """
-        n = self.n_obstacles
+        n = self.max_obstacles
         values = {"state": state, "goal": goal, "start": start,
                   "centers": np.asarray(centers, dtype=float).reshape(-1, 2),
                   "velocities": np.asarray(velocities, dtype=float).reshape(-1, 2),
@@ -124,7 +123,7 @@ class ParameterLayout:
                 for name, where in self.slices.items()}
 
 
-def rollout_sequence(pose, commands, dt: float, method: str = "exact") -> np.ndarray:
+def rollout_sequence(pose, commands, dt: float, integrator: str = "exact") -> np.ndarray:
     """Poses under a piecewise-constant command sequence (vectorised over steps and samples).
 
     Parameters
@@ -133,7 +132,7 @@ def rollout_sequence(pose, commands, dt: float, method: str = "exact") -> np.nda
     commands : array_like, shape (..., N, 2)
         One command per period.
     dt : float
-    method : {"exact", "euler"}
+    integrator : {"exact", "euler"}
 
     Returns
     -------
@@ -151,7 +150,7 @@ def rollout_sequence(pose, commands, dt: float, method: str = "exact") -> np.nda
         (np.zeros(commands.shape[:-2] + (1,)), np.cumsum(commands[..., 1], axis=-1)), axis=-1)
     starts = np.zeros(commands.shape[:-1] + (3,))
     starts[..., 2] = theta[..., :-1]
-    steps = unicycle_step(starts, commands, dt, method)
+    steps = unicycle_step(starts, commands, dt, integrator)
     out = np.empty(commands.shape[:-2] + (commands.shape[-2] + 1, 3))
     out[..., 0, :2] = pose[:2]
     out[..., 1:, :2] = pose[:2] + np.cumsum(steps[..., :2], axis=-2)

@@ -23,12 +23,12 @@ heading (eq. 7)               :func:`program_heading`:           ``1 − θ/π``
                               180° − angle, in degrees
 prediction                    Euler steps (position along the    the exact arc
                               current heading, then the heading
-                              turns): ``method="euler"`` of
+                              turns): ``integrator="euler"`` of
                               :mod:`formulations.dynamics`
 ============================  =================================  ===============================
 
 The Euler step needs nothing new: :func:`formulations.dynamics.unicycle_step` with
-``method="euler"`` moves the position along the *current* heading and turns the heading
+``integrator="euler"`` moves the position along the *current* heading and turns the heading
 afterwards, which is the program's rule, and :func:`formulations.dynamics.rollout` repeats it.
 
 :func:`evaluate_program_samples` puts the rules together for one planning step (prediction,
@@ -48,7 +48,7 @@ import numpy as np
 
 from .costs import (ObjectiveWeights, floored_progress, heading_error, objective_terms,
                     running_progress, distance_weighted_heading)
-from .dynamics import METHODS, rollout
+from .dynamics import INTEGRATORS, rollout
 from .geometry import surface_distance
 
 __all__ = ["HEADING_RULES", "PROGRAM_CLEARANCE_CAP", "GRID_TOLERANCE", "end_clearance",
@@ -374,7 +374,7 @@ def evaluate_program_samples(commands, pose, goal, start, centers, radii, limits
                              weights: ObjectiveWeights, *, dt: float, horizon_steps: int,
                              clearance_cap: float = PROGRAM_CLEARANCE_CAP,
                              heading_rule: str = "program", fold: bool = True,
-                             dynamics: str = "euler", progress_mode: str = "end",
+                             integrator: str = "euler", progress_mode: str = "end",
                              robot_radius: float = 0.0) -> ProgramEvaluation:
     """Predict S constant commands, test their admissibility and compute their raw terms, all
     by the program's rules (one planning step before eq. 12-14's normalisation).
@@ -417,7 +417,7 @@ def evaluate_program_samples(commands, pose, goal, start, centers, radii, limits
         Heading in degrees (the program) or eq. 7's ``1 − θ/π``.
     fold : bool
         Passed to :func:`program_heading`.
-    dynamics : {"euler", "exact"}
+    integrator : {"euler", "exact"}
         Prediction (:mod:`formulations.dynamics`); the program's is ``"euler"``.
     progress_mode : {"end", "mean"}
         Where the optional progress reward (``weights.progress``) is measured, as in
@@ -438,8 +438,8 @@ def evaluate_program_samples(commands, pose, goal, start, centers, radii, limits
     """
     if heading_rule not in HEADING_RULES:
         raise ValueError(f"heading_rule must be one of {HEADING_RULES}, got {heading_rule!r}")
-    if dynamics not in METHODS:
-        raise ValueError(f"dynamics must be one of {METHODS}, got {dynamics!r}")
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
     if progress_mode not in ("end", "mean"):
         raise ValueError(f"progress_mode must be one of ('end', 'mean'), got {progress_mode!r}")
     if heading_rule == "program" and weights.heading_term == "dh" and weights.reading == "error":
@@ -451,7 +451,7 @@ def evaluate_program_samples(commands, pose, goal, start, centers, radii, limits
     cmds = np.array(commands, dtype=float).reshape(-1, 2)
     pose = np.asarray(pose, dtype=float).reshape(3)
     v = cmds[:, 0]
-    positions = rollout(pose, cmds, dt, int(horizon_steps), dynamics)      # (S, K + 1, 3)
+    positions = rollout(pose, cmds, dt, int(horizon_steps), integrator)      # (S, K + 1, 3)
     end_poses = positions[:, -1]
     clear = end_clearance(end_poses[:, :2], centers, radii, clearance_cap, robot_radius)
     brake = braking_distance(v, limits.linear_accel, dt)

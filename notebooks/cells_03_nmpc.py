@@ -68,7 +68,7 @@ The planner builds the program once; its sizes and constraint rows:
 nmpc = make_planner("nmpc")
 program = nmpc.program
 print(f"N = {nmpc.spec.n_steps} steps of dt = {nmpc.spec.dt} s (T = {nmpc.spec.horizon} s), "
-      f"{nmpc.spec.n_obstacles} obstacle slots")
+      f"{nmpc.spec.max_obstacles} obstacle slots")
 print(f"state size {program.nx} {program.state_names}, input size {program.nu}")
 print(f"decision variables {program.n_w}, constraints {program.n_g}, parameters {program.n_p}")
 print("constraint rows by kind:", dict(collections.Counter(kind for _, kind, _ in program.g_keys)))
@@ -89,14 +89,12 @@ the paper; a continuous optimiser without it tends to park short of the goal, se
 `NMPC-NOTES.md`).
 """),
     ("code", r"""
-w = nmpc.config.objective_weights()
-edwa = make_planner("edwa", alpha=w.alpha, beta=w.beta, gamma=w.gamma, reading=w.reading,
-                    safe_distance=w.safe_distance, progress=w.progress)
+edwa = make_planner("edwa", objective=nmpc.config.objective)   # the NMPC's objective section
 print("same robot limits:      ", nmpc.robot == edwa.robot == PAPER_ROBOT)
 print("same control period:    ", nmpc.dt == edwa.dt)
-print("same horizon (steps):   ", nmpc.config.n_steps == edwa.config.horizon_steps)
-print("same objective weights: ", nmpc.config.objective_weights() == edwa.config.weights())
-print(nmpc.config.objective_weights())
+print("same horizon (steps):   ", nmpc.config.program.horizon_steps == edwa.config.search.horizon_steps)
+print("same objective weights: ", nmpc.config.objective == edwa.config.objective)
+print(nmpc.config.objective)
 """),
     ("md", r"""
 Both plan from the same observation; the NMPC's `PlanResult.terms` are the raw cost terms of its
@@ -149,7 +147,7 @@ for k in steps:
     # the program's obstacle slots and parameter vector, filled as the planner fills them
     centers, velocities, radii, _ = obstacle_slots(o.pose, o.obstacle_centers,
                                                    o.obstacle_velocities, o.obstacle_radii,
-                                                   k1.spec.n_obstacles, k1.spec.robot_radius)
+                                                   k1.spec.max_obstacles, k1.spec.robot_radius)
     p = k1.program.parameters(o.state, o.goal, o.start, centers, velocities, radii)
     window = dynamic_window(o.state[3], o.state[4], k1.robot, k1.dt)
     best_per_grid, best_command = [], None

@@ -25,8 +25,8 @@ The plant: "the same plant" and what differs
 --------------------------------------------
 IR-SIM moves a differential-drive robot by one forward-Euler step per period,
 ``x += v·cos θ·dt, y += v·sin θ·dt, θ += ω·dt``, i.e.
-``formulations.dynamics.unicycle_step(..., method="euler")``; :func:`edwa_opt.simulate`
-integrates the arc exactly (``method="exact"``). The velocity limits and the saturation are
+``formulations.dynamics.unicycle_step(..., integrator="euler")``; :func:`edwa_opt.simulate`
+integrates the arc exactly (``integrator="exact"``). The velocity limits and the saturation are
 the same (the bridge saturates, IR-SIM's own limits are set wide enough never to act), the
 control period is the same, and the start, goal tolerance and obstacles are the same at the
 sample instants. The differences are the integrator (the position error is O(v·ω·dt²) per

@@ -14,23 +14,19 @@ from formulations.dynamics import rollout
 from formulations.geometry import surface_distance
 from formulations.window import clip_to_window
 
+from ..config_io import config_view
+from ..errors import ConfigurationError
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
 from ..validation import require_int, require_number
-from .preset import PAPER_PRESET
 
 __all__ = ["GoalSeekingConfig", "GoalSeekingPlanner"]
-
-# The controller optimises no objective; its plan's terms are reported with the paper's
-# clearance L and DWA's aim (the heading it steers by), so that they compare with the others'.
-_TERM_WEIGHTS = ObjectiveWeights(alpha=PAPER_PRESET.alpha, beta=PAPER_PRESET.beta,
-                                 gamma=PAPER_PRESET.gamma, heading_term="heading",
-                                 reading="paper", safe_distance=PAPER_PRESET.safe_distance)
 
 
 @dataclass(frozen=True, slots=True)
 class GoalSeekingConfig:
-    """Options of the goal-seeking planner.
+    """Options of the goal-seeking planner (from a preset: its gains and the shared dt and
+    horizon).
 
     Parameters
     ----------
@@ -42,18 +38,33 @@ class GoalSeekingConfig:
         Control period, s (> 0).
     horizon_steps : int
         Steps of the predicted trajectory reported in the result (≥ 1).
+    objective : ObjectiveWeights
+        The controller optimises no objective; its plan's terms are reported with this one
+        (the preset's, so that they compare with the other planners' terms by name).
     """
 
-    k_v: float = 1.0
-    k_omega: float = 2.0
-    dt: float = 0.1
-    horizon_steps: int = 30
+    k_v: float
+    k_omega: float
+    dt: float
+    horizon_steps: int
+    objective: ObjectiveWeights
 
     def __post_init__(self) -> None:
-        require_number("k_v", self.k_v, lo=0.0, lo_open=True)
-        require_number("k_omega", self.k_omega, lo=0.0, lo_open=True)
-        require_number("dt", self.dt, lo=0.0, lo_open=True)
-        require_int("horizon_steps", self.horizon_steps, lo=1)
+        put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
+        put("k_v", require_number("k_v", self.k_v, 0.0, lo_open=True))
+        put("k_omega", require_number("k_omega", self.k_omega, 0.0, lo_open=True))
+        put("dt", require_number("dt", self.dt, 0.0, 10.0, lo_open=True))
+        put("horizon_steps", require_int("horizon_steps", self.horizon_steps, 1, 10_000))
+        if not isinstance(self.objective, ObjectiveWeights):
+            raise ConfigurationError(f"objective must be an ObjectiveWeights, got "
+                                     f"{self.objective!r}")
+
+    @classmethod
+    def from_preset(cls, preset) -> "GoalSeekingConfig":
+        """The preset's gains, control period, horizon and (for reporting) objective."""
+        return cls(k_v=preset.goal_seeking.k_v, k_omega=preset.goal_seeking.k_omega,
+                   dt=preset.timing.dt, horizon_steps=preset.timing.horizon_steps,
+                   objective=preset.objective)
 
 
 class GoalSeekingPlanner:
@@ -65,8 +76,10 @@ class GoalSeekingPlanner:
     the smallest gap of its states to the obstacles as observed; ``n_samples`` and
     ``n_iterations`` are 0 (nothing is searched or iterated)."""
 
-    def __init__(self, robot: RobotLimits, config: GoalSeekingConfig, name: str = "goal-seeking"):
-        self.robot, self.config, self.name = robot, config, name
+    def __init__(self, robot: RobotLimits, config: GoalSeekingConfig, name: str = "goal-seeking",
+                 preset: str | None = None):
+        self.robot, self.config, self.name, self.preset = robot, config, name, preset
+        self._config_view = config_view(self)  # once per planner, shared by every result
 
     @property
     def dt(self) -> float:
@@ -86,8 +99,8 @@ class GoalSeekingPlanner:
         gaps = surface_distance(traj[1:, :2], observation.obstacle_centers,
                                 observation.obstacle_radii, self.robot.radius)
         terms = trajectory_terms(traj, cmd, float(gaps.min(initial=np.inf)), observation.goal,
-                                 observation.start, self.robot.v_max, _TERM_WEIGHTS,
+                                 observation.start, self.robot.v_max, self.config.objective,
                                  v_min=self.robot.v_min)
         return PlanResult(command=cmd, status=PlanStatus.OK, message="proportional control",
                           trajectory=traj, objective=-abs(err), terms=terms,
-                          compute_time=time.perf_counter() - t0)
+                          compute_time=time.perf_counter() - t0, config=self._config_view)

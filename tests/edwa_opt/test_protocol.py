@@ -80,10 +80,11 @@ def test_plan_result_has_fixed_fields_and_defaults():
     assert r.message == "" and r.trajectory.shape == (0, 3) and math.isnan(r.objective)
     assert dict(r.terms) == {} and r.n_samples == 0 and r.n_iterations == 0
     assert r.compute_time == 0.0
+    assert dict(r.config) == {}
     with pytest.raises(ValueError):
         r.command[0] = 1.0
     fields = {"command", "status", "message", "trajectory", "objective", "terms", "n_samples",
-              "n_iterations", "compute_time", "info"}
+              "n_iterations", "compute_time", "info", "config"}
     assert set(PlanResult.__dataclass_fields__) == fields
 
 

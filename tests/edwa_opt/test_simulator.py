@@ -74,7 +74,8 @@ def test_robot_radius_counts(make_scenario, scripted_planner):
     point = simulate(scripted_planner([(0.5, 0.0)]), scene, max_steps=60)
     assert point.outcome == "timeout"
     assert point.clearance.min() == pytest.approx(0.1, abs=1.1e-3)
-    disc = simulate(scripted_planner([(0.5, 0.0)]), scene, RobotLimits(radius=0.2), max_steps=60)
+    disc = simulate(scripted_planner([(0.5, 0.0)]), scene, RobotLimits.paper().replace(radius=0.2),
+                    max_steps=60)
     assert disc.outcome == "collision" and disc.robot_radius == 0.2
 
 
@@ -193,7 +194,7 @@ def test_dt_mismatch_raises(make_scenario, scripted_planner):
 @pytest.mark.parametrize("kwargs, match", [
     (dict(max_steps=0), r"max_steps must be an integer >= 1"),
     (dict(max_steps=2.5), r"max_steps must be an integer >= 1, got 2.5"),
-    (dict(collision_resolution=0.0), r"collision_resolution must be in \(0, inf\]"),
+    (dict(collision_resolution=0.0), r"collision_resolution must be in \(0, inf\)"),
 ])
 def test_bad_simulate_arguments(make_scenario, scripted_planner, kwargs, match):
     with pytest.raises(ConfigurationError, match=match):
@@ -276,7 +277,7 @@ def test_euler_plant_steps_like_the_shared_euler_step(make_scenario, scripted_pl
     for k in range(log.n_steps):
         np.testing.assert_array_equal(
             log.states[k + 1, :3],
-            unicycle_step(log.states[k, :3], log.commands[k], 0.1, method="euler"))
+            unicycle_step(log.states[k, :3], log.commands[k], 0.1, integrator="euler"))
     # By hand, the first step from (0, 0, 0) at (0.3, 2.0) after saturation: the robot moves
     # 0.03 m along its current heading (x), then turns by 0.2 rad.
     assert log.commands[0].tolist() == pytest.approx([0.3, 0.3])
@@ -313,12 +314,12 @@ def test_unknown_plant_is_an_error(make_scenario, scripted_planner):
 # -- walls -------------------------------------------------------------------------------------
 def test_crossing_a_wall_is_a_collision_even_for_a_point_robot(make_scenario, scripted_planner):
     scene = make_scenario(goal=(9.0, 0.0), walls=[[[1.0, -1.0], [1.0, 1.0]]])
-    point = RobotLimits(radius=0.0)
+    point = RobotLimits.paper().replace(radius=0.0)
     log = simulate(scripted_planner([[1.0, 0.0]]), scene, point)
     # the episode ends in the step during which the robot's centre reaches the wall
     assert log.outcome == "collision" and "wall" in log.message
     assert log.states[-2, 0] < 1.0 <= log.states[-1, 0]
-    disc = RobotLimits(radius=0.3)
+    disc = RobotLimits.paper().replace(radius=0.3)
     log = simulate(scripted_planner([[1.0, 0.0]]), scene, disc)
     assert log.outcome == "collision" and log.states[-2, 0] < 0.7 <= log.states[-1, 0]
     assert log.clearance[-1] < 0 <= log.clearance[-2]

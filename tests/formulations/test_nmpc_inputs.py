@@ -58,5 +58,5 @@ def test_wrong_sizes_are_rejected():
     with pytest.raises(ValueError, match="has 19 entries, got 18"):
         layout.unpack(np.zeros(18))
     for bad in (-1, 1.5, True):
-        with pytest.raises(ValueError, match="n_obstacles must be an integer >= 0"):
+        with pytest.raises(ValueError, match="max_obstacles must be an integer >= 0"):
             ParameterLayout(bad)

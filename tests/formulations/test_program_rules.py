@@ -19,6 +19,7 @@ from formulations.program_rules import (PROGRAM_CLEARANCE_CAP, braking_admissibl
                                         program_samples)
 from formulations.search import SearchSettings, evaluate_samples, score_samples
 from formulations.window import dynamic_window
+from tests import paper
 
 DEG = math.pi / 180
 # The program's robot (DESIGN.md): 1.0 m/s, 20°/s, 0.2 m/s², 50°/s².
@@ -193,7 +194,7 @@ def test_program_heading_by_hand_and_where_not_folding_breaks_it():
 
 # -- evaluate_program_samples ----------------------------------------------------------------
 
-def _evaluate(commands, centers, radii, limits=PROGRAM, weights=ObjectiveWeights(), **kw):
+def _evaluate(commands, centers, radii, limits=PROGRAM, weights=paper.weights(), **kw):
     return evaluate_program_samples(commands, [0.0, 0.0, 0.0], (10.0, 0.0), (0.0, 0.0),
                                     centers, radii, limits, weights, dt=0.1, horizon_steps=30,
                                     **kw)
@@ -228,7 +229,7 @@ def test_a_trajectory_through_an_obstacle_that_ends_clear_is_admissible():
     assert ev.braking_distance[0] == pytest.approx(0.22)  # 0.1 + 0.07 + 0.04 + 0.01 m
     assert ev.admissible.tolist() == [True]
     swept = evaluate_samples(cmds, [0, 0, 0], (10, 0), (0, 0), [[1.5, 0.0]], [0.2], hard,
-                             ObjectiveWeights(), SearchSettings(dt=0.1, horizon_steps=30))
+                             paper.weights(), paper.settings(dt=0.1, horizon_steps=30))
     assert swept.collision.tolist() == [True]
 
 
@@ -236,12 +237,12 @@ def test_evaluation_predicts_with_euler_steps():
     cmds = program_samples(dynamic_window(0.5, 0.1, PROGRAM, 0.1), 0.01, DEG)
     ev = _evaluate(cmds, [[4.0, 1.0]], [0.5])
     np.testing.assert_allclose(ev.end_poses, rollout([0, 0, 0], cmds, 0.1, 30, "euler")[:, -1])
-    exact = _evaluate(cmds, [[4.0, 1.0]], [0.5], dynamics="exact")
+    exact = _evaluate(cmds, [[4.0, 1.0]], [0.5], integrator="exact")
     np.testing.assert_allclose(exact.end_poses, rollout([0, 0, 0], cmds, 0.1, 30)[:, -1])
 
 
-@pytest.mark.parametrize("weights", [ObjectiveWeights(),
-                                     ObjectiveWeights(heading_term="dh", reading="paper")])
+@pytest.mark.parametrize("weights", [paper.weights(),
+                                     paper.weights(heading_term="dh", reading="paper")])
 def test_program_heading_scores_exactly_like_eq_7_after_eq_12(weights):
     cmds = program_samples(dynamic_window(0.3, 0.0, PROGRAM, 0.1), 0.01, DEG)
     centers, radii = [[2.0, 0.4], [3.0, -1.0]], [0.5, 0.5]
@@ -258,13 +259,13 @@ def test_program_heading_scores_exactly_like_eq_7_after_eq_12(weights):
 
 def test_evaluation_rejects_the_program_heading_under_the_error_reading():
     with pytest.raises(ValueError, match="error"):
-        _evaluate([[0.1, 0.0]], [], [], weights=ObjectiveWeights(heading_term="dh",
+        _evaluate([[0.1, 0.0]], [], [], weights=paper.weights(heading_term="dh",
                                                                  reading="error"))
     with pytest.raises(ValueError, match="heading_rule"):
         _evaluate([[0.1, 0.0]], [], [], heading_rule="degrees")
     with pytest.raises(ValueError, match="horizon_steps"):
         evaluate_program_samples([[0.1, 0]], [0, 0, 0], (1, 1), (0, 0), [], [], PROGRAM,
-                                 ObjectiveWeights(), dt=0.1, horizon_steps=0)
+                                 paper.weights(), dt=0.1, horizon_steps=0)
 
 
 def test_evaluation_without_obstacles_scores_the_cap_everywhere():
@@ -283,10 +284,10 @@ def test_the_rules_compose_into_one_program_step_by_hand():
 
     cmds = program_samples(dynamic_window(0.0, 0.0, PROGRAM, 0.1), 0.01, DEG)
     ev = evaluate_program_samples(cmds, [0.0, 0.0, math.pi / 10], (10.0, 10.0), (0.0, 0.0),
-                                  np.zeros((0, 2)), [], PROGRAM, ObjectiveWeights(), dt=0.1,
+                                  np.zeros((0, 2)), [], PROGRAM, paper.weights(), dt=0.1,
                                   horizon_steps=30)
     assert ev.admissible.all()
-    _, scores = score_samples(ev.terms, ev.admissible, ObjectiveWeights())
+    _, scores = score_samples(ev.terms, ev.admissible, paper.weights())
     best = ev.commands[select_sample(scores, ev.commands)]
     np.testing.assert_allclose(best, [0.02, 5 * DEG], atol=1e-15)
 
@@ -295,7 +296,7 @@ def test_evaluation_progress_modes_and_robot_radius():
     from formulations.costs import floored_progress, running_progress
 
     cmds = program_samples(dynamic_window(0.5, 0.0, PROGRAM, 0.1), 0.01, DEG)
-    weights = ObjectiveWeights(progress=0.2)
+    weights = paper.weights(progress=0.2)
     mean = _evaluate(cmds, [[2.2, 0.3]], [0.5], weights=weights, progress_mode="mean")
     states = rollout([0, 0, 0], cmds, 0.1, 30, "euler")[:, 1:]
     np.testing.assert_allclose(mean.terms["progress"],

@@ -20,9 +20,10 @@ from hypothesis import strategies as st
 
 from formulations import search, search_kernel
 from formulations.costs import ObjectiveWeights
-from formulations.dynamics import rollout
+from formulations.dynamics import PREDICTIONS, rollout
 from formulations.geometry import polyline_gap
 from formulations.search import SearchSettings, window_search
+from tests import paper
 
 needs_numba = pytest.mark.skipif(not search_kernel.available(),
                                  reason="numba is not installed (pip install 'edwa-opt[fast]'): "
@@ -57,7 +58,7 @@ def test_unknown_backend_is_refused():
     with pytest.raises(ValueError, match="backend must be one of"):
         window_search([0, 0, 0], [0, 0], [1, 0], [0, 0], [], [], SimpleNamespace(
             v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0, angular_accel=4.0),
-            ObjectiveWeights(), SearchSettings(), backend="fortran")
+            paper.weights(), paper.settings(), backend="fortran")
 
 
 def test_without_numba_auto_is_numpy_and_numba_is_an_error(monkeypatch):
@@ -131,15 +132,15 @@ def _random_case(seed, reverse, prediction, dynamics, omega_rule, normalisation,
                        rng.uniform(-2, 12, (n, 2)))
     radii = rng.uniform(0.05, 0.8, n)
     velocities = rng.normal(0, 0.4, (n, 2)) * (rng.random(n) < 0.6)[:, None]
-    weights = ObjectiveWeights(alpha=float(rng.uniform(0, 1)), beta=float(rng.uniform(0, 1)),
+    weights = paper.weights(alpha=float(rng.uniform(0, 1)), beta=float(rng.uniform(0, 1)),
                                gamma=float(rng.uniform(0, 1)),
                                heading_term="dh" if edwa else "heading",
                                reading=("paper", "error")[int(rng.integers(2))],
                                safe_distance=float(rng.uniform(0.2, 2.0)),
                                progress=float(rng.uniform(0, 1)) if progress else 0.0)
-    s = SearchSettings(dt=0.1, horizon_steps=int(rng.integers(1, 40)),
+    s = paper.settings(dt=0.1, horizon_steps=int(rng.integers(1, 40)),
                        n_v=int(rng.integers(2, 30)), n_omega=int(rng.integers(2, 40)),
-                       normalisation=normalisation, dynamics=dynamics, prediction=prediction,
+                       normalisation=normalisation, integrator=dynamics, prediction=prediction,
                        omega_rule=omega_rule, collision_margin=float(rng.uniform(0, 0.1)),
                        progress_mode=("end", "mean")[int(rng.integers(2))])
     return (pose, velocity, rng.uniform(0, 10, 2), rng.uniform(0, 10, 2), centers, radii, lim,
@@ -149,7 +150,7 @@ def _random_case(seed, reverse, prediction, dynamics, omega_rule, normalisation,
 @needs_numba
 @settings(max_examples=150)
 @given(seed=st.integers(0, 2**32 - 1), reverse=st.booleans(),
-       prediction=st.sampled_from(search.PREDICTIONS), dynamics=st.sampled_from(("exact", "euler")),
+       prediction=st.sampled_from(PREDICTIONS), dynamics=st.sampled_from(("exact", "euler")),
        omega_rule=st.sampled_from(("printed", "angle", "off")),
        normalisation=st.sampled_from(("sum", "none")), progress=st.booleans(), edwa=st.booleans())
 def test_random_observations_choose_identical_commands(seed, reverse, prediction, dynamics,
@@ -167,9 +168,9 @@ def test_ties_break_alike():
     lim = SimpleNamespace(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0,
                           angular_accel=4.0)
     cmds = [[0.5, 0.3], [0.5, -0.3], [0.5, 0.0], [0.2, 0.0], [0.5, 0.0]]
-    for weights in (ObjectiveWeights(alpha=0.0, beta=0.0, gamma=1.0), ObjectiveWeights()):
+    for weights in (paper.weights(alpha=0.0, beta=0.0, gamma=1.0), paper.weights()):
         a, b = _both([0, 0, 0], [0.5, 0], [5, 0], [0, 0], [], [], lim, weights,
-                     SearchSettings(), commands=cmds)
+                     paper.settings(), commands=cmds)
         _assert_same(a, b)
     assert b.chosen == 2
 

@@ -97,7 +97,7 @@ def test_irsim_plant_is_the_forward_euler_step_and_obstacles_follow_the_scenario
     log = run_in_irsim(make_planner("edwa-error"), scene, max_steps=40)
     assert log.n_steps == 40 and log.outcome == "timeout"
     euler = np.array([unicycle_step(log.states[k, :3], log.commands[k], scene.dt,
-                                    method="euler") for k in range(log.n_steps)])
+                                    integrator="euler") for k in range(log.n_steps)])
     diff = euler - log.states[1:, :3]
     diff[:, 2] = (diff[:, 2] + np.pi) % (2 * np.pi) - np.pi          # IR-SIM wraps θ
     np.testing.assert_allclose(diff, 0.0, atol=1e-9)
