@@ -7,6 +7,7 @@ The public API::
     log = simulate(make_planner("edwa"), scene)
 """
 
+from .conformance import ConformanceReport, PlannerConformanceError, check_planner
 from .errors import (ConfigurationError, InputError, OptionalDependencyError, ScenarioFileError,
                      UnknownNameError)
 from .metrics import (METRICS, OMEGA_CHANGE_THRESHOLD, V_CHANGE_THRESHOLD, EnergyModel,
@@ -26,6 +27,7 @@ from .sudden_obstacle import SuddenObstacle
 __version__ = "0.1.0"
 
 __all__ = [
+    "check_planner", "ConformanceReport", "PlannerConformanceError",
     "SuddenObstacle",
     "ConfigurationError", "InputError", "OptionalDependencyError", "ScenarioFileError",
     "UnknownNameError", "FIXTURES", "classic", "get_fixture", "paper_scene_1", "paper_scene_2",

@@ -10,6 +10,7 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 import numpy as np
 
 from .errors import InputError
+from .robot import RobotLimits
 
 __all__ = ["PlanStatus", "Observation", "PlanResult", "Planner"]
 
@@ -173,9 +174,29 @@ class PlanResult:
 
 @runtime_checkable
 class Planner(Protocol):
-    """A local planner: ``reset`` at the start of an episode, ``plan`` at every step."""
+    """A local planner: ``reset`` at the start of an episode, ``plan`` at every step.
+
+    Attributes
+    ----------
+    name : str
+        The name results and tables use.
+    dt : float
+        Control period, s (> 0): each command is held for ``dt``; the simulator refuses a
+        scenario with another period.
+    robot : RobotLimits
+        The limits V_c and V_d (eq. 1-2) of every command are taken from.
+
+    Notes
+    -----
+    ``plan(observation).trajectory`` holds ``T + 1`` rows ``[x, y, θ]``: row 0 is the current
+    pose ``observation.pose``, row k the predicted pose after k periods, with T the planner's
+    prediction steps (``horizon_steps``; the NMPC's N = T/dt), also when braking.
+    :func:`edwa_opt.check_planner` checks these rules and the others of the protocol.
+    """
 
     name: str
+    dt: float
+    robot: RobotLimits
 
     def reset(self, observation: Observation | None = None) -> None:
         """Forget any state kept between steps (warm starts, previous plan)."""

@@ -7,7 +7,9 @@ import math
 import numbers
 from typing import Iterable
 
-from .errors import ConfigurationError, UnknownNameError
+import numpy as np
+
+from .errors import ConfigurationError, InputError, UnknownNameError
 
 
 def require_number(name: str, value, *, lo: float = -math.inf, hi: float = math.inf,
@@ -50,3 +52,20 @@ def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError
     near = difflib.get_close_matches(str(name), valid, n=1)
     hint = f" Did you mean {near[0]!r}?" if near else ""
     return UnknownNameError(f"unknown {kind} {name!r}.{hint} Valid {kind}s: {', '.join(valid)}")
+
+
+_OBSERVATION_ARRAYS = ("state", "goal", "start", "obstacle_centers", "obstacle_radii",
+                       "obstacle_velocities")
+
+
+def require_finite_observation(observation) -> None:
+    """Raise :class:`~edwa_opt.errors.InputError` when an observation's arrays hold NaN or inf.
+
+    :class:`~edwa_opt.protocol.Observation` rejects them at construction; planners call this
+    at the top of ``plan`` too, so that arrays replaced behind the constructor's back give a
+    clear error instead of a NaN command (or a solver that never returns).
+    """
+    for name in _OBSERVATION_ARRAYS:
+        value = getattr(observation, name, None)
+        if value is not None and not np.all(np.isfinite(value)):
+            raise InputError(f"observation.{name} must be finite, got {np.asarray(value).tolist()}")

@@ -30,7 +30,7 @@ import numpy as np
 
 from . import backend as B
 
-__all__ = ["Method", "METHODS", "unicycle_step", "rollout", "arc_pose"]
+__all__ = ["Method", "METHODS", "unicycle_step", "rollout", "rollout_sequence", "arc_pose"]
 
 Method = Literal["exact", "euler"]
 METHODS: tuple[str, ...] = ("exact", "euler")
@@ -152,4 +152,39 @@ def rollout(pose, commands, dt: float, n_steps: int, method: Method = "exact") -
     out[:, 1:, 0] += np.cumsum(dx, axis=1)
     out[:, 1:, 1] += np.cumsum(dy, axis=1)
     out[..., 2] = ths
+    return out
+
+
+def rollout_sequence(pose, commands, dt: float, method: str = "exact") -> np.ndarray:
+    """Poses under a piecewise-constant command sequence (vectorised over steps and samples).
+
+    Parameters
+    ----------
+    pose : array_like, shape (3,)
+    commands : array_like, shape (..., N, 2)
+        One command per period.
+    dt : float
+    method : {"exact", "euler"}
+
+    Returns
+    -------
+    numpy.ndarray, shape (..., N + 1, 3)
+
+    Notes
+    -----
+    The heading after k periods is θ_0 + dt·Σω (a cumulative sum), and each period's
+    displacement depends only on the heading at its start, so every displacement is one
+    vectorised :func:`unicycle_step` from the origin.
+    """
+    pose = np.asarray(pose, dtype=float).reshape(3)
+    commands = np.asarray(commands, dtype=float)
+    theta = pose[2] + dt * np.concatenate(
+        (np.zeros(commands.shape[:-2] + (1,)), np.cumsum(commands[..., 1], axis=-1)), axis=-1)
+    starts = np.zeros(commands.shape[:-1] + (3,))
+    starts[..., 2] = theta[..., :-1]
+    steps = unicycle_step(starts, commands, dt, method)
+    out = np.empty(commands.shape[:-2] + (commands.shape[-2] + 1, 3))
+    out[..., 0, :2] = pose[:2]
+    out[..., 1:, :2] = pose[:2] + np.cumsum(steps[..., :2], axis=-2)
+    out[..., 2] = theta
     return out

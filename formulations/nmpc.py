@@ -35,9 +35,9 @@ import numpy as np
 
 from . import backend as B
 from .costs import objective, objective_terms, running_progress, smooth_clearance
-from .dynamics import unicycle_step
+from .dynamics import rollout_sequence, unicycle_step
 from .geometry import surface_distance
-from .nmpc_inputs import obstacle_reach_gaps, obstacle_slots, predict_obstacles, rollout_sequence
+from .nmpc_inputs import obstacle_reach_gaps, obstacle_slots, predict_obstacles
 from .nmpc_solvers import NmpcSolution, NmpcSolver
 from .nmpc_spec import PREDICTIONS, PROGRESS_MODES, NmpcSpec, block_starts, terminal_cost_matrix
 from .window import braking_command, dynamic_window, window_samples

@@ -1,52 +1,17 @@
-"""What the NMPC program is fed and what it returns, in numpy: piecewise-constant rollouts,
-obstacle prediction over the horizon, and the program's fixed number of obstacle slots."""
+"""What the NMPC program is fed, in numpy: obstacle prediction over the horizon and the
+program's fixed number of obstacle slots. (Piecewise-constant rollouts,
+:func:`~formulations.dynamics.rollout_sequence`, are part of the dynamics.)"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from .dynamics import unicycle_step
 from .geometry import surface_distance
 from .nmpc_spec import PREDICTIONS
 
-__all__ = ["rollout_sequence", "predict_obstacles", "obstacle_reach_gaps", "obstacle_slots"]
+__all__ = ["predict_obstacles", "obstacle_reach_gaps", "obstacle_slots"]
 
 _FAR = 1.0e3  # m: where unused obstacle slots are parked, far beyond any horizon's reach
-
-
-def rollout_sequence(pose, commands, dt: float, method: str = "exact") -> np.ndarray:
-    """Poses under a piecewise-constant command sequence (vectorised over steps and samples).
-
-    Parameters
-    ----------
-    pose : array_like, shape (3,)
-    commands : array_like, shape (..., N, 2)
-        One command per period.
-    dt : float
-    method : {"exact", "euler"}
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., N + 1, 3)
-
-    Notes
-    -----
-    The heading after k periods is θ_0 + dt·Σω (a cumulative sum), and each period's
-    displacement depends only on the heading at its start, so every displacement is one
-    vectorised :func:`~formulations.dynamics.unicycle_step` from the origin.
-    """
-    pose = np.asarray(pose, dtype=float).reshape(3)
-    commands = np.asarray(commands, dtype=float)
-    theta = pose[2] + dt * np.concatenate(
-        (np.zeros(commands.shape[:-2] + (1,)), np.cumsum(commands[..., 1], axis=-1)), axis=-1)
-    starts = np.zeros(commands.shape[:-1] + (3,))
-    starts[..., 2] = theta[..., :-1]
-    steps = unicycle_step(starts, commands, dt, method)
-    out = np.empty(commands.shape[:-2] + (commands.shape[-2] + 1, 3))
-    out[..., 0, :2] = pose[:2]
-    out[..., 1:, :2] = pose[:2] + np.cumsum(steps[..., :2], axis=-2)
-    out[..., 2] = theta
-    return out
 
 
 def predict_obstacles(centers, velocities, n_steps: int, dt: float,

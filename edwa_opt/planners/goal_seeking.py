@@ -14,7 +14,7 @@ from formulations.window import clip_to_window
 
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
-from ..validation import require_int, require_number
+from ..validation import require_finite_observation, require_int, require_number
 
 __all__ = ["GoalSeekingConfig", "GoalSeekingPlanner"]
 
@@ -51,6 +51,9 @@ class GoalSeekingPlanner:
     """Turn towards the goal and drive at a speed proportional to the distance, slowing down
     while the heading error is large; the command is saturated to V_c ∩ V_d."""
 
+    #: No obstacle avoidance: check_planner skips its boxed-in rule.
+    avoids_obstacles = False
+
     def __init__(self, robot: RobotLimits, config: GoalSeekingConfig, name: str = "goal-seeking"):
         self.robot, self.config, self.name = robot, config, name
 
@@ -63,6 +66,7 @@ class GoalSeekingPlanner:
 
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
+        require_finite_observation(observation)
         x, y, th, v, w = observation.state
         to_goal = observation.goal - observation.state[:2]
         err = float(wrap_angle(np.arctan2(to_goal[1], to_goal[0]) - th))

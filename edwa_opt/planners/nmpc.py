@@ -66,7 +66,8 @@ from formulations.window import braking_command, clip_to_window, dynamic_window
 from ..errors import ConfigurationError
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
-from ..validation import require_choice, require_int, require_number
+from ..validation import (require_choice, require_finite_observation, require_int,
+                          require_number)
 from .preset import PAPER_PRESET
 
 __all__ = ["NmpcConfig", "NmpcPlanner", "SOLVER_NAMES", "SEEDINGS", "PREDICTION_NAMES"]
@@ -308,6 +309,7 @@ class NmpcPlanner:
     # ---------------------------------------------------------------- one step
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
+        require_finite_observation(observation)  # NaN would never let the solver converge
         from formulations.nmpc import obstacle_reach_gaps, obstacle_slots
 
         obs = observation
@@ -399,7 +401,7 @@ class NmpcPlanner:
         """The last accepted plan moved on by one more step (its last command repeated) and
         rolled out from the current pose, if its first command is inside V_c ∩ V_d and every
         predicted state keeps ``clearance`` from the obstacles; else None."""
-        from formulations.nmpc import rollout_sequence
+        from formulations.dynamics import rollout_sequence
 
         if self._plan is None or self._plan_age + 1 >= self.spec.n_steps:
             return None
@@ -425,7 +427,7 @@ class NmpcPlanner:
 
     def _braking(self, obs):
         """The hardest braking command inside V_d, and the poses of holding it."""
-        from formulations.nmpc import rollout_sequence
+        from formulations.dynamics import rollout_sequence
 
         command = braking_command(obs.state[3], obs.state[4], self.robot, self.dt)
         poses = rollout_sequence(obs.pose, np.tile(command, (self.spec.n_steps, 1)), self.dt,

@@ -64,7 +64,8 @@ from formulations.window import OMEGA_RULES, braking_command
 
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
-from ..validation import require_choice, require_int, require_number
+from ..validation import (require_choice, require_finite_observation, require_int,
+                          require_number)
 from .preset import PAPER_PRESET
 
 __all__ = ["WindowSearchConfig", "WindowSearchPlanner"]
@@ -221,6 +222,7 @@ class WindowSearchPlanner:
 
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
+        require_finite_observation(observation)
         try:
             res = self.search(observation)
         except ArithmeticError as exc:  # numerical failure: brake, never raise in the loop
