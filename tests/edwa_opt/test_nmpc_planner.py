@@ -243,7 +243,7 @@ def test_plain_heading_variant_is_safe_where_it_cannot_settle():
 
 @pytest.mark.slow
 @pytest.mark.xfail(reason="nmpc-dwa orbits the goal (plain heading, no Dist weighting): "
-                          "timeouts on classic and both paper scenes", strict=False)
+                          "timeouts on classic and both paper scenes", strict=True)
 def test_plain_heading_variant_reaches_the_goal():
     log = simulate(make_planner("nmpc-dwa"), get_fixture("classic"))
     assert log.outcome == "goal", log.message

@@ -8,9 +8,8 @@ import sys
 import numpy as np
 import pytest
 
-from edwa_opt import get_fixture, make_planner, simulate
+from edwa_opt import get_fixture, make_planner, plotting, simulate
 
-plotting = pytest.importorskip("edwa_opt.plotting")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
 

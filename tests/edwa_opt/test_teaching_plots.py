@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 from edwa_opt import PAPER_ROBOT, get_fixture, make_planner, observe, simulate
-
-tp = pytest.importorskip("edwa_opt.teaching_plots")
-from edwa_opt.plotting import save_figure  # noqa: E402
+from edwa_opt import teaching_plots as tp
+from edwa_opt.plotting import save_figure
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -140,16 +140,35 @@ def test_numerical_failure_becomes_a_braking_status(monkeypatch):
 def _no_collision(name, seed, max_steps):
     scene = random_scene(seed, n_static=15, n_moving=0)
     log = simulate(make_planner(name), scene, max_steps=max_steps)
-    assert log.outcome != "collision", (name, seed, log.message)
+    _assert_drove_safely(log, max_steps)
+    return log
+
+
+def _assert_drove_safely(log, max_steps):
+    """The episode ran (goal reached, or every step planned until the cap) without contact.
+
+    Asserting the positive outcome, not ``outcome != "collision"``: a planner whose plan()
+    raises ends its episode as ``planner_error`` after one step with no contact either."""
+    assert log.outcome in ("goal", "timeout"), (log.planner, log.outcome, log.message)
+    assert log.outcome == "goal" or log.n_steps == max_steps, (log.n_steps, max_steps)
+    assert log.n_steps >= 1
     assert np.all(log.clearance >= 0.0)
     assert not log.violations.any()  # every command already lay in V_c ∩ V_d
-    return log
 
 
 @pytest.mark.parametrize("seed", range(12))
 @pytest.mark.parametrize("name", PLANNERS)
 def test_never_collides_in_static_random_scenes(name, seed):
     _no_collision(name, seed, max_steps=250)
+
+
+def test_the_no_collision_check_fails_when_plan_raises(monkeypatch):
+    def broken(self, observation):
+        raise RuntimeError("planner bug")
+
+    monkeypatch.setattr(window_planner.WindowSearchPlanner, "plan", broken)
+    with pytest.raises(AssertionError, match="planner_error"):
+        _no_collision("dwa", 0, max_steps=20)
 
 
 @pytest.mark.slow
