@@ -171,7 +171,7 @@ def _cmd_paper(args) -> int:
 # -- run ------------------------------------------------------------------------------------
 def _cmd_run(args) -> int:
     from edwa_opt.metrics import METRICS
-    from edwa_opt.navigation_fixtures import NAVIGATION_FIXTURES
+    from edwa_opt.navigation.fixtures import NAVIGATION_FIXTURES
 
     from .episodes import EpisodeTask, run_episode
 
@@ -211,7 +211,7 @@ def _cmd_run(args) -> int:
 def _cmd_run_navigation(args) -> int:
     from edwa_opt.metrics import METRICS
     from edwa_opt.navigation import navigate
-    from edwa_opt.navigation_metrics import NAVIGATION_METRICS, navigation_metrics
+    from edwa_opt.navigation.metrics import NAVIGATION_METRICS, navigation_metrics
 
     options = parse_options(args.set, (args.planner,), allow_bare=True).get(args.planner, {})
     result = navigate(args.planner, args.scenario, max_steps=args.max_steps, **options)
@@ -334,7 +334,7 @@ def _cmd_list(args) -> int:
     for name, factory in FIXTURES.items():
         doc = (factory.__doc__ or "").strip().splitlines()[0]
         _say(f"  {name:<14} {doc}")
-    from edwa_opt.navigation_fixtures import NAVIGATION_FIXTURES
+    from edwa_opt.navigation.fixtures import NAVIGATION_FIXTURES
 
     _say("navigation fixtures (global path + local planner, for run --scenario):")
     for name, factory in NAVIGATION_FIXTURES.items():

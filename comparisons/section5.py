@@ -25,8 +25,8 @@ from typing import Mapping, Sequence
 import numpy as np
 
 from edwa_opt.navigation import NavigationResult, navigate
-from edwa_opt.navigation_fixtures import get_navigation_fixture
-from edwa_opt.navigation_metrics import navigation_metrics
+from edwa_opt.navigation.fixtures import get_navigation_fixture
+from edwa_opt.navigation.metrics import navigation_metrics
 from edwa_opt.plotting import plot_velocities, save_figure
 from edwa_opt.registry import available_planners
 

@@ -26,6 +26,27 @@ from .sudden_obstacle import SuddenObstacle
 
 __version__ = "0.1.0"
 
+# Navigation (edwa_opt.navigation) imports scipy's graph routines: its names are loaded from
+# the subpackage when first used (``from edwa_opt import navigate``), not with edwa_opt.
+_NAVIGATION_NAMES = (
+    "OccupancyGrid", "RangeSensor", "SensorObserver", "GlobalPlanner", "NavigationConfig",
+    "PathFollowingPlanner", "ReplanEvent", "NavigationExperiment", "NavigationResult",
+    "NAVIGATION_FIXTURES", "get_navigation_fixture", "navigate", "run_navigation",
+    "NAVIGATION_METRICS", "navigation_metrics",
+)
+
+
+def __getattr__(name: str):
+    if name in _NAVIGATION_NAMES:
+        from . import navigation
+
+        return getattr(navigation, name)
+    raise AttributeError(f"module 'edwa_opt' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_NAVIGATION_NAMES))
+
 __all__ = [
     "check_planner", "ConformanceReport", "PlannerConformanceError",
     "SuddenObstacle",
@@ -38,4 +59,5 @@ __all__ = [
     "observe", "simulate", "METRICS", "OMEGA_CHANGE_THRESHOLD", "V_CHANGE_THRESHOLD",
     "EnergyModel", "compute_time_stats", "dramatic_changes", "energy", "episode_metrics",
     "mean_abs_change", "min_clearance", "omega_std", "path_length", "xi",
+    *_NAVIGATION_NAMES,
 ]

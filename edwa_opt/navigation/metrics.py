@@ -13,7 +13,7 @@ import numpy as np
 from formulations.backend import wrap_angle
 from formulations.grid_paths import project_onto_polyline
 
-from .metrics import episode_metrics
+from ..metrics import episode_metrics
 
 __all__ = ["path_progress", "back_off_distance", "reverse_distance", "path_deviation",
            "heading_variation", "moving_obstacle_gap", "navigation_metrics", "NAVIGATION_METRICS"]

@@ -13,13 +13,14 @@ from __future__ import annotations
 import math
 from typing import Callable
 
-from .navigation import NavigationConfig, NavigationExperiment
+from ..robot import RobotLimits
+from ..scenario import Scenario
+from ..sudden_obstacle import SuddenObstacle
+from ..validation import unknown_name
+from .experiment import NavigationExperiment
 from .occupancy import OccupancyGrid
-from .robot import RobotLimits
-from .scenario import Scenario
+from .path_following import NavigationConfig
 from .sensor import RangeSensor
-from .sudden_obstacle import SuddenObstacle
-from .validation import unknown_name
 
 __all__ = ["SECTION5_ROBOT", "corridor_sudden_obstacle", "NAVIGATION_FIXTURES",
            "get_navigation_fixture"]

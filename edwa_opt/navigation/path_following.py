@@ -1,52 +1,23 @@
-"""Global path plus local planner: the paper's Section 5 set-up.
-
-A global planner finds the shortest path on the occupancy grid inflated by the robot's radius
-(Dijkstra on the 8-connected grid, then line-of-sight shortcutting, see
-:mod:`formulations.grid_paths`); any registered local planner follows it through a *moving
-sub-goal* ``lookahead`` metres ahead of the robot along the path; the global path is planned
-again from where the robot is when it is blocked (no progress, or the local planner reports no
-admissible command for several steps) or when an avoidance manoeuvre has taken it off the path.
-
-In sensor mode the local planner's only obstacle information is a range sensor's returns
-(:class:`~edwa_opt.sensor.SensorObserver`), while the simulator checks collisions against the
-ground truth: the grid's cells and the scenario's (moving) obstacles.
-
-Entry points: :func:`navigate` (full record: episode log, global paths, re-plans, sub-goals) and
-:func:`run_navigation` (the :class:`~edwa_opt.simulator.EpisodeLog` only, for the CLI).
-"""
+"""Path following: a wrapper that steers any local planner along the global path through a
+moving sub-goal, and plans the path again when the robot is blocked or off it."""
 
 from __future__ import annotations
 
 import math
 from collections import deque
-from dataclasses import dataclass, field, replace
-from typing import Any, Mapping
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from formulations.grid_paths import (cumulative_length, point_at_length, project_onto_polyline,
-                                     shortcut_path, shortest_grid_path)
+from formulations.grid_paths import cumulative_length, point_at_length, project_onto_polyline
 
-from .errors import ConfigurationError, PathPlanningError
-from .occupancy import OccupancyGrid
-from .protocol import Observation, PlanResult, PlanStatus
-from .registry import make_planner, planner_spec
-from .robot import RobotLimits
-from .scenario import Scenario
-from .sensor import RangeSensor, SensorObserver
-from .simulator import EpisodeLog, observe, simulate
-from .validation import require_choice, require_int, require_number
+from ..errors import ConfigurationError, PathPlanningError
+from ..protocol import Observation, PlanResult, PlanStatus
+from ..robot import RobotLimits
+from ..validation import require_choice, require_int, require_number
+from .global_path import GlobalPlanner
 
-__all__ = [
-    "NavigationConfig",
-    "GlobalPlanner",
-    "ReplanEvent",
-    "PathFollowingPlanner",
-    "NavigationExperiment",
-    "NavigationResult",
-    "navigate",
-    "run_navigation",
-]
+__all__ = ["NavigationConfig", "ReplanEvent", "PathFollowingPlanner"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,7 +62,7 @@ class NavigationConfig:
         map when that leaves no path).
     max_obstacles : int or None
         Sensor returns passed to the local planner: the nearest of each of this many angular
-        sectors (see :class:`~edwa_opt.sensor.SensorObserver`), all returns when None. The same
+        sectors (see :class:`~edwa_opt.navigation.sensor.SensorObserver`), all returns when None. The same
         for every planner, so that they compare on equal footing.
     track_velocities : bool
         Sensor returns on a moving obstacle carry its velocity (an ideal tracker), for local
@@ -131,104 +102,6 @@ class NavigationConfig:
         if self.max_obstacles is not None:
             require_int("max_obstacles", self.max_obstacles, lo=1)
         require_number("map_range", self.map_range, lo=0.0, lo_open=True)
-
-
-def _fmt(p) -> str:
-    return f"({float(p[0]):.3g}, {float(p[1]):.3g})"
-
-
-class GlobalPlanner:
-    """Shortest collision-free path on an occupancy grid for a disc robot.
-
-    Parameters
-    ----------
-    grid : OccupancyGrid
-        The static map.
-    robot_radius : float
-        m; the grid is inflated by ``robot_radius + margin`` (see :meth:`OccupancyGrid.inflate`).
-    margin : float
-        Extra clearance, m.
-    smooth : bool
-        Line-of-sight shortcutting of the grid path.
-
-    Examples
-    --------
-    >>> grid = OccupancyGrid.from_rectangles((0, 4, 0, 2), 0.1, [(1.9, 2.1, 0.0, 1.4)])
-    >>> path = GlobalPlanner(grid, robot_radius=0.2).plan((0.5, 0.5), (3.5, 0.5))
-    >>> bool(path[1:-1, 1].min() > 1.4 + 0.2)      # goes over the wall's top, clear of it
-    True
-    """
-
-    def __init__(self, grid: OccupancyGrid, robot_radius: float, *, margin: float = 0.0,
-                 smooth: bool = True):
-        self.grid = grid
-        self.inflation = require_number("robot_radius", robot_radius, lo=0.0) \
-            + require_number("margin", margin, lo=0.0)
-        self.smooth = bool(smooth)
-        self.inflated = grid.inflate(self.inflation)
-
-    def check_goal(self, goal) -> None:
-        """Raise :class:`PathPlanningError` when the goal is off the map, inside an obstacle or
-        closer to one than the inflation radius."""
-        goal = np.asarray(goal, dtype=float)
-        if not self.grid.contains(goal):
-            raise PathPlanningError(f"goal {_fmt(goal)} is outside the map {self.grid.bounds}")
-        if self.grid.is_occupied(goal):
-            raise PathPlanningError(f"goal {_fmt(goal)} is inside an obstacle of the map")
-        if self.inflated.is_occupied(goal):
-            raise PathPlanningError(
-                f"goal {_fmt(goal)} is closer than {self.inflation:g} m (robot radius + margin) "
-                "to an obstacle: the robot cannot stand there without contact")
-
-    def check_start(self, start) -> None:
-        """Raise :class:`PathPlanningError` when the start is off the map or in an obstacle."""
-        start = np.asarray(start, dtype=float)
-        if not self.grid.contains(start):
-            raise PathPlanningError(f"start {_fmt(start)} is outside the map {self.grid.bounds}")
-        if self.grid.is_occupied(start):
-            raise PathPlanningError(f"start {_fmt(start)} is inside an obstacle of the map")
-
-    def plan(self, start, goal, *, blocked_points=None) -> np.ndarray:
-        """The path from ``start`` to ``goal`` as world points (k, 2), m, both ends included.
-
-        A start inside the inflated margin (the robot pushed near a wall) leaves through the
-        nearest free cell.
-
-        Parameters
-        ----------
-        start, goal : (float, float)
-        blocked_points : array_like (n, 2), optional
-            Extra occupied points (sensor returns), inflated like the map.
-
-        Raises
-        ------
-        PathPlanningError
-            Start or goal invalid (see :meth:`check_start`, :meth:`check_goal`), or no path.
-        """
-        start, goal = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-        self.check_start(start)
-        self.check_goal(goal)
-        free_map = self.inflated
-        if blocked_points is not None and len(blocked_points):
-            free_map = self.grid.with_points(blocked_points).inflate(self.inflation)
-            if free_map.is_occupied(goal):
-                raise PathPlanningError(f"goal {_fmt(goal)} is blocked by sensed obstacles")
-        s_cell = free_map.nearest_free_cell(free_map.cell_of(start))
-        if s_cell is None:
-            raise PathPlanningError("the inflated map has no free cell")
-        g_cell = tuple(int(c) for c in free_map.cell_of(goal))
-        cells, length = shortest_grid_path(free_map.free, s_cell, g_cell)
-        if not math.isfinite(length):
-            raise PathPlanningError(
-                f"no collision-free path from {_fmt(start)} to {_fmt(goal)} on the map inflated "
-                f"by {self.inflation:g} m: the goal is unreachable (enclosed, or behind a gap "
-                "narrower than the robot)")
-        uv = np.vstack((free_map.to_grid(start), cells[:, ::-1] + 0.5, free_map.to_grid(goal)))
-        if self.smooth:
-            uv = shortcut_path(free_map.free, uv)
-        path = free_map.to_world(uv)
-        keep = np.concatenate(([True], np.hypot(*np.diff(path, axis=0).T) > 1e-9))
-        return path[keep]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -381,134 +254,3 @@ class PathFollowingPlanner:
         self._infeasible = self._infeasible + 1 if result.status in _NO_COMMAND else 0
         info = {**result.info, "subgoal": local_obs.goal.tolist(), "replanned": reason or ""}
         return replace(result, info=info)
-
-
-# -- experiments ------------------------------------------------------------------------------
-@dataclass(frozen=True, slots=True, eq=False)
-class NavigationExperiment:
-    """A map-based navigation episode.
-
-    Parameters
-    ----------
-    name : str
-    grid : OccupancyGrid
-        The static world: the ground truth for collisions and the robot's map.
-    scenario : Scenario
-        Start, goal, control period, step cap and the (moving) obstacles the map does not hold.
-    robot : RobotLimits
-    sensor : RangeSensor or None
-        The local planner's only obstacle information; without one it is given the map's
-        cells near the robot and the scenario's obstacles as they are.
-    navigation : NavigationConfig
-    planner_defaults : Mapping[str, Any]
-        Options this experiment needs from a planner built by name (:func:`navigate`), applied
-        to the planners that accept them unless the caller sets them; e.g. enough NMPC
-        obstacle slots for a scan's many point returns.
-    description : str
-    """
-
-    name: str
-    grid: OccupancyGrid
-    scenario: Scenario
-    robot: RobotLimits
-    sensor: RangeSensor | None = field(default_factory=RangeSensor)
-    navigation: NavigationConfig = field(default_factory=NavigationConfig)
-    planner_defaults: Mapping[str, Any] = field(default_factory=dict)
-    description: str = ""
-
-    def build_planner(self, name: str, **options):
-        """The registered planner ``name`` with this experiment's robot, its
-        :attr:`planner_defaults` that the planner accepts, and ``options`` over them."""
-        accepted = set(planner_spec(name).option_names())
-        defaults = {k: v for k, v in self.planner_defaults.items() if k in accepted}
-        return make_planner(name, robot=self.robot, **{**defaults, **options})
-
-    def global_planner(self) -> GlobalPlanner:
-        return GlobalPlanner(self.grid, self.robot.radius, margin=self.navigation.inflation_margin,
-                             smooth=self.navigation.smooth)
-
-    def observer(self):
-        """What the robot observes: the sensor's returns, or the ground truth without one."""
-        if self.sensor is None:
-            return observe
-        return SensorObserver(self.grid, self.sensor, self.navigation.max_obstacles,
-                              self.navigation.track_velocities)
-
-
-@dataclass(frozen=True, slots=True, eq=False)
-class NavigationResult:
-    """A navigation episode: the simulator's log, every global (re-)plan, and the sub-goal
-    given to the local planner at each step (shape (n, 2))."""
-
-    log: EpisodeLog
-    events: tuple[ReplanEvent, ...]
-    subgoals: np.ndarray
-
-    @property
-    def initial_path(self) -> np.ndarray:
-        return self.events[0].path
-
-    @property
-    def n_replans(self) -> int:
-        return sum(1 for e in self.events[1:] if e.succeeded)
-
-
-def _experiment(experiment) -> NavigationExperiment:
-    if isinstance(experiment, str):
-        from .navigation_fixtures import get_navigation_fixture
-
-        return get_navigation_fixture(experiment)
-    if not isinstance(experiment, NavigationExperiment):
-        raise ConfigurationError(
-            f"experiment must be a NavigationExperiment or a fixture name, got {experiment!r}")
-    return experiment
-
-
-def navigate(planner, experiment, *, max_steps: int | None = None,
-             record_predictions: bool = False, **planner_options) -> NavigationResult:
-    """Run a local planner along a global path on a navigation experiment.
-
-    Parameters
-    ----------
-    planner : str or Planner
-        A registered planner's name (built with the experiment's robot and
-        ``planner_options``) or a planner object.
-    experiment : NavigationExperiment or str
-        An experiment or the name of one in :data:`~edwa_opt.navigation_fixtures.NAVIGATION_FIXTURES`.
-    max_steps : int, optional
-        Overrides the scenario's step cap.
-    record_predictions : bool
-        Keep each step's predicted trajectory in the log.
-
-    Returns
-    -------
-    NavigationResult
-
-    Raises
-    ------
-    PathPlanningError
-        Before any simulation, when the start or goal lies in an obstacle or off the map or
-        the goal is unreachable.
-    """
-    exp = _experiment(experiment)
-    scenario = exp.scenario
-    gp = exp.global_planner()
-    path = gp.plan(scenario.start[:2], scenario.goal)
-    if isinstance(planner, str):
-        local = exp.build_planner(planner, **planner_options)
-    elif planner_options:
-        raise ConfigurationError("planner options apply only when the planner is given by name")
-    else:
-        local = planner
-    cfg = exp.navigation if exp.sensor is not None else replace(exp.navigation, map_obstacles=True)
-    follower = PathFollowingPlanner(local, gp, cfg, path=path)
-    log = simulate(follower, scenario, exp.robot, max_steps=max_steps,
-                   record_predictions=record_predictions, observer=exp.observer(),
-                   extra_clearance=exp.grid.swept_clearance)
-    return NavigationResult(log=log, events=tuple(follower.events),
-                            subgoals=np.array(follower.subgoals).reshape(-1, 2))
-
-
-def run_navigation(planner, experiment, **options) -> EpisodeLog:
-    """:func:`navigate`'s episode log only (what ``edwa-opt run`` needs)."""
-    return navigate(planner, experiment, **options).log

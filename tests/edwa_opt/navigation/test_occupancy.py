@@ -10,7 +10,7 @@ import pytest
 from PIL import Image
 
 from edwa_opt import ConfigurationError, Scenario, ScenarioFileError, StaticObstacle
-from edwa_opt.occupancy import OccupancyGrid
+from edwa_opt.navigation.occupancy import OccupancyGrid
 
 
 def test_image_round_trip_with_resolution_and_origin(tmp_path):

@@ -21,9 +21,9 @@ from scipy import ndimage
 from formulations.dynamics import rollout
 from formulations.grid_paths import distance_to_cells
 
-from .errors import ConfigurationError, ScenarioFileError
-from .obstacles import StaticObstacle
-from .validation import require_number
+from ..errors import ConfigurationError, ScenarioFileError
+from ..obstacles import StaticObstacle
+from ..validation import require_number
 
 __all__ = ["OccupancyGrid"]
 

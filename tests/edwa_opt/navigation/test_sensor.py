@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from edwa_opt import ConfigurationError, Scenario
-from edwa_opt.occupancy import OccupancyGrid
-from edwa_opt.sensor import RangeSensor, SensorObserver
+from edwa_opt.navigation.occupancy import OccupancyGrid
+from edwa_opt.navigation.sensor import RangeSensor, SensorObserver
 from edwa_opt.sudden_obstacle import SuddenObstacle
 
 

@@ -16,9 +16,9 @@ import numpy as np
 
 from formulations.grid_paths import ray_cast_circles, ray_cast_grid
 
+from ..protocol import Observation
+from ..validation import require_int, require_number
 from .occupancy import OccupancyGrid
-from .protocol import Observation
-from .validation import require_int, require_number
 
 __all__ = ["RangeSensor", "SensorObserver"]
 

@@ -1,0 +1,75 @@
+"""Path following: re-planning triggers and the moving sub-goal."""
+
+from __future__ import annotations
+
+
+import numpy as np
+import pytest
+
+from edwa_opt import PlanStatus
+from edwa_opt.errors import ConfigurationError
+from edwa_opt.navigation import NavigationConfig, navigate
+
+from ._support import room
+
+
+def test_deviation_triggers_a_replan_from_the_robot(scripted_planner):
+    # Drive on an arc that leaves the straight path: a re-plan starts where the robot is.
+    exp = room(sensor=None, max_deviation=0.2)
+    res = navigate(scripted_planner([[0.4, 0.6]] * 10 + [[0.4, -0.6]], dt=0.1), exp,
+                   max_steps=40)
+    reasons = [e.reason for e in res.events]
+    assert reasons[0] == "initial" and "deviation" in reasons
+    event = next(e for e in res.events if e.reason == "deviation")
+    np.testing.assert_allclose(event.path[0], event.position)
+    k = int(round(event.time / 0.1))
+    np.testing.assert_allclose(event.position, res.log.states[k, :2])
+
+
+def test_standing_still_triggers_blocked(scripted_planner):
+    exp = room(sensor=None, stall_time=1.0, min_replan_interval=0.0)
+    res = navigate(scripted_planner([[0.0, 0.0]], dt=0.1), exp, max_steps=25)
+    assert [e.reason for e in res.events][:2] == ["initial", "blocked"]
+    assert res.events[1].time == pytest.approx(1.0)
+
+
+def test_infeasible_statuses_trigger_a_replan(scripted_planner):
+    exp = room(sensor=None, infeasible_steps=3, min_replan_interval=0.0, stall_time=10.0)
+    planner = scripted_planner([[0.1, 0.0]], dt=0.1, status=PlanStatus.INFEASIBLE)
+    res = navigate(planner, exp, max_steps=6)
+    assert [e.reason for e in res.events][:2] == ["initial", "infeasible"]
+    assert res.events[1].time == pytest.approx(0.3)
+
+
+def test_subgoal_runs_lookahead_ahead_along_the_path(scripted_planner):
+    exp = room(sensor=None, lookahead=1.0)
+    planner = scripted_planner([[0.3, 0.0]], dt=0.1)
+    res = navigate(planner, exp, max_steps=10)
+    for obs in planner.observations:
+        assert obs.goal[0] == pytest.approx(obs.state[0] + 1.0)
+        assert obs.start[0] == pytest.approx(obs.state[0])
+        assert obs.goal[1] == pytest.approx(1.0)
+    np.testing.assert_allclose(res.subgoals, [o.goal for o in planner.observations])
+
+
+def test_remaining_goal_distance_keeps_the_trip_scale(scripted_planner):
+    """goal_distance="remaining": the goal lies towards the carrot at the distance still to go
+    along the path, and start-to-goal is the trip's length (EDWA's max dist, eq. 11)."""
+    exp = room(sensor=None, lookahead=1.0, goal_distance="remaining")
+    planner = scripted_planner([[0.3, 0.0]], dt=0.1)
+    navigate(planner, exp, max_steps=10)
+    for obs in planner.observations:
+        to_go = 4.5 - obs.state[0]
+        assert obs.goal[0] == pytest.approx(obs.state[0] + max(to_go, 1.0))
+        assert np.hypot(*(obs.goal - obs.start)) == pytest.approx(4.0)
+    with pytest.raises(ConfigurationError, match="goal_distance"):
+        NavigationConfig(goal_distance="far")
+
+
+def test_map_mode_gives_map_cells_near_the_robot(scripted_planner):
+    exp = room(sensor=None, map_range=0.8)
+    planner = scripted_planner([[0.2, 0.0]], dt=0.1)
+    navigate(planner, exp, max_steps=5)
+    for obs in planner.observations:
+        d = np.hypot(*(obs.obstacle_centers - obs.state[:2]).T)
+        assert obs.n_obstacles > 0 and d.max() <= 0.8
