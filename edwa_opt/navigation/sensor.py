@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formulations.grid_paths import ray_cast_circles, ray_cast_grid
+from formulations.ray_casting import ray_cast_circles, ray_cast_grid
 
 from ..protocol import Observation
 from ..validation import require_int, require_number

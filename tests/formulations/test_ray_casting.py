@@ -1,0 +1,57 @@
+"""Ray casting against hand-checked distances, the ordered cell traversal and closed forms."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from formulations.grid_paths import segments_free, traverse_cells
+from formulations.ray_casting import ray_cast_circles, ray_cast_grid
+
+
+def test_ray_cast_grid_hand_checked():
+    occ = np.zeros((10, 10), bool)
+    occ[:, 7] = True                             # a wall at u ∈ [7, 8)
+    d = np.array([[1.0, 0.0], [-1.0, 0.0], [math.cos(0.5), math.sin(0.5)]])
+    r = ray_cast_grid(occ, (2.5, 3.5), d, 20.0)
+    assert r[0] == pytest.approx(4.5)
+    assert math.isinf(r[1])                      # leaves the grid, no return
+    assert r[2] == pytest.approx(4.5 / math.cos(0.5))
+    assert ray_cast_grid(occ, (2.5, 3.5), d[:1], 4.0)[0] == math.inf  # beyond range
+
+
+@settings(max_examples=40)
+@given(seed=st.integers(0, 10_000), origin=st.tuples(st.floats(0.0, 11.99), st.floats(0.0, 9.99)))
+def test_ray_cast_and_line_of_sight_agree_with_the_ordered_traversal(seed, origin):
+    """First hits and free segments from the fast crossing lookup equal those read off the
+    ordered traversal (two independent constructions of the crossed cells)."""
+    rng = np.random.default_rng(seed)
+    occ = rng.random((10, 12)) < 0.15
+    ang = rng.uniform(-math.pi, math.pi, 16)
+    d = np.stack((np.cos(ang), np.sin(ang)), axis=1)
+    a = np.broadcast_to(np.array(origin), d.shape)
+    cells, t, valid = traverse_cells(a, a + 6.0 * d)
+    h, w = occ.shape
+    inside = (cells[..., 0] >= 0) & (cells[..., 0] < h) & (cells[..., 1] >= 0) & (cells[..., 1] < w)
+    hit = valid & inside & occ[np.clip(cells[..., 0], 0, h - 1), np.clip(cells[..., 1], 0, w - 1)]
+    expected = np.where(hit, t, np.inf).min(axis=1) * 6.0
+    np.testing.assert_allclose(ray_cast_grid(occ, origin, d, 6.0), expected)
+    free_expected = ~np.any(valid & ~(inside & ~occ[np.clip(cells[..., 0], 0, h - 1),
+                                                      np.clip(cells[..., 1], 0, w - 1)]), axis=1)
+    assert segments_free(~occ, a, a + 6.0 * d).tolist() == free_expected.tolist()
+
+
+def test_ray_cast_circles_closed_form():
+    d = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0]])
+    r = ray_cast_circles((0.0, 0.0), d, np.array([[3.0, 0.0], [0.0, 5.0]]), np.array([1.0, 2.0]))
+    np.testing.assert_allclose(r, [2.0, 3.0, np.inf])
+    inside = ray_cast_circles((3.0, 0.0), d, np.array([[3.0, 0.0]]), np.array([1.0]))
+    np.testing.assert_allclose(inside, 0.0)
+    two = np.array([[3.0, 0.0], [6.0, 0.0]])
+    t, which = ray_cast_circles((0.0, 0.0), d, two, np.array([1.0, 1.0]), return_index=True)
+    np.testing.assert_allclose(t, [2.0, np.inf, np.inf])
+    assert which.tolist() == [0, -1, -1]
