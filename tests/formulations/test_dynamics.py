@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from formulations.dynamics import METHODS, arc_pose, rollout, unicycle_step
+from formulations.dynamics import METHODS, arc_pose, rollout, rollout_sequence, unicycle_step
 
 finite = dict(allow_nan=False, allow_infinity=False)
 coords = st.floats(-20, 20, **finite)
@@ -242,3 +242,17 @@ def test_casadi_step_accepts_dm_and_stays_smooth_at_zero_turn(casadi_steps):
     jac0 = np.array(jacs["exact"]([0.0, 0.0, 0.3], [1.0, 0.0], 0.1))
     assert jac0[0, 4] == pytest.approx(-0.1**2 / 2 * math.sin(0.3), abs=1e-12)
     assert jac0[1, 4] == pytest.approx(0.1**2 / 2 * math.cos(0.3), abs=1e-12)
+
+
+@pytest.mark.parametrize("method", ["exact", "euler"])
+def test_rollout_sequence_is_the_step_recursion(method):
+    rng = np.random.default_rng(1)
+    commands = np.column_stack((rng.uniform(0, 1, 12), rng.uniform(-2, 2, 12)))
+    poses = rollout_sequence([1.0, -2.0, 0.3], commands, 0.1, method)
+    pose = np.array([1.0, -2.0, 0.3])
+    for k, u in enumerate(commands):
+        pose = unicycle_step(pose, u, 0.1, method)
+        assert poses[k + 1] == pytest.approx(pose, abs=1e-12)
+    constant = np.tile([[0.6, -0.7]], (12, 1))
+    assert rollout_sequence([1.0, -2.0, 0.3], constant, 0.1, method) == pytest.approx(
+        rollout([1.0, -2.0, 0.3], [[0.6, -0.7]], 0.1, 12, method)[0], abs=1e-12)

@@ -1,22 +1,20 @@
-"""The NMPC program (formulations.nmpc, formulations.nmpc_solvers) and the cost-term additions
-it relies on (smooth clearance, kink smoothing, running progress)."""
+"""The NMPC program (formulations.nmpc): its layout, its cost built from the shared terms, its
+constraints at the solution, move blocking, the optimality certificate against the grid,
+obstacle prediction and the terminal cost."""
 
 from __future__ import annotations
 
 import math
 
-import casadi as ca
 import numpy as np
 import pytest
 
-from formulations.costs import (ObjectiveWeights, clearance, goal_distance_ratio, heading,
-                                heading_error, objective, objective_terms, running_progress,
-                                smooth_clearance)
-from formulations.dynamics import rollout, unicycle_step
+from formulations.costs import objective, objective_terms, running_progress, smooth_clearance
+from formulations.dynamics import rollout_sequence
 from formulations.geometry import surface_distance
 from formulations.nmpc import (NmpcSpec, block_starts, build_program, obstacle_slots,
-                               predict_obstacles, rollout_sequence, terminal_cost_matrix)
-from formulations.nmpc_solvers import NmpcSolver, default_options
+                               predict_obstacles)
+from formulations.nmpc_solvers import NmpcSolver
 from formulations.window import dynamic_window, window_samples
 
 GOAL, START = np.array([10.0, 10.0]), np.array([0.0, 0.0])
@@ -50,117 +48,6 @@ def constant_program():
     return build_program(NmpcSpec(n_obstacles=6, blocks=1))
 
 
-# ------------------------------------------------------------------ cost-term additions
-def test_smooth_clearance_tends_to_eq6():
-    l = np.linspace(-1.0, 3.0, 401)
-    errors = [np.max(np.abs(smooth_clearance(l, 1.0, s) - clearance(l, 1.0)))
-              for s in (5.0, 20.0, 100.0, 1e4)]
-    assert all(e <= math.log(2) / s + 1e-12 for e, s in zip(errors, (5.0, 20.0, 100.0, 1e4)))
-    assert errors == sorted(errors, reverse=True) and errors[-1] < 1e-4
-    values = smooth_clearance(np.linspace(-0.5, 1.5, 201), 1.0, 20.0)  # before rounding to 1
-    assert np.all(np.diff(values) > 0) and np.all((values > 0) & (values < 1))
-
-
-def test_smooth_clearance_no_overflow_and_symbolic_matches_numeric():
-    assert smooth_clearance(np.array([1e6, -1e6]), 1.0).tolist() == [1.0, 0.0]
-    x = ca.SX.sym("x")
-    f = ca.Function("f", [x], [smooth_clearance(x, 0.7, 20.0)])
-    for value in (-0.3, 0.0, 0.35, 0.7, 2.0):
-        assert float(f(value)) == pytest.approx(float(smooth_clearance(value, 0.7, 20.0)),
-                                                abs=1e-14)
-
-
-@pytest.mark.parametrize("call, match", [
-    (lambda: smooth_clearance(0.5, 0.0), "safe_distance"),
-    (lambda: smooth_clearance(0.5, 1.0, sharpness=0.0), "sharpness"),
-    (lambda: heading([0, 0, 0], GOAL, smoothing=-1.0), "smoothing"),
-    (lambda: goal_distance_ratio([0, 0, 0], GOAL, START, smoothing=-1.0), "smoothing"),
-])
-def test_cost_additions_reject_bad_arguments(call, match):
-    with pytest.raises(ValueError, match=match):
-        call()
-
-
-def test_kink_smoothing_is_bounded_and_zero_is_the_paper_definition():
-    rng = np.random.default_rng(3)
-    poses = np.column_stack((rng.uniform(0, 10, (200, 2)), rng.uniform(-4, 4, 200)))
-    eps = 0.05
-    assert np.array_equal(heading(poses, GOAL, 0.0), heading(poses, GOAL))
-    gap = heading(poses, GOAL) - heading(poses, GOAL, eps)
-    assert np.all(gap <= 1e-15) and np.all(gap >= -eps / math.pi - 1e-15)
-    span = np.hypot(*(GOAL - START))
-    d_gap = goal_distance_ratio(poses, GOAL, START) - goal_distance_ratio(poses, GOAL, START, eps)
-    assert np.all((d_gap >= -1e-15) & (d_gap <= eps / span + 1e-15))
-    # the smoothed error is 0 (not ε) when the pose points at the goal
-    assert heading_error([0.0, 0.0, math.pi / 4], GOAL, eps) == pytest.approx(0.0, abs=1e-12)
-
-
-def test_symbolic_goal_and_start_give_the_numeric_dist():
-    pose, goal, start = ca.SX.sym("q", 3), ca.SX.sym("g", 2), ca.SX.sym("s", 2)
-    f = ca.Function("f", [pose, goal, start], [goal_distance_ratio(pose, goal, start, 0.01)])
-    q = np.array([3.0, 4.0, 0.2])
-    assert float(f(q, GOAL, START)) == pytest.approx(
-        float(goal_distance_ratio(q, GOAL, START, 0.01)), rel=1e-14)
-
-
-def test_running_progress_is_one_minus_mean_dist():
-    poses = np.array([[[0.0, 0.0, 0.0], [5.0, 5.0, 0.0], [10.0, 10.0, 0.0]]])
-    assert running_progress(poses, GOAL, START).tolist() == pytest.approx([0.5])
-    sym = [ca.SX.sym(f"q{k}", 3) for k in range(3)]
-    f = ca.Function("f", sym, [running_progress(sym, GOAL, START)])
-    assert float(f(*poses[0])) == pytest.approx(0.5)
-
-
-# ------------------------------------------------------------------ numeric helpers
-@pytest.mark.parametrize("method", ["exact", "euler"])
-def test_rollout_sequence_is_the_step_recursion(method):
-    rng = np.random.default_rng(1)
-    commands = np.column_stack((rng.uniform(0, 1, 12), rng.uniform(-2, 2, 12)))
-    poses = rollout_sequence([1.0, -2.0, 0.3], commands, 0.1, method)
-    pose = np.array([1.0, -2.0, 0.3])
-    for k, u in enumerate(commands):
-        pose = unicycle_step(pose, u, 0.1, method)
-        assert poses[k + 1] == pytest.approx(pose, abs=1e-12)
-    constant = np.tile([[0.6, -0.7]], (12, 1))
-    assert rollout_sequence([1.0, -2.0, 0.3], constant, 0.1, method) == pytest.approx(
-        rollout([1.0, -2.0, 0.3], [[0.6, -0.7]], 0.1, 12, method)[0], abs=1e-12)
-
-
-def test_block_starts_cover_the_horizon_in_equal_blocks():
-    assert block_starts(30, 1).tolist() == [0]
-    assert block_starts(30, 30).tolist() == list(range(30))
-    starts = block_starts(30, 7)
-    lengths = np.diff(np.append(starts, 30))
-    assert starts[0] == 0 and lengths.sum() == 30 and lengths.max() - lengths.min() <= 1
-
-
-def test_terminal_cost_matrix_solves_the_riccati_equation():
-    v, dt = 0.5, 0.1
-    p = terminal_cost_matrix(v, dt, q=(1.0, 2.0, 0.5), r=(1.0, 0.25))
-    a = np.array([[1, 0, 0], [0, 1, v * dt], [0, 0, 1.0]])
-    b = np.array([[dt, 0], [0, v * dt**2 / 2], [0, dt]])
-    q, r = np.diag([1.0, 2.0, 0.5]), np.diag([1.0, 0.25])
-    k = np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
-    residual = a.T @ p @ a - p - a.T @ p @ b @ k + q
-    assert np.max(np.abs(residual)) < 1e-8
-    assert np.all(np.linalg.eigvalsh(p) > 0) and p == pytest.approx(p.T)
-
-
-def test_obstacle_slots_keep_the_nearest_and_park_the_rest():
-    centers = np.array([[5.0, 0.0], [1.0, 0.0], [3.0, 0.0]])
-    c, v, r, dropped = obstacle_slots([0.0, 0.0], centers, np.zeros((3, 2)), [0.5] * 3, 2)
-    assert dropped == 1 and c.tolist() == [[1.0, 0.0], [3.0, 0.0]]
-    c, v, r, dropped = obstacle_slots([0.0, 0.0], centers, np.zeros((3, 2)), [0.5] * 3, 5)
-    assert dropped == 0 and c.shape == (5, 2)
-    assert np.all(surface_distance([0.0, 0.0], c[3:], r[3:]) > 1e3 - 2)
-
-
-def test_predict_obstacles_moves_them_at_constant_velocity():
-    out = predict_obstacles([[1.0, 2.0]], [[0.5, -1.0]], 3, 0.1, "constant_velocity")
-    assert np.allclose(out[:, 0], [[1.0, 2.0], [1.05, 1.9], [1.1, 1.8], [1.15, 1.7]])
-    assert np.all(predict_obstacles([[1.0, 2.0]], [[0.5, -1.0]], 3, 0.1, "static") == [1, 2])
-
-
 # ------------------------------------------------------------------ the program
 def test_program_layout(program):
     s = program.spec
@@ -178,17 +65,6 @@ def test_program_layout(program):
     shifted = w[program.w_shift]
     assert shifted[program.x_index[:-1]].tolist() == (w[program.x_index[1:]]).tolist()
     assert shifted[program.u_index[-1]].tolist() == [s.n_steps - 1] * 2
-
-
-@pytest.mark.parametrize("options, match", [
-    ({"n_steps": 0}, "n_steps"), ({"dt": 0.0}, "dt"), ({"blocks": 31}, "blocks"),
-    ({"prediction": "psychic"}, "prediction"), ({"margin": -0.1}, "margin"),
-    ({"v_min": 2.0}, "v_min"), ({"progress_mode": "sometimes"}, "progress_mode"),
-    ({"weights": 1.0}, "weights"), ({"method": "rk4"}, "method"),
-])
-def test_spec_rejects_bad_values(options, match):
-    with pytest.raises(ValueError, match=match):
-        NmpcSpec(**options)
 
 
 def test_sequence_cost_is_the_objective_built_from_the_shared_terms(program):
@@ -313,66 +189,7 @@ def test_grid_optimum_approaches_the_nmpc_optimum_as_the_grid_is_refined(constan
     assert max(fine_gaps) < 0.05 * max(coarse_gaps)
 
 
-# ------------------------------------------------------------------ solvers
-@pytest.mark.parametrize("solver", ["ipopt", "sqpmethod"])
-def test_every_solver_converges_and_agrees_at_a_local_optimum(program, solver):
-    """The NLP is not convex, so from a cold guess the solvers may find different local
-    optima; started at one solver's optimum, the others must stay on it."""
-    state = np.array([0.5, 0.2, 0.6, 0.4, 0.1])
-    p = _parameters(program, state)
-    w0 = program.guess_from_commands(program.best_constant_command(p), p)
-    cold = NmpcSolver(program, solver).solve(p, w0, cold=True)
-    assert cold.converged, cold.message
-    assert cold.iterations > 0 and program.violation(cold.w, p) <= 1e-5
-    fatrop = NmpcSolver(program, "fatrop")
-    reference = fatrop.solve(p, w0, cold=True)
-    assert reference.converged, reference.message
-    # each started at the other's optimum stays there
-    sol = NmpcSolver(program, solver).solve(p, reference.w, reference.lam_x, reference.lam_g)
-    assert sol.converged, sol.message
-    assert sol.cost == pytest.approx(reference.cost, abs=1e-5)
-    back = fatrop.solve(p, cold.w)
-    assert back.converged, back.message
-    assert back.cost == pytest.approx(cold.cost, abs=1e-5)
-
-
-def test_iteration_limit_gives_a_non_converged_solution_not_an_exception(program):
-    state = np.array([0.5, 0.2, 0.6, 0.4, 0.1])
-    p = _parameters(program, state)
-    sol = NmpcSolver(program, "ipopt", {"max_iter": 1}).solve(p, program.braking_guess(p))
-    assert not sol.converged and sol.iterations <= 1
-    assert "Maximum_Iterations_Exceeded" in sol.message and sol.w.shape == (program.n_w,)
-
-
-def test_unknown_solver_and_merged_options():
-    with pytest.raises(ValueError, match="solver must be one of"):
-        default_options("cplex")
-    program = build_program(NmpcSpec(n_steps=5, n_obstacles=1))
-    solver = NmpcSolver(program, "ipopt", {"tol": 1e-4, "casadi": {"print_time": False}})
-    assert solver.options["ipopt"]["tol"] == 1e-4
-    assert solver.options["ipopt"]["mu_strategy"] == "adaptive"  # defaults kept
-    assert NmpcSolver(program, "sqpmethod", {"qpsol": "qpoases"}).options[
-        "qpsol_options"]["printLevel"] == "none"
-
-
-def test_cold_start_options_drop_the_warm_start_tuning():
-    from formulations.nmpc_solvers import cold_start_options
-    ipopt = cold_start_options("ipopt")
-    assert not any(k.startswith("warm_start") for k in ipopt) and "mu_init" not in ipopt
-    assert cold_start_options("fatrop")["mu_init"] > default_options("fatrop")["mu_init"]
-    assert cold_start_options("sqpmethod") == default_options("sqpmethod")
-
-
-def test_stationarity_vanishes_at_a_solution_and_not_at_a_shifted_guess(program):
-    state = np.array([0.5, 0.2, 0.6, 0.4, 0.1])
-    p = _parameters(program, state)
-    sol = NmpcSolver(program, "ipopt").solve(
-        p, program.guess_from_commands(program.best_constant_command(p), p), cold=True)
-    assert sol.converged and program.stationarity(sol.w, p, sol.lam_x, sol.lam_g) < 1e-5
-    moved = np.concatenate((sol.poses[1], sol.commands[0]))
-    p_next = _parameters(program, moved)
-    shifted = program.shift(sol.w, sol.lam_x, sol.lam_g, p_next)
-    assert program.stationarity(shifted[0], p_next, shifted[1], shifted[2]) > 1e-3
+# ------------------------------------------------------------------ prediction, terminal cost
 
 
 def test_constant_velocity_prediction_keeps_clear_of_the_moved_obstacles():
@@ -407,15 +224,3 @@ def test_terminal_cost_enters_the_objective():
     assert costs[1] > costs[0]  # eᵀPe > 0 away from the goal
 
 
-@pytest.mark.slow
-def test_compiled_code_is_cached_on_disk(tmp_path):
-    program = build_program(NmpcSpec(n_steps=3, n_obstacles=1))
-    first = NmpcSolver(program, "ipopt", jit=True, cache_dir=tmp_path)
-    second = NmpcSolver(program, "ipopt", jit=True, cache_dir=tmp_path)
-    assert not first.cache_hit and first.compile_time > 0
-    assert second.cache_hit and second.compile_time == 0.0
-    assert len(list(tmp_path.glob("nmpc_ipopt_*.so"))) == 1
-    p = _parameters(program, np.array([0.0, 0.0, 0.5, 0.0, 0.0]), OBSTACLES[:1], RADII[:1])
-    w0 = program.guess_from_commands([0.2, 0.0], p)
-    a, b = NmpcSolver(program, "ipopt").solve(p, w0), second.solve(p, w0)
-    assert a.converged and b.converged and b.cost == pytest.approx(a.cost, abs=1e-9)

@@ -1,5 +1,6 @@
-"""Exact obstacle culling for the NMPC program: the reach bound, the influence distance, the
-slot filling, and the culled program's optimum against the program that sees every obstacle."""
+"""What the NMPC program is fed (formulations.nmpc_inputs): obstacle prediction, the slot filling,
+and exact obstacle culling (the reach bound, the influence distance, and the culled program's
+optimum against the program that sees every obstacle)."""
 
 from __future__ import annotations
 
@@ -7,9 +8,10 @@ import numpy as np
 import pytest
 
 from formulations.costs import ObjectiveWeights
+from formulations.dynamics import rollout_sequence
 from formulations.geometry import surface_distance
-from formulations.nmpc import (NmpcSpec, build_program, make_solver, obstacle_reach_gaps,
-                               obstacle_slots, predict_obstacles, rollout_sequence)
+from formulations.nmpc import NmpcSpec, build_program, make_solver
+from formulations.nmpc_inputs import obstacle_reach_gaps, obstacle_slots, predict_obstacles
 
 GOAL, START = np.array([8.0, 6.0]), np.array([0.0, 0.0])
 
@@ -114,3 +116,18 @@ def test_culled_program_has_the_same_optimum(prediction):
         # than the 1e-3 smoothness term near the optimum)
         assert np.max(np.abs(a.commands[0] - b.commands[0])) < 5e-3
         assert full.node_clearance(b.poses, p_full) >= spec.margin - 1e-6
+
+
+def test_obstacle_slots_keep_the_nearest_and_park_the_rest():
+    centers = np.array([[5.0, 0.0], [1.0, 0.0], [3.0, 0.0]])
+    c, v, r, dropped = obstacle_slots([0.0, 0.0], centers, np.zeros((3, 2)), [0.5] * 3, 2)
+    assert dropped == 1 and c.tolist() == [[1.0, 0.0], [3.0, 0.0]]
+    c, v, r, dropped = obstacle_slots([0.0, 0.0], centers, np.zeros((3, 2)), [0.5] * 3, 5)
+    assert dropped == 0 and c.shape == (5, 2)
+    assert np.all(surface_distance([0.0, 0.0], c[3:], r[3:]) > 1e3 - 2)
+
+
+def test_predict_obstacles_moves_them_at_constant_velocity():
+    out = predict_obstacles([[1.0, 2.0]], [[0.5, -1.0]], 3, 0.1, "constant_velocity")
+    assert np.allclose(out[:, 0], [[1.0, 2.0], [1.05, 1.9], [1.1, 1.8], [1.15, 1.7]])
+    assert np.all(predict_obstacles([[1.0, 2.0]], [[0.5, -1.0]], 3, 0.1, "static") == [1, 2])

@@ -1,0 +1,75 @@
+"""The cost terms of formulations.costs (eq. 5-14) and the additions the NMPC relies on: smooth
+clearance, kink smoothing, running progress, symbolic goal and start."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from formulations.costs import (clearance, goal_distance_ratio, heading, heading_error,
+                                running_progress, smooth_clearance)
+
+GOAL, START = np.array([10.0, 10.0]), np.array([0.0, 0.0])
+
+
+def test_smooth_clearance_tends_to_eq6():
+    l = np.linspace(-1.0, 3.0, 401)
+    errors = [np.max(np.abs(smooth_clearance(l, 1.0, s) - clearance(l, 1.0)))
+              for s in (5.0, 20.0, 100.0, 1e4)]
+    assert all(e <= math.log(2) / s + 1e-12 for e, s in zip(errors, (5.0, 20.0, 100.0, 1e4)))
+    assert errors == sorted(errors, reverse=True) and errors[-1] < 1e-4
+    values = smooth_clearance(np.linspace(-0.5, 1.5, 201), 1.0, 20.0)  # before rounding to 1
+    assert np.all(np.diff(values) > 0) and np.all((values > 0) & (values < 1))
+
+
+def test_smooth_clearance_no_overflow_and_symbolic_matches_numeric():
+    assert smooth_clearance(np.array([1e6, -1e6]), 1.0).tolist() == [1.0, 0.0]
+    x = ca.SX.sym("x")
+    f = ca.Function("f", [x], [smooth_clearance(x, 0.7, 20.0)])
+    for value in (-0.3, 0.0, 0.35, 0.7, 2.0):
+        assert float(f(value)) == pytest.approx(float(smooth_clearance(value, 0.7, 20.0)),
+                                                abs=1e-14)
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda: smooth_clearance(0.5, 0.0), "safe_distance"),
+    (lambda: smooth_clearance(0.5, 1.0, sharpness=0.0), "sharpness"),
+    (lambda: heading([0, 0, 0], GOAL, smoothing=-1.0), "smoothing"),
+    (lambda: goal_distance_ratio([0, 0, 0], GOAL, START, smoothing=-1.0), "smoothing"),
+])
+def test_cost_additions_reject_bad_arguments(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
+
+
+def test_kink_smoothing_is_bounded_and_zero_is_the_paper_definition():
+    rng = np.random.default_rng(3)
+    poses = np.column_stack((rng.uniform(0, 10, (200, 2)), rng.uniform(-4, 4, 200)))
+    eps = 0.05
+    assert np.array_equal(heading(poses, GOAL, 0.0), heading(poses, GOAL))
+    gap = heading(poses, GOAL) - heading(poses, GOAL, eps)
+    assert np.all(gap <= 1e-15) and np.all(gap >= -eps / math.pi - 1e-15)
+    span = np.hypot(*(GOAL - START))
+    d_gap = goal_distance_ratio(poses, GOAL, START) - goal_distance_ratio(poses, GOAL, START, eps)
+    assert np.all((d_gap >= -1e-15) & (d_gap <= eps / span + 1e-15))
+    # the smoothed error is 0 (not ε) when the pose points at the goal
+    assert heading_error([0.0, 0.0, math.pi / 4], GOAL, eps) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_symbolic_goal_and_start_give_the_numeric_dist():
+    pose, goal, start = ca.SX.sym("q", 3), ca.SX.sym("g", 2), ca.SX.sym("s", 2)
+    f = ca.Function("f", [pose, goal, start], [goal_distance_ratio(pose, goal, start, 0.01)])
+    q = np.array([3.0, 4.0, 0.2])
+    assert float(f(q, GOAL, START)) == pytest.approx(
+        float(goal_distance_ratio(q, GOAL, START, 0.01)), rel=1e-14)
+
+
+def test_running_progress_is_one_minus_mean_dist():
+    poses = np.array([[[0.0, 0.0, 0.0], [5.0, 5.0, 0.0], [10.0, 10.0, 0.0]]])
+    assert running_progress(poses, GOAL, START).tolist() == pytest.approx([0.5])
+    sym = [ca.SX.sym(f"q{k}", 3) for k in range(3)]
+    f = ca.Function("f", sym, [running_progress(sym, GOAL, START)])
+    assert float(f(*poses[0])) == pytest.approx(0.5)

@@ -1,0 +1,107 @@
+"""The NMPC solvers (formulations.nmpc_solvers): every solver converges and agrees, iteration
+limits, options, the stationarity certificate, the on-disk cache of compiled code."""
+
+from __future__ import annotations
+
+
+import numpy as np
+import pytest
+
+from formulations.nmpc import NmpcSpec, build_program, obstacle_slots
+from formulations.nmpc_solvers import NmpcSolver, default_options
+
+
+GOAL, START = np.array([10.0, 10.0]), np.array([0.0, 0.0])
+
+
+OBSTACLES = np.array([[2.0, 1.2], [3.5, 3.0], [1.0, 3.0], [5.0, 5.5]])
+
+
+RADII = np.full(4, 0.5)
+
+
+def _parameters(program, state, centers=OBSTACLES, radii=RADII, velocities=None):
+    n = program.spec.n_obstacles
+    velocities = np.zeros_like(centers) if velocities is None else velocities
+    c, v, r, _ = obstacle_slots(state[:2], centers, velocities, radii, n)
+    return program.parameters(state, GOAL, START, c, v, r)
+
+
+@pytest.fixture(scope="module")
+def program():
+    return build_program(NmpcSpec(n_obstacles=6))
+
+
+@pytest.mark.parametrize("solver", ["ipopt", "sqpmethod"])
+def test_every_solver_converges_and_agrees_at_a_local_optimum(program, solver):
+    """The NLP is not convex, so from a cold guess the solvers may find different local
+    optima; started at one solver's optimum, the others must stay on it."""
+    state = np.array([0.5, 0.2, 0.6, 0.4, 0.1])
+    p = _parameters(program, state)
+    w0 = program.guess_from_commands(program.best_constant_command(p), p)
+    cold = NmpcSolver(program, solver).solve(p, w0, cold=True)
+    assert cold.converged, cold.message
+    assert cold.iterations > 0 and program.violation(cold.w, p) <= 1e-5
+    fatrop = NmpcSolver(program, "fatrop")
+    reference = fatrop.solve(p, w0, cold=True)
+    assert reference.converged, reference.message
+    # each started at the other's optimum stays there
+    sol = NmpcSolver(program, solver).solve(p, reference.w, reference.lam_x, reference.lam_g)
+    assert sol.converged, sol.message
+    assert sol.cost == pytest.approx(reference.cost, abs=1e-5)
+    back = fatrop.solve(p, cold.w)
+    assert back.converged, back.message
+    assert back.cost == pytest.approx(cold.cost, abs=1e-5)
+
+
+def test_iteration_limit_gives_a_non_converged_solution_not_an_exception(program):
+    state = np.array([0.5, 0.2, 0.6, 0.4, 0.1])
+    p = _parameters(program, state)
+    sol = NmpcSolver(program, "ipopt", {"max_iter": 1}).solve(p, program.braking_guess(p))
+    assert not sol.converged and sol.iterations <= 1
+    assert "Maximum_Iterations_Exceeded" in sol.message and sol.w.shape == (program.n_w,)
+
+
+def test_unknown_solver_and_merged_options():
+    with pytest.raises(ValueError, match="solver must be one of"):
+        default_options("cplex")
+    program = build_program(NmpcSpec(n_steps=5, n_obstacles=1))
+    solver = NmpcSolver(program, "ipopt", {"tol": 1e-4, "casadi": {"print_time": False}})
+    assert solver.options["ipopt"]["tol"] == 1e-4
+    assert solver.options["ipopt"]["mu_strategy"] == "adaptive"  # defaults kept
+    assert NmpcSolver(program, "sqpmethod", {"qpsol": "qpoases"}).options[
+        "qpsol_options"]["printLevel"] == "none"
+
+
+def test_cold_start_options_drop_the_warm_start_tuning():
+    from formulations.nmpc_solvers import cold_start_options
+    ipopt = cold_start_options("ipopt")
+    assert not any(k.startswith("warm_start") for k in ipopt) and "mu_init" not in ipopt
+    assert cold_start_options("fatrop")["mu_init"] > default_options("fatrop")["mu_init"]
+    assert cold_start_options("sqpmethod") == default_options("sqpmethod")
+
+
+def test_stationarity_vanishes_at_a_solution_and_not_at_a_shifted_guess(program):
+    state = np.array([0.5, 0.2, 0.6, 0.4, 0.1])
+    p = _parameters(program, state)
+    sol = NmpcSolver(program, "ipopt").solve(
+        p, program.guess_from_commands(program.best_constant_command(p), p), cold=True)
+    assert sol.converged and program.stationarity(sol.w, p, sol.lam_x, sol.lam_g) < 1e-5
+    moved = np.concatenate((sol.poses[1], sol.commands[0]))
+    p_next = _parameters(program, moved)
+    shifted = program.shift(sol.w, sol.lam_x, sol.lam_g, p_next)
+    assert program.stationarity(shifted[0], p_next, shifted[1], shifted[2]) > 1e-3
+
+
+@pytest.mark.slow
+def test_compiled_code_is_cached_on_disk(tmp_path):
+    program = build_program(NmpcSpec(n_steps=3, n_obstacles=1))
+    first = NmpcSolver(program, "ipopt", jit=True, cache_dir=tmp_path)
+    second = NmpcSolver(program, "ipopt", jit=True, cache_dir=tmp_path)
+    assert not first.cache_hit and first.compile_time > 0
+    assert second.cache_hit and second.compile_time == 0.0
+    assert len(list(tmp_path.glob("nmpc_ipopt_*.so"))) == 1
+    p = _parameters(program, np.array([0.0, 0.0, 0.5, 0.0, 0.0]), OBSTACLES[:1], RADII[:1])
+    w0 = program.guess_from_commands([0.2, 0.0], p)
+    a, b = NmpcSolver(program, "ipopt").solve(p, w0), second.solve(p, w0)
+    assert a.converged and b.converged and b.cost == pytest.approx(a.cost, abs=1e-9)

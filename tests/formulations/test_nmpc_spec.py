@@ -1,0 +1,39 @@
+"""The NMPC specification (formulations.nmpc_spec): validation, move blocks, terminal cost."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from formulations.nmpc_spec import NmpcSpec, block_starts, terminal_cost_matrix
+
+
+def test_block_starts_cover_the_horizon_in_equal_blocks():
+    assert block_starts(30, 1).tolist() == [0]
+    assert block_starts(30, 30).tolist() == list(range(30))
+    starts = block_starts(30, 7)
+    lengths = np.diff(np.append(starts, 30))
+    assert starts[0] == 0 and lengths.sum() == 30 and lengths.max() - lengths.min() <= 1
+
+
+def test_terminal_cost_matrix_solves_the_riccati_equation():
+    v, dt = 0.5, 0.1
+    p = terminal_cost_matrix(v, dt, q=(1.0, 2.0, 0.5), r=(1.0, 0.25))
+    a = np.array([[1, 0, 0], [0, 1, v * dt], [0, 0, 1.0]])
+    b = np.array([[dt, 0], [0, v * dt**2 / 2], [0, dt]])
+    q, r = np.diag([1.0, 2.0, 0.5]), np.diag([1.0, 0.25])
+    k = np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
+    residual = a.T @ p @ a - p - a.T @ p @ b @ k + q
+    assert np.max(np.abs(residual)) < 1e-8
+    assert np.all(np.linalg.eigvalsh(p) > 0) and p == pytest.approx(p.T)
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"n_steps": 0}, "n_steps"), ({"dt": 0.0}, "dt"), ({"blocks": 31}, "blocks"),
+    ({"prediction": "psychic"}, "prediction"), ({"margin": -0.1}, "margin"),
+    ({"v_min": 2.0}, "v_min"), ({"progress_mode": "sometimes"}, "progress_mode"),
+    ({"weights": 1.0}, "weights"), ({"method": "rk4"}, "method"),
+])
+def test_spec_rejects_bad_values(options, match):
+    with pytest.raises(ValueError, match=match):
+        NmpcSpec(**options)
