@@ -10,5 +10,6 @@ Modules:
 - :mod:`comparisons.episodes`: one episode as a picklable task and its top-level runner;
 - :mod:`comparisons.results`: the append-only, crash-tolerant CSV of episode rows;
 - :mod:`comparisons.tables`, :mod:`comparisons.figures`: printing and drawing;
+- :mod:`comparisons.sweep_plots`: figures drawn from a sweep's episode rows;
 - :mod:`comparisons.cli`: the ``edwa-opt`` command line.
 """

@@ -27,10 +27,10 @@ import tempfile
 from pathlib import Path
 
 from edwa_opt import get_fixture, planner_spec
-from edwa_opt import teaching_plots as tp
 from comparisons.figures import bar_chart_figure, episode_figure
 from comparisons.paper import PaperConfig, run_paper
 from comparisons.sweep import SweepConfig, run_sweep, summarise, summary_tables
+from comparisons.sweep_plots import plot_paired
 """),
     ("md", r"""
 ## The planners
@@ -120,10 +120,10 @@ The pairs for the paper's claim, EDWA against DWA, one point per scene:
     ("code", r"""
 labels = {"omega_std": "σ(ω) (rad/s)", "omega_changes": "dramatic changes of ω",
           "sim_time": "time to goal (s)"}
-tp.plot_paired(sweep.rows, "edwa", "dwa", labels=labels)
+plot_paired(sweep.rows, "edwa", "dwa", labels=labels)
 """),
     ("code", r"""
-tp.plot_paired(sweep.rows, "edwa-error", "dwa", labels=labels)
+plot_paired(sweep.rows, "edwa-error", "dwa", labels=labels)
 """),
     ("md", r"""
 ## What this says about the paper's claims

@@ -30,7 +30,6 @@ Examples
 """
 
 from ._common import CATEGORIES, CATEGORY_COLORS, TERM_LABELS, sample_categories, search_of
-from .comparison import plot_paired
 from .cost import (plot_choices, plot_cost_terms_over_window, plot_dist_weight,
                    plot_normalisation_effect)
 from .nmpc import plot_certificate, plot_grid_convergence, plot_solver_comparison
@@ -41,5 +40,4 @@ __all__ = [
     "plot_velocity_window", "plot_sampled_arcs", "plot_window_over_steps",
     "plot_cost_terms_over_window", "plot_normalisation_effect", "plot_dist_weight",
     "plot_choices", "plot_grid_convergence", "plot_certificate", "plot_solver_comparison",
-    "plot_paired",
 ]

@@ -1,41 +1,22 @@
-"""Paired episodes of two planners, scene by scene."""
+"""Figures drawn from a sweep's episode rows (:func:`comparisons.sweep.run_sweep`, or its CSV
+read back, whose cells are text): the paired episodes of two planners, scene by scene.
+
+Like :mod:`edwa_opt.plotting`, matplotlib is imported only when a function is called and
+figures are :class:`matplotlib.figure.Figure` objects built without pyplot.
+"""
 
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Mapping, Sequence
 
 import numpy as np
 
-from ..plotting import _figure
+from .stats import as_float
 
 if TYPE_CHECKING:  # pragma: no cover
-    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from formulations.search import SearchResult
-
-    from ..protocol import Observation, PlanResult
-    from ..robot import RobotLimits
-    from ..simulator import EpisodeLog
-
-__all__ = ['plot_paired']
-
-
-def _number(value) -> float:
-    """A row cell as a float (rows read back from CSV hold text; '' and None are NaN)."""
-    if isinstance(value, str):
-        text = value.strip().lower()
-        if text in ("true", "false"):
-            return float(text == "true")
-        try:
-            return float(text)
-        except ValueError:
-            return math.nan
-    try:
-        return math.nan if value is None else float(value)
-    except (TypeError, ValueError):
-        return math.nan
+__all__ = ["plot_paired"]
 
 
 def plot_paired(rows: Sequence[Mapping], planner: str, baseline: str,
@@ -67,21 +48,23 @@ def plot_paired(rows: Sequence[Mapping], planner: str, baseline: str,
     """
     def solved(name):
         return {str(r[scene_key]): r for r in rows
-                if str(r.get("planner")) == name and _number(r.get("success")) == 1.0}
+                if str(r.get("planner")) == name and as_float(r.get("success")) == 1.0}
 
     mine, base = solved(planner), solved(baseline)
     scenes = sorted(set(mine) & set(base))
     metrics = list(metrics)
     if axes is None:
-        fig, grid = _figure(1, len(metrics), figsize=(4.2 * len(metrics), 4.0))
-        axes = list(grid.flat)
+        from matplotlib.figure import Figure
+
+        fig = Figure(figsize=(4.2 * len(metrics), 4.0), layout="constrained")
+        axes = list(fig.subplots(1, len(metrics), squeeze=False).flat)
     else:
         axes = list(np.atleast_1d(np.asarray(axes, dtype=object)).flat)
         fig = axes[0].figure
     labels = dict(labels or {})
     for ax, metric in zip(axes, metrics):
-        x = np.array([_number(base[s].get(metric)) for s in scenes])
-        y = np.array([_number(mine[s].get(metric)) for s in scenes])
+        x = np.array([as_float(base[s].get(metric)) for s in scenes])
+        y = np.array([as_float(mine[s].get(metric)) for s in scenes])
         keep = np.isfinite(x) & np.isfinite(y)
         x, y = x[keep], y[keep]
         lower, higher = int(np.count_nonzero(y < x)), int(np.count_nonzero(y > x))
