@@ -46,7 +46,7 @@ ALLOWED_MODULES = {
     "formulations.costs", "formulations.dynamics", "formulations.geometry",
     "formulations.window", "formulations.search", "formulations.nmpc",
     "comparisons.paper", "comparisons.sweep", "comparisons.stats", "comparisons.figures",
-    "comparisons.tables", "comparisons.bench_nmpc",
+    "comparisons.tables", "comparisons.bench_nmpc", "comparisons.sweep_plots",
 }
 PROJECT = ("edwa_opt", "formulations", "comparisons")
 
