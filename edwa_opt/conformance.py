@@ -68,7 +68,7 @@ __all__ = ["PlannerConformanceError", "ConformanceReport", "RULES", "check_plann
 RULES: tuple[str, ...] = ("attributes", "result_types", "trajectory", "open_field", "boxed_in",
                           "nan_input", "determinism", "reset")
 
-_WINDOW_TOL = 1e-6   # m/s, rad/s: a solver's bound relaxation, far below any grid spacing
+_WINDOW_TOL = 1e-6   # a solver's constraint tolerance (m/s, rad/s, m), far below any grid spacing
 _EQUAL_TOL = 1e-9    # equal results: identical up to the last few bits
 
 
@@ -238,7 +238,7 @@ class _Checker:
                                     f"of [x, y, θ]), got {traj.shape}")
         if not np.all(np.isfinite(traj)):
             self.fail("trajectory", "trajectory must be finite")
-        if not np.allclose(traj[0], observation.pose, rtol=0.0, atol=1e-9):
+        if not np.allclose(traj[0], observation.pose, rtol=0.0, atol=_WINDOW_TOL):
             self.fail("trajectory", f"trajectory must start at the current pose "
                                     f"{observation.pose.tolist()}, got {traj[0].tolist()}")
         return traj.shape[0] - 1
