@@ -192,7 +192,7 @@ def _cmd_paper(args) -> int:
 # -- run ------------------------------------------------------------------------------------
 def _cmd_run(args) -> int:
     from edwa_opt.metrics import METRICS
-    from edwa_opt.navigation_fixtures import NAVIGATION_FIXTURES
+    from edwa_opt.navigation.fixtures import NAVIGATION_FIXTURES
 
     from .episodes import EpisodeTask, run_episode
 
@@ -265,7 +265,7 @@ class _step_bar:
 def _cmd_run_navigation(args) -> int:
     from edwa_opt.metrics import METRICS
     from edwa_opt.navigation import navigate
-    from edwa_opt.navigation_metrics import NAVIGATION_METRICS, navigation_metrics
+    from edwa_opt.navigation.metrics import NAVIGATION_METRICS, navigation_metrics
 
     options = parse_options(args.set, (args.planner,), allow_bare=True).get(args.planner, {})
     result = navigate(args.planner, args.scenario, max_steps=args.max_steps,
@@ -279,7 +279,7 @@ def _cmd_run_navigation(args) -> int:
     if args.no_plots:
         return 0
     from edwa_opt.export import export_episode
-    from edwa_opt.navigation_fixtures import get_navigation_fixture
+    from edwa_opt.navigation.fixtures import get_navigation_fixture
     from edwa_opt.plotting import animate_episode, save_figure
 
     from .section5 import map_background, section5_figure
@@ -408,7 +408,7 @@ def _cmd_list(args) -> int:
     for name, factory in FIXTURES.items():
         doc = (factory.__doc__ or "").strip().splitlines()[0]
         _say(f"  {name:<14} {doc}")
-    from edwa_opt.navigation_fixtures import NAVIGATION_FIXTURES
+    from edwa_opt.navigation.fixtures import NAVIGATION_FIXTURES
 
     _say("navigation fixtures (global path + local planner, for run --scenario):")
     for name, factory in NAVIGATION_FIXTURES.items():

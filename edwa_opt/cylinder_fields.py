@@ -34,7 +34,7 @@ from formulations.walls import as_walls
 
 from .errors import ConfigurationError, PathPlanningError
 from .obstacles import StaticObstacle
-from .occupancy import OccupancyGrid
+from .navigation.occupancy import OccupancyGrid
 from .scenario import Scenario
 from .validation import require_int, require_number
 

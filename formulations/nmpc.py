@@ -37,10 +37,10 @@ import numpy as np
 from . import backend as B
 from .costs import (objective, objective_terms, running_progress, smooth_clearance,
                     trajectory_terms)
-from .dynamics import unicycle_step
+from .dynamics import rollout_sequence, unicycle_step
 from .geometry import surface_distance
 from .nmpc_inputs import (PARAMETER_FIELDS, ParameterLayout, obstacle_reach_gaps, obstacle_slots,
-                          predict_obstacles, rollout_sequence)
+                          predict_obstacles)
 from .nmpc_solvers import NmpcSolution, NmpcSolver
 from .nmpc_spec import NmpcSettings, NmpcSpec, block_starts, terminal_cost_matrix
 from .window import braking_command, dynamic_window, window_samples

@@ -1,6 +1,7 @@
-"""What the NMPC program is fed and what it returns, in numpy: the layout of its parameter
-vector, piecewise-constant rollouts, obstacle prediction over the horizon, and the program's
-fixed number of obstacle slots."""
+"""What the NMPC program is fed, in numpy: the layout of its parameter vector, obstacle
+prediction over the horizon, and the program's fixed number of obstacle slots.
+(Piecewise-constant rollouts, :func:`~formulations.dynamics.rollout_sequence`, are part of the
+dynamics.)"""
 
 from __future__ import annotations
 
@@ -8,10 +9,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import PREDICTIONS, unicycle_step
+from .dynamics import PREDICTIONS
 from .geometry import surface_distance
 
-__all__ = ["PARAMETER_FIELDS", "ParameterLayout", "rollout_sequence", "predict_obstacles", "obstacle_reach_gaps", "obstacle_slots"]
+__all__ = ["PARAMETER_FIELDS", "ParameterLayout", "predict_obstacles", "obstacle_reach_gaps",
+           "obstacle_slots"]
 
 _FAR = 1.0e3  # m: where unused obstacle slots are parked, far beyond any horizon's reach
 
@@ -121,42 +123,6 @@ class ParameterLayout:
         shapes = self.shapes
         return {name: p[where].reshape(shapes[name]).copy()
                 for name, where in self.slices.items()}
-
-
-def rollout_sequence(pose, commands, dt: float, integrator: str = "exact") -> np.ndarray:
-    """Poses under a piecewise-constant command sequence (vectorised over steps and samples).
-
-    Parameters
-    ----------
-    pose : array_like, shape (3,)
-    commands : array_like, shape (..., N, 2)
-        One command per period.
-    dt : float
-    integrator : {"exact", "euler"}
-
-    Returns
-    -------
-    numpy.ndarray, shape (..., N + 1, 3)
-
-    Notes
-    -----
-    The heading after k periods is θ_0 + dt·Σω (a cumulative sum), and each period's
-    displacement depends only on the heading at its start, so every displacement is one
-    vectorised :func:`~formulations.dynamics.unicycle_step` from the origin.
-    """
-    pose = np.asarray(pose, dtype=float).reshape(3)
-    commands = np.asarray(commands, dtype=float)
-    theta = pose[2] + dt * np.concatenate(
-        (np.zeros(commands.shape[:-2] + (1,)), np.cumsum(commands[..., 1], axis=-1)), axis=-1)
-    starts = np.zeros(commands.shape[:-1] + (3,))
-    starts[..., 2] = theta[..., :-1]
-    steps = unicycle_step(starts, commands, dt, integrator)
-    out = np.empty(commands.shape[:-2] + (commands.shape[-2] + 1, 3))
-    out[..., 0, :2] = pose[:2]
-    out[..., 1:, :2] = pose[:2] + np.cumsum(steps[..., :2], axis=-2)
-    out[..., 2] = theta
-    return out
-
 
 def predict_obstacles(centers, velocities, n_steps: int, dt: float,
                       prediction: str = "static") -> np.ndarray:

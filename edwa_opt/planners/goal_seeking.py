@@ -18,7 +18,7 @@ from ..config_io import config_view
 from ..errors import ConfigurationError
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
-from ..validation import require_int, require_number
+from ..validation import require_finite_observation, require_int, require_number
 
 __all__ = ["GoalSeekingConfig", "GoalSeekingPlanner"]
 
@@ -76,6 +76,9 @@ class GoalSeekingPlanner:
     the smallest gap of its states to the obstacles as observed; ``n_samples`` and
     ``n_iterations`` are 0 (nothing is searched or iterated)."""
 
+    #: No obstacle avoidance: check_planner skips its boxed-in rule.
+    avoids_obstacles = False
+
     def __init__(self, robot: RobotLimits, config: GoalSeekingConfig, name: str = "goal-seeking",
                  preset: str | None = None):
         self.robot, self.config, self.name, self.preset = robot, config, name, preset
@@ -90,6 +93,7 @@ class GoalSeekingPlanner:
 
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
+        require_finite_observation(observation)
         x, y, th, v, w = observation.state
         to_goal = observation.goal - observation.state[:2]
         err = float(wrap_angle(np.arctan2(to_goal[1], to_goal[0]) - th))

@@ -29,6 +29,7 @@ from ..config_io import config_view
 from ..errors import ConfigurationError
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
+from ..validation import require_finite_observation
 
 __all__ = ["WindowSearchConfig", "WindowSearchPlanner"]
 
@@ -130,6 +131,7 @@ class WindowSearchPlanner:
 
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
+        require_finite_observation(observation)
         try:
             res = self.search(observation)
         except ArithmeticError as exc:  # numerical failure: brake, never raise in the loop

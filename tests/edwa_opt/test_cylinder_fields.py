@@ -13,7 +13,7 @@ from edwa_opt.cylinder_fields import (CylinderFieldConfig, cylinder_field,
                                       episode_traversal_score, optimal_time,
                                       shortest_path_length, traversal_score)
 from edwa_opt.navigation import GlobalPlanner
-from edwa_opt.occupancy import OccupancyGrid
+from edwa_opt.navigation.occupancy import OccupancyGrid
 from formulations.geometry import surface_distance
 from formulations.grid_paths import cumulative_length, point_at_length
 from formulations.walls import point_segment_distance
