@@ -20,7 +20,7 @@ from typing import Iterable, Sequence
 import numpy as np
 
 from .errors import ConfigurationError
-from .validation import require_number
+from .validation import WORKSPACE_LIMIT, require_in_workspace, require_number
 
 __all__ = [
     "Obstacle",
@@ -40,7 +40,13 @@ def _pair(name: str, value) -> tuple[float, float]:
         raise ConfigurationError(f"{name} must be a pair of numbers (x, y), got {value!r}") from None
     if not (math.isfinite(x) and math.isfinite(y)):
         raise ConfigurationError(f"{name} must be finite, got {value!r}")
+    require_in_workspace(name, (x, y))
     return x, y
+
+
+def _radius(value) -> float:
+    # hi: an infinite radius passed the "> 0" check and only failed inside simulate
+    return require_number("radius", value, lo=0.0, lo_open=True, hi=WORKSPACE_LIMIT)
 
 
 def _times(t) -> np.ndarray:
@@ -89,7 +95,7 @@ class StaticObstacle(Obstacle):
     center : (float, float)
         Centre, m.
     radius : float
-        Radius, m (> 0).
+        Radius, m, in (0, WORKSPACE_LIMIT] (finite: an infinite disc is rejected here).
     """
 
     center: tuple[float, float]
@@ -98,7 +104,7 @@ class StaticObstacle(Obstacle):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _pair("center", self.center))
-        require_number("radius", self.radius, lo=0.0, lo_open=True)
+        _radius(self.radius)
 
     @property
     def is_moving(self) -> bool:
@@ -119,7 +125,7 @@ class BouncingObstacle(Obstacle):
     velocity : (float, float)
         Velocity at t = 0, m/s.
     radius : float
-        Radius, m (> 0).
+        Radius, m, in (0, WORKSPACE_LIMIT] (finite: an infinite disc is rejected here).
     bounds : (xmin, xmax, ymin, ymax)
         Box the whole disc stays in, m.
     """
@@ -133,7 +139,7 @@ class BouncingObstacle(Obstacle):
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _pair("center", self.center))
         object.__setattr__(self, "velocity", _pair("velocity", self.velocity))
-        require_number("radius", self.radius, lo=0.0, lo_open=True)
+        _radius(self.radius)
         try:
             b = tuple(float(c) for c in self.bounds)
         except (TypeError, ValueError):
@@ -141,6 +147,7 @@ class BouncingObstacle(Obstacle):
         if len(b) != 4:  # an explicit check: asserts vanish under python -O
             raise ConfigurationError(
                 f"bounds must be (xmin, xmax, ymin, ymax), got {self.bounds!r}")
+        require_in_workspace("bounds", b)
         object.__setattr__(self, "bounds", b)
         xmin, xmax, ymin, ymax = b
         r = self.radius
@@ -169,7 +176,7 @@ class WaypointObstacle(Obstacle):
     speed : float
         Speed along the loop, m/s (≥ 0).
     radius : float
-        Radius, m (> 0).
+        Radius, m, in (0, WORKSPACE_LIMIT] (finite: an infinite disc is rejected here).
     phase : float
         Arc length along the loop at t = 0, m (≥ 0).
     """
@@ -188,9 +195,9 @@ class WaypointObstacle(Obstacle):
         if len(pts) < 2:
             raise ConfigurationError(f"waypoints must hold at least 2 points, got {len(pts)}")
         object.__setattr__(self, "waypoints", pts)
-        require_number("speed", self.speed, lo=0.0)
-        require_number("radius", self.radius, lo=0.0, lo_open=True)
-        require_number("phase", self.phase, lo=0.0)
+        require_number("speed", self.speed, lo=0.0, hi=WORKSPACE_LIMIT)
+        _radius(self.radius)
+        require_number("phase", self.phase, lo=0.0, hi=WORKSPACE_LIMIT)
         if self.perimeter <= 0:
             raise ConfigurationError("waypoints must not all coincide (the loop has zero length)")
 

@@ -10,6 +10,7 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 import numpy as np
 
 from .errors import InputError
+from .validation import require_in_workspace
 
 __all__ = ["PlanStatus", "Observation", "PlanResult", "Planner"]
 
@@ -43,6 +44,7 @@ def _array(name: str, value, shape: tuple) -> np.ndarray:
             raise InputError(f"{name} must have shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must be finite, got {arr.tolist()}")
+    require_in_workspace(name, arr, InputError)
     arr.setflags(write=False)
     return arr
 
@@ -71,7 +73,9 @@ class Observation:
     Raises
     ------
     InputError
-        For NaN or infinite values, wrong shapes, or non-positive radii.
+        For NaN or infinite values, magnitudes above the workspace limit
+        (:data:`edwa_opt.validation.WORKSPACE_LIMIT`, 1e6), wrong shapes, or non-positive
+        radii.
     """
 
     state: np.ndarray
@@ -96,8 +100,9 @@ class Observation:
         vel = np.zeros((n, 2)) if self.obstacle_velocities is None else self.obstacle_velocities
         set_(self, "obstacle_velocities", _array("obstacle_velocities", vel, (n, 2)))
         if isinstance(self.time, bool) or not isinstance(self.time, (int, float)) \
-                or not math.isfinite(self.time):
-            raise InputError(f"time must be a finite number of seconds, got {self.time!r}")
+                or not math.isfinite(self.time) or abs(self.time) > 1e12:
+            raise InputError(f"time must be a finite number of seconds (|t| <= 1e12), got "
+                             f"{self.time!r}")
         set_(self, "time", float(self.time))
 
     @property

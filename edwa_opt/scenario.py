@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -12,7 +13,7 @@ import numpy as np
 
 from .errors import ConfigurationError, ScenarioFileError
 from .obstacles import ObstacleField, obstacle_from_dict
-from .validation import require_int, require_number
+from .validation import require_in_workspace, require_int, require_number
 
 __all__ = ["Scenario", "load_scenario", "save_scenario"]
 
@@ -24,6 +25,7 @@ def _floats(name: str, value, n: int) -> tuple[float, ...]:
         raise ConfigurationError(f"{name} must be {n} numbers, got {value!r}") from None
     if len(out) != n or not all(math.isfinite(c) for c in out):
         raise ConfigurationError(f"{name} must be {n} finite numbers, got {value!r}")
+    require_in_workspace(name, out)
     return out
 
 
@@ -52,6 +54,18 @@ class Scenario:
         Step cap (≥ 1): the episode is truncated after this many control periods.
     description : str
         Free text: how the scene was built and why.
+    allow_blocked : bool
+        False (the default): a start inside an obstacle's disc at t = 0, or a goal inside a
+        static obstacle's disc, is a :class:`ConfigurationError` (the episode would collide at
+        step 0 or time out next to the disc). True: a :class:`UserWarning` instead, for users
+        who mean to test such a goal. The check treats the robot as a point: discs that merely
+        touch the robot's own radius are the planners' business.
+
+    Raises
+    ------
+    ConfigurationError
+        For a field outside its range, coordinates beyond the workspace limit
+        (:data:`edwa_opt.validation.WORKSPACE_LIMIT`), or a blocked start or goal.
     """
 
     name: str
@@ -64,6 +78,7 @@ class Scenario:
     dt: float = 0.1
     max_steps: int = 1000
     description: str = ""
+    allow_blocked: bool = False
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -80,6 +95,34 @@ class Scenario:
         require_number("goal_tolerance", self.goal_tolerance, lo=0.0, lo_open=True)
         require_number("dt", self.dt, lo=0.0, lo_open=True, hi=10.0)
         object.__setattr__(self, "max_steps", require_int("max_steps", self.max_steps, lo=1))
+        if not isinstance(self.allow_blocked, bool):
+            raise ConfigurationError(f"allow_blocked must be True or False, got "
+                                     f"{self.allow_blocked!r}")
+        self._check_blocked()
+
+    def _check_blocked(self) -> None:
+        """Start inside any disc at t = 0, or goal inside a static disc: error or warning."""
+        if not len(self.obstacles):
+            return
+        centers = self.obstacles.positions([0.0])[0]
+        radii = self.obstacles.radii
+        static = ~self.obstacles.moving_mask
+        problems = []
+        for what, point, mask in (("start", self.start[:2], np.ones_like(static)),
+                                  ("goal", self.goal, static)):
+            inside = mask & (np.hypot(*(centers - np.asarray(point)).T) < radii)
+            if np.any(inside):
+                i = int(np.flatnonzero(inside)[0])
+                problems.append(f"{what} {tuple(point)} lies inside obstacles[{i}] (centre "
+                                f"{tuple(centers[i].tolist())}, radius {radii[i]:g})")
+        if not problems:
+            return
+        message = "; ".join(problems)
+        if self.allow_blocked:
+            warnings.warn(f"scenario {self.name!r}: {message} (allow_blocked=True)",
+                          UserWarning, stacklevel=4)
+        else:
+            raise ConfigurationError(f"{message}; pass allow_blocked=True to run it anyway")
 
     @property
     def start_xy(self) -> np.ndarray:
@@ -111,6 +154,7 @@ class Scenario:
             "dt": self.dt,
             "max_steps": self.max_steps,
             "obstacles": self.obstacles.to_list(),
+            **({"allow_blocked": True} if self.allow_blocked else {}),
         }
 
     @classmethod
@@ -148,9 +192,9 @@ def save_scenario(scenario: Scenario, path) -> Path:
     if path.suffix == ".toml":
         import tomli_w
 
-        path.write_text(tomli_w.dumps(data))
+        path.write_text(tomli_w.dumps(data), encoding="utf-8")
     elif path.suffix == ".json":
-        path.write_text(json.dumps(data, indent=2) + "\n")
+        path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     else:
         raise ScenarioFileError(f"{path}: scenario files must end in .toml or .json")
     return path
@@ -169,9 +213,12 @@ def load_scenario(path) -> Scenario:
     if path.suffix not in (".toml", ".json"):
         raise ScenarioFileError(f"{path}: scenario files must end in .toml or .json")
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioFileError(f"{path}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioFileError(f"{path}: not UTF-8 text (byte {exc.start}: "
+                                f"{exc.reason})") from None
     try:
         data = tomllib.loads(text) if path.suffix == ".toml" else json.loads(text)
     except (tomllib.TOMLDecodeError, json.JSONDecodeError) as exc:

@@ -1,8 +1,12 @@
 """The closed loop: observe, plan, saturate, integrate, move obstacles, check collision.
 
 An episode always ends: the goal is reached or a collision happens (``terminated``), or the
-step cap is hit (``truncated``); a planner that raises ends its episode with outcome
-``"planner_error"`` instead of crashing a sweep. Loops count integer steps.
+step cap is hit (``truncated``). Nothing raised inside the loop escapes it: a planner, observer
+or clearance check that raises ends its episode with outcome ``"planner_error"``,
+``"observer_error"`` or ``"metric_error"`` (the traceback is the message) instead of crashing
+a sweep, and after a planner or observer error the robot brakes for one recorded step
+(the hardest braking command inside V_c ∩ V_d, status ``solver_failure``). Loops count integer
+steps.
 """
 
 from __future__ import annotations
@@ -14,19 +18,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from formulations.dynamics import rollout, unicycle_step
+from formulations.dynamics import arc_pose, rollout, unicycle_step
 from formulations.geometry import surface_distance
-from formulations.window import clip_to_window
+from formulations.geometry import minimum_on_brackets
+from formulations.window import braking_command, clip_to_window
 
 from .errors import ConfigurationError
-from .protocol import Observation, PlanResult
+from .protocol import Observation, PlanResult, PlanStatus
 from .robot import PAPER_ROBOT, RobotLimits
 from .scenario import Scenario
 from .validation import require_int, require_number
 
-__all__ = ["OUTCOMES", "EpisodeLog", "simulate", "swept_clearance", "observe"]
+__all__ = ["OUTCOMES", "ERROR_OUTCOMES", "EpisodeLog", "simulate", "swept_clearance", "observe"]
 
-OUTCOMES = ("goal", "collision", "timeout", "planner_error")
+OUTCOMES = ("goal", "collision", "timeout", "planner_error", "observer_error", "metric_error")
+#: Outcomes of an episode ended by a failure of the code rather than the robot's motion.
+ERROR_OUTCOMES = OUTCOMES[3:]
 _TOL = 1e-9  # numerical slack when counting limit violations
 
 
@@ -66,11 +73,12 @@ class EpisodeLog:
     predictions : tuple of ndarray
         The predicted trajectory of each step (kept when ``record_predictions``).
     outcome : str
-        One of ``"goal"``, ``"collision"``, ``"timeout"``, ``"planner_error"``.
+        One of :data:`OUTCOMES`: ``"goal"``, ``"collision"``, ``"timeout"``,
+        ``"planner_error"``, ``"observer_error"``, ``"metric_error"``.
     terminated, truncated : bool
-        Terminated by goal, collision or planner error / truncated by the step cap.
+        Terminated by goal, collision or an error / truncated by the step cap.
     message : str
-        Why the episode ended (the planner's traceback for ``planner_error``).
+        Why the episode ended (the traceback for the ``*_error`` outcomes).
     dt, goal_tolerance, goal, start : as in the scenario.
     """
 
@@ -122,24 +130,60 @@ def observe(scenario: Scenario, state: np.ndarray, t: float) -> Observation:
 def swept_clearance(pose, command, t0: float, dt: float, scenario: Scenario,
                     robot_radius: float, resolution: float = 1e-3) -> float:
     """Smallest gap between the robot and any obstacle while ``command`` is held over
-    [t0, t0 + dt], checked continuously to within ``resolution`` metres.
+    [t0, t0 + dt], checked continuously; exact wherever contact is possible.
 
     The gap is sampled at M + 1 instants with M chosen from the largest possible relative
     speed (robot speed + obstacle speed, a Lipschitz bound on the gap), so that the true
-    minimum lies at most ``resolution`` below the smallest sampled gap; that bound is
-    subtracted, which makes the check conservative: a pass cuts no corner between samples.
+    minimum lies at most ``resolution`` below the smallest sampled gap. When that lower bound
+    is positive there is no contact and the bound is returned (within ``resolution`` of the
+    truth, never above it). Otherwise the bound only says *where* contact is possible: on every
+    sample interval whose bound falls below the smallest sample, the gap to each obstacle is
+    minimised exactly (golden section, :func:`formulations.geometry.minimum_on_brackets`,
+    to 1e-12 s) and the true minimum is returned, so a positive gap (a near miss of 0.1 mm)
+    is never counted as contact.
     """
     n = len(scenario.obstacles)
     if n == 0:
         return math.inf
+    command = np.asarray(command, dtype=float)
     obstacle_speed = np.abs(scenario.obstacles.velocities([t0])[0]).sum(axis=1).max()
     lipschitz = abs(float(command[0])) + float(obstacle_speed) + 1e-12
     m = max(8, int(math.ceil(lipschitz * dt / (2 * resolution))))
     h = dt / m
-    poses = rollout(pose, np.asarray(command, dtype=float)[None], h, m)[0]       # (m+1, 3)
+    poses = rollout(pose, command[None], h, m)[0]                                # (m+1, 3)
     centers = scenario.obstacles.positions(t0 + h * np.arange(m + 1))            # (m+1, n, 2)
     gaps = surface_distance(poses[:, :2], centers, scenario.obstacles.radii, robot_radius)
-    return float(gaps.min()) - lipschitz * h / 2
+    sampled = float(gaps.min())
+    bound = lipschitz * h / 2
+    if sampled - bound > 0:
+        return sampled - bound
+    # Intervals (i, j) of obstacle j that may hold a gap below the smallest sample.
+    lower = np.minimum(gaps[:-1], gaps[1:]) - bound                              # (m, n)
+    rows, cols = np.nonzero(lower < sampled)
+    if rows.size == 0:
+        return sampled
+    radii = scenario.obstacles.radii
+    x, y, theta = (float(c) for c in pose[:3])
+
+    def gap_at(s):  # s: offsets in [0, dt] from t0, one per candidate (row, col)
+        px, py, _ = arc_pose(x, y, theta, command[0], command[1], s)
+        c = scenario.obstacles.positions(t0 + s)[np.arange(s.size), cols]         # (k, 2)
+        return np.hypot(px - c[:, 0], py - c[:, 1]) - radii[cols] - robot_radius
+
+    exact, _ = minimum_on_brackets(gap_at, h * rows, h * (rows + 1), tol=1e-12)
+    return float(min(sampled, exact.min()))
+
+
+def _check_start_velocity(scenario: Scenario, robot: RobotLimits) -> None:
+    """The scenario's start velocity must lie in the robot's V_c (eq. 1): a faster start
+    would be cut to the limit in one step, far beyond the acceleration bound."""
+    v, w = scenario.start_velocity
+    if not (robot.v_min - _TOL <= v <= robot.v_max + _TOL
+            and abs(w) <= robot.omega_max + _TOL):
+        raise ConfigurationError(
+            f"start_velocity {scenario.start_velocity} of scenario {scenario.name!r} is "
+            f"outside the robot's limits: v must be in [{robot.v_min:g}, {robot.v_max:g}] "
+            f"m/s and omega in [{-robot.omega_max:g}, {robot.omega_max:g}] rad/s")
 
 
 def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
@@ -173,6 +217,13 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     Returns
     -------
     EpisodeLog
+
+    Raises
+    ------
+    ConfigurationError
+        Before the first step: a planner dt unequal to the scenario's, a bad ``max_steps`` or
+        ``collision_resolution``, or a start velocity outside the robot's limits. Nothing is
+        raised once the loop runs (see the module docstring).
     """
     robot = robot or getattr(planner, "robot", None) or PAPER_ROBOT
     dt = scenario.dt
@@ -183,9 +234,11 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
             f"{scenario.name!r} has dt={dt}; they must match (equal footing)")
     cap = scenario.max_steps if max_steps is None else max_steps
     cap = require_int("max_steps", cap, lo=1)  # 2.5 steps is an error, not 2
+    limit = cap
     require_number("collision_resolution", collision_resolution, lo=0.0, lo_open=True)
 
     state = scenario.start_state.astype(float)
+    _check_start_velocity(scenario, robot)
     states, commands, requested, violations = [state.copy()], [], [], []
     statuses, compute, objectives, clearance, predictions = [], [], [], [], []
     outcome, message = "timeout", f"step cap of {cap} steps reached"
@@ -195,31 +248,53 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     def goal_distance(s):
         return float(np.hypot(*(s[:2] - np.asarray(scenario.goal))))
 
-    first = observer(scenario, state, 0.0)
+    def step_clearance(pose, cmd, t):
+        gap = swept_clearance(pose, cmd, t, dt, scenario, robot.radius, collision_resolution)
+        if extra_clearance is not None:
+            gap = min(gap, float(extra_clearance(pose, cmd, t, dt, robot.radius,
+                                                 collision_resolution)))
+        if math.isnan(gap):
+            raise ArithmeticError(f"the clearance of step at t = {t:.2f} s is NaN")
+        return gap
+
+    first = None
     try:
-        planner.reset(first)
-    except Exception:  # a failing reset is the planner's failure too, not the sweep's
-        outcome, message, cap = "planner_error", traceback.format_exc(limit=8), 0
+        first = observer(scenario, state, 0.0)
+    except Exception:  # a sensor model's failure ends the episode, not the sweep
+        outcome, message, cap = "observer_error", traceback.format_exc(limit=8), 0
+    if first is not None:
+        try:
+            planner.reset(first)
+        except Exception:  # a failing reset is the planner's failure too, not the sweep's
+            outcome, message, cap = "planner_error", traceback.format_exc(limit=8), 0
     if cap and goal_distance(state) <= scenario.goal_tolerance:
         outcome, message, cap = "goal", "started within the goal tolerance", 0
     for k in range(cap):
         t = k * dt
-        # Step 0 is observed once: the observation given to reset is also the first plan's.
-        obs = first if k == 0 else observer(scenario, state, t)
         t_start = time.perf_counter()
+        try:
+            # Step 0 is observed once: the observation given to reset is also the first plan's.
+            obs = first if k == 0 else observer(scenario, state, t)
+        except Exception:
+            outcome, message = "observer_error", traceback.format_exc(limit=8)
+            break
         try:
             result = planner.plan(obs)
             if not isinstance(result, PlanResult):
                 raise TypeError(f"plan() returned {type(result).__name__}, not PlanResult")
+            req = np.asarray(result.command, dtype=float)
+            if not np.all(np.isfinite(req)):
+                raise ArithmeticError(f"planner returned a non-finite command {req}")
         except Exception:  # a planner bug ends this episode, not the sweep
             outcome, message = "planner_error", traceback.format_exc(limit=8)
             break
         elapsed = time.perf_counter() - t_start
-        req = np.asarray(result.command, dtype=float)
-        if not np.all(np.isfinite(req)):
-            outcome, message = "planner_error", f"planner returned a non-finite command {req}"
-            break
         cmd = clip_to_window(req, state[3], state[4], robot, dt)
+        try:
+            gap = step_clearance(state[:3], cmd, t)
+        except Exception:
+            outcome, message = "metric_error", traceback.format_exc(limit=8)
+            break
         requested.append(req)
         commands.append(cmd)
         violations.append(bool(np.any(np.abs(cmd - req) > _TOL)))
@@ -228,10 +303,6 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         objectives.append(result.objective)
         if record_predictions:
             predictions.append(np.array(result.trajectory))
-        gap = swept_clearance(state[:3], cmd, t, dt, scenario, robot.radius, collision_resolution)
-        if extra_clearance is not None:
-            gap = min(gap, float(extra_clearance(state[:3], cmd, t, dt, robot.radius,
-                                                 collision_resolution)))
         clearance.append(gap)
         pose = unicycle_step(state[:3], cmd, dt)
         state = np.concatenate((pose, cmd))
@@ -242,6 +313,27 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         if goal_distance(state) <= scenario.goal_tolerance:
             outcome, message = "goal", f"goal reached after {k + 1} steps"
             break
+    if outcome in ("planner_error", "observer_error") and len(commands) < limit:
+        # The robot does not coast on after the planner (or what it sees) fails: the hardest
+        # braking inside V_c ∩ V_d is applied for one step and recorded.
+        t = len(commands) * dt
+        cmd = braking_command(state[3], state[4], robot, dt)
+        requested.append(cmd)
+        commands.append(cmd)
+        violations.append(False)
+        statuses.append(PlanStatus.SOLVER_FAILURE.value)
+        compute.append(0.0)
+        objectives.append(math.nan)
+        if record_predictions:
+            predictions.append(state[None, :3].copy())
+        try:
+            gap = step_clearance(state[:3], cmd, t)
+        except Exception:
+            gap = math.nan
+        clearance.append(gap)
+        state = np.concatenate((unicycle_step(state[:3], cmd, dt), cmd))
+        states.append(state.copy())
+        message = f"{message.rstrip()}\nbraking step recorded: command {cmd.tolist()}"
 
     n = len(commands)
     times = dt * np.arange(n + 1)

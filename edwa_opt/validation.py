@@ -50,3 +50,21 @@ def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError
     near = difflib.get_close_matches(str(name), valid, n=1)
     hint = f" Did you mean {near[0]!r}?" if near else ""
     return UnknownNameError(f"unknown {kind} {name!r}.{hint} Valid {kind}s: {', '.join(valid)}")
+
+
+#: Largest coordinate magnitude accepted anywhere a position, radius or bound enters (m):
+#: scenarios, obstacles, observations and scenario files. Beyond it float64 squares of
+#: distances lose every digit the collision checks need (and at about 1e155 they overflow,
+#: which once made a solver loop forever); no map of a ground robot comes near 1 000 km.
+WORKSPACE_LIMIT = 1e6
+
+
+def require_in_workspace(name: str, values, error=ConfigurationError) -> None:
+    """Raise ``error`` unless every entry of ``values`` is finite with magnitude at most
+    :data:`WORKSPACE_LIMIT` metres (or m/s for velocities)."""
+    import numpy as np
+
+    arr = np.asarray(values, dtype=float)
+    if arr.size and not np.all(np.abs(arr) <= WORKSPACE_LIMIT):  # False for NaN too
+        raise error(f"{name} must be finite with |value| <= {WORKSPACE_LIMIT:g} "
+                    f"(the workspace limit), got {arr.tolist()}")

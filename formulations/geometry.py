@@ -37,7 +37,7 @@ import math
 import numpy as np
 
 __all__ = ["surface_distance", "local_coordinates", "arc_point", "arc_line_distance", "Workspace",
-           "arc_gap", "arc_clearance", "polyline_gap"]
+           "arc_gap", "arc_clearance", "polyline_gap", "minimum_on_brackets"]
 
 
 def surface_distance(points, centers, radii, robot_radius: float = 0.0) -> np.ndarray:
@@ -382,3 +382,56 @@ def polyline_gap(rx, ry, rho):
     first = steps.min(axis=-1)
     first = np.where(np.isinf(first) & last_inside, float(frac.shape[-1]), first)
     return min_gap, first
+
+
+_INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0  # golden ratio's inverse
+
+
+def minimum_on_brackets(func, lo, hi, tol: float = 1e-12, max_iter: int = 200):
+    """Minima of a function on many brackets at once, by golden-section search.
+
+    Used by the swept contact check: a Lipschitz bound on sampled gaps says *where* contact is
+    possible; this finds the true smallest gap there, so that a positive gap is never counted
+    as contact.
+
+    Parameters
+    ----------
+    func : callable
+        ``func(t) -> values``, elementwise over an array ``t`` of shape (k,): bracket i is
+        evaluated at ``t[i]`` only.
+    lo, hi : array_like, shape (k,)
+        Bracket ends; ``func`` should be unimodal on each (true for a distance on an interval
+        much shorter than the path's curvature radius).
+    tol : float
+        Bracket width at which the search stops (in the units of ``lo``).
+    max_iter : int
+        Iteration bound (the width shrinks by 0.618 per iteration).
+
+    Returns
+    -------
+    values, where : numpy.ndarray, shape (k,)
+        The smallest value found on each bracket (ends included) and where it was found.
+    """
+    a = np.array(lo, dtype=float)
+    b = np.array(hi, dtype=float)
+    fa, fb = func(a), func(b)
+    c = b - _INV_PHI * (b - a)
+    d = a + _INV_PHI * (b - a)
+    fc, fd = func(c), func(d)
+    for _ in range(max_iter):
+        if not np.any(b - a > tol):
+            break
+        left = fc < fd  # the minimum lies in [a, d]
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+        # the kept interior point becomes the new d (left) or the new c (right)
+        new_c = np.where(left, b - _INV_PHI * (b - a), d)
+        new_d = np.where(left, c, a + _INV_PHI * (b - a))
+        f_new = func(np.where(left, new_c, new_d))
+        fc, fd = np.where(left, f_new, fd), np.where(left, fc, f_new)
+        c, d = new_c, new_d
+    values = np.stack((fa, fb, fc, fd))
+    points = np.stack((np.array(lo, dtype=float), np.array(hi, dtype=float), c, d))
+    best = np.argmin(values, axis=0)
+    k = np.arange(values.shape[1])
+    return values[best, k], points[best, k]

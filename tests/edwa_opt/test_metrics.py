@@ -362,9 +362,10 @@ def test_outcome_flags(make_log, outcome):
 
 
 def test_episode_metrics_of_an_episode_without_steps(make_scenario, scripted_planner):
-    log = simulate(scripted_planner([(0.5, 0.0)], raise_at=0), make_scenario())
+    # a start inside the goal tolerance (a planner error now records one braking step)
+    log = simulate(scripted_planner([(0.5, 0.0)]), make_scenario(goal=(0.1, 0.0)))
     row = episode_metrics(log)
-    assert row["planner_error"] and row["steps"] == 0 and row["sim_time"] == 0.0
+    assert row["outcome"] == "goal" and row["steps"] == 0 and row["sim_time"] == 0.0
     assert math.isnan(row["omega_std"]) and math.isnan(row["compute_median_ms"])
     assert row["path_length"] == 0.0 and row["energy"] == 0.0 and row["omega_changes"] == 0
     assert all(type(v) in PLAIN for v in row.values())
@@ -372,7 +373,9 @@ def test_episode_metrics_of_an_episode_without_steps(make_scenario, scripted_pla
 
 def test_episode_metrics_of_a_simulated_collision(make_scenario, scripted_planner):
     scene = make_scenario(start_velocity=(1.0, 0.0), goal=(5.0, 0.0),
-                          obstacles=[StaticObstacle((1.0, 0.0), 0.2)])
+                          obstacles=[StaticObstacle((0.95, 0.0), 0.2)])
+    # the disc's surface at x = 0.75 is crossed during step 7 (x 0.7 -> 0.8); touching exactly
+    # at a step's end would be a gap of 0, which the exact contact check does not count
     row = episode_metrics(simulate(scripted_planner([(1.0, 0.0)]), scene))
     assert row["collision"] and row["min_clearance"] < 0 and row["steps"] == 8
     assert row["compute_max_ms"] == pytest.approx(8.0)   # the scripted planner's own timing

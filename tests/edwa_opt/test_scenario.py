@@ -120,7 +120,7 @@ goal = [10, 10]
     ("badstep.toml", GOOD_TOML + "max_steps = -3\n",
      r"badstep\.toml: max_steps must be an integer >= 1"),
     ("badobs.toml", GOOD_TOML + "[[obstacles]]\nkind = \"static\"\ncenter = [1, 2]\nradius = -1\n",
-     r"badobs\.toml: field 'obstacles\[0\]': radius must be in \(0, inf\]"),
+     r"badobs\.toml: field 'obstacles\[0\]': radius must be in \(0, 1e\+06\]"),
     ("badkind.toml", GOOD_TOML + "[[obstacles]]\nkind = \"ghost\"\ncenter = [1, 2]\n",
      r"badkind\.toml: field 'obstacles\[0\]': obstacle kind must be one of"),
     ("obsfield.toml", GOOD_TOML + "[[obstacles]]\ncenter = [1, 2]\nsize = 3\n",

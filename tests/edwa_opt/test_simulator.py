@@ -4,6 +4,7 @@ limit saturation, and the log's consistency with the shared dynamics."""
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -55,8 +56,10 @@ def test_swept_clearance_brackets_the_true_minimum(offset, v, x_obs):
     """Driving straight along y = 0 past a point obstacle at (x_obs, offset): the true
     minimum gap over the step is known in closed form."""
     r, dt, res = 0.1, 0.1, 1e-3
-    scene = Scenario(name="pass-by", bounds=(-1, 1, -1, 1), start=(0, 0, 0), goal=(1, 0),
-                     obstacles=[StaticObstacle((x_obs, offset), r)])
+    with warnings.catch_warnings():  # the obstacle may cover the start: only the check runs
+        warnings.simplefilter("ignore")
+        scene = Scenario(name="pass-by", bounds=(-1, 1, -1, 1), start=(0, 0, 0), goal=(1, 0),
+                         obstacles=[StaticObstacle((x_obs, offset), r)], allow_blocked=True)
     closest_x = min(max(x_obs, 0.0), v * dt)          # nearest point of the segment
     true_min = math.hypot(x_obs - closest_x, offset) - r
     got = swept_clearance(np.zeros(3), np.array([v, 0.0]), 0.0, dt, scene, 0.0, res)
@@ -118,14 +121,16 @@ def test_planner_exception_ends_the_episode_not_the_sweep(make_scenario, scripte
     assert log.outcome == "planner_error" and log.terminated and not log.success
     assert match in log.message
     n = kwargs["raise_at"]
-    assert log.n_steps == n and log.states.shape == (n + 1, 5) and len(log.statuses) == n
-    assert log.compute_times.shape == log.clearance.shape == (n,)
+    # the n planned steps, then one recorded braking step (the robot does not coast on)
+    assert log.n_steps == n + 1 and log.states.shape == (n + 2, 5) and len(log.statuses) == n + 1
+    assert log.compute_times.shape == log.clearance.shape == (n + 1,)
+    assert log.statuses[-1] == "solver_failure" and "braking step" in log.message
 
 
 def test_non_finite_command_and_wrong_return_type_are_planner_errors(make_scenario,
                                                                      scripted_planner):
     log = simulate(scripted_planner([(0.5, 0.0), (math.nan, 0.0)]), make_scenario())
-    assert log.outcome == "planner_error" and log.n_steps == 1 and "non-finite" in log.message
+    assert log.outcome == "planner_error" and log.n_steps == 2 and "non-finite" in log.message
 
     class Sloppy:
         name = "sloppy"
@@ -151,11 +156,13 @@ def test_reset_failure_is_a_planner_error(make_scenario, scripted_planner):
             raise AssertionError
 
     log = simulate(BrokenReset(), make_scenario())
-    assert log.outcome == "planner_error" and log.n_steps == 0 and "cannot reset" in log.message
+    assert log.outcome == "planner_error" and "cannot reset" in log.message
+    assert log.n_steps == 1 and log.statuses == ("solver_failure",)  # the braking step
 
 
 def test_outcomes_are_the_documented_ones():
-    assert OUTCOMES == ("goal", "collision", "timeout", "planner_error")
+    assert OUTCOMES == ("goal", "collision", "timeout", "planner_error", "observer_error",
+                        "metric_error")
 
 
 # -- limits ------------------------------------------------------------------------------------
