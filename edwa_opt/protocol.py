@@ -10,9 +10,10 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 import numpy as np
 
 from .errors import InputError
-from .validation import require_in_workspace
+from .validation import WORKSPACE_LIMIT, require_in_workspace
 
-__all__ = ["PlanStatus", "Observation", "PlanResult", "Planner"]
+__all__ = ["PlanStatus", "Observation", "PlanResult", "Planner", "observation_fault",
+           "safe_braking_command"]
 
 
 class PlanStatus(str, enum.Enum):
@@ -118,6 +119,47 @@ class Observation:
     @property
     def n_obstacles(self) -> int:
         return int(self.obstacle_radii.size)
+
+
+_CHECKED_FIELDS = ("state", "goal", "start", "obstacle_centers", "obstacle_radii",
+                   "obstacle_velocities")
+
+
+def observation_fault(observation) -> str:
+    """Why an observation must not reach a solver, or "" when it may.
+
+    :class:`Observation` validates at construction, but a caller can bypass that
+    (``object.__setattr__``, a duck-typed object): planners call this before they search or
+    solve, so that a NaN or a coordinate beyond
+    :data:`~edwa_opt.validation.WORKSPACE_LIMIT` (1e155 once made Fatrop loop forever)
+    becomes a braking command with a status instead of a hang or a silent ``ok``.
+    """
+    for name in _CHECKED_FIELDS:
+        value = getattr(observation, name, None)
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            return f"observation.{name} is not numeric ({type(value).__name__})"
+        if arr.size and not np.all(np.abs(arr) <= WORKSPACE_LIMIT):  # False for NaN too
+            bad = "non-finite" if not np.all(np.isfinite(arr)) else "out-of-workspace"
+            return (f"observation.{name} has {bad} entries (allowed: finite, |value| <= "
+                    f"{WORKSPACE_LIMIT:g})")
+    radii = np.asarray(observation.obstacle_radii, dtype=float)
+    if radii.size and not np.all(radii > 0):
+        return "observation.obstacle_radii has entries <= 0"
+    return ""
+
+
+def safe_braking_command(observation, limits, dt: float) -> np.ndarray:
+    """The hardest braking command inside V_c ∩ V_d (eq. 1-2) from the observed velocity; a
+    non-finite observed velocity is read as the nearest limit (0 for NaN), so that the command
+    is always finite."""
+    from formulations.window import braking_command
+
+    v, w = np.asarray(observation.state, dtype=float)[3:5]
+    v = float(np.clip(np.nan_to_num(v, nan=0.0), limits.v_min, limits.v_max))
+    w = float(np.clip(np.nan_to_num(w, nan=0.0), -limits.omega_max, limits.omega_max))
+    return braking_command(v, w, limits, dt)
 
 
 @dataclass(frozen=True, slots=True)

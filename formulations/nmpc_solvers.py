@@ -48,12 +48,20 @@ __all__ = ["SOLVERS", "default_options", "cold_start_options", "NmpcSolver", "Nm
            "default_cache_dir"]
 
 SOLVERS: tuple[str, ...] = ("ipopt", "fatrop", "sqpmethod")
+#: Wall-clock bound of one IPOPT call, s (a step's solve takes 5-100 ms here).
+SOLVE_TIME_LIMIT = 5.0
 
 
 def default_options(solver: str) -> dict:
     """The plugin options each solver starts from (before the caller's are merged in)."""
+    # Every call is bounded: IPOPT by iterations and wall-clock seconds (max_wall_time);
+    # Fatrop by iterations only (it has no time option); SQP by max_iter and CasADi's default
+    # of 3 line-search steps (sqpmethod has no time option either). A NaN or a coordinate near
+    # 1e155 once made Fatrop loop forever despite max_iter: the planner stops such inputs
+    # before they reach any solver.
     if solver == "ipopt":
-        return {"print_level": 0, "sb": "yes", "max_iter": 100, "tol": 1e-6,
+        return {"print_level": 0, "sb": "yes", "max_iter": 100, "max_wall_time": SOLVE_TIME_LIMIT,
+                "tol": 1e-6,
                 "mu_strategy": "adaptive", "nlp_scaling_method": "none",
                 "warm_start_init_point": "yes", "mu_init": 1e-3,
                 "warm_start_bound_push": 1e-6, "warm_start_bound_frac": 1e-6,

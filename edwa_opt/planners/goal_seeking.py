@@ -12,7 +12,8 @@ from formulations.backend import wrap_angle
 from formulations.dynamics import rollout
 from formulations.window import clip_to_window
 
-from ..protocol import Observation, PlanResult, PlanStatus
+from ..protocol import (Observation, PlanResult, PlanStatus, observation_fault,
+                        safe_braking_command)
 from ..robot import RobotLimits
 from ..validation import require_int, require_number
 
@@ -63,6 +64,12 @@ class GoalSeekingPlanner:
 
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
+        fault = observation_fault(observation)
+        if fault:  # a NaN would otherwise flow into the command
+            cmd = safe_braking_command(observation, self.robot, self.config.dt)
+            return PlanResult(command=cmd, status=PlanStatus.SOLVER_FAILURE,
+                              message=f"invalid observation: {fault}; braking",
+                              compute_time=time.perf_counter() - t0)
         x, y, th, v, w = observation.state
         to_goal = observation.goal - observation.state[:2]
         err = float(wrap_angle(np.arctan2(to_goal[1], to_goal[0]) - th))

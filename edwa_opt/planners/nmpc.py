@@ -64,7 +64,8 @@ from formulations.costs import HEADING_TERMS, READINGS, ObjectiveWeights
 from formulations.window import braking_command, clip_to_window, dynamic_window
 
 from ..errors import ConfigurationError
-from ..protocol import Observation, PlanResult, PlanStatus
+from ..protocol import (Observation, PlanResult, PlanStatus, observation_fault,
+                        safe_braking_command)
 from ..robot import RobotLimits
 from ..validation import require_choice, require_int, require_number
 from .preset import PAPER_PRESET
@@ -281,8 +282,12 @@ class NmpcPlanner:
             self.solver = NmpcSolver(self.program, config.solver, config.solver_options,
                                      jit=config.jit, cache_dir=config.cache_dir)
         except RuntimeError as exc:  # CasADi rejects an option: a configuration error
+            lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
+            # CasADi ends with "Use print_options() ..."; the line naming the option is earlier
+            named = [ln for ln in lines if "option" in ln.lower() and "print_options" not in ln]
             raise ConfigurationError(f"solver {config.solver!r} rejected its options: "
-                                     f"{str(exc).strip().splitlines()[-1]}") from exc
+                                     f"{(named or lines)[-1]}") from exc
+        self._probe_options()
         self._seeder = self._make_seeder() if config.seeding == "grid" else None
         self.construction_time = time.perf_counter() - t0
         self.reset()
@@ -290,6 +295,32 @@ class NmpcPlanner:
     @property
     def dt(self) -> float:
         return self.config.dt
+
+    def _probe_options(self) -> None:
+        """Solve once, warm and cold, on a trivial problem (robot at rest at the origin, goal
+        1 m ahead, no obstacles): CasADi hands the plugin options to Fatrop (and some to
+        IPOPT) only at the first solve, so a misspelt or ill-typed ``solver_options`` entry
+        is found here, at construction, instead of as a ``solver_failure`` in every step.
+        Only an exception from the solver counts; a probe that merely does not converge is
+        not a configuration error. Costs one or two solves (a few ms) when options are
+        given; skipped for the defaults, which are known to be accepted."""
+        if not self.config.solver_options:
+            return
+        from formulations.nmpc import obstacle_slots
+
+        zero = np.zeros((0, 2))
+        centers, velocities, radii, _ = obstacle_slots(
+            np.zeros(3), zero, zero, np.zeros(0), self.spec.n_obstacles,
+            self.spec.robot_radius)
+        p = self.program.parameters(np.zeros(5), np.array([1.0, 0.0]), np.zeros(2), centers,
+                                    velocities, radii)
+        w0 = self.program.guess_from_commands(np.zeros(2), p)
+        for cold in (False, True):
+            sol = self.solver.solve(p, w0, cold=cold)
+            if sol.status == "exception":
+                raise ConfigurationError(
+                    f"solver {self.config.solver!r} rejected solver_options "
+                    f"{self.config.solver_options!r} at a probe solve: {sol.message}")
 
     def _make_seeder(self):
         """An EDWA window search with the same limits, period, horizon, weights and
@@ -311,6 +342,14 @@ class NmpcPlanner:
         from formulations.nmpc import obstacle_reach_gaps, obstacle_slots
 
         obs = observation
+        fault = observation_fault(obs)
+        if fault:  # never hand a NaN or a 1e155 to a solver (Fatrop never returned on them)
+            self.reset()
+            command = safe_braking_command(obs, self.robot, self.dt)
+            return PlanResult(command=command, status=PlanStatus.SOLVER_FAILURE,
+                              message=f"invalid observation, not solved: {fault}; braking",
+                              compute_time=time.perf_counter() - t0,
+                              info={"solver": self.config.solver, "invalid_input": fault})
         # Exact culling: an obstacle that no predicted state can come within the influence
         # distance of cannot change the program; the slots go to the others, nearest first.
         reach = obstacle_reach_gaps(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,

@@ -60,9 +60,10 @@ from formulations.costs import (HEADING_TERMS, NORMALISATIONS, PROGRESS_MODES, R
 from formulations.dynamics import METHODS, rollout
 from formulations.geometry import Workspace
 from formulations.search import PREDICTIONS, SearchResult, SearchSettings, window_search
-from formulations.window import OMEGA_RULES, braking_command
+from formulations.window import OMEGA_RULES
 
-from ..protocol import Observation, PlanResult, PlanStatus
+from ..protocol import (Observation, PlanResult, PlanStatus, observation_fault,
+                        safe_braking_command)
 from ..robot import RobotLimits
 from ..validation import require_choice, require_int, require_number
 from .preset import PAPER_PRESET
@@ -221,6 +222,10 @@ class WindowSearchPlanner:
 
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
+        fault = observation_fault(observation)
+        if fault:  # e.g. a NaN centre set past validation: never searched, never "ok"
+            return self._brake(observation, PlanStatus.SOLVER_FAILURE,
+                               f"invalid observation, not searched: {fault}; braking", t0)
         try:
             res = self.search(observation)
         except ArithmeticError as exc:  # numerical failure: brake, never raise in the loop
@@ -239,9 +244,14 @@ class WindowSearchPlanner:
             status = PlanStatus.INFEASIBLE
             # The braking command is a grid point: report its terms.
             index = int(np.argmin(np.abs(res.commands - res.command).sum(axis=1)))
-            message = (f"no admissible sample out of {n} "
-                       f"({int(np.count_nonzero(res.collision))} collide, "
-                       f"{int(np.count_nonzero(res.braking))} cannot brake): braking")
+            n_col = int(np.count_nonzero(res.collision))
+            n_brk = int(np.count_nonzero(res.braking))
+            n_nan = int(np.count_nonzero(~np.isfinite(res.scores) & ~res.collision
+                                         & ~res.braking))
+            why = f"{n_col} collide, {n_brk} cannot brake"
+            if n_nan:  # otherwise "(0 collide, 0 cannot brake)" would explain nothing
+                why += f", {n_nan} have a non-finite score"
+            message = f"no admissible sample out of {n} ({why}): braking"
         terms = {key: float(value[index]) for key, value in res.terms.items()}
         info = {
             "search": res, "commands": res.commands, "scores": res.scores,
@@ -256,8 +266,7 @@ class WindowSearchPlanner:
 
     def _brake(self, observation: Observation, status: PlanStatus, message: str,
                t0: float) -> PlanResult:
-        v, w = observation.velocity
-        cmd = braking_command(float(v), float(w), self.robot, self.config.dt)
+        cmd = safe_braking_command(observation, self.robot, self.config.dt)
         traj = rollout(observation.pose, cmd[None], self.config.dt, self.config.horizon_steps,
                        self.config.dynamics)[0]
         return PlanResult(command=cmd, status=status, message=message, trajectory=traj,
