@@ -13,11 +13,15 @@ families are in the sweep.
 Outputs in ``out``:
 
 - ``episodes.csv``: one row per episode (key columns, family columns, every metric of
-  :func:`edwa_opt.metrics.episode_metrics`), appended episode by episode so an interrupted
-  sweep resumes where it stopped, then rewritten sorted; ``episodes.parquet`` too when pyarrow
-  is installed.
+  :func:`edwa_opt.metrics.episode_metrics` except the wall-clock ones), appended episode by
+  episode so an interrupted sweep resumes where it stopped, then rewritten sorted;
+  ``episodes.parquet`` too when pyarrow is installed. It is determined by the seed: two runs
+  give byte-identical files whatever the executor or number of workers.
+- ``timings.csv``: the key columns and the wall-clock columns
+  (:data:`comparisons.episodes.WALL_CLOCK_COLUMNS`), kept apart because they vary between runs
+  with the machine's load; ``timing_summary.csv``: their per-planner means.
 - ``summary.csv`` (per-planner means and 95 % t intervals over the episodes that reached the
-  goal), ``rates.csv`` (success / collision / timeout rates with Wilson intervals),
+  goal, wall-clock metrics excepted), ``rates.csv`` (success / collision / timeout rates with Wilson intervals),
   ``paired.csv`` (Wilcoxon signed-rank tests of EDWA − DWA and NMPC − EDWA on the scenes both
   solved), each for all scenes together (group ``all``) and per family, and ``summary.md``.
 - ``sweep.json``: the settings that define the episodes; rerunning into the same directory
@@ -38,7 +42,7 @@ from edwa_opt.registry import make_config
 from edwa_opt.validation import require_int, require_number
 
 from . import stats
-from .episodes import EpisodeTask, RandomSceneSpec, run_episode
+from .episodes import WALL_CLOCK_COLUMNS, EpisodeTask, RandomSceneSpec, run_episode
 from .executors import Executor, SerialExecutor, run_tasks
 from .results import EpisodeStore, write_parquet, write_rows_csv
 from .tables import Column, Table, markdown_document
@@ -228,7 +232,8 @@ def summary_tables(summary: Mapping[str, list[dict]], group: str = "all") -> tup
     rate_cols = [Column("planner", "planner"), Column("n", "episodes", "d")]
     for o in ("success", "collision", "timeout"):
         rate_cols += [Column(o, o, ".2f"), Column(f"{o}_ci", "95% Wilson")]
-    means = [r for r in summary["summary"] if r["group"] == group]
+    means = [r for r in [*summary["summary"], *summary.get("timing_summary", ())]
+             if r["group"] == group]
     by_metric: dict[str, dict] = {}
     planners = sorted({r["planner"] for r in means})
     for r in means:
@@ -293,8 +298,10 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
     tasks = sweep_tasks(config)
     _check_manifest(out / "sweep.json", config)
     store = EpisodeStore(out / "episodes.csv", key=("scene_id", "planner"))
-    if store.repaired_bytes:
-        log(f"cut a truncated last line ({store.repaired_bytes} bytes) from {store.path}")
+    timings = EpisodeStore(out / "timings.csv", key=("scene_id", "planner"))
+    for part in (store, timings):
+        if part.repaired_bytes:
+            log(f"cut a truncated last line ({part.repaired_bytes} bytes) from {part.path}")
     done = store.done()
     pending = [t for t in tasks if store.key_of({"scene_id": t.scene_id, "planner": t.planner})
                not in done]
@@ -302,8 +309,16 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
     if skipped:
         log(f"resuming: {skipped} of {len(tasks)} episodes already in {store.path}")
     executor = executor or SerialExecutor()
-    run_tasks(executor, run_episode, pending, lambda i, res: store.append(res.row),
-              progress=progress, desc="sweep")
+
+    def save(i, res):
+        # Wall-clock columns go to timings.csv (written first: a kill between the two appends
+        # reruns the episode, and timings.csv keeps its first copy)
+        timed = {k: res.row[k] for k in ("scene_id", "planner", *WALL_CLOCK_COLUMNS)
+                 if k in res.row}
+        timings.append(timed)
+        store.append({k: v for k, v in res.row.items() if k not in WALL_CLOCK_COLUMNS})
+
+    run_tasks(executor, run_episode, pending, save, progress=progress, desc="sweep")
 
     order = {store.key_of({"scene_id": t.scene_id, "planner": t.planner}): i
              for i, t in enumerate(tasks)}
@@ -311,11 +326,18 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
     all_rows = store.finalise(lambda r: (order.get(store.key_of(r), len(order)),
                                          store.key_of(r)))
     rows = [r for r in all_rows if store.key_of(r) in order]
-    files = {"episodes": store.path}
+    timing_rows = timings.finalise(lambda r: (order.get(timings.key_of(r), len(order)),
+                                              timings.key_of(r)))
+    by_key = {timings.key_of(r): r for r in timing_rows}
+    files = {"episodes": store.path, "timings": timings.path}
     parquet = write_parquet(out / "episodes.parquet", all_rows, store.columns or [])
     if parquet is not None:
         files["parquet"] = parquet
-    summary = summarise(rows, comparisons)
+    joined = [{**by_key.get(store.key_of(r), {}), **r} for r in rows]
+    summary = summarise(joined, comparisons)
+    summary["timing_summary"] = [r for r in summary["summary"]
+                                 if r["metric"] in WALL_CLOCK_COLUMNS]
+    summary["summary"] = [r for r in summary["summary"] if r["metric"] not in WALL_CLOCK_COLUMNS]
     for name, table_rows in summary.items():
         files[name] = write_rows_csv(out / f"{name}.csv", table_rows)
     groups = ["all"] + sorted({r["group"] for r in summary["rates"]} - {"all"})

@@ -51,10 +51,13 @@ def test_identical_results_with_one_and_two_workers_and_dask(tmp_path):
     with ProcessPoolExecutor(2) as pool:
         run_sweep(config, tmp_path / "pool", pool, progress=False)
     assert serial.ran == len(sweep_tasks(config)) == 16
-    assert deterministic(tmp_path / "serial/episodes.csv") == \
-        deterministic(tmp_path / "pool/episodes.csv")
-    for name in ("rates.csv", "paired.csv"):
+    # byte-identical: the wall-clock columns live in timings.csv, not in these files
+    for name in ("episodes.csv", "summary.csv", "rates.csv", "paired.csv"):
         assert (tmp_path / "serial" / name).read_bytes() == (tmp_path / "pool" / name).read_bytes()
+    header = (tmp_path / "serial/episodes.csv").read_text().splitlines()[0].split(",")
+    assert not set(WALL_CLOCK_COLUMNS) & set(header)
+    timing = list(csv.DictReader(io.StringIO((tmp_path / "pool/timings.csv").read_text())))
+    assert len(timing) == 16 and all(float(r["compute_max_ms"]) > 0 for r in timing)
 
     distributed = pytest.importorskip(
         "distributed", reason="dask[distributed] is not installed (pip install 'edwa-opt[dask]')")
@@ -65,8 +68,8 @@ def test_identical_results_with_one_and_two_workers_and_dask(tmp_path):
                                   protocol="tcp") as cluster:
         with DaskExecutor(cluster.scheduler_address) as dask:
             run_sweep(config, tmp_path / "dask", dask, progress=False)
-    assert deterministic(tmp_path / "serial/episodes.csv") == \
-        deterministic(tmp_path / "dask/episodes.csv")
+    assert (tmp_path / "serial/episodes.csv").read_bytes() == \
+        (tmp_path / "dask/episodes.csv").read_bytes()
 
 
 class _InterruptAfter:
@@ -97,8 +100,8 @@ def test_interrupted_sweep_resumes_to_the_uninterrupted_result(tmp_path):
     resumed = run_sweep(config, tmp_path / "cut", progress=False, log=messages.append)
     assert (resumed.ran, resumed.skipped) == (13, 3)
     assert any("resuming: 3 of 16" in m for m in messages)
-    assert deterministic(tmp_path / "cut/episodes.csv") == \
-        deterministic(tmp_path / "whole/episodes.csv")
+    assert (tmp_path / "cut/episodes.csv").read_bytes() == \
+        (tmp_path / "whole/episodes.csv").read_bytes()
     again = run_sweep(config, tmp_path / "cut", progress=False)   # nothing left to do
     assert (again.ran, again.skipped) == (0, 16)
 
@@ -128,7 +131,7 @@ def test_sweep_killed_with_sigkill_resumes_without_loss_or_duplicates(tmp_path):
 
     assert main([*args, "--out", str(killed)]) == 0
     assert main([*args, "--out", str(whole)]) == 0
-    assert deterministic(episodes) == deterministic(whole / "episodes.csv")
+    assert episodes.read_bytes() == (whole / "episodes.csv").read_bytes()
     keys = [tuple(r[:2]) for r in deterministic(episodes)[1:]]
     assert len(keys) == len(set(keys)) == 6
 
