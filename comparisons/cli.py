@@ -23,6 +23,7 @@ import argparse
 import ast
 import importlib
 import inspect
+import os
 import sys
 import time
 from pathlib import Path
@@ -42,6 +43,47 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str):  # noqa: D401 - argparse API
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+class _TopParser(_Parser):
+    """The top-level parser: an unknown option such as ``--bogus`` or a missing COMMAND comes
+    with the usage line (argparse's own form); an invalid COMMAND keeps the one-line error,
+    which lists the valid ones already."""
+
+    def error(self, message: str):  # noqa: D401 - argparse API
+        if "invalid choice" not in message:
+            self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+    def parse_known_args(self, args=None, namespace=None):
+        # argparse reports a missing subcommand before unknown options, so `edwa-opt --bogus`
+        # said only "COMMAND required"; name the unrecognised option first.
+        argv = list(sys.argv[1:] if args is None else args)
+        commands = self._subparsers._group_actions[0].choices if self._subparsers else {}
+        head = []
+        for item in argv:
+            if item in commands:
+                break
+            head.append(item)
+        unknown = [a for a in head if a.startswith("-") and a not in ("-h", "--help")]
+        if unknown:
+            self.error(f"unrecognized arguments: {' '.join(unknown)}")
+        return super().parse_known_args(args, namespace)
+
+
+def _out_dir(text: str) -> str:
+    """An output directory that exists or can be created: not below a regular file, and its
+    nearest existing ancestor writable (argparse then gives a one-line error, exit 2)."""
+    path = Path(text)
+    for parent in (path, *path.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise argparse.ArgumentTypeError(
+                    f"{text!r}: {parent} is a regular file, not a directory")
+            if not os.access(parent, os.W_OK | os.X_OK):
+                raise argparse.ArgumentTypeError(f"{text!r}: {parent} is not writable")
+            break
+    return text
 
 
 class _Formatter(argparse.ArgumentDefaultsHelpFormatter):
@@ -348,7 +390,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .paper_values import PAPER_SCENES
     from .sweep import MOTIONS, SweepConfig
 
-    parser = _Parser(prog="edwa-opt", description="DWA, EDWA and NMPC local planners compared "
+    parser = _TopParser(prog="edwa-opt", description="DWA, EDWA and NMPC local planners compared "
                      "on equal footing: the paper's experiment, single runs, Monte Carlo sweeps "
                      "and timing benchmarks.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -371,7 +413,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", default=[], metavar="PLANNER.OPTION=VALUE",
                    help="planner option (repeatable)")
     p.add_argument("--no-figures", action="store_true", help="skip Figures 4-7")
-    p.add_argument("--out", default="results/paper", help="output directory")
+    p.add_argument("--out", type=_out_dir, default="results/paper", help="output directory")
     _add_execution(p)
     p.set_defaults(func=_cmd_paper)
 
@@ -389,7 +431,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", type=_positive_int, default=60, help="frames of the GIF")
     p.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
     p.add_argument("--no-plots", action="store_true", help="write no file at all")
-    p.add_argument("--out", default="results/run", help="output directory")
+    p.add_argument("--out", type=_out_dir, default="results/run", help="output directory")
     p.set_defaults(func=_cmd_run)
 
     d = SweepConfig.__dataclass_fields__
@@ -418,7 +460,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--compare", action="append", default=[], metavar="PLANNER:BASELINE",
                    help="paired Wilcoxon test of PLANNER − BASELINE (repeatable; default "
                         "edwa:dwa and nmpc:edwa)")
-    p.add_argument("--out", default="results/sweep", help="output directory (resumed if it "
+    p.add_argument("--out", type=_out_dir, default="results/sweep", help="output directory (resumed if it "
                    "holds a sweep with the same settings)")
     _add_execution(p, default_workers=1)
     p.set_defaults(func=_cmd_sweep)
@@ -428,7 +470,7 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Run the window-search and NMPC timing benchmarks "
                        "(comparisons.bench_window, comparisons.bench_nmpc) and print one table.")
     p.add_argument("--quick", action="store_true", help="fewer repetitions (a smoke test)")
-    p.add_argument("--out", default="results/bench", help="output directory")
+    p.add_argument("--out", type=_out_dir, default="results/bench", help="output directory")
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("list", help="registered planners and fixtures")
@@ -445,6 +487,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except USER_ERRORS as exc:
         message = " ".join(str(exc).split()) or type(exc).__name__
         print(f"edwa-opt {args.command}: error: {message}", file=sys.stderr)
+        return 2
+    except (PermissionError, NotADirectoryError, IsADirectoryError, FileExistsError) as exc:
+        # an output path that went bad after parsing (or a read-only file inside --out)
+        print(f"edwa-opt {args.command}: error: cannot write {exc.filename}: {exc.strerror}",
+              file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"edwa-opt {args.command}: interrupted; finished episodes are saved, rerun the "

@@ -82,7 +82,13 @@ class EpisodeStore:
             data = data[:end]
         if not data:
             return
-        reader = csv.reader(io.StringIO(data.decode("utf-8")))
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:  # a one-line error naming the file, no traceback
+            raise ConfigurationError(
+                f"{self.path}: not UTF-8 text (byte {exc.start}: {exc.reason}); not an episode "
+                "file written by edwa-opt, use another --out directory") from None
+        reader = csv.reader(io.StringIO(text))
         header = next(reader)
         missing = [k for k in self.key if k not in header]
         if missing:

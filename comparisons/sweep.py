@@ -38,7 +38,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from edwa_opt.errors import ConfigurationError
-from edwa_opt.registry import make_config
+from edwa_opt.registry import make_config, make_planner
 from edwa_opt.validation import require_int, require_number
 
 from . import stats
@@ -296,6 +296,8 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
     """
     out = Path(out)
     tasks = sweep_tasks(config)
+    for name in config.planners:  # options a solver rejects (e.g. Fatrop's) fail here, once
+        make_planner(name, **config.options.get(name, {}))
     _check_manifest(out / "sweep.json", config)
     store = EpisodeStore(out / "episodes.csv", key=("scene_id", "planner"))
     timings = EpisodeStore(out / "timings.csv", key=("scene_id", "planner"))

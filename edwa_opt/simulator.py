@@ -249,13 +249,13 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         return float(np.hypot(*(s[:2] - np.asarray(scenario.goal))))
 
     def step_clearance(pose, cmd, t):
-        gap = swept_clearance(pose, cmd, t, dt, scenario, robot.radius, collision_resolution)
+        gaps = [swept_clearance(pose, cmd, t, dt, scenario, robot.radius, collision_resolution)]
         if extra_clearance is not None:
-            gap = min(gap, float(extra_clearance(pose, cmd, t, dt, robot.radius,
-                                                 collision_resolution)))
-        if math.isnan(gap):
-            raise ArithmeticError(f"the clearance of step at t = {t:.2f} s is NaN")
-        return gap
+            gaps.append(float(extra_clearance(pose, cmd, t, dt, robot.radius,
+                                              collision_resolution)))
+        if any(math.isnan(g) for g in gaps):  # min() would drop a NaN silently
+            raise ArithmeticError(f"the clearance of the step at t = {t:.2f} s is NaN")
+        return min(gaps)
 
     first = None
     try:

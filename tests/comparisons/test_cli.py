@@ -178,3 +178,74 @@ def test_scheduler_without_dask_installed_gives_an_install_hint(tmp_path, capsys
                             "--scheduler", "tcp://127.0.0.1:8786", "--out", str(tmp_path)], capsys)
     assert code == 2 and len(err.strip().splitlines()) == 1
     assert "pip install 'edwa-opt[dask]'" in err
+
+
+# -- issue 15: bad input where it enters ------------------------------------------------------
+
+def test_unknown_top_level_option_names_it_with_the_usage(capsys):
+    code, _, err = run_cli(["--bogus"], capsys)
+    assert code == 2 and "Traceback" not in err
+    assert err.startswith("usage: edwa-opt") and "COMMAND" in err.splitlines()[0]
+    assert err.strip().splitlines()[-1] == "edwa-opt: error: unrecognized arguments: --bogus"
+
+
+def test_missing_command_comes_with_the_usage(capsys):
+    code, _, err = run_cli([], capsys)
+    assert code == 2 and err.startswith("usage: edwa-opt")
+    assert "required: COMMAND" in err
+
+
+def test_out_below_a_regular_file_is_a_one_line_error(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a directory")
+    code, _, err = run_cli(["run", "--planner", "goal-seeking", "--no-plots",
+                            "--out", str(blocker / "sub")], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert "is a regular file, not a directory" in err and "a_file" in err
+
+
+def test_unwritable_out_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    import comparisons.cli as cli
+
+    # root may write anywhere, so the permission is simulated at the one place it is asked
+    monkeypatch.setattr(cli.os, "access", lambda path, mode: False)
+    code, _, err = run_cli(["sweep", "--out", str(tmp_path / "x")], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "is not writable" in err
+
+
+def test_a_write_failing_after_parsing_is_a_one_line_error(tmp_path, capsys, monkeypatch):
+    import comparisons.sweep as sweep
+
+    def denied(*args, **kwargs):
+        raise PermissionError(13, "Permission denied", str(tmp_path / "episodes.csv"))
+
+    monkeypatch.setattr(sweep, "run_tasks", denied)
+    code, _, err = run_cli(["sweep", "--planners", "goal-seeking", "-K", "1", "--densities", "4",
+                            "--out", str(tmp_path)], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert "cannot write" in err and "episodes.csv" in err and "Permission denied" in err
+
+
+def test_non_utf8_scenario_file_is_a_one_line_error(tmp_path, capsys):
+    path = tmp_path / "latin1.toml"
+    path.write_bytes('name = "caf\xe9"\nbounds = [0, 10, 0, 10]\n'.encode("latin-1"))
+    code, _, err = run_cli(["run", "--planner", "goal-seeking", "--scenario", str(path),
+                            "--no-plots", "--out", str(tmp_path / "out")], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert "latin1.toml: not UTF-8" in err
+
+
+def test_non_utf8_episodes_csv_is_a_one_line_error(tmp_path, capsys):
+    (tmp_path / "episodes.csv").write_bytes(b"scene_id,planner\n\xff\xfe,dwa\n")
+    code, _, err = run_cli(["sweep", "--planners", "goal-seeking", "-K", "1", "--densities", "4",
+                            "--no-progress", "--out", str(tmp_path)], capsys)
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert "episodes.csv: not UTF-8" in err
+
+
+def test_sweep_with_an_option_fatrop_rejects_exits_2_before_any_episode(tmp_path, capsys):
+    code, _, err = run_cli(["sweep", "--planners", "nmpc", "-K", "1", "--densities", "4",
+                            "--set", "nmpc.solver_options={'bogus_opt': 1}", "--no-progress",
+                            "--out", str(tmp_path)], capsys)
+    assert code == 2 and "bogus_opt" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "episodes.csv").exists()

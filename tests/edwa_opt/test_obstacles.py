@@ -226,3 +226,19 @@ def test_empty_field():
     pos, vel = field.state([0.0, 1.0])
     assert pos.shape == vel.shape == (2, 0, 2)
     assert field.radii.shape == (0,) and field.moving_mask.shape == (0,)
+
+
+# -- issue 15: infinite radii and out-of-workspace coordinates are rejected at construction ----
+
+@pytest.mark.parametrize("build, match", [
+    (lambda: StaticObstacle((0, 0), math.inf), r"radius must be in \(0, 1e\+06\], got inf"),
+    (lambda: WaypointObstacle([(0, 0), (1, 0)], 1.0, math.inf), r"radius must be in \(0, 1e\+06\]"),
+    (lambda: BouncingObstacle((5, 5), (1, 0), math.inf, (0, 10, 0, 10)), r"radius must be in"),
+    (lambda: StaticObstacle((1e155, 0), 0.5), r"center must be finite with \|value\| <= 1e\+06"),
+    (lambda: BouncingObstacle((5, 5), (1e7, 0), 0.5, (0, 10, 0, 10)), r"velocity must be finite"),
+    (lambda: BouncingObstacle((5, 5), (1, 0), 0.5, (0, 1e9, 0, 10)), r"bounds must be finite"),
+    (lambda: WaypointObstacle([(0, 0), (1, 0)], 1e7, 0.5), r"speed must be in \[0, 1e\+06\]"),
+])
+def test_infinite_and_huge_values_are_rejected_at_construction(build, match):
+    with pytest.raises(ConfigurationError, match=match):
+        build()

@@ -107,3 +107,32 @@ def test_goal_seeking_follows_the_protocol():
     assert result.trajectory.shape == (planner.config.horizon_steps + 1, 3)
     np.testing.assert_array_equal(result.trajectory[0], [0.0, 0.0, 0.0])
     assert result.compute_time > 0 and result.n_evaluated == 1
+
+
+# -- issue 15: the workspace limit, and observations that bypassed validation -----------------
+
+@pytest.mark.parametrize("changes, field", [
+    (dict(state=[1e155, 0, 0, 0, 0]), "state"),
+    (dict(goal=[0, 2e6]), "goal"),
+    (dict(obstacle_centers=[[1e155, 1e155]], obstacle_radii=[0.5]), "obstacle_centers"),
+    (dict(obstacle_centers=[[1, 1]], obstacle_radii=[1e7]), "obstacle_radii"),
+    (dict(obstacle_centers=[[1, 1]], obstacle_radii=[0.5], obstacle_velocities=[[1e9, 0]]),
+     "obstacle_velocities"),
+])
+def test_values_beyond_the_workspace_limit_are_input_errors(changes, field):
+    with pytest.raises(InputError, match=rf"{field} must be finite with \|value\| <= 1e\+06"):
+        _obs(**changes)
+
+
+def test_observation_fault_sees_what_validation_did_not():
+    from edwa_opt.protocol import observation_fault
+
+    obs = _obs(obstacle_centers=[[3, 3]], obstacle_radii=[0.5])
+    assert observation_fault(obs) == ""
+    object.__setattr__(obs, "obstacle_centers", np.array([[math.nan, 3.0]]))
+    assert "obstacle_centers has non-finite entries" in observation_fault(obs)
+    object.__setattr__(obs, "obstacle_centers", np.array([[1e155, 3.0]]))
+    assert "obstacle_centers has out-of-workspace entries" in observation_fault(obs)
+    object.__setattr__(obs, "obstacle_centers", np.array([[3.0, 3.0]]))
+    object.__setattr__(obs, "obstacle_radii", np.array([0.0]))
+    assert "obstacle_radii has entries <= 0" in observation_fault(obs)

@@ -170,3 +170,61 @@ def test_a_file_with_a_sudden_obstacle_loads_in_a_fresh_interpreter(tmp_path):
             "print(type(s.obstacles[0]).__name__)" % str(path))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "SuddenObstacle"
+
+
+# -- issue 15: the workspace limit, blocked start or goal, file encodings ----------------------
+
+@pytest.mark.parametrize("changes, field", [
+    (dict(start=(1e155, 0.0, 0.0)), "start"),
+    (dict(goal=(0.0, -2e6)), "goal"),
+    (dict(bounds=(0.0, 1e7, 0.0, 10.0)), "bounds"),
+    (dict(start_velocity=(1e300, 0.0)), "start_velocity"),
+])
+def test_coordinates_beyond_the_workspace_limit_are_rejected(make_scenario, changes, field):
+    with pytest.raises(ConfigurationError, match=rf"{field} must be finite with \|value\| <= "
+                                                 r"1e\+06 \(the workspace limit\)"):
+        make_scenario(**changes)
+
+
+def test_start_inside_an_obstacle_is_rejected(make_scenario):
+    with pytest.raises(ConfigurationError, match=r"start \(0\.0, 0\.0\) lies inside "
+                                                 r"obstacles\[1\].*allow_blocked=True"):
+        make_scenario(obstacles=[StaticObstacle((5, 5), 0.5), StaticObstacle((0.2, 0.1), 0.5)])
+
+
+def test_goal_inside_a_static_obstacle_is_rejected_or_warned_when_allowed(make_scenario):
+    blocking = [StaticObstacle((9.8, 10.0), 0.5)]
+    with pytest.raises(ConfigurationError, match=r"goal \(10\.0, 10\.0\) lies inside obstacles"):
+        make_scenario(obstacles=blocking)
+    with pytest.warns(UserWarning, match=r"goal .* lies inside obstacles\[0\]"):
+        scene = make_scenario(obstacles=blocking, allow_blocked=True)
+    assert scene.allow_blocked and scene.to_dict()["allow_blocked"] is True
+    # a moving disc that covers the goal at t = 0 moves on: not an error
+    moving = BouncingObstacle((10.0, 9.8), (0.1, 0.0), 0.5, (-1, 11, -1, 11))
+    assert len(make_scenario(obstacles=[moving]).obstacles) == 1
+
+
+def test_a_disc_that_only_comes_near_is_not_blocking(make_scenario):
+    scene = make_scenario(obstacles=[StaticObstacle((0.0, 0.5 + 1e-9), 0.5)])
+    assert len(scene.obstacles) == 1 and "allow_blocked" not in scene.to_dict()
+
+
+def test_every_fixture_passes_the_blocked_check():
+    for name, factory in FIXTURES.items():
+        assert not factory().allow_blocked, name
+
+
+def test_non_utf8_scenario_file_is_a_scenario_file_error(tmp_path):
+    path = tmp_path / "latin1.json"
+    path.write_bytes('{"name": "caf\xe9"}'.encode("latin-1"))
+    with pytest.raises(ScenarioFileError, match=r"latin1\.json: not UTF-8 text"):
+        load_scenario(path)
+
+
+def test_infinite_numbers_in_a_file_name_the_field(tmp_path):
+    data = FIXTURES["classic"]().to_dict()
+    data["obstacles"][0]["radius"] = 1e400  # JSON reads it as inf
+    path = tmp_path / "inf.json"
+    path.write_text(json.dumps(data).replace("Infinity", "1e400"))
+    with pytest.raises(ScenarioFileError, match=r"inf\.json: field 'obstacles\[0\]': radius"):
+        load_scenario(path)

@@ -11,7 +11,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from edwa_opt import (ConfigurationError, PlanStatus, RobotLimits, Scenario, StaticObstacle,
+from edwa_opt import (ConfigurationError, PlanResult, PlanStatus, RobotLimits, Scenario,
+                      StaticObstacle,
                       WaypointObstacle, make_planner, observe, simulate)
 from edwa_opt.simulator import OUTCOMES, swept_clearance
 from formulations.dynamics import unicycle_step
@@ -271,3 +272,119 @@ def test_a_sweep_survives_a_failing_planner(make_scenario, scripted_planner):
     planners = [scripted_planner([(0.5, 0.0)], raise_at=2), make_planner("goal-seeking")]
     outcomes = [simulate(p, make_scenario()).outcome for p in planners]
     assert outcomes == ["planner_error", "goal"]
+
+
+# -- issue 15: exact contact ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("gap", [1e-4, 3e-4, 7e-4])
+def test_a_near_miss_is_not_a_collision_and_its_gap_is_exact(make_scenario, gap):
+    """Driving straight along y = 0 past a disc whose surface comes ``gap`` metres from the
+    path at the middle of the step: the 1 mm Lipschitz bound alone counted these as contact."""
+    r, v, dt = 0.3, 1.0, 0.1
+    scene = make_scenario(bounds=(-1, 2, -1, 2), goal=(1.5, 1.5),
+                          obstacles=[StaticObstacle((0.05, r + gap), r)])
+    got = swept_clearance(np.zeros(3), np.array([v, 0.0]), 0.0, dt, scene, 0.0)
+    assert got == pytest.approx(gap, abs=1e-9)
+    # and in closed loop: the step that passes by is recorded, not a collision
+    log = simulate(scripted := _Const((v, 0.0)), scene.replace(start_velocity=(v, 0.0)),
+                   max_steps=1)
+    assert scripted.calls == 1 and log.outcome == "timeout"
+    assert log.clearance[0] == pytest.approx(gap, abs=1e-9)
+
+
+def test_a_grazing_arc_past_a_moving_disc_has_its_exact_gap(make_scenario):
+    """A turning robot and a disc moving across its path: the exact minimum over the step
+    (a dense brute-force evaluation of the same motion) is what is reported."""
+    from formulations.dynamics import arc_pose
+
+    obstacle = WaypointObstacle([(0.2, -0.5), (0.2, 1.5)], speed=0.3, radius=0.2, phase=0.45)
+    scene = make_scenario(bounds=(-1, 2, -1, 2), goal=(1.5, 1.5), obstacles=[obstacle])
+    command = np.array([0.8, 1.5])
+    t = np.linspace(0.0, 0.1, 2_000_001)
+    x, y, _ = arc_pose(0.0, 0.0, 0.0, command[0], command[1], t)
+    c = scene.obstacles.positions(t)[:, 0]
+    truth = float(np.min(np.hypot(x - c[:, 0], y - c[:, 1]) - 0.2))
+    shifted = scene.replace(obstacles=[WaypointObstacle(
+        [(0.2, -0.5), (0.2, 1.5)], speed=0.3, radius=0.2 + truth - 1e-4, phase=0.45)])
+    got = swept_clearance(np.zeros(3), command, 0.0, 0.1, shifted, 0.0)
+    assert got == pytest.approx(1e-4, abs=1e-8)
+
+
+class _Const:
+    name = "const"
+
+    def __init__(self, command):
+        self.command, self.calls = command, 0
+
+    def reset(self, observation=None):
+        pass
+
+    def plan(self, observation):
+        self.calls += 1
+        return PlanResult(command=self.command, status=PlanStatus.OK)
+
+
+# -- issue 15: nothing escapes the loop ----------------------------------------------------------
+
+def test_an_observer_error_is_a_recorded_outcome_not_a_crash(make_scenario, scripted_planner):
+    def observer(scenario, state, t):
+        if t > 0.25:
+            obs = observe(scenario, state, t)
+            object.__setattr__(obs, "obstacle_centers", np.array([[math.nan, 0.0]]))
+            raise ValueError(f"sensor failed at t = {t:.1f}")
+        return observe(scenario, state, t)
+
+    log = simulate(scripted_planner([(0.5, 0.0)]), make_scenario(start_velocity=(0.5, 0.0)),
+                   observer=observer)
+    assert log.outcome == "observer_error" and log.terminated
+    assert "Traceback" in log.message and "ValueError: sensor failed at t = 0.3" in log.message
+    # three planned steps, then one braking step inside V_d (a_max·dt = 0.3 m/s below 0.5)
+    assert log.n_steps == 4 and log.statuses[-1] == "solver_failure"
+    np.testing.assert_allclose(log.commands[-1], [0.5 - RobotLimits.paper().linear_accel * 0.1,
+                                                  0.0])
+
+
+def test_the_first_observation_failing_is_an_observer_error(make_scenario, scripted_planner):
+    def observer(scenario, state, t):
+        raise RuntimeError("no sensor")
+
+    log = simulate(scripted_planner([(0.5, 0.0)]), make_scenario(), observer=observer)
+    assert log.outcome == "observer_error" and "RuntimeError: no sensor" in log.message
+
+
+def test_a_clearance_check_error_is_a_metric_error(make_scenario, scripted_planner):
+    def extra(*args):
+        raise FloatingPointError("grid lookup overflowed")
+
+    log = simulate(scripted_planner([(0.5, 0.0)]), make_scenario(), extra_clearance=extra)
+    assert log.outcome == "metric_error" and "FloatingPointError" in log.message
+    nan_log = simulate(scripted_planner([(0.5, 0.0)]), make_scenario(),
+                       extra_clearance=lambda *a: math.nan)
+    assert nan_log.outcome == "metric_error" and "NaN" in nan_log.message
+
+
+def test_after_a_planner_error_the_robot_brakes_within_v_d(make_scenario, scripted_planner):
+    robot = RobotLimits.paper()
+    scene = make_scenario(start_velocity=(1.0, 1.5))
+    log = simulate(scripted_planner([(1.0, 1.5)], raise_at=5), scene, robot)
+    assert log.outcome == "planner_error" and log.n_steps == 6
+    before, braking = log.commands[-2], log.commands[-1]
+    dv, dw = robot.linear_accel * scene.dt, robot.angular_accel * scene.dt
+    np.testing.assert_allclose(braking, [max(before[0] - dv, 0.0), max(before[1] - dw, 0.0)])
+    assert log.statuses[-1] == "solver_failure" and not log.violations[-1]
+    # the braking step is integrated and its clearance recorded like any other
+    np.testing.assert_allclose(log.states[-1, :3], unicycle_step(log.states[-2, :3], braking, 0.1))
+    assert log.clearance.shape == (6,)
+
+
+@pytest.mark.parametrize("velocity, match", [
+    ((5.0, 0.0), r"v must be in \[0, 1\] m/s"),
+    ((-0.5, 0.0), r"v must be in \[0, 1\] m/s"),
+    ((0.5, 3.0), r"omega in \[-2, 2\] rad/s"),
+])
+def test_start_velocity_outside_the_robot_limits_is_an_error(make_scenario, scripted_planner,
+                                                             velocity, match):
+    with pytest.raises(ConfigurationError, match=r"start_velocity .* outside the robot's limits"):
+        simulate(scripted_planner([(0.5, 0.0)]), make_scenario(start_velocity=velocity))
+    with pytest.raises(ConfigurationError, match=match):
+        simulate(scripted_planner([(0.5, 0.0)]), make_scenario(start_velocity=velocity))

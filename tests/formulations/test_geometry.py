@@ -233,3 +233,16 @@ def test_polyline_gap_single_instant_and_start_inside():
 def test_surface_distance_with_a_robot_radius():
     d = surface_distance([[0.0, 0.0]], [[3.0, 4.0]], [1.0], robot_radius=0.5)
     assert d.shape == (1, 1) and d[0, 0] == pytest.approx(3.5)
+
+
+# -- minimum_on_brackets (the exact step of the swept contact check) --------------------------
+
+def test_minimum_on_brackets_finds_closed_form_minima():
+    from formulations.geometry import minimum_on_brackets
+
+    centres = np.array([0.3, -2.0, 5.0])
+    lo, hi = np.array([0.0, -3.0, 0.0]), np.array([1.0, 0.0, 4.0])
+    values, where = minimum_on_brackets(lambda t: (t - centres) ** 2 + 1.0, lo, hi, tol=1e-12)
+    # interior minima at the centres; the third lies beyond its bracket: the end 4.0
+    np.testing.assert_allclose(where, [0.3, -2.0, 4.0], atol=1e-6)
+    np.testing.assert_allclose(values, [1.0, 1.0, 2.0], atol=1e-12)
