@@ -39,7 +39,7 @@ def _array(name: str, value, shape: tuple) -> np.ndarray:
     arr = np.array(value, dtype=float)  # a copy: the observation never aliases caller data
     if arr.shape != shape and not (len(shape) == 2 and shape[0] == -1 and arr.ndim == 2
                                    and arr.shape[1] == shape[1]):
-        if len(shape) == 2 and shape[0] == -1 and arr.size == 0:
+        if len(shape) == 2 and shape[0] in (-1, 0) and arr.size == 0:  # [] for no rows
             arr = arr.reshape(0, shape[1])
         else:
             raise InputError(f"{name} must have shape {shape}, got {arr.shape}")

@@ -200,6 +200,12 @@ class NmpcSolver:
             nlp = self._compiled(self.options, cache)
             # the library already holds every derivative; there is nothing left to expand
             warm_opts, cold_opts = {**warm_opts, "expand": False}, {**cold_opts, "expand": False}
+        # f and ∇f at the initial guess, checked before every call: Fatrop never returns once
+        # an evaluation is NaN (e.g. a guess whose every node sits on the goal, where the
+        # heading's atan2 has no derivative), and regularity_check does not stop it.
+        expr = program.nlp
+        self._guess_check = ca.Function("nmpc_guess_check", [expr["x"], expr["p"]],
+                                        [expr["f"], ca.gradient(expr["f"], expr["x"])])
         self._solver = ca.nlpsol(f"nmpc_{solver}", solver, nlp, warm_opts)
         self._cold_solver = ca.nlpsol(f"nmpc_{solver}_cold", solver, nlp, cold_opts)
         self.construction_time = time.perf_counter() - t0
@@ -272,11 +278,16 @@ class NmpcSolver:
             args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
         solver = self._cold_solver if cold else self._solver
         t0 = time.perf_counter()
-        try:
-            out = solver(**args)
-            error = ""
-        except Exception as exc:  # a numerical failure must not escape the control loop
-            out, error = None, f"{type(exc).__name__}: {str(exc).strip().splitlines()[-1]}"
+        f0, g0 = self._guess_check(args["x0"], p)
+        if not (np.all(np.isfinite(np.asarray(f0))) and np.all(np.isfinite(np.asarray(g0)))):
+            out, error = None, ("non-finite objective or gradient at the initial guess; not "
+                                "passed to the solver")
+        else:
+            try:
+                out = solver(**args)
+                error = ""
+            except Exception as exc:  # a numerical failure must not escape the control loop
+                out, error = None, f"{type(exc).__name__}: {str(exc).strip().splitlines()[-1]}"
         elapsed = time.perf_counter() - t0
         stats = dict(solver.stats()) if out is not None else {}
         if out is None:

@@ -59,6 +59,43 @@ def test_solver_option_rejected_by_casadi_is_a_configuration_error():
         make_planner("nmpc", solver="ipopt", solver_options={"casadi": {"no_such_option": 1}})
 
 
+@pytest.mark.parametrize("solver, options, match", [
+    # CasADi hands these to Fatrop only at the first solve: the probe at construction finds them
+    ("fatrop", {"bogus_opt": 1}, r"Fatrop option not supported: bogus_opt"),
+    ("fatrop", {"max_iter": "many"}, r"rejected solver_options"),
+    ("ipopt", {"bogus_opt": 1}, r"No such IPOPT option: bogus_opt"),
+    ("sqpmethod", {"bogus_opt": 1}, r"Unknown option: bogus_opt"),
+])
+def test_solver_options_are_checked_when_the_planner_is_built(solver, options, match):
+    with pytest.raises(ConfigurationError, match=match):
+        make_planner("nmpc", solver=solver, solver_options=options)
+
+
+def test_valid_solver_options_pass_the_probe_and_still_solve(first_observation):
+    planner = make_planner("nmpc", solver_options={"max_iter": 60})
+    assert planner.plan(first_observation).status is PlanStatus.OK
+
+
+@pytest.mark.parametrize("field, value", [
+    ("state", np.array([0.0, 0.0, np.nan, 0.0, 0.0])),
+    ("goal", np.array([np.nan, 10.0])),
+    ("state", np.array([1e155, 1e155, 0.0, 0.0, 0.0])),
+    ("obstacle_centers", np.full((20, 2), 1e155)),
+])
+def test_invalid_observations_never_reach_the_solver(first_observation, field, value):
+    planner = make_planner("nmpc")
+    obs = Observation(state=first_observation.state, goal=first_observation.goal,
+                      start=first_observation.start,
+                      obstacle_centers=first_observation.obstacle_centers,
+                      obstacle_radii=first_observation.obstacle_radii)
+    object.__setattr__(obs, field, value)
+    calls = []
+    planner.solver.solve = lambda *a, **k: calls.append(a)  # would hang Fatrop if reached
+    result = planner.plan(obs)
+    assert not calls and result.status is PlanStatus.SOLVER_FAILURE
+    assert f"observation.{field} has" in result.message and np.all(np.isfinite(result.command))
+
+
 def test_unknown_planner_option_lists_the_valid_ones():
     with pytest.raises(ConfigurationError, match="valid options: .*solver_options"):
         make_config("nmpc", solvr="ipopt")
@@ -263,3 +300,21 @@ def test_both_readings_reach_the_goal_on_more_random_scenes(reading, seed):
 def test_other_solvers_reach_the_goal_on_classic(solver):
     log = simulate(make_planner("nmpc", solver=solver), get_fixture("classic"))
     assert log.outcome == "goal", log.message
+
+
+def test_a_guess_with_a_nan_gradient_is_not_handed_to_fatrop():
+    """Robot, start and goal at one point: the cold guess (stand still) puts every node on the
+    goal, where the heading's atan2 has no derivative. Fatrop never returned on that NaN; now
+    the guess is refused before the call. In a child process, so that a regression fails on
+    the timeout instead of hanging the suite."""
+    code = ("from edwa_opt import make_planner, Observation\n"
+            "r = make_planner('nmpc').plan(Observation(state=[1, 1, 0, 0, 0], goal=[1, 1], "
+            "start=[1, 1]))\n"
+            "print(r.status.value, '|', r.message)\n")
+    try:
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                             timeout=300, check=True).stdout
+    except subprocess.TimeoutExpired:
+        pytest.fail("the NMPC did not return on a guess whose gradient is NaN")
+    status, message = out.strip().splitlines()[-1].split(" | ")
+    assert status == "solver_failure" and "non-finite objective or gradient" in message

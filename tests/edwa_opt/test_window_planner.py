@@ -190,3 +190,41 @@ def test_edwa_as_printed_parks_short_of_the_goal():
     d = np.hypot(*(log.states[-1, :2] - log.goal))
     assert log.outcome == "timeout" and 0.5 < d < 1.0
     np.testing.assert_allclose(log.commands[-50:], 0.0, atol=1e-12)
+
+
+# -- issue 15: observations that bypassed validation, and NaN scores -----------------------------
+
+@pytest.mark.parametrize("name", PLANNERS)
+@pytest.mark.parametrize("field, value", [
+    ("obstacle_centers", np.array([[np.nan, 1.0]])),
+    ("obstacle_centers", np.array([[1e155, 1.0]])),
+    ("state", np.array([0.0, 0.0, 0.0, np.nan, 0.0])),
+    ("goal", np.array([1e155, 1e155])),
+])
+def test_invalid_observations_are_not_searched_but_braked_on(name, field, value):
+    obs = Observation(state=[0, 0, 0, 0.6, 0.5], goal=[10, 10], start=[0, 0],
+                      obstacle_centers=[[3.0, 3.0]], obstacle_radii=[0.5])
+    object.__setattr__(obs, field, value)  # what a caller that skips validation can do
+    result = make_planner(name).plan(obs)
+    assert result.status is PlanStatus.SOLVER_FAILURE  # never "ok" on a NaN obstacle
+    assert f"observation.{field} has" in result.message and "braking" in result.message
+    assert np.all(np.isfinite(result.command))
+    if field != "state":  # the hardest braking inside V_d of the observed velocity
+        np.testing.assert_allclose(result.command,
+                                   braking_command(0.6, 0.5, make_planner(name).robot, 0.1))
+
+
+def test_all_nan_scores_are_named_in_the_braking_message(monkeypatch):
+    import dataclasses
+
+    planner = make_planner("edwa")
+    obs = _ring_observation(v=0.2)
+    real = WindowSearchPlanner.search(planner, Observation(state=[0, 0, 0, 0.2, 0],
+                                                           goal=[10, 10], start=[0, 0]))
+    nan_result = dataclasses.replace(real, scores=np.full_like(real.scores, np.nan), chosen=-1,
+                                     command=braking_command(0.2, 0.0, planner.robot, 0.1))
+    monkeypatch.setattr(planner, "search", lambda observation: nan_result)
+    result = planner.plan(obs)
+    assert result.status is PlanStatus.INFEASIBLE
+    n = real.n_samples
+    assert f"(0 collide, 0 cannot brake, {n} have a non-finite score)" in result.message
