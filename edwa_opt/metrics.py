@@ -389,7 +389,8 @@ _STATUS_KEYS = tuple(f"n_{s.value}" for s in PlanStatus)
 METRICS: Mapping[str, str] = MappingProxyType({
     "scenario": "scenario name (str)",
     "planner": "planner name (str)",
-    "outcome": "why the episode ended: goal, collision, timeout or planner_error (str)",
+    "outcome": "why the episode ended: goal, collision, timeout, planner_error, observer_error "
+               "or metric_error (str)",
     "success": "the goal was reached (bool)",
     "collision": "the robot touched an obstacle (bool)",
     "timeout": "the step cap was reached (bool; the episode was truncated)",
