@@ -242,7 +242,8 @@ def test_sudden_obstacle_motion_and_file_round_trip(tmp_path):
     np.testing.assert_allclose(pos, [[0, 0], [0, 0], [1.5, 2.0], [3, 4], [3, 4]])
     np.testing.assert_allclose(vel, [[0, 0], [0.6, 0.8], [0, 0]])
     assert ball.arrival_time == pytest.approx(7.0)
-    sc = Scenario("s", (0, 5, 0, 5), (0, 0, 0), (5, 5), obstacles=[ball])
+    # the start is off the ball (at t = 0 it rests on (0, 0); a start inside it is refused)
+    sc = Scenario("s", (0, 5, 0, 5), (4, 0.5, 0), (5, 5), obstacles=[ball])
     for suffix in (".toml", ".json"):
         assert load_scenario(save_scenario(sc, tmp_path / f"s{suffix}")) == sc
     with pytest.raises(ConfigurationError, match="start and end must differ"):
