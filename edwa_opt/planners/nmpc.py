@@ -317,7 +317,7 @@ class NmpcPlanner:
         w0 = self.program.guess_from_commands(np.zeros(2), p)
         for cold in (False, True):
             sol = self.solver.solve(p, w0, cold=cold)
-            if sol.status == "exception":
+            if sol.status == "exception" and "at the initial guess" not in sol.message:
                 raise ConfigurationError(
                     f"solver {self.config.solver!r} rejected solver_options "
                     f"{self.config.solver_options!r} at a probe solve: {sol.message}")
