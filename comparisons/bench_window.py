@@ -236,7 +236,7 @@ def compare_backends(quick: bool = False, planner: str = "dwa") -> list[dict]:
             per_step[b][0].append(np.median(timed[b][0]))
             per_step[b][1].append(np.median(timed[b][1]))
     emit("backends: search (paper preset)", "paper_scene_1", None, len(scenario.obstacles),
-         rec.planner.config.horizon_steps, log.n_steps, log.outcome,
+         rec.planner.config.search.horizon_steps, log.n_steps, log.outcome,
          {b: np.array(per_step[b][0]) for b in backends},
          {b: np.array(per_step[b][1]) for b in backends})
     return rows

@@ -12,8 +12,9 @@ import numpy as np
 
 from .errors import InputError
 from .robot import RobotLimits
+from .validation import WORKSPACE_LIMIT, require_in_workspace
 
-__all__ = ["PlanStatus", "Observation", "PlanResult", "Planner"]
+__all__ = ["PlanStatus", "Observation", "PlanResult", "Planner", "safe_braking_command"]
 
 
 class PlanStatus(str, enum.Enum):
@@ -43,12 +44,13 @@ def _array(name: str, value, shape: tuple) -> np.ndarray:
     arr = np.array(value, dtype=float)  # a copy: the observation never aliases caller data
     if arr.shape != shape and not (len(shape) == 2 and shape[0] == -1 and arr.ndim == 2
                                    and arr.shape[1] == shape[1]):
-        if len(shape) == 2 and shape[0] == -1 and arr.size == 0:
+        if len(shape) == 2 and shape[0] in (-1, 0) and arr.size == 0:  # [] for no rows
             arr = arr.reshape(0, shape[1])
         else:
             raise InputError(f"{name} must have shape {shape}, got {arr.shape}")
     if not np.all(np.isfinite(arr)):
         raise InputError(f"{name} must be finite, got {arr.tolist()}")
+    require_in_workspace(name, arr, InputError)
     arr.setflags(write=False)
     return arr
 
@@ -59,8 +61,10 @@ def _seconds(value) -> float:
         raise InputError(f"time must be a finite number of seconds, got {value!r}")
     if isinstance(value, np.ndarray) and value.size == 1:
         value = value.reshape(()).item()
-    if not isinstance(value, numbers.Real) or not math.isfinite(float(value)):
-        raise InputError(f"time must be a finite number of seconds, got {value!r}")
+    if not isinstance(value, numbers.Real) or not math.isfinite(float(value)) \
+            or abs(float(value)) > 1e12:
+        raise InputError(f"time must be a finite number of seconds (|t| <= 1e12), got "
+                         f"{value!r}")
     return float(value)
 
 
@@ -115,7 +119,9 @@ class Observation:
     Raises
     ------
     InputError
-        For NaN or infinite values, wrong shapes, or non-positive radii.
+        For NaN or infinite values, magnitudes above the workspace limit
+        (:data:`edwa_opt.validation.WORKSPACE_LIMIT`, 1e6), wrong shapes, or non-positive
+        radii.
     """
 
     state: np.ndarray
@@ -221,6 +227,18 @@ class Observation:
     @property
     def n_obstacles(self) -> int:
         return int(self.obstacle_radii.size)
+
+
+def safe_braking_command(observation, limits, dt: float) -> np.ndarray:
+    """The hardest braking command inside V_c ∩ V_d (eq. 1-2) from the observed velocity; a
+    non-finite observed velocity is read as the nearest limit (0 for NaN), so that the command
+    is always finite."""
+    from formulations.window import braking_command
+
+    v, w = np.asarray(observation.state, dtype=float)[3:5]
+    v = float(np.clip(np.nan_to_num(v, nan=0.0), limits.v_min, limits.v_max))
+    w = float(np.clip(np.nan_to_num(w, nan=0.0), -limits.omega_max, limits.omega_max))
+    return braking_command(v, w, limits, dt)
 
 
 @dataclass(frozen=True, slots=True)

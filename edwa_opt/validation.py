@@ -11,10 +11,11 @@ import numpy as np
 from formulations.checks import (require_bool, require_choice, require_int, require_number,
                                  require_optional_int)
 
-from .errors import InputError, UnknownNameError
+from .errors import ConfigurationError, InputError, UnknownNameError
 
 __all__ = ["require_number", "require_int", "require_optional_int", "require_choice",
-           "require_bool", "require_finite_observation", "unknown_name"]
+           "require_bool", "observation_fault", "require_valid_observation", "WORKSPACE_LIMIT",
+           "require_in_workspace", "unknown_name"]
 
 
 def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError:
@@ -25,18 +26,59 @@ def unknown_name(kind: str, name: str, valid: Iterable[str]) -> UnknownNameError
     return UnknownNameError(f"unknown {kind} {name!r}.{hint} Valid {kind}s: {', '.join(valid)}")
 
 
+#: Largest coordinate magnitude accepted anywhere a position, radius or bound enters (m):
+#: scenarios, obstacles, observations and scenario files. Beyond it float64 squares of
+#: distances lose every digit the collision checks need (and at about 1e155 they overflow,
+#: which once made a solver loop forever); no map of a ground robot comes near 1 000 km.
+WORKSPACE_LIMIT = 1e6
+
+
+def require_in_workspace(name: str, values, error=ConfigurationError) -> None:
+    """Raise ``error`` unless every entry of ``values`` is finite with magnitude at most
+    :data:`WORKSPACE_LIMIT` metres (or m/s for velocities)."""
+    arr = np.asarray(values, dtype=float)
+    if arr.size and not np.all(np.abs(arr) <= WORKSPACE_LIMIT):  # False for NaN too
+        raise error(f"{name} must be finite with |value| <= {WORKSPACE_LIMIT:g} "
+                    f"(the workspace limit), got {arr.tolist()}")
+
+
 _OBSERVATION_ARRAYS = ("state", "goal", "start", "obstacle_centers", "obstacle_radii",
                        "obstacle_velocities")
 
 
-def require_finite_observation(observation) -> None:
-    """Raise :class:`~edwa_opt.errors.InputError` when an observation's arrays hold NaN or inf.
+def observation_fault(observation) -> str:
+    """Why an observation must not reach a planner, or "" when it may.
 
-    :class:`~edwa_opt.protocol.Observation` rejects them at construction; planners call this
-    at the top of ``plan`` too, so that arrays replaced behind the constructor's back give a
-    clear error instead of a NaN command (or a solver that never returns).
+    :class:`~edwa_opt.protocol.Observation` validates at construction, but a caller can bypass
+    that (``object.__setattr__``, a duck-typed object): a NaN, or a coordinate beyond
+    :data:`WORKSPACE_LIMIT` (1e155 once made Fatrop loop forever), would otherwise become a NaN
+    command, a silent ``ok`` or a solver that never returns.
     """
     for name in _OBSERVATION_ARRAYS:
         value = getattr(observation, name, None)
-        if value is not None and not np.all(np.isfinite(value)):
-            raise InputError(f"observation.{name} must be finite, got {np.asarray(value).tolist()}")
+        if value is None:
+            continue
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            return f"observation.{name} is not numeric ({type(value).__name__})"
+        if arr.size and not np.all(np.abs(arr) <= WORKSPACE_LIMIT):  # False for NaN too
+            bad = "non-finite" if not np.all(np.isfinite(arr)) else "out-of-workspace"
+            return (f"observation.{name} must be finite with |value| <= {WORKSPACE_LIMIT:g} "
+                    f"(it has {bad} entries), got {arr.tolist()}")
+    radii = np.asarray(getattr(observation, "obstacle_radii", ()), dtype=float)
+    if radii.size and not np.all(radii > 0):
+        return "observation.obstacle_radii has entries <= 0"
+    return ""
+
+
+def require_valid_observation(observation) -> None:
+    """Raise :class:`~edwa_opt.errors.InputError` when :func:`observation_fault` finds a fault.
+
+    Every built-in planner calls this at the top of ``plan``: malformed input is an error with
+    a clear message (inside :func:`edwa_opt.simulate` it ends the episode as
+    ``planner_error``, with a recorded braking step), never a command computed from it.
+    """
+    fault = observation_fault(observation)
+    if fault:
+        raise InputError(fault)

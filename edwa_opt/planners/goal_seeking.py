@@ -18,7 +18,7 @@ from ..config_io import config_view
 from ..errors import ConfigurationError
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
-from ..validation import require_finite_observation, require_int, require_number
+from ..validation import require_valid_observation, require_int, require_number
 
 __all__ = ["GoalSeekingConfig", "GoalSeekingPlanner"]
 
@@ -93,7 +93,7 @@ class GoalSeekingPlanner:
 
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
-        require_finite_observation(observation)
+        require_valid_observation(observation)
         x, y, th, v, w = observation.state
         to_goal = observation.goal - observation.state[:2]
         err = float(wrap_angle(np.arctan2(to_goal[1], to_goal[0]) - th))

@@ -32,7 +32,7 @@ from ..errors import ConfigurationError
 from ..presets import SEEDINGS, SearchGrid
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
-from ..validation import require_bool, require_choice, require_finite_observation
+from ..validation import require_bool, require_choice, require_valid_observation
 
 __all__ = ["NmpcConfig", "NmpcPlanner"]
 
@@ -178,8 +178,12 @@ class NmpcPlanner:
             self.solver = NmpcSolver(self.program, s.name, s.options, jit=s.jit,
                                      cache_dir=s.cache_dir)
         except RuntimeError as exc:  # CasADi rejects an option: a configuration error
+            lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
+            # CasADi ends with "Use print_options() ..."; the line naming the option is earlier
+            named = [ln for ln in lines if "option" in ln.lower() and "print_options" not in ln]
             raise ConfigurationError(f"solver {s.name!r} rejected its options: "
-                                     f"{str(exc).strip().splitlines()[-1]}") from exc
+                                     f"{(named or lines)[-1]}") from exc
+        self._probe_options()
         self._seeder = self._make_seeder() if config.seeding == "grid" else None
         self.construction_time = time.perf_counter() - t0
         self.reset()
@@ -187,6 +191,32 @@ class NmpcPlanner:
     @property
     def dt(self) -> float:
         return self.config.program.dt
+
+    def _probe_options(self) -> None:
+        """Solve once, warm and cold, on a trivial problem (robot at rest at the origin, goal
+        1 m ahead, no obstacles): CasADi hands the plugin options to Fatrop (and some to
+        IPOPT) only at the first solve, so a misspelt or ill-typed ``solver_options`` entry
+        is found here, at construction, instead of as a ``solver_failure`` in every step.
+        Only an exception from the solver counts; a probe that merely does not converge is
+        not a configuration error. Costs one or two solves (a few ms) when options are
+        given; skipped for the defaults, which are known to be accepted."""
+        if not self.config.solver.options:
+            return
+        from formulations.nmpc import obstacle_slots
+
+        zero = np.zeros((0, 2))
+        centers, velocities, radii, _ = obstacle_slots(
+            np.zeros(3), zero, zero, np.zeros(0), self.spec.max_obstacles,
+            self.spec.robot_radius)
+        p = self.program.parameters(np.zeros(5), np.array([1.0, 0.0]), np.zeros(2), centers,
+                                    velocities, radii)
+        w0 = self.program.guess_from_commands(np.zeros(2), p)
+        for cold in (False, True):
+            sol = self.solver.solve(p, w0, cold=cold)
+            if sol.status == "exception" and "at the initial guess" not in sol.message:
+                raise ConfigurationError(
+                    f"solver {self.config.solver.name!r} rejected solver_options "
+                    f"{self.config.solver.options!r} at a probe solve: {sol.message}")
 
     def _make_seeder(self):
         """A window search with the same limits, objective, period, horizon, integrator,
@@ -206,7 +236,7 @@ class NmpcPlanner:
     # ---------------------------------------------------------------- one step
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
-        require_finite_observation(observation)  # NaN would never let the solver converge
+        require_valid_observation(observation)  # NaN would never let the solver converge
         from formulations.nmpc import obstacle_reach_gaps, obstacle_slots
 
         obs = observation

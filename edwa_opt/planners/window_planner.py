@@ -23,13 +23,12 @@ from formulations.costs import TERM_KEYS, ObjectiveWeights, floored_progress, tr
 from formulations.dynamics import rollout
 from formulations.geometry import Workspace, surface_distance
 from formulations.search import SearchResult, SearchSettings, window_search
-from formulations.window import braking_command
 
 from ..config_io import config_view
 from ..errors import ConfigurationError
-from ..protocol import Observation, PlanResult, PlanStatus
+from ..protocol import Observation, PlanResult, PlanStatus, safe_braking_command
 from ..robot import RobotLimits
-from ..validation import require_finite_observation
+from ..validation import require_valid_observation
 
 __all__ = ["WindowSearchConfig", "WindowSearchPlanner"]
 
@@ -131,7 +130,7 @@ class WindowSearchPlanner:
 
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
-        require_finite_observation(observation)
+        require_valid_observation(observation)
         try:
             res = self.search(observation)
         except ArithmeticError as exc:  # numerical failure: brake, never raise in the loop
@@ -149,9 +148,14 @@ class WindowSearchPlanner:
             status = PlanStatus.INFEASIBLE
             # The braking command is a grid point: report its terms.
             index = int(np.argmin(np.abs(res.commands - res.command).sum(axis=1)))
-            message = (f"no admissible sample out of {n} "
-                       f"({int(np.count_nonzero(res.collision))} collide, "
-                       f"{int(np.count_nonzero(res.braking))} cannot brake): braking")
+            n_col = int(np.count_nonzero(res.collision))
+            n_brk = int(np.count_nonzero(res.braking))
+            n_nan = int(np.count_nonzero(~np.isfinite(res.scores) & ~res.collision
+                                         & ~res.braking))
+            why = f"{n_col} collide, {n_brk} cannot brake"
+            if n_nan:  # otherwise "(0 collide, 0 cannot brake)" would explain nothing
+                why += f", {n_nan} have a non-finite score"
+            message = f"no admissible sample out of {n} ({why}): braking"
         terms = {key: float(res.terms[key][index]) for key in TERM_KEYS}
         return PlanResult(command=res.command, status=status, message=message,
                           trajectory=res.trajectory, objective=res.objective, terms=terms,
@@ -160,9 +164,8 @@ class WindowSearchPlanner:
 
     def _brake(self, observation: Observation, status: PlanStatus, message: str,
                t0: float) -> PlanResult:
-        v, w = observation.velocity
         s = self._settings
-        cmd = braking_command(float(v), float(w), self.robot, s.dt)
+        cmd = safe_braking_command(observation, self.robot, s.dt)
         traj = rollout(observation.pose, cmd[None], s.dt, s.horizon_steps, s.integrator)[0]
         try:  # the braking plan's terms, as the search would score them (progress floored)
             gaps = surface_distance(traj[1:, :2], observation.obstacle_centers,

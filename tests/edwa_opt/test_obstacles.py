@@ -24,11 +24,11 @@ finite = dict(allow_nan=False, allow_infinity=False)
     (lambda: StaticObstacle(("a", "b"), 0.5), r"center must be a pair of numbers"),
     (lambda: StaticObstacle((1.0, 2.0, 3.0), 0.5), r"center must be a pair of numbers"),
     (lambda: StaticObstacle((math.nan, 0.0), 0.5), r"center must be finite"),
-    (lambda: StaticObstacle((0.0, 0.0), 0.0), r"radius must be in \(0, inf\)"),
-    (lambda: StaticObstacle((0.0, 0.0), -1.0), r"radius must be in \(0, inf\)"),
+    (lambda: StaticObstacle((0.0, 0.0), 0.0), r"radius must be in \(0, 1e\+06\]"),
+    (lambda: StaticObstacle((0.0, 0.0), -1.0), r"radius must be in \(0, 1e\+06\]"),
     (lambda: BouncingObstacle((5, 5), (1,), 0.5, BOX), r"velocity must be a pair"),
     (lambda: BouncingObstacle((5, 5), (math.inf, 0), 0.5, BOX), r"velocity must be finite"),
-    (lambda: BouncingObstacle((5, 5), (1, 0), 0.0, BOX), r"radius must be in \(0, inf\)"),
+    (lambda: BouncingObstacle((5, 5), (1, 0), 0.0, BOX), r"radius must be in \(0, 1e\+06\]"),
     (lambda: BouncingObstacle((5, 5), (1, 0), 0.5, (0, 10, 0)), r"bounds must be \(xmin"),
     (lambda: BouncingObstacle((5, 5), (1, 0), 0.5, "box"), r"bounds must be \(xmin"),
     (lambda: BouncingObstacle((0.2, 5), (1, 0), 0.5, BOX), r"center .* must lie inside bounds"),
@@ -37,9 +37,9 @@ finite = dict(allow_nan=False, allow_infinity=False)
     (lambda: WaypointObstacle([(1, 1), (1, 1)], 1.0), r"waypoints must not all coincide"),
     (lambda: WaypointObstacle([(0, 0), ("a", 1)], 1.0), r"waypoints\[1\] must be a pair"),
     (lambda: WaypointObstacle(5, 1.0), r"waypoints must be a list of \(x, y\)"),
-    (lambda: WaypointObstacle([(0, 0), (1, 0)], -1.0), r"speed must be in \[0, inf\)"),
-    (lambda: WaypointObstacle([(0, 0), (1, 0)], 1.0, 0.0), r"radius must be in \(0, inf\)"),
-    (lambda: WaypointObstacle([(0, 0), (1, 0)], 1.0, 0.5, -2.0), r"phase must be in \[0, inf\)"),
+    (lambda: WaypointObstacle([(0, 0), (1, 0)], -1.0), r"speed must be in \[0, 1e\+06\]"),
+    (lambda: WaypointObstacle([(0, 0), (1, 0)], 1.0, 0.0), r"radius must be in \(0, 1e\+06\]"),
+    (lambda: WaypointObstacle([(0, 0), (1, 0)], 1.0, 0.5, -2.0), r"phase must be in \[0, 1e\+06\]"),
     (lambda: ObstacleField([StaticObstacle((0, 0)), (1, 2)]), r"obstacles\[1\] must be an Obstacle"),
 ])
 def test_bad_obstacles_are_rejected_naming_the_field(build, match):
@@ -244,7 +244,21 @@ def test_linear_obstacle_leaves_the_map_and_validates():
     o = LinearObstacle((9.0, 5.0), (0.5, 0.0), 0.5)
     assert o.positions([10.0])[0].tolist() == [14.0, 5.0]      # 4 m past the map's edge
     assert o.is_moving and not LinearObstacle((1, 1), (0, 0)).is_moving
-    with pytest.raises(ConfigurationError, match=r"radius must be in \(0, inf\)"):
+    with pytest.raises(ConfigurationError, match=r"radius must be in \(0, 1e\+06\]"):
         LinearObstacle((1, 1), (0, 0), 0.0)
     with pytest.raises(ConfigurationError, match="velocity must be finite"):
         LinearObstacle((1, 1), (math.nan, 0))
+# -- issue 15: infinite radii and out-of-workspace coordinates are rejected at construction ----
+
+@pytest.mark.parametrize("build, match", [
+    (lambda: StaticObstacle((0, 0), math.inf), r"radius must be finite, in \(0, 1e\+06\], got inf"),
+    (lambda: WaypointObstacle([(0, 0), (1, 0)], 1.0, math.inf), r"radius must be finite"),
+    (lambda: BouncingObstacle((5, 5), (1, 0), math.inf, (0, 10, 0, 10)), r"radius must be finite"),
+    (lambda: StaticObstacle((1e155, 0), 0.5), r"center must be finite with \|value\| <= 1e\+06"),
+    (lambda: BouncingObstacle((5, 5), (1e7, 0), 0.5, (0, 10, 0, 10)), r"velocity must be finite"),
+    (lambda: BouncingObstacle((5, 5), (1, 0), 0.5, (0, 1e9, 0, 10)), r"bounds must be finite"),
+    (lambda: WaypointObstacle([(0, 0), (1, 0)], 1e7, 0.5), r"speed must be in \[0, 1e\+06\]"),
+])
+def test_infinite_and_huge_values_are_rejected_at_construction(build, match):
+    with pytest.raises(ConfigurationError, match=match):
+        build()

@@ -1,4 +1,4 @@
-"""require_finite_observation: NaN or inf in any array of an observation is an InputError that
+"""require_valid_observation: NaN or inf in any array of an observation is an InputError that
 names the array; finite observations pass untouched."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from edwa_opt import InputError, Observation
-from edwa_opt.validation import require_finite_observation
+from edwa_opt.validation import require_valid_observation
 
 
 def _observation():
@@ -19,7 +19,7 @@ def _observation():
 
 
 def test_a_finite_observation_passes():
-    assert require_finite_observation(_observation()) is None
+    assert require_valid_observation(_observation()) is None
 
 
 @pytest.mark.parametrize("name, index", [("state", 4), ("goal", 0), ("start", 1),
@@ -32,4 +32,4 @@ def test_a_non_finite_value_smuggled_into_any_array_is_named(name, index, bad):
     array[index] = bad
     object.__setattr__(obs, name, array)  # the constructor would have rejected it
     with pytest.raises(InputError, match=f"observation.{name} must be finite"):
-        require_finite_observation(obs)
+        require_valid_observation(obs)

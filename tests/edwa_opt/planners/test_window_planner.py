@@ -8,7 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from edwa_opt import (ConfigurationError, Observation, PlanStatus, available_planners,
+from edwa_opt import (ConfigurationError, InputError, Observation, PlanStatus,
+                      available_planners,
                       get_fixture, make_config, make_planner, random_scene, simulate)
 from edwa_opt.planners import window_planner
 from edwa_opt.planners.window_planner import WindowSearchConfig, WindowSearchPlanner
@@ -252,3 +253,38 @@ def test_edwa_as_printed_parks_short_of_the_goal():
     d = np.hypot(*(log.states[-1, :2] - log.goal))
     assert log.outcome == "timeout" and 0.5 < d < 1.0
     np.testing.assert_allclose(log.commands[-50:], 0.0, atol=1e-12)
+
+
+# -- issue 15: observations that bypassed validation, and NaN scores -----------------------------
+
+@pytest.mark.parametrize("name", PLANNERS)
+@pytest.mark.parametrize("field, value", [
+    ("obstacle_centers", np.array([[np.nan, 1.0]])),
+    ("obstacle_centers", np.array([[1e155, 1.0]])),
+    ("state", np.array([0.0, 0.0, 0.0, np.nan, 0.0])),
+    ("goal", np.array([1e155, 1e155])),
+])
+def test_invalid_observations_are_errors_never_searched(name, field, value, monkeypatch):
+    obs = Observation(state=[0, 0, 0, 0.6, 0.5], goal=[10, 10], start=[0, 0],
+                      obstacle_centers=[[3.0, 3.0]], obstacle_radii=[0.5])
+    object.__setattr__(obs, field, value)  # what a caller that skips validation can do
+    planner = make_planner(name)
+    monkeypatch.setattr(planner, "search", lambda o: pytest.fail("searched a bad observation"))
+    with pytest.raises(InputError, match=f"observation.{field} must be finite with"):
+        planner.plan(obs)  # never "ok" on a NaN obstacle
+
+
+def test_all_nan_scores_are_named_in_the_braking_message(monkeypatch):
+    import dataclasses
+
+    planner = make_planner("edwa")
+    obs = _ring_observation(v=0.2)
+    real = WindowSearchPlanner.search(planner, Observation(state=[0, 0, 0, 0.2, 0],
+                                                           goal=[10, 10], start=[0, 0]))
+    nan_result = dataclasses.replace(real, scores=np.full_like(real.scores, np.nan), chosen=-1,
+                                     command=braking_command(0.2, 0.0, planner.robot, 0.1))
+    monkeypatch.setattr(planner, "search", lambda observation: nan_result)
+    result = planner.plan(obs)
+    assert result.status is PlanStatus.INFEASIBLE
+    n = real.n_samples
+    assert f"(0 collide, 0 cannot brake, {n} have a non-finite score)" in result.message
