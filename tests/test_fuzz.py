@@ -24,7 +24,7 @@ import pytest
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from edwa_opt import (ConfigurationError, InputError, Observation, PlanStatus, Scenario,
+from edwa_opt import (ConfigurationError, InputError, Observation, Scenario,
                       ScenarioFileError, StaticObstacle, UnknownNameError, available_planners,
                       make_planner, simulate)
 from edwa_opt.robot import PAPER_ROBOT
