@@ -398,7 +398,12 @@ def _cmd_list(args) -> int:
     from edwa_opt.presets import available_presets, get_preset
     from edwa_opt.registry import available_planners, planner_spec
 
-    _say("planners:")
+    if args.options:
+        from edwa_opt.option_docs import format_options
+
+        _say(format_options(args.options, args.preset, width=TEXT_WIDTH))
+        return 0
+    _say("planners (options of one: edwa-opt list --options PLANNER):")
     for name in available_planners():
         _say(f"  {name:<14} {planner_spec(name).description}")
     _say("presets (every default, with its reason: edwa_opt.get_preset(name).describe()):")
@@ -512,7 +517,15 @@ def build_parser() -> argparse.ArgumentParser:
     _add_wide(p)
     p.set_defaults(func=_cmd_bench)
 
-    p = sub.add_parser("list", help="registered planners and fixtures")
+    p = sub.add_parser("list", formatter_class=fmt, help="registered planners (plugins "
+                       "included), presets and fixtures; or one planner's options",
+                       description="List the registered planners (built-in and installed "
+                       "plugins of the entry-point group edwa_opt.planners), presets and "
+                       "fixtures; with --options PLANNER, every option of that planner with its "
+                       "type, default, allowed values and meaning.")
+    p.add_argument("--options", metavar="PLANNER", default=None,
+                   help="print every option of PLANNER instead")
+    p.add_argument("--preset", default="paper", help="preset the --options defaults come from")
     p.set_defaults(func=_cmd_list)
     return parser
 

@@ -10,13 +10,22 @@ Flat options map to the composed configuration through one alias table
 
 The built-in specs are data (:mod:`edwa_opt.planners.builtin`), imported here: the registry
 imports the planners package, never the other way round.
+
+Other packages add planners through the entry-point group ``edwa_opt.planners``
+(:data:`PLUGIN_GROUP`): each entry's name is the planner's name and its object a
+:class:`PlannerSpec` or a callable returning one. Plugins are loaded lazily: a name is
+imported when it is first asked for (:func:`planner_spec`, :func:`make_planner`) and every
+plugin when the names are listed (:func:`available_planners`). A plugin that cannot be loaded
+gives a :class:`PluginWarning` naming it and is left out; the built-ins never depend on it.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
+import importlib.metadata
 import inspect
+import warnings
 from typing import Any, Mapping
 
 from .config_io import from_plain, resolved_config, section_types, to_plain
@@ -38,9 +47,83 @@ __all__ = [
     "resolve_config",
     "available_planners",
     "planner_spec",
+    "PLUGIN_GROUP",
+    "PluginWarning",
+    "load_plugins",
 ]
 
+PLUGIN_GROUP = "edwa_opt.planners"
+"""The entry-point group other packages declare their planners in."""
+
+
+class PluginWarning(UserWarning):
+    """A planner plugin that could not be loaded (it is left out; the message names it)."""
+
+
 _REGISTRY: dict[str, PlannerSpec] = {spec.name: spec for spec in BUILTIN_SPECS}
+_BUILTIN_NAMES = frozenset(_REGISTRY)
+# Entry points found but not loaded yet, by planner name (None: not discovered yet).
+_PENDING: dict[str, importlib.metadata.EntryPoint] | None = None
+
+
+def _discover() -> dict[str, importlib.metadata.EntryPoint]:
+    global _PENDING
+    if _PENDING is None:
+        _PENDING = {}
+        for ep in importlib.metadata.entry_points(group=PLUGIN_GROUP):
+            if ep.name in _BUILTIN_NAMES:
+                _warn(ep, "its name is a built-in planner's")
+            elif ep.name in _REGISTRY:
+                continue  # registered in Python (register_planner) before discovery
+            elif ep.name in _PENDING and _PENDING[ep.name].value != ep.value:
+                _warn(ep, f"planner {ep.name!r} is also declared as {_PENDING[ep.name].value}")
+            else:
+                _PENDING.setdefault(ep.name, ep)
+    return _PENDING
+
+
+def _origin(ep: importlib.metadata.EntryPoint) -> str:
+    dist = getattr(ep, "dist", None)
+    return f" from {dist.name} {dist.version}" if dist is not None else ""
+
+
+def _warn(ep: importlib.metadata.EntryPoint, why: str) -> None:
+    warnings.warn(f"planner plugin {ep.name!r} ({ep.value}{_origin(ep)}) is skipped: {why}",
+                  PluginWarning, stacklevel=4)
+
+
+def _load(ep: importlib.metadata.EntryPoint) -> PlannerSpec | None:
+    """The entry point's spec, checked (its config and planner resolve), or None after a
+    warning naming the plugin."""
+    try:
+        obj = ep.load()
+        spec = obj if isinstance(obj, PlannerSpec) else obj() if callable(obj) else obj
+        if not isinstance(spec, PlannerSpec):
+            raise TypeError(f"it gives a {type(spec).__name__}, not a PlannerSpec")
+        if spec.name != ep.name:
+            raise ValueError(f"the entry point is named {ep.name!r} but its spec {spec.name!r}")
+        spec.option_paths()  # the configuration dataclass imports and its flat names are unique
+        if not callable(resolve_target(spec.entry_point)):
+            raise TypeError(f"entry_point {spec.entry_point!r} is not callable")
+    except Exception as exc:  # noqa: BLE001 - any failure of third-party code: skip it
+        _warn(ep, f"{type(exc).__name__}: {exc}")
+        return None
+    return spec
+
+
+def load_plugins(name: str | None = None) -> None:
+    """Load the plugin planner ``name`` (every pending plugin when None) into the registry.
+
+    Called by :func:`planner_spec` and :func:`available_planners`; a plugin that fails gives
+    a :class:`PluginWarning` and is dropped.
+    """
+    pending = _discover()
+    for key in ([name] if name is not None else list(pending)):
+        ep = pending.pop(key, None)
+        if ep is not None and key not in _REGISTRY:
+            spec = _load(ep)
+            if spec is not None:
+                _REGISTRY[key] = spec
 
 
 def register_planner(spec: PlannerSpec) -> PlannerSpec:
@@ -61,15 +144,19 @@ def unregister_planner(name: str) -> None:
 
 
 def available_planners() -> tuple[str, ...]:
-    """Names of every registered planner, sorted."""
+    """Names of every registered planner, plugins included, sorted."""
+    load_plugins()
     return tuple(sorted(_REGISTRY))
 
 
 def planner_spec(name: str) -> PlannerSpec:
     """The spec registered under ``name`` (unknown names raise with the nearest match)."""
+    if isinstance(name, str) and name not in _REGISTRY:
+        load_plugins(name)
     try:
         return _REGISTRY[name]
     except (KeyError, TypeError):
+        load_plugins()  # the error lists every name, plugins included
         raise unknown_name("planner", name, _REGISTRY) from None
 
 

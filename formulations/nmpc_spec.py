@@ -34,6 +34,7 @@ class SolverSettings:
     Parameters
     ----------
     name : {"ipopt", "fatrop", "sqpmethod"}
+        The CasADi ``nlpsol`` plugin (flat option ``solver``).
     options : Mapping
         Merged into the plugin's options; the key ``"casadi"`` holds ``nlpsol``'s own.
     jit : bool
