@@ -9,9 +9,9 @@ program code) and sits beside the project's own reading of the same step:
 step                          the program's rule (this module)   the project's default
 ============================  =================================  ===============================
 clearance term l (eq. 6)      :func:`end_clearance`: distance    minimum gap along the swept arc
-                              from the trajectory's END position (:mod:`formulations.geometry`)
-                              to the nearest obstacle surface,
-                              capped at 2R = 1.0 m
+                              from the trajectory's END          (:mod:`formulations.geometry`)
+                              position to the nearest obstacle
+                              surface, capped at 2R = 1.0 m
 admissibility (eq. 3)         :func:`braking_admissible_end`:    V_m: v² ≤ 2·a·(arc length to
                               end clearance > the discrete       first contact), plus a horizon
                               braking distance                   collision check

@@ -23,6 +23,7 @@ def test_both_formats_are_there_and_every_obstacle_kind_is_used():
     used = {o.kind for p in SCENARIO_FILES for o in load_scenario(p).obstacles}
     # Every kind a scenario file can name: the registry of obstacle kinds.
     assert used == set(_KINDS) and {"static", "bouncing", "waypoints", "sudden"} <= used
+    assert any(load_scenario(p).walls for p in SCENARIO_FILES)
 
 
 @pytest.mark.parametrize("path", SCENARIO_FILES, ids=lambda p: p.name)
