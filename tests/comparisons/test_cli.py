@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import subprocess
 
@@ -140,6 +141,23 @@ def test_interrupt_exits_130_with_a_resume_hint(tmp_path, capsys, monkeypatch):
 def test_list_names_planners_and_fixtures(capsys):
     code, out, _ = run_cli(["list"], capsys)
     assert code == 0 and "goal-seeking" in out and "paper_scene_1" in out
+
+
+def test_list_options_prints_every_option_of_one_planner(capsys):
+    from edwa_opt.registry import planner_spec
+
+    code, out, _ = run_cli(["list", "--options", "nmpc"], capsys)
+    assert code == 0
+    listed = [line.split()[0] for line in out.splitlines()
+              if line.startswith("  ") and not line.startswith("      ")]
+    assert tuple(listed) == planner_spec("nmpc").option_names()
+    assert re.search(r"\n  solver +str  default 'fatrop'  \(one of \('ipopt', 'fatrop', "
+                     r"'sqpmethod'\)\)\n", out)
+    assert "default 'dh'" in out  # the nmpc spec's own heading term over the preset's
+    code, _, err = run_cli(["list", "--options", "nmcp"], capsys)
+    assert code == 2 and "unknown planner 'nmcp'. Did you mean 'nmpc'?" in err
+    code, _, err = run_cli(["list", "--options", "dwa", "--preset", "papr"], capsys)
+    assert code == 2 and "unknown preset 'papr'" in err
 
 
 def test_parse_options():
