@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import re
 import sys
 from pathlib import Path
 
@@ -68,14 +69,14 @@ def plugin_on_path(tmp_path, monkeypatch):
     pyproject's entry points), and the registry's discovery state reset around the test."""
     from edwa_opt import registry
 
-    info = tmp_path / "edwa_potential_field-0.1.0.dist-info"
-    info.mkdir()
+    info = tmp_path / "meta" / "edwa_potential_field-0.1.0.dist-info"
+    info.mkdir(parents=True)
     (info / "METADATA").write_text("Metadata-Version: 2.1\nName: edwa-potential-field\n"
                                    "Version: 0.1.0\n")
     lines = "".join(f"{k} = {v}\n" for k, v in _declared_entry_points().items())
     (info / "entry_points.txt").write_text(f"[{registry.PLUGIN_GROUP}]\n{lines}")
     monkeypatch.syspath_prepend(str(PLUGIN / "src"))
-    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.syspath_prepend(str(tmp_path / "meta"))
     monkeypatch.setattr(registry, "_REGISTRY", dict(registry._REGISTRY))
     monkeypatch.setattr(registry, "_PENDING", None)
     importlib.invalidate_caches()
@@ -95,9 +96,20 @@ def test_plugin_example_lists_documents_runs_and_conforms_in_part(plugin_on_path
     for option in ("repulsion", "influence", "swirl", "k_omega", "slow_radius", "dt", "alpha"):
         assert f"  {option} " in text
     assert "number in (0, inf)" in text and "vortex field" in text
-    assert main(["run", "--planner", "potential-field", "--scenario", "paper_scene_2",
-                 "--set", "swirl=1.0", "--no-plots", "--no-progress"]) == 0
-    assert "goal" in capsys.readouterr().out
+    # A fresh process discovers the plugin from the metadata on its path alone.
+    import os
+    import subprocess
+
+    root = Path(__file__).resolve().parent.parent
+    path = os.pathsep.join(p for p in sys.path if p in (str(tmp_path / "meta"),
+                                                         str(PLUGIN / "src")))
+    done = subprocess.run(
+        [sys.executable, "-m", "comparisons.cli", "run", "--planner", "potential-field",
+         "--scenario", "paper_scene_2", "--set", "swirl=1.0", "--no-plots"],
+        env={**os.environ, "PYTHONPATH": os.pathsep.join([path, str(root)])},
+        cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    assert re.search(r"outcome +goal", done.stdout)
     # The protocol's rules up to the one it is honest about lacking: no look-ahead, so a
     # boxed-in robot is not reported infeasible.
     from edwa_opt import make_planner
