@@ -11,7 +11,6 @@ import pytest
 from edwa_opt import ConfigurationError, make_config
 from edwa_opt.option_docs import format_options, parameter_docs, plain_text, planner_options
 from edwa_opt.registry import BUILTIN_SPECS, planner_spec
-from formulations.checks import recording_rules, require_number
 from formulations.search import SearchSettings
 
 NAMES = [spec.name for spec in BUILTIN_SPECS]
@@ -60,15 +59,6 @@ def test_the_allowed_values_are_the_ones_the_validators_enforce(name):
             make_config(name, **{o.name: bad})
         checked += 1
     assert checked >= 10
-
-
-def test_recording_rules_reports_each_check_as_its_message_states_it():
-    with recording_rules() as rules:
-        require_number("x", 0.5, 0.0, 1.0, lo_open=True)
-    assert rules == [("x", "(0, 1]")]
-    with pytest.raises(ConfigurationError, match=re.escape("x must be in (0, 1], got 0.0")):
-        require_number("x", 0.0, 0.0, 1.0, lo_open=True)
-    assert rules == [("x", "(0, 1]")]  # nothing is recorded outside the block
 
 
 def test_parameter_docs_reads_grouped_numpydoc_entries():

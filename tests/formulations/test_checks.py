@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
 
 from formulations.checks import (ConfigurationError, require_bool, require_choice, require_int,
-                                 require_number, require_optional_int)
+                                 recording_rules, require_number, require_optional_int)
 
 
 @pytest.mark.parametrize("value", [0.5, 1, np.float64(0.5), np.float32(0.25), np.int64(1)])
@@ -65,3 +66,18 @@ def test_choices_and_bools():
 
 def test_the_error_is_a_value_error():
     assert issubclass(ConfigurationError, ValueError)
+
+
+def test_recording_rules_reports_each_check_as_its_message_states_it():
+    with recording_rules() as rules:
+        require_number("x", 0.5, 0.0, 1.0, lo_open=True)
+        require_int("n", 3, 1)
+        require_optional_int("m", None, 2, 9)
+        require_choice("c", "a", ("a", "b"))
+        require_bool("b", True)
+    assert rules == [("x", "(0, 1]"), ("n", "an integer >= 1"),
+                     ("m", "None or an integer [2, 9]"), ("c", "one of ('a', 'b')"),
+                     ("b", "True or False")]
+    with pytest.raises(ConfigurationError, match=re.escape("x must be in (0, 1], got 0.0")):
+        require_number("x", 0.0, 0.0, 1.0, lo_open=True)
+    assert len(rules) == 5  # nothing is recorded outside the block
