@@ -7,6 +7,8 @@
 ``.. edwa-planner-options:: NAME``
     Every flat option of planner ``NAME`` (:func:`edwa_opt.option_docs.planner_options`, the
     source of ``edwa-opt list --options``).
+``.. edwa-cli::``
+    ``edwa-opt --help`` and every subcommand's, from :func:`comparisons.cli.build_parser`.
 ``.. edwa-fields:: module:Class``
     The fields of a configuration dataclass: name, type, default and the description of its
     numpydoc ``Parameters`` section (the scenario file format).
@@ -110,6 +112,26 @@ class PlannerOptionsDirective(_Generated):
         return out
 
 
+class CliDirective(_Generated):
+    """``edwa-opt --help`` and every subcommand's ``--help``, from the parser itself."""
+
+    def lines(self):
+        import argparse
+        import os
+
+        from comparisons.cli import build_parser
+
+        os.environ.setdefault("COLUMNS", "92")  # argparse wraps to the terminal's width
+        parser = build_parser()
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        out = []
+        for name, text in [("edwa-opt", parser.format_help())] + [
+                (f"edwa-opt {cmd}", p.format_help()) for cmd, p in sub.choices.items()]:
+            out += [f"``{name}``", "-" * (len(name) + 4), "", "::", ""]
+            out += ["   " + line for line in text.rstrip().splitlines()] + [""]
+        return out
+
+
 class FieldsDirective(_Generated):
     required_arguments = 1
 
@@ -174,4 +196,5 @@ def setup(app):
     app.add_directive("edwa-planners", PlannersDirective)
     app.add_directive("edwa-planner-options", PlannerOptionsDirective)
     app.add_directive("edwa-fields", FieldsDirective)
+    app.add_directive("edwa-cli", CliDirective)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
