@@ -28,8 +28,8 @@ def test_docs_build_without_warnings_and_show_the_library_tables(tmp_path):
                            "html", str(ROOT / "docs"), str(out)], cwd=ROOT, env=env,
                           capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr[-5000:]
-    for page in ("index", "getting_started", "cli", "scenarios", "presets", "planners", "plugins",
-                 "dask", "notebooks", "api"):
+    for page in ("index", "getting_started", "cli", "scenarios", "presets", "planners",
+                 "plugins", "dask", "notebooks", "api"):
         assert (out / f"{page}.html").is_file(), page
     for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
         assert (out / "notebooks" / f"{nb.stem}.html").is_file(), nb.name
@@ -50,4 +50,5 @@ def test_docs_build_without_warnings_and_show_the_library_tables(tmp_path):
                  "SuddenObstacle", "Scenario"):
         assert f"Fields of {kind}" in scenarios, kind
     assert (out / "api" / "edwa_opt.registry.html").is_file()
-    assert "usage: edwa-opt list [-h] [--options PLANNER]" in _text(out / "cli.html")
+    cli = html.unescape(re.sub(r"<[^>]+>", "", (out / "cli.html").read_text()))
+    assert "usage: edwa-opt list [-h] [--options PLANNER]" in " ".join(cli.split())

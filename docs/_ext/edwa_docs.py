@@ -127,7 +127,7 @@ class CliDirective(_Generated):
         out = []
         for name, text in [("edwa-opt", parser.format_help())] + [
                 (f"edwa-opt {cmd}", p.format_help()) for cmd, p in sub.choices.items()]:
-            out += [f"``{name}``", "-" * (len(name) + 4), "", "::", ""]
+            out += [f"``{name}``", "-" * (len(name) + 4), "", ".. code-block:: text", ""]
             out += ["   " + line for line in text.rstrip().splitlines()] + [""]
         return out
 
