@@ -39,6 +39,12 @@ def test_ray_cast_and_line_of_sight_agree_with_the_ordered_traversal(seed, origi
     inside = (cells[..., 0] >= 0) & (cells[..., 0] < h) & (cells[..., 1] >= 0) & (cells[..., 1] < w)
     hit = valid & inside & occ[np.clip(cells[..., 0], 0, h - 1), np.clip(cells[..., 1], 0, w - 1)]
     expected = np.where(hit, t, np.inf).min(axis=1) * 6.0
+    # The documented rule for the origin's own cell (u ∈ [col, col + 1), v ∈ [row, row + 1)):
+    # occupied, every ray returns 0, also a ray that leaves it at once from a cell boundary
+    # (where the traversal does not list the cell it starts on the edge of).
+    col, row = int(math.floor(origin[0])), int(math.floor(origin[1]))
+    if 0 <= row < h and 0 <= col < w and occ[row, col]:
+        expected = np.zeros_like(expected)
     np.testing.assert_allclose(ray_cast_grid(occ, origin, d, 6.0), expected)
     free_expected = ~np.any(valid & ~(inside & ~occ[np.clip(cells[..., 0], 0, h - 1),
                                                       np.clip(cells[..., 1], 0, w - 1)]), axis=1)
