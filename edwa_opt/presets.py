@@ -269,6 +269,11 @@ _PAPER_REASONS = {
                                "classic program saturates its clearance.",
     "objective.progress": "Not in the paper: optional goal-progress reward, off for the window "
                           "search. Setting the NMPC's value here puts EDWA on its footing.",
+    "objective.velocity_rule": "\"affine\", the behaviour before the option: identical to "
+                               "eq. 8 for the paper's forward-only robot (v_min = 0). For a "
+                               "robot that reverses, \"forward\" (max(v, 0)/v_max) keeps "
+                               "forward progress preferred under eq. 12's sum normalisation; "
+                               "with \"affine\" it stands still (issue 12).",
     "search.dv": "Printed \"5 m/s\", impossible for v ≤ 1 m/s: read as 5 cm/s.",
     "search.domega": "Printed \"6 rad/s\", wider than the window: read as 6 °/s = π/30 rad/s.",
     "search.normalisation": "Eq. 12-14.",

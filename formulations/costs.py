@@ -27,6 +27,7 @@ __all__ = [
     "clearance",
     "smooth_clearance",
     "velocity",
+    "VELOCITY_RULES",
     "goal_distance_ratio",
     "PROGRESS_MODES",
     "running_progress",
@@ -43,6 +44,8 @@ __all__ = [
 HEADING_TERMS: tuple[str, ...] = ("heading", "dh")
 READINGS: tuple[str, ...] = ("paper", "error")
 NORMALISATIONS: tuple[str, ...] = ("sum", "none")
+VELOCITY_RULES: tuple[str, ...] = ("affine", "forward")
+"""How eq. 8's vel scores a velocity box that allows reversing (:func:`velocity`)."""
 PROGRESS_MODES: tuple[str, ...] = ("end", "mean")
 """Where the goal-progress reward is measured: 1 − Dist at the trajectory's end, or
 :func:`running_progress` over its predicted states (the same names as the NMPC's spec)."""
@@ -143,13 +146,28 @@ def smooth_clearance(distance, safe_distance: float, sharpness: float = 20.0):
     return (_softplus(sharpness * z) - _softplus(sharpness * (z - 1))) / sharpness
 
 
-def velocity(v, v_max: float, v_min: float = 0.0):
-    """Eq. 8, generalised to a box that allows reversing: ``vel = (v - v_min)/(v_max - v_min)``.
+def velocity(v, v_max: float, v_min: float = 0.0, rule: str = "affine",
+             smoothing: float = 0.0):
+    """Eq. 8's velocity reward ``vel``, for a box [v_min, v_max] that may allow reversing.
 
-    With v_min = 0 (the paper's robot) this is eq. 8 exactly, ``v / v_max``. With v_min < 0
-    the printed ``v / v_max`` would be negative for reversing samples, and a signed term's sum
-    over the samples (eq. 12-14) can come arbitrarily close to zero and blow the normalised
-    scores up; the affine form keeps every v ∈ [v_min, v_max] in [0, 1], still increasing in v.
+    ``rule="affine"``
+        ``vel = (v - v_min)/(v_max - v_min)``: every v ∈ [v_min, v_max] in [0, 1], increasing in
+        v. With v_min = 0 (the paper's robot) this is eq. 8 exactly, ``v / v_max``.
+    ``rule="forward"``
+        ``vel = max(v, 0)/v_max``: eq. 8 for forward motion, no reward (and no penalty) for
+        reversing. Equal to eq. 8, hence to ``"affine"``, whenever v_min = 0.
+
+    Why ``"forward"`` exists: under eq. 12-14's sum normalisation only a term's *differences*
+    across the samples divided by its *sum* matter. The affine form gives standing still
+    ``-v_min/(v_max - v_min)`` (1/3 for v_min = -0.5, v_max = 1) and every sample that much
+    on top of its forward reward, so the sum grows and the normalised advantage of driving
+    forwards shrinks; the clearance gained by backing off (or standing) then outweighs it and
+    a reversing robot stands still (issue 12). ``max(v, 0)`` keeps the velocity term
+    non-negative (eq. 12's sum stays well defined, unlike the signed ``v / v_max``) and its
+    contrast that of the forward-only robot, so forward progress is preferred; reversing is
+    chosen only when heading and clearance favour it (escape, back-off when every forward arc
+    is inadmissible: then the velocity term is zero on every admissible sample and carries no
+    preference).
 
     Parameters
     ----------
@@ -159,19 +177,36 @@ def velocity(v, v_max: float, v_min: float = 0.0):
         > 0 m/s.
     v_min : float
         < v_max, m/s (0, the default, is eq. 8 as printed).
+    rule : {"affine", "forward"}
+        See above (:data:`VELOCITY_RULES`).
+    smoothing : float
+        ε ≥ 0, m/s: with ``"forward"``, max(v, 0) is replaced by (v + sqrt(v² + ε²) − ε)/2 (0 at
+        v = 0, within ε/2 of max(v, 0), smooth) for gradient-based optimisers; 0 is the kink.
 
     Examples
     --------
     >>> velocity(0.5, 1.0), velocity(0.0, 1.0, v_min=-0.5)
     (0.5, 0.3333333333333333)
+    >>> velocity(-0.2, 1.0, v_min=-0.5, rule="forward"), velocity(0.5, 1.0, -0.5, "forward")
+    (0.0, 0.5)
     """
     if v_max <= 0:
         raise ValueError(f"v_max must be > 0 m/s, got {v_max!r}")
     if not v_min < v_max:
         raise ValueError(f"v_min must be < v_max = {v_max!r} m/s, got {v_min!r}")
+    if rule not in VELOCITY_RULES:
+        raise ValueError(f"velocity_rule must be one of {VELOCITY_RULES}, got {rule!r}")
     if v_min == 0:
         return v / v_max
-    return (v - v_min) / (v_max - v_min)
+    if rule == "affine":
+        return (v - v_min) / (v_max - v_min)
+    if smoothing < 0:
+        raise ValueError(f"smoothing must be >= 0, got {smoothing!r}")
+    if smoothing == 0:
+        forward = B.fmax(v, 0.0) if B.is_symbolic(v) else np.maximum(v, 0.0)
+    else:
+        forward = (v + B.sqrt(v * v + smoothing**2) - smoothing) / 2
+    return forward / v_max
 
 
 def goal_distance_ratio(pose, goal, start, smoothing: float = 0.0):
@@ -312,6 +347,9 @@ class ObjectiveWeights:
         the paper; offered so that any planner that needs it has it on equal footing. Where
         it is measured (trajectory end, or averaged over the predicted states, see
         :data:`PROGRESS_MODES`) is the planner's ``progress_mode`` setting.
+    velocity_rule : {"affine", "forward"}
+        How eq. 8's vel scores a box with v_min < 0 (:func:`velocity`); both give eq. 8 when
+        v_min = 0. ``"affine"`` (the default) is the behaviour before the option existed.
     """
 
     alpha: float
@@ -321,6 +359,7 @@ class ObjectiveWeights:
     reading: Literal["paper", "error"]
     safe_distance: float
     progress: float
+    velocity_rule: Literal["affine", "forward"] = "affine"
 
     def __post_init__(self) -> None:
         from .checks import require_choice, require_number
@@ -333,6 +372,8 @@ class ObjectiveWeights:
         put("safe_distance", require_number("safe_distance", self.safe_distance, 0.0,
                                             lo_open=True))
         put("progress", require_number("progress", self.progress, 0.0))
+        put("velocity_rule", require_choice("velocity_rule", self.velocity_rule,
+                                            VELOCITY_RULES))
 
 
 TERM_KEYS: tuple[str, ...] = ("heading", "goal_distance_ratio", "weighted_heading", "clearance",
@@ -365,8 +406,9 @@ def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
         ε ≥ 0 passed to :func:`heading` and :func:`goal_distance_ratio` (0: the paper's
         definitions; the NMPC uses a small ε so that its objective has gradients everywhere).
     v_min : float
-        Robot's minimum linear velocity, m/s (< v_max); :func:`velocity` maps [v_min, v_max]
-        to [0, 1] (0, the default, is eq. 8 as printed). Both planners pass the robot's.
+        Robot's minimum linear velocity, m/s (< v_max); :func:`velocity` scores it by
+        ``weights.velocity_rule`` (0, the default, is eq. 8 as printed). Both planners pass
+        the robot's. ``smoothing`` (as m/s) also smooths the ``"forward"`` rule's kink.
 
     Returns
     -------
@@ -385,7 +427,7 @@ def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
         "goal_distance_ratio": d_ratio,
         "weighted_heading": dh,
         "clearance": clearance(min_distance, weights.safe_distance),
-        "velocity": velocity(v, v_max, v_min),
+        "velocity": velocity(v, v_max, v_min, weights.velocity_rule, smoothing),
         "progress": 1 - d_ratio,
     }
     terms["aim"] = dh if weights.heading_term == "dh" else h
