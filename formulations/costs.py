@@ -187,8 +187,8 @@ def velocity(v, v_max: float, v_min: float = 0.0, rule: str = "affine",
     --------
     >>> velocity(0.5, 1.0), velocity(0.0, 1.0, v_min=-0.5)
     (0.5, 0.3333333333333333)
-    >>> velocity(-0.2, 1.0, v_min=-0.5, rule="forward"), velocity(0.5, 1.0, -0.5, "forward")
-    (0.0, 0.5)
+    >>> velocity(np.array([-0.2, 0.5]), 1.0, v_min=-0.5, rule="forward").tolist()
+    [0.0, 0.5]
     """
     if v_max <= 0:
         raise ValueError(f"v_max must be > 0 m/s, got {v_max!r}")
@@ -349,7 +349,7 @@ class ObjectiveWeights:
         :data:`PROGRESS_MODES`) is the planner's ``progress_mode`` setting.
     velocity_rule : {"affine", "forward"}
         How eq. 8's vel scores a box with v_min < 0 (:func:`velocity`); both give eq. 8 when
-        v_min = 0. ``"affine"`` (the default) is the behaviour before the option existed.
+        v_min = 0. ``"affine"`` is the behaviour before the option existed.
     """
 
     alpha: float
@@ -359,7 +359,7 @@ class ObjectiveWeights:
     reading: Literal["paper", "error"]
     safe_distance: float
     progress: float
-    velocity_rule: Literal["affine", "forward"] = "affine"
+    velocity_rule: Literal["affine", "forward"]
 
     def __post_init__(self) -> None:
         from .checks import require_choice, require_number

@@ -72,7 +72,8 @@ class NmpcProgram:
     --------
     >>> from formulations.costs import ObjectiveWeights
     >>> weights = ObjectiveWeights(alpha=0.4, beta=0.3, gamma=0.4, heading_term="dh",
-    ...                            reading="paper", safe_distance=1.0, progress=1.0)
+    ...                            reading="paper", safe_distance=1.0, progress=1.0,
+    ...                            velocity_rule="affine")
     >>> settings = NmpcSettings(dt=0.1, horizon_steps=10, integrator="exact",
     ...                         prediction="static", collision_margin=0.01, max_obstacles=1,
     ...                         progress_mode="mean", slack_weight=1000.0, smoothness=1e-3,

@@ -557,7 +557,8 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     >>> lim = SimpleNamespace(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0,
     ...                       angular_accel=4.0)
     >>> weights = ObjectiveWeights(alpha=0.4, beta=0.3, gamma=0.4, heading_term="heading",
-    ...                            reading="paper", safe_distance=1.0, progress=0.0)
+    ...                            reading="paper", safe_distance=1.0, progress=0.0,
+    ...                            velocity_rule="affine")
     >>> settings = SearchSettings(dt=0.1, horizon_steps=30, dv=0.05, domega=np.pi / 30,
     ...                           normalisation="sum", integrator="exact", prediction="static",
     ...                           omega_rule="printed", collision_margin=0.01, progress_mode="end")
