@@ -77,6 +77,7 @@ class SearchGrid:
     progress_mode: str
     n_v: int | None = None
     n_omega: int | None = None
+    approach_radius: float | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,6 +100,7 @@ class NmpcPreset:
     retry: bool
     blocks: int | None = None
     terminal_speed: float | None = None
+    approach_radius: float | None = None
 
     def __post_init__(self) -> None:
         require_number("progress", self.progress, 0.0)
@@ -178,7 +180,8 @@ class Preset:
                               normalisation=g.normalisation, integrator=t.integrator,
                               prediction=t.prediction, omega_rule=g.omega_rule,
                               collision_margin=t.collision_margin,
-                              progress_mode=g.progress_mode, n_v=g.n_v, n_omega=g.n_omega)
+                              progress_mode=g.progress_mode, n_v=g.n_v, n_omega=g.n_omega,
+                              approach_radius=g.approach_radius)
 
     def nmpc_objective(self) -> ObjectiveWeights:
         """The NMPC's objective: the shared one with the NMPC's progress weight."""
@@ -193,7 +196,8 @@ class Preset:
             max_obstacles=n.max_obstacles, progress_mode=n.progress_mode,
             slack_weight=n.slack_weight, smoothness=n.smoothness, sharpness=n.sharpness,
             kink_smoothing=n.kink_smoothing, terminal_braking=n.terminal_braking,
-            terminal_weight=n.terminal_weight, blocks=n.blocks, terminal_speed=n.terminal_speed)
+            terminal_weight=n.terminal_weight, blocks=n.blocks, terminal_speed=n.terminal_speed,
+            approach_radius=n.approach_radius)
 
     # ------------------------------------------------------------ reporting
     def to_dict(self) -> dict:
@@ -285,6 +289,10 @@ _PAPER_REASONS = {
                             "(costs.running_progress, the NMPC's). Floored at 0 for eq. 12-14.",
     "search.n_v": "None: the resolution dv decides the count.",
     "search.n_omega": "None: the resolution domega decides the count.",
+    "search.approach_radius": "None: off, the paper's search. Near the goal the heading at a "
+                              "3 s arc's end stalls DWA about 0.2 m short of a 0.1 m "
+                              "tolerance; 1.0 m (speed scaled by d/R, goal-closeness critic "
+                              "instead of the heading) reaches it (issue 12).",
     "nmpc.progress": "The paper's terms were designed for one constant arc. Over N free "
                      "commands \"heading at the end\" is met by any plan that turns towards "
                      "the goal in its last steps, and vel does not care about direction: "
@@ -322,6 +330,10 @@ _PAPER_REASONS = {
     "nmpc.retry": "After a failed solve, one cold retry before falling back.",
     "nmpc.blocks": "None: no move blocking (K = N).",
     "nmpc.terminal_speed": "None: v_max/2.",
+    "nmpc.approach_radius": "None: off. The NMPC's goal approach (speed cap v_max·d/R, "
+                            "clearance and progress only near the goal); without it the "
+                            "NMPC circles 0.13-0.6 m from a 0.1 m goal on classic and "
+                            "paper_scene_2 (issue 12).",
     "goal_seeking.k_v": "A baseline without obstacle avoidance: 1/s from distance to speed.",
     "goal_seeking.k_omega": "2/s from heading error to turn rate.",
 }

@@ -39,7 +39,8 @@ from .costs import (objective, objective_terms, running_progress, smooth_clearan
                     trajectory_terms)
 from .dynamics import rollout_sequence, unicycle_step
 from .geometry import surface_distance
-from .nmpc_inputs import (PARAMETER_FIELDS, ParameterLayout, obstacle_reach_gaps, obstacle_slots,
+from .nmpc_inputs import (PARAMETER_FIELDS, ParameterLayout, approach_parameters,
+                          obstacle_reach_gaps, obstacle_slots,
                           predict_obstacles)
 from .nmpc_solvers import NmpcSolution, NmpcSolver
 from .nmpc_spec import NmpcSettings, NmpcSpec, block_starts, terminal_cost_matrix
@@ -124,7 +125,7 @@ class NmpcProgram:
         X = [ca.SX.sym(f"x_{k}", nx) for k in range(N + 1)]
         U = [ca.SX.sym(f"u_{k}", nu) for k in range(N)]
         P = ca.SX.sym("p", self.n_p)
-        x0, goal, start, centers, velocities, radii = self._split_parameters(P)
+        x0, goal, start, centers, velocities, radii, approach = self._split_parameters(P)
 
         # ------------------------------------------------------------------ dynamics
         def transition(x, u):
@@ -139,7 +140,7 @@ class NmpcProgram:
         predicted = [X[k][:3] for k in range(1, N + 1)]
         previous = [X[k][3:5] for k in range(N)]   # u_{k-1}, carried in the state
         f, self._cost_parts = self._cost(predicted, U, previous, X[N][5], slack, goal, start,
-                                         x0[:2])
+                                         x0[:2], approach)
 
         # ------------------------------------------------------------------ constraints
         # Stage by stage, the dynamics gap first, written x_{k+1} - F(x_k, u_k) (the order and
@@ -175,6 +176,11 @@ class NmpcProgram:
                     add(U[k] - X[k][3:5], -rate, rate, "rate", k)
                 else:
                     add(U[k] - X[k][3:5], 0.0, 0.0, "rate", k)
+                if s.approach_radius is not None:
+                    # the goal approach's speed cap v_k ≤ cap (not binding far from the goal)
+                    # (never below what braking from the current v reaches by stage k)
+                    cap = ca.fmax(approach[1], x0[3] - rate[0] * (k + 1))
+                    add(U[k][0:1] - cap, -ca.inf, 0.0, "approach", k)
             if k >= 1 and n > 0:
                 # m ≤ d_kj: every predicted state against every predicted obstacle
                 d = self._surface_distance(X[k][:2], k * s.dt, centers, velocities, radii)
@@ -242,11 +248,14 @@ class NmpcProgram:
         """v²/(2a): the distance to stop from speed v at the linear acceleration limit, m."""
         return v**2 / (2 * self.spec.linear_accel)
 
-    def _cost(self, poses, commands, previous, clearance, slack, goal, start, origin):
+    def _cost(self, poses, commands, previous, clearance, slack, goal, start, origin,
+              approach=None):
         """J = −G + smoothness + slack + terminal, G from the shared cost terms (eq. 5/9).
 
         ``poses`` are the predicted poses x_1 … x_N. Returns J and the named parts
-        (expressions) that make it up.
+        (expressions) that make it up. With ``approach_radius`` set, ``approach[0]`` = a blends
+        G with the goal critic of the approach, G_a = β·clearance + progress·progress (no
+        heading-like, no velocity reward): G ← (1 − a)·G + a·G_a.
         """
         s = self.spec
         N = len(commands)
@@ -259,6 +268,10 @@ class NmpcProgram:
         # eq. 6 in the smooth form that tends to it (a gradient everywhere)
         terms["clearance"] = smooth_clearance(clearance, s.weights.safe_distance, s.sharpness)
         gain = objective(terms, s.weights, "none")
+        if s.approach_radius is not None and approach is not None:
+            goal_critic = s.weights.beta * terms["clearance"] \
+                + s.weights.progress * terms["progress"]
+            gain = (1 - approach[0]) * gain + approach[0] * goal_critic
         dv, dw = s.rate
         smooth = sum(((u[0] - q[0]) / dv) ** 2 + ((u[1] - q[1]) / dw) ** 2
                      for u, q in zip(commands, previous)) / N
@@ -293,7 +306,7 @@ class NmpcProgram:
         N = s.n_steps
         U = ca.SX.sym("U", self.nu, N)
         P = ca.SX.sym("p", self.n_p)
-        x0, goal, start, centers, velocities, radii = self._split_parameters(P)
+        x0, goal, start, centers, velocities, radii, approach = self._split_parameters(P)
         pose, poses = x0[:3], []
         for k in range(N):
             pose = unicycle_step(pose, U[:, k], s.dt, s.integrator)
@@ -310,16 +323,22 @@ class NmpcProgram:
         slack = ca.fmax(0.0, s.collision_margin - ca.fmin(m, brake)) if s.has_slack else 0.0
         previous = [x0[3:5]] + [U[:, k] for k in range(N - 1)]
         cost, _ = self._cost(poses, [U[:, k] for k in range(N)], previous, m, slack, goal,
-                             start, x0[:2])
+                             start, x0[:2], approach)
         feasible = ca.if_else(ca.fmin(l_min, brake) >= s.collision_margin - 1e-9, 1.0, 0.0) \
             if not s.has_slack else 1.0
         return ca.Function("sequence_cost", [U, P], [cost, feasible, l_min])
 
     # ---------------------------------------------------------------- numeric interface
-    def parameters(self, state, goal, start, centers=(), velocities=(), radii=()) -> np.ndarray:
+    def parameters(self, state, goal, start, centers=(), velocities=(), radii=(),
+                   approach=None) -> np.ndarray:
         """Pack the per-step data into p (:meth:`ParameterLayout.pack`); obstacles must fill
-        exactly ``max_obstacles`` slots (see :func:`obstacle_slots`)."""
-        return self.layout.pack(state, goal, start, centers, velocities, radii)
+        exactly ``max_obstacles`` slots (see :func:`obstacle_slots`). ``approach`` (a, cap)
+        defaults to :func:`~formulations.nmpc_inputs.approach_parameters` of the state (off
+        without ``approach_radius``)."""
+        s = self.spec
+        if approach is None:
+            approach = approach_parameters(state[:2], goal, s.v_max, s.approach_radius)
+        return self.layout.pack(state, goal, start, centers, velocities, radii, approach)
 
     def unpack(self, w) -> dict:
         """Poses (N+1, 3), commands (N, 2), clearance m and slack σ from a decision vector."""

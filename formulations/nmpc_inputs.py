@@ -13,11 +13,12 @@ from .dynamics import PREDICTIONS
 from .geometry import surface_distance
 
 __all__ = ["PARAMETER_FIELDS", "ParameterLayout", "predict_obstacles", "obstacle_reach_gaps",
-           "obstacle_slots"]
+           "obstacle_slots", "approach_parameters"]
 
 _FAR = 1.0e3  # m: where unused obstacle slots are parked, far beyond any horizon's reach
 
-PARAMETER_FIELDS: tuple[str, ...] = ("state", "goal", "start", "centers", "velocities", "radii")
+PARAMETER_FIELDS: tuple[str, ...] = ("state", "goal", "start", "centers", "velocities", "radii",
+                                     "approach")
 """The per-step data of the NMPC program, in the order they sit in its parameter vector p."""
 
 
@@ -28,7 +29,10 @@ class ParameterLayout:
     With n obstacle slots, p is, in order (:data:`PARAMETER_FIELDS`)::
 
         state (5: x, y, θ, v, ω) | goal (2) | start (2) | centers (n, 2) | velocities (n, 2)
-        | radii (n)
+        | radii (n) | approach (2: blend a ∈ [0, 1], speed cap, m/s)
+
+    ``approach`` is the goal approach of the program's ``approach_radius`` (a = 0 and the cap
+    unused far from the goal; :func:`approach_parameters`).
 
     2-D fields are stored row by row (centre 0's x, y, then centre 1's, ...). The program's
     builder reads its symbols through :attr:`slices`, and :meth:`pack` / :meth:`unpack` write
@@ -43,7 +47,7 @@ class ParameterLayout:
     --------
     >>> layout = ParameterLayout(1)
     >>> layout.size, layout.slices["centers"]
-    (14, slice(9, 11, None))
+    (16, slice(9, 11, None))
     >>> p = layout.pack([0, 0, 0, 0, 0], [5, 0], [0, 0], [[2, 1]], [[0, 0]], [0.5])
     >>> layout.unpack(p)["centers"].tolist()
     [[2.0, 1.0]]
@@ -62,7 +66,7 @@ class ParameterLayout:
         """Shape of every field, in order."""
         n = self.max_obstacles
         return {"state": (5,), "goal": (2,), "start": (2,), "centers": (n, 2),
-                "velocities": (n, 2), "radii": (n,)}
+                "velocities": (n, 2), "radii": (n,), "approach": (2,)}
 
     @property
     def slices(self) -> dict[str, slice]:
@@ -76,12 +80,13 @@ class ParameterLayout:
 
     @property
     def size(self) -> int:
-        """Length of p: 9 + 5·n."""
-        return 9 + 5 * self.max_obstacles
+        """Length of p: 11 + 5·n."""
+        return 11 + 5 * self.max_obstacles
 
-    def pack(self, state, goal, start, centers=(), velocities=(), radii=()) -> np.ndarray:
+    def pack(self, state, goal, start, centers=(), velocities=(), radii=(),
+             approach=(0.0, _FAR)) -> np.ndarray:
         """p from the per-step data; the obstacles must fill exactly ``max_obstacles`` slots
-        (see :func:`obstacle_slots`).
+        (see :func:`obstacle_slots`); ``approach`` off (a = 0, no cap) unless given.
 
         Raises
         ------
@@ -92,7 +97,8 @@ class ParameterLayout:
         values = {"state": state, "goal": goal, "start": start,
                   "centers": np.asarray(centers, dtype=float).reshape(-1, 2),
                   "velocities": np.asarray(velocities, dtype=float).reshape(-1, 2),
-                  "radii": np.asarray(radii, dtype=float).reshape(-1)}
+                  "radii": np.asarray(radii, dtype=float).reshape(-1),
+                  "approach": np.asarray(approach, dtype=float).reshape(-1)}
         if values["centers"].shape[0] != n or values["velocities"].shape[0] != n \
                 or values["radii"].size != n:
             raise ValueError(f"the program has {n} obstacle slots; got "
@@ -192,3 +198,27 @@ def obstacle_slots(position, centers, velocities, radii, n_slots: int, robot_rad
         velocities = np.vstack((velocities, np.zeros((pad, 2))))
         radii = np.concatenate((radii, np.ones(pad)))
     return centers, velocities, radii, max(n - n_slots, 0)
+
+
+def approach_parameters(pose, goal, v_max: float, radius: float | None) -> tuple[float, float]:
+    """The NMPC's goal-approach parameters (a, cap), the counterpart of the window search's
+    ``approach_radius`` (:func:`formulations.search.approach_window`).
+
+    With d₀ the distance from ``pose`` to ``goal`` and R = ``radius``: inside R, a = 1 (the
+    objective drops the heading-like and velocity rewards and keeps clearance and progress,
+    the goal critic) and cap = v_max·d₀/R (the speed bound of every stage); outside R or with
+    ``radius=None``, a = 0 and the cap is not binding.
+
+    Examples
+    --------
+    >>> approach_parameters([0.0, 0.0, 0.0], [0.5, 0.0], 1.0, 1.0)
+    (1.0, 0.5)
+    >>> approach_parameters([0.0, 0.0, 0.0], [5.0, 0.0], 1.0, 1.0)
+    (0.0, 1000.0)
+    """
+    if radius is None:
+        return 0.0, _FAR
+    d0 = float(np.hypot(float(goal[0]) - float(pose[0]), float(goal[1]) - float(pose[1])))
+    if d0 >= radius:
+        return 0.0, _FAR
+    return 1.0, v_max * d0 / radius

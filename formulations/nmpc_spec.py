@@ -120,6 +120,12 @@ class NmpcSettings:
         the window search's decision space: one constant command inside V_c ∩ V_d.
     terminal_speed : float or None
         Reference speed of the terminal cost's linearisation, m/s (> 0; v_max/2 when None).
+    approach_radius : float or None
+        Goal approach (not in the paper; issue 12), m (> 0), or None (off). Within R of the
+        goal every stage's speed is capped at v_max·d₀/R (d₀ the current distance to the goal)
+        and the objective's heading-like and velocity rewards give way to clearance and
+        progress (:func:`formulations.nmpc_inputs.approach_parameters`): the counterpart of
+        the window search's option of the same name.
     """
 
     dt: float
@@ -137,10 +143,14 @@ class NmpcSettings:
     terminal_weight: float
     blocks: int | None = None
     terminal_speed: float | None = None
+    approach_radius: float | None = None
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         put("dt", require_number("dt", self.dt, 0.0, 10.0, lo_open=True))
+        if self.approach_radius is not None:
+            put("approach_radius", require_number("approach_radius", self.approach_radius,
+                                                  0.0, 1e3, lo_open=True))
         put("horizon_steps", require_int("horizon_steps", self.horizon_steps, 1, 10_000))
         put("integrator", require_choice("integrator", self.integrator, INTEGRATORS))
         put("prediction", require_choice("prediction", self.prediction, PREDICTIONS))

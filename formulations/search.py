@@ -46,7 +46,8 @@ from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, b
                      dynamic_window, window_samples)
 
 __all__ = ["TIE_TOLERANCE", "SCORED_TERMS", "BACKENDS", "SearchSettings", "SampleEvaluation",
-           "SearchResult", "evaluate_samples", "score_samples", "select_sample", "window_search"]
+           "SearchResult", "evaluate_samples", "score_samples", "select_sample", "window_search",
+           "approach_window", "goal_closeness"]
 
 TIE_TOLERANCE = 1e-12
 """Scores within this fraction of max(1, |best|) of the best count as ties."""
@@ -90,6 +91,17 @@ class SearchSettings:
         (1 − Dist averaged over the predicted states x_1 … x_T), the NMPC's definition and
         option name (:class:`formulations.nmpc_spec.NmpcSpec`). Either is floored at 0
         (:func:`formulations.costs.floored_progress`) so that eq. 12-14 stay well defined.
+    approach_radius : float or None
+        Goal approach (not in the paper; issue 12), m (> 0), or None (off, the paper's
+        search). Within this distance R of the goal (d₀ < R at the current pose) the window's
+        upper speed is scaled down to ``max(v_lo, v_max·d₀/R)`` (:func:`approach_window`), so
+        the robot slows as it nears the goal and can stop on it, and the heading-like term
+        ``aim`` is replaced by the goal critic ``1 − min(d_min, R)/R``
+        (:func:`goal_closeness`), d_min the predicted states' closest approach to the goal,
+        and the velocity reward (eq. 8) by 0 (no preference: the scaled window sets the
+        speed; a reward for speed near the goal makes the robot circle it). Near the goal the
+        heading at a 3 s arc's end (eq. 7, eq. 10) points away from the goal for every arc
+        that reaches it, which is what stalls DWA short of a tight tolerance.
     """
 
     dt: float
@@ -104,10 +116,14 @@ class SearchSettings:
     progress_mode: str
     n_v: int | None = None
     n_omega: int | None = None
+    approach_radius: float | None = None
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         put("dt", require_number("dt", self.dt, 0.0, 10.0, lo_open=True))
+        if self.approach_radius is not None:
+            put("approach_radius", require_number("approach_radius", self.approach_radius,
+                                                  0.0, 1e3, lo_open=True))
         put("horizon_steps", require_int("horizon_steps", self.horizon_steps, 1, 10_000))
         for name in ("dv", "domega"):
             put(name, require_number(name, getattr(self, name), 0.0, lo_open=True))
@@ -246,6 +262,49 @@ def _sampled_gaps(positions, v, dt, centers, velocities, rho, cap):
     return np.minimum(gap.min(axis=0), cap), contact
 
 
+def approach_window(window, pose, goal, v_max: float, radius: float | None):
+    """The window with its upper speed scaled down near the goal (``approach_radius``).
+
+    With d₀ the distance from ``pose`` to ``goal`` and R = ``radius``: for d₀ < R,
+    ``v_hi ← max(v_lo, min(v_hi, v_max·d₀/R))`` (never below what braking can reach, so the
+    window is never empty); unchanged for d₀ ≥ R or ``radius=None``.
+
+    Examples
+    --------
+    >>> approach_window((0.0, 0.6, -1.0, 1.0), [0.0, 0.0, 0.0], [0.2, 0.0], 1.0, 1.0)
+    (0.0, 0.2, -1.0, 1.0)
+    """
+    if radius is None:
+        return tuple(window)
+    d0 = math.hypot(float(goal[0]) - float(pose[0]), float(goal[1]) - float(pose[1]))
+    if d0 >= radius:
+        return tuple(window)
+    v_lo, v_hi, w_lo, w_hi = window
+    return (v_lo, max(v_lo, min(v_hi, v_max * d0 / radius)), w_lo, w_hi)
+
+
+def goal_closeness(states, goal, radius: float) -> np.ndarray:
+    """The goal critic of the approach: ``1 − min(d_min, R)/R`` in [0, 1], with d_min the
+    smallest distance from the predicted positions (``states[..., T, :2]``) to the goal.
+
+    1 for a trajectory through the goal, 0 for one that stays R or more away; a trajectory
+    that reaches the goal scores 1 whatever its heading at the end.
+
+    Examples
+    --------
+    >>> goal_closeness([[[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]]], [0.5, 0.25], 1.0).tolist()
+    [0.75]
+    """
+    xy = np.asarray(states, dtype=float)[..., :2]
+    d = np.hypot(xy[..., 0] - goal[0], xy[..., 1] - goal[1]).min(axis=-1)
+    return 1.0 - np.minimum(d, radius) / radius
+
+
+def _near_goal(pose, goal, radius: float | None) -> bool:
+    return radius is not None and math.hypot(float(goal[0]) - float(pose[0]),
+                                             float(goal[1]) - float(pose[1])) < radius
+
+
 # --- compiled backend dispatch (formulations.search_kernel; numpy stays the reference) -----
 BACKENDS: tuple[str, ...] = ("auto", "numpy", "numba")
 """``backend=`` of :func:`evaluate_samples` / :func:`window_search`: ``"numba"`` the compiled
@@ -365,14 +424,20 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
     min_gap = np.minimum(gap, cap) + settings.collision_margin   # l of eq. 6, saturated at L
     terms = objective_terms(end_poses, v, min_gap, goal, start, limits.v_max, weights,
                             v_min=limits.v_min)
-    if weights.progress > 0 and settings.progress_mode == "mean":
+    approach = _near_goal(pose, goal, settings.approach_radius)
+    if (weights.progress > 0 and settings.progress_mode == "mean") or approach:
         if positions is None:   # the exact arcs at t = dt … T (x_1 … x_T, as the NMPC's)
             t = dt * np.arange(1, steps + 1)
             states = np.stack(arc_pose(pose[0], pose[1], pose[2], v[:, None], omega[:, None],
                                        t[None, :]), axis=-1)
         else:
             states = positions[:, 1:]
-        terms["progress"] = running_progress(states, goal, start)
+        if weights.progress > 0 and settings.progress_mode == "mean":
+            terms["progress"] = running_progress(states, goal, start)
+        if approach:  # the goal critic replaces the heading-like term near the goal, and the
+            # scaled window, not a reward for speed, sets how fast the robot approaches
+            terms["aim"] = goal_closeness(states, goal, settings.approach_radius)
+            terms["velocity"] = np.zeros_like(v)
     terms["progress"] = floored_progress(terms["progress"])
     return SampleEvaluation(commands=_frozen(cmds), end_poses=_frozen(end_poses),
                             min_gap=_frozen(min_gap), contact_length=_frozen(contact),
@@ -567,7 +632,8 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     ([0.3, 0.0], True)
     """
     v0, w0 = (float(c) for c in np.asarray(velocity, dtype=float).reshape(2))
-    window = dynamic_window(v0, w0, limits, settings.dt)
+    window = approach_window(dynamic_window(v0, w0, limits, settings.dt), pose, goal,
+                             limits.v_max, settings.approach_radius)
     brake = braking_command(v0, w0, limits, settings.dt)
     if commands is None:
         commands = window_samples(window, dv=settings.dv, domega=settings.domega,

@@ -121,7 +121,8 @@ class NmpcConfig:
                               normalisation=g.normalisation, integrator=p.integrator,
                               prediction=p.prediction, omega_rule=g.omega_rule,
                               collision_margin=p.collision_margin,
-                              progress_mode=g.progress_mode, n_v=g.n_v, n_omega=g.n_omega)
+                              progress_mode=g.progress_mode, n_v=g.n_v, n_omega=g.n_omega,
+                              approach_radius=g.approach_radius)
 
 
 class NmpcPlanner:

@@ -57,7 +57,7 @@ def test_program_layout(program):
     s = program.spec
     assert program.nx == 7 and program.nu == 2
     assert program.n_w == (s.n_steps + 1) * program.nx + s.n_steps * program.nu
-    assert program.n_p == 9 + 5 * s.max_obstacles
+    assert program.n_p == 11 + 5 * s.max_obstacles
     # gaps, initial state and interior-of-block rates are the equality rows
     assert sum(program.equality) == s.n_steps * program.nx + 5
     # the stage shift moves stage k+1 into stage k and repeats the last stage

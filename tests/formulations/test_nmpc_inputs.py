@@ -35,7 +35,7 @@ def test_pack_then_unpack_returns_the_inputs(n, seed):
     layout = ParameterLayout(n)
     fields = _random_fields(np.random.default_rng(seed), n)
     p = layout.pack(**fields)
-    assert p.shape == (layout.size,) == (9 + 5 * n,)
+    assert p.shape == (layout.size,) == (11 + 5 * n,)
     out = layout.unpack(p)
     assert tuple(out) == PARAMETER_FIELDS
     for name in PARAMETER_FIELDS:
