@@ -111,6 +111,9 @@ class Observation:
         Obstacle velocities at ``time``, m/s (zeros when omitted).
     time : float
         Simulated time, s (a Python or numpy number).
+    goal_heading : float or None
+        Requested final heading at the goal, rad (the scenario's ``goal_heading``), or None
+        when any heading will do (:class:`edwa_opt.goal_alignment.GoalAlignment` turns to it).
 
     Raises
     ------
@@ -125,9 +128,19 @@ class Observation:
     obstacle_radii: np.ndarray = field(default_factory=lambda: np.zeros(0))
     obstacle_velocities: np.ndarray | None = None
     time: float = 0.0
+    goal_heading: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.goal_heading is not None:
+            try:
+                set_(self, "goal_heading", float(self.goal_heading))
+            except (TypeError, ValueError):
+                raise InputError(f"goal_heading must be a number (rad) or None, got "
+                                 f"{self.goal_heading!r}") from None
+            if not np.isfinite(self.goal_heading):
+                raise InputError(f"goal_heading must be finite rad or None, got "
+                                 f"{self.goal_heading!r}")
         set_(self, "state", _array("state", self.state, (5,)))
         set_(self, "goal", _array("goal", self.goal, (2,)))
         set_(self, "start", _array("start", self.start, (2,)))

@@ -73,6 +73,8 @@ class Scenario:
     max_steps: int = 1000
     description: str = ""
     walls: tuple = ()
+    goal_heading: float | None = None
+    goal_heading_tolerance: float = 0.1
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
@@ -88,6 +90,12 @@ class Scenario:
             object.__setattr__(self, "obstacles", ObstacleField(self.obstacles))
         require_number("goal_tolerance", self.goal_tolerance, lo=0.0, lo_open=True)
         require_number("dt", self.dt, lo=0.0, lo_open=True, hi=10.0)
+        if self.goal_heading is not None:
+            object.__setattr__(self, "goal_heading",
+                               require_number("goal_heading", self.goal_heading))
+        object.__setattr__(self, "goal_heading_tolerance",
+                           require_number("goal_heading_tolerance", self.goal_heading_tolerance,
+                                          lo=0.0, lo_open=True, hi=math.pi))
         object.__setattr__(self, "max_steps", require_int("max_steps", self.max_steps, lo=1))
         try:
             walls = as_walls(self.walls)
@@ -100,6 +108,17 @@ class Scenario:
     def wall_array(self) -> np.ndarray:
         """The walls as an array of shape (N, 2, 2), m."""
         return as_walls(self.walls)
+
+    def at_goal(self, pose) -> bool:
+        """Whether ``pose`` (x, y[, θ]) reaches the goal: within ``goal_tolerance`` and, with a
+        ``goal_heading``, with θ within ``goal_heading_tolerance`` of it (wrapped)."""
+        pose = np.asarray(pose, dtype=float).reshape(-1)
+        if math.hypot(pose[0] - self.goal[0], pose[1] - self.goal[1]) > self.goal_tolerance:
+            return False
+        if self.goal_heading is None:
+            return True
+        err = math.remainder(float(pose[2]) - self.goal_heading, 2 * math.pi)
+        return abs(err) <= self.goal_heading_tolerance
 
     @property
     def start_xy(self) -> np.ndarray:
@@ -133,6 +152,9 @@ class Scenario:
             "obstacles": self.obstacles.to_list(),
             # only when there are walls: files of wall-less scenes stay as they were
             **({"walls": [[list(p) for p in w] for w in self.walls]} if self.walls else {}),
+            **({"goal_heading": self.goal_heading,
+                "goal_heading_tolerance": self.goal_heading_tolerance}
+               if self.goal_heading is not None else {}),
         }
 
     @classmethod

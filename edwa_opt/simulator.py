@@ -1,6 +1,7 @@
 """The closed loop: observe, plan, saturate, integrate, move obstacles, check collision.
 
-An episode always ends: the goal is reached or a collision happens (``terminated``), or the
+An episode always ends: the goal is reached (:meth:`Scenario.at_goal`: within the tolerance,
+and at the goal heading when the scenario asks for one) or a collision happens (``terminated``), or the
 step cap is hit (``truncated``); with a :class:`~edwa_opt.stuck.StuckCriterion` it also ends
 when the robot makes no progress (outcome ``"stuck"``, terminated); a planner that raises ends its episode with outcome
 ``"planner_error"`` instead of crashing a sweep. Loops count integer steps.
@@ -133,7 +134,8 @@ def observe(scenario: Scenario, state: np.ndarray, t: float) -> Observation:
     centers, velocities = scenario.obstacles.state([t])
     return Observation(state=state, goal=scenario.goal, start=scenario.start[:2],
                        obstacle_centers=centers[0], obstacle_radii=scenario.obstacles.radii,
-                       obstacle_velocities=velocities[0], time=t)
+                       obstacle_velocities=velocities[0], time=t,
+                       goal_heading=scenario.goal_heading)
 
 
 def swept_clearance(pose, command, t0: float, dt: float, scenario: Scenario,
@@ -238,15 +240,12 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     name = getattr(planner, "name", type(planner).__name__)
     observer = observe if observer is None else observer
 
-    def goal_distance(s):
-        return float(np.hypot(*(s[:2] - np.asarray(scenario.goal))))
-
     first = observer(scenario, state, 0.0)
     try:
         planner.reset(first)
     except Exception:  # a failing reset is the planner's failure too, not the sweep's
         outcome, message, cap = "planner_error", traceback.format_exc(limit=8), 0
-    if cap and goal_distance(state) <= scenario.goal_tolerance:
+    if cap and scenario.at_goal(state[:3]):
         outcome, message, cap = "goal", "started within the goal tolerance", 0
     for k in range(cap):
         t = k * dt
@@ -290,7 +289,7 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
             what = "contact" if gap < 0 else "contact with a wall"
             outcome, message = "collision", f"{what} during step {k} (t = {t:.2f} s)"
             break
-        if goal_distance(state) <= scenario.goal_tolerance:
+        if scenario.at_goal(state[:3]):
             outcome, message = "goal", f"goal reached after {k + 1} steps"
             break
         if stuck is not None and is_stuck(np.array(states[-look_back:])[:, :2], scenario.goal,

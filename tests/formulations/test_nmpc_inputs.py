@@ -26,7 +26,7 @@ from formulations.nmpc_inputs import PARAMETER_FIELDS, ParameterLayout
 def _random_fields(rng, n):
     return {"state": rng.normal(size=5), "goal": rng.normal(size=2), "start": rng.normal(size=2),
             "centers": rng.normal(size=(n, 2)), "velocities": rng.normal(size=(n, 2)),
-            "radii": rng.uniform(0.1, 2.0, n)}
+            "radii": rng.uniform(0.1, 2.0, n), "approach": rng.uniform(0.0, 1.0, 2)}
 
 
 @settings(max_examples=40, deadline=None)
@@ -57,7 +57,9 @@ def test_fields_tile_the_vector_in_order_row_by_row(n):
     p = layout.pack(np.arange(5), [5, 6], [7, 8], np.arange(2 * n).reshape(n, 2) + 9,
                     np.arange(2 * n).reshape(n, 2) + 9 + 2 * n, np.arange(n) + 9 + 4 * n + 1)
     np.testing.assert_array_equal(p[:9 + 4 * n], np.arange(9 + 4 * n))
-    np.testing.assert_array_equal(p[9 + 4 * n:], np.arange(n) + 9 + 4 * n + 1)
+    np.testing.assert_array_equal(p[9 + 4 * n:9 + 5 * n], np.arange(n) + 9 + 4 * n + 1)
+    # approach (off by default: a = 0, a cap no speed reaches)
+    assert p[9 + 5 * n] == 0.0 and p[10 + 5 * n] >= 1e3
 
 
 def test_wrong_sizes_are_rejected():
