@@ -69,7 +69,7 @@ def test_wrong_sizes_are_rejected():
         layout.pack(**{**fields, "centers": fields["centers"][:1]})
     with pytest.raises(ValueError, match=r"goal must have shape \(2,\)"):
         layout.pack(**{**fields, "goal": [1.0, 2.0, 3.0]})
-    with pytest.raises(ValueError, match="has 19 entries, got 18"):
+    with pytest.raises(ValueError, match="has 21 entries, got 18"):
         layout.unpack(np.zeros(18))
     for bad in (-1, 1.5, True):
         with pytest.raises(ValueError, match="max_obstacles must be an integer >= 0"):
