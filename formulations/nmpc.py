@@ -373,13 +373,18 @@ class NmpcProgram:
 
     def node_clearance(self, poses, p) -> float:
         """Smallest surface distance of the predicted states k = 1 … N to the obstacles, m."""
-        if self.spec.max_obstacles == 0:
-            return math.inf
-        centers, radii = self.predicted_obstacles(p)
+        return float(self.stage_clearance(poses, p)[1:].min(initial=math.inf))
+
+    def stage_clearance(self, poses, p) -> np.ndarray:
+        """Surface distance of each pose k = 0 … N (poses (N+1, 3)) to the nearest obstacle
+        predicted at stage k, m (inf without obstacle slots)."""
         poses = np.asarray(poses, dtype=float)
-        gaps = surface_distance(poses[1:, None, :2], centers[1:, None], radii,
+        if self.spec.max_obstacles == 0:
+            return np.full(poses.shape[0], math.inf)
+        centers, radii = self.predicted_obstacles(p)
+        gaps = surface_distance(poses[:, None, :2], centers[:poses.shape[0], None], radii,
                                 self.spec.robot_radius)
-        return float(gaps.min())
+        return gaps.reshape(poses.shape[0], -1).min(axis=1, initial=math.inf)
 
     def braking_gap(self, poses, commands, p) -> float:
         """min_j d_Nj − v²/(2a) at the last predicted state (v the last command), m: what the

@@ -136,7 +136,9 @@ class NmpcPlanner:
     solver's status and message, and the non-converged iterate, are in the result. A converged
     plan whose slack is active (it keeps less than the margin) is used only when nothing
     better is known: the previous plan if it is still clear by the margin (``fallback``), or
-    braking if braking keeps more clearance than the plan (``infeasible``).
+    braking if braking keeps more clearance than the plan (``infeasible``) -- unless the plan
+    restores the margin (never closer than the robot is now, clear by the margin at its end),
+    which is preferred to standing still next to the obstacle.
 
     The result's ``terms`` are the shared cost terms (:data:`formulations.costs.TERM_KEYS`) of
     the returned plan, whichever it is; ``n_iterations`` counts the solver iterations of every
@@ -249,8 +251,8 @@ class NmpcPlanner:
                     f"the new plan violates the margin by {sol.slack:.3g} m; previous plan "
                     f"shifted by {self._plan_age + 1} step(s), still clear")
             braking = self._braking(obs)
-            if self.program.node_clearance(braking[1], p) > self.program.node_clearance(
-                    sol.poses, p):
+            if not self._restores_margin(sol.poses, p) and self.program.node_clearance(
+                    braking[1], p) > self.program.node_clearance(sol.poses, p):
                 self._warm = (sol.w, sol.lam_x, sol.lam_g)
                 self._plan = None
                 return self._result(
@@ -273,6 +275,17 @@ class NmpcPlanner:
                       "cost_parts": self.program.cost_parts(sol.w, p)},
                 config=self._config_view)
         return self._fallback(obs, p, attempts, counts, info, t0)
+
+    def _restores_margin(self, poses, p) -> bool:
+        """Whether a plan that violates the margin gets out of the violation: it never comes
+        closer to an obstacle than the robot is now (nor than the margin) and its last state
+        is clear by the margin again. Braking keeps the current gap, so without this rule a
+        robot that starts a step inside the margin brakes for ever next to the obstacle
+        (issue 12's braking deadlock); such a plan is preferred to standing still."""
+        gaps = self.program.stage_clearance(poses, p)
+        margin = self.spec.collision_margin
+        return bool(gaps[-1] >= margin - _SLACK_TOL
+                    and gaps[1:].min(initial=np.inf) >= min(gaps[0], margin) - _SLACK_TOL)
 
     def _result(self, plan, p, counts, t0, **fields) -> PlanResult:
         """A PlanResult for a plan that is not the solver's: ``plan`` = (commands (N, 2) or
