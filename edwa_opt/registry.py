@@ -158,7 +158,7 @@ def _build(spec: PlannerSpec, robot: RobotLimits, config, preset_name: str):
 
 
 def make_planner(name: str, robot: RobotLimits | None = None, preset: str | Preset = "paper",
-                 **options):
+                 *, recovery=False, **options):
     """Build a registered planner by name.
 
     Parameters
@@ -172,6 +172,11 @@ def make_planner(name: str, robot: RobotLimits | None = None, preset: str | Pres
     **options
         Flat options overriding the preset (``horizon_steps=20``, ``alpha=0.5``, ...), or
         whole sections (``objective=ObjectiveWeights(...)``).
+    recovery : bool or RecoveryConfig
+        Wrap the planner in :class:`edwa_opt.recovery.RecoveryPlanner` (rotate, back up,
+        wait, re-plan when it stops making progress): ``True`` with the default
+        :class:`~edwa_opt.recovery.RecoveryConfig`, or with the one given. ``False`` (the
+        default) returns the bare planner.
 
     Raises
     ------
@@ -194,7 +199,22 @@ def make_planner(name: str, robot: RobotLimits | None = None, preset: str | Pres
         raise ConfigurationError(f"robot must be a RobotLimits, got {type(robot).__name__}")
     spec = planner_spec(name)
     config = make_config(name, preset_obj, **options)
-    return _build(spec, robot, config, preset_obj.name)
+    planner = _build(spec, robot, config, preset_obj.name)
+    return _with_recovery(planner, recovery)
+
+
+def _with_recovery(planner, recovery):
+    """``planner``, wrapped in a RecoveryPlanner when ``recovery`` asks for one."""
+    if recovery is False or recovery is None:
+        return planner
+    from .recovery import RecoveryConfig, RecoveryPlanner
+
+    if recovery is True:
+        return RecoveryPlanner(planner)
+    if isinstance(recovery, RecoveryConfig):
+        return RecoveryPlanner(planner, recovery)
+    raise ConfigurationError(f"recovery must be True, False or a RecoveryConfig, got "
+                             f"{recovery!r}")
 
 
 def resolve_config(name: str, robot: RobotLimits | None = None,

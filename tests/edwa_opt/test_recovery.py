@@ -113,3 +113,19 @@ def test_wait_and_replan_report_what_ran():
 def test_bad_configs_name_the_field(kwargs, match):
     with pytest.raises(ConfigurationError, match=match):
         RecoveryConfig(**kwargs)
+
+
+def test_make_planner_wraps_in_recovery_when_asked():
+    from edwa_opt import make_planner
+    from edwa_opt.errors import ConfigurationError
+    from edwa_opt.recovery import RecoveryConfig, RecoveryPlanner
+
+    assert not isinstance(make_planner("dwa"), RecoveryPlanner)
+    wrapped = make_planner("edwa-error", recovery=True, horizon_steps=20)
+    assert isinstance(wrapped, RecoveryPlanner) and wrapped.name == "edwa-error+recovery"
+    assert wrapped.inner.config.search.horizon_steps == 20
+    cfg = RecoveryConfig(behaviours=("rotate", "wait"))
+    assert make_planner("dwa", recovery=cfg).config is cfg
+    import pytest
+    with pytest.raises(ConfigurationError, match="recovery"):
+        make_planner("dwa", recovery="yes")
