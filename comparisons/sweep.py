@@ -47,7 +47,9 @@ from .results import (EpisodeStore, first_differences, run_configuration, write_
                       write_parquet, write_rows_csv)
 from .tables import Column, Table, markdown_document
 
-__all__ = ["MOTIONS", "SweepConfig", "SweepResult", "scene_seed", "sweep_tasks", "run_sweep",
+__all__ = ["CYLINDER_MODES", "CYLINDER_COLUMNS", "CylinderSweepConfig", "run_cylinder_episode",
+           "summarise_cylinder_rows", "run_cylinder_sweep",
+           "MOTIONS", "SweepConfig", "SweepResult", "scene_seed", "sweep_tasks", "run_sweep",
            "summarise", "summary_tables"]
 
 MOTIONS = ("static", "moving")
@@ -362,3 +364,178 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
     files["markdown"].write_text(md)
     return SweepResult(rows=rows, files=files, ran=len(pending), skipped=skipped,
                        tables=tables)
+
+
+# ============================================================== the cylinder-field family
+CYLINDER_MODES: tuple[str, ...] = ("bare", "global_path")
+"""How a planner drives a cylinder field: on its own towards the goal, or following the
+global path (:class:`edwa_opt.navigation.PathFollowingPlanner`) of the field's occupancy grid."""
+CYLINDER_COLUMNS: tuple[str, ...] = (
+    "seed", "planner", "mode", "outcome", "success", "collision", "stuck", "steps", "time",
+    "optimal_time", "score", "recoveries", "min_clearance")
+
+
+@dataclass(frozen=True, slots=True)
+class CylinderSweepConfig:
+    """The dense-field benchmark (issue 12 item 7): seeded cylinder fields
+    (:func:`edwa_opt.cylinder_fields.cylinder_field`), every planner in every mode, scored by
+    the traversal score.
+
+    Parameters
+    ----------
+    planners : tuple of str
+        Registered planner names.
+    n_fields : int
+        Fields, seeds ``base_seed … base_seed + n_fields − 1`` (≥ 1).
+    modes : tuple of str
+        From :data:`CYLINDER_MODES`.
+    base_seed : int
+        ≥ 0.
+    recovery : bool
+        Wrap every planner in :class:`edwa_opt.recovery.RecoveryPlanner` (with the field's
+        walls and a trigger shorter than the episode's stuck window, so a stuck episode has
+        had its recovery tried).
+    reverse_speed : float
+        The robot's |v_min|, m/s (≥ 0): 0 is forward-only; a reversing robot lets recovery back
+        up.
+    stuck_window : float
+        The simulator's stuck window, s (> 0; :class:`edwa_opt.stuck.StuckCriterion`).
+    cylinders : CylinderFieldConfig
+        How the fields are drawn (robot radius, v_max, step cap).
+    options : mapping of planner name to mapping of options
+        Planner options; every planner gets ``velocity_rule="forward"`` unless set here
+        (the reversing robot's velocity term, see :func:`formulations.costs.velocity`).
+    """
+
+    planners: tuple[str, ...] = ("dwa", "edwa-error", "nmpc")
+    n_fields: int = 50
+    modes: tuple[str, ...] = CYLINDER_MODES
+    base_seed: int = 0
+    recovery: bool = True
+    reverse_speed: float = 0.2
+    stuck_window: float = 20.0
+    cylinders: Any = None
+    options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        from edwa_opt.cylinder_fields import CylinderFieldConfig
+
+        object.__setattr__(self, "planners", _tuple("planners", self.planners))
+        require_int("n_fields", self.n_fields, lo=1)
+        modes = _tuple("modes", self.modes)
+        for m in modes:
+            if m not in CYLINDER_MODES:
+                raise ConfigurationError(f"modes must be among {CYLINDER_MODES}, got {m!r}")
+        object.__setattr__(self, "modes", modes)
+        require_int("base_seed", self.base_seed, lo=0)
+        require_number("reverse_speed", self.reverse_speed, lo=0.0, hi=1e3)
+        require_number("stuck_window", self.stuck_window, lo=0.0, lo_open=True, hi=1e4)
+        if self.cylinders is None:
+            object.__setattr__(self, "cylinders", CylinderFieldConfig())
+        elif not isinstance(self.cylinders, CylinderFieldConfig):
+            raise ConfigurationError(f"cylinders must be a CylinderFieldConfig, got "
+                                     f"{self.cylinders!r}")
+        opts = {str(k): {"velocity_rule": "forward", **dict(v)}
+                for k, v in dict(self.options).items()}
+        for name in self.planners:
+            opts.setdefault(name, {"velocity_rule": "forward"})
+            make_config(name, **opts[name])   # unknown planner or option: fail now
+        object.__setattr__(self, "options", opts)
+
+    def robot(self):
+        """The field's robot: the paper's turn rate and accelerations, the field's radius and
+        v_max, reversing at ``reverse_speed``."""
+        from edwa_opt.presets import PAPER
+
+        return PAPER.robot.replace(v_min=-self.reverse_speed, v_max=self.cylinders.v_max,
+                                   radius=self.cylinders.robot_radius)
+
+    def tasks(self) -> list[tuple]:
+        """(seed, planner, mode, config) of every episode, field by field."""
+        return [(self.base_seed + i, p, m, self) for i in range(self.n_fields)
+                for p in self.planners for m in self.modes]
+
+
+def run_cylinder_episode(task) -> dict:
+    """One cylinder-field episode (spawn-safe, top-level): the row of
+    :data:`CYLINDER_COLUMNS`."""
+    from edwa_opt.cylinder_fields import cylinder_field, optimal_time, traversal_score
+    from edwa_opt.navigation import GlobalPlanner, NavigationConfig, OccupancyGrid
+    from edwa_opt.navigation import PathFollowingPlanner
+    from edwa_opt.recovery import RecoveryConfig, RecoveryPlanner
+    from edwa_opt.registry import make_planner
+    from edwa_opt.simulator import simulate
+    from edwa_opt.stuck import StuckCriterion
+
+    seed, name, mode, c = task
+    f = c.cylinders
+    scene = cylinder_field(seed, f)
+    ot = optimal_time(scene, f.robot_radius, f.v_max, f.resolution)
+    robot = c.robot()
+    planner = make_planner(name, robot=robot, **c.options.get(name, {}))
+    if mode == "global_path":
+        # the grid inflated by the robot's radius (cell centres clear of the discs), the one
+        # that proved the field solvable; the path follower plans on it as it is
+        grid = OccupancyGrid.from_scenario(scene, f.resolution, inflation=f.robot_radius)
+        planner = PathFollowingPlanner(planner, GlobalPlanner(grid, 0.0, margin=0.0),
+                                       NavigationConfig(lookahead=1.5))
+    if c.recovery:
+        trigger = StuckCriterion(window=4.0, displacement=0.15, progress=0.1)
+        planner = RecoveryPlanner(planner, RecoveryConfig(trigger=trigger), walls=scene.walls,
+                                  robot=robot)
+    log = simulate(planner, scene, robot,
+                   stuck=StuckCriterion(window=c.stuck_window, displacement=0.25, progress=0.1))
+    t = float(log.times[-1])
+    return {"seed": seed, "planner": name, "mode": mode, "outcome": log.outcome,
+            "success": int(log.success), "collision": int(log.outcome == "collision"),
+            "stuck": int(log.outcome == "stuck"), "steps": log.n_steps, "time": t,
+            "optimal_time": ot, "score": traversal_score(log.success, t, ot),
+            "recoveries": len(getattr(planner, "history", ())),
+            "min_clearance": float(log.clearance.min()) if log.n_steps else float("nan")}
+
+
+def summarise_cylinder_rows(rows: Sequence[Mapping]) -> list[dict]:
+    """Per (planner, mode): fields, success / collision / stuck rates, mean time of the
+    successes, mean traversal score, and how many stuck episodes had a recovery tried."""
+    out = []
+    keys = sorted({(r["planner"], r["mode"]) for r in rows})
+    for planner, mode in keys:
+        sel = [r for r in rows if r["planner"] == planner and r["mode"] == mode]
+        n = len(sel)
+        ok = [float(r["time"]) for r in sel if int(r["success"])]
+        stuck = [r for r in sel if int(r["stuck"])]
+        out.append({"planner": planner, "mode": mode, "fields": n,
+                    "success": sum(int(r["success"]) for r in sel) / n,
+                    "collision": sum(int(r["collision"]) for r in sel) / n,
+                    "stuck": len(stuck) / n,
+                    "time_success": float(np.mean(ok)) if ok else float("nan"),
+                    "score": float(np.mean([float(r["score"]) for r in sel])),
+                    "stuck_with_recovery": sum(int(r["recoveries"]) > 0 for r in stuck)})
+    return out
+
+
+def run_cylinder_sweep(config: CylinderSweepConfig, out=None,
+                       executor: Executor | None = None) -> tuple[list[dict], list[dict]]:
+    """Run the cylinder-field family; returns (rows, summary) and, with ``out``, writes
+    ``cylinder_episodes.csv`` and ``cylinder_summary.md`` there."""
+    import csv
+
+    executor = SerialExecutor() if executor is None else executor
+    rows = sorted((row for _, row in executor.map_unordered(run_cylinder_episode,
+                                                             config.tasks())),
+                  key=lambda r: (r["seed"], r["planner"], r["mode"]))
+    summary = summarise_cylinder_rows(rows)
+    if out is not None:
+        out = Path(out)
+        out.mkdir(parents=True, exist_ok=True)
+        with open(out / "cylinder_episodes.csv", "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=CYLINDER_COLUMNS)
+            w.writeheader()
+            w.writerows(rows)
+        lines = ["| planner | mode | fields | success | collision | stuck | time (s) | score "
+                 "| stuck with recovery tried |", "|---|---|---|---|---|---|---|---|---|"]
+        lines += [f"| {s['planner']} | {s['mode']} | {s['fields']} | {s['success']:.0%} | "
+                  f"{s['collision']:.0%} | {s['stuck']:.0%} | {s['time_success']:.1f} | "
+                  f"{s['score']:.3f} | {s['stuck_with_recovery']} |" for s in summary]
+        (out / "cylinder_summary.md").write_text("\n".join(lines) + "\n")
+    return rows, summary
