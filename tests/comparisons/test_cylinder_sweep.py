@@ -1,0 +1,51 @@
+"""The cylinder-field family of the sweep (issue 12 item 7)."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from comparisons.sweep import (CYLINDER_COLUMNS, CylinderSweepConfig, run_cylinder_sweep,
+                               summarise_cylinder_rows)
+from edwa_opt.cylinder_fields import traversal_score
+from edwa_opt.errors import ConfigurationError
+
+
+def test_config_validates_and_gives_every_planner_the_forward_velocity_rule():
+    c = CylinderSweepConfig(planners=("dwa", "nmpc"), n_fields=2,
+                            options={"dwa": {"horizon_steps": 20}})
+    assert c.options["dwa"] == {"velocity_rule": "forward", "horizon_steps": 20}
+    assert c.options["nmpc"] == {"velocity_rule": "forward"}
+    assert c.robot().v_min == -0.2 and c.robot().radius == c.cylinders.robot_radius
+    assert len(c.tasks()) == 2 * 2 * 2
+    with pytest.raises(ConfigurationError, match="modes"):
+        CylinderSweepConfig(modes=("teleport",))
+    with pytest.raises(ConfigurationError, match="unknown option"):
+        CylinderSweepConfig(planners=("dwa",), options={"dwa": {"alhpa": 1}})
+
+
+def test_one_field_with_the_global_path(tmp_path):
+    c = CylinderSweepConfig(planners=("edwa-error",), n_fields=1, modes=("global_path",),
+                            base_seed=2)
+    rows, summary = run_cylinder_sweep(c, tmp_path)
+    (row,) = rows
+    assert set(row) == set(CYLINDER_COLUMNS)
+    assert row["success"] + row["collision"] + row["stuck"] <= 1
+    assert row["score"] == pytest.approx(traversal_score(bool(row["success"]), row["time"],
+                                                         row["optimal_time"]))
+    with open(tmp_path / "cylinder_episodes.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == 1
+    assert "edwa-error" in (tmp_path / "cylinder_summary.md").read_text()
+    assert summary[0]["fields"] == 1 and summary[0]["success"] == row["success"]
+
+
+def test_summary_rates():
+    rows = [{"planner": "dwa", "mode": "bare", "success": s, "collision": c, "stuck": k,
+             "time": t, "score": sc, "recoveries": r}
+            for s, c, k, t, sc, r in ((1, 0, 0, 40.0, 0.5, 0), (0, 1, 0, 3.0, 0.0, 0),
+                                      (0, 0, 1, 30.0, 0.0, 2), (1, 0, 0, 60.0, 0.4, 1))]
+    (s,) = summarise_cylinder_rows(rows)
+    assert (s["success"], s["collision"], s["stuck"]) == (0.5, 0.25, 0.25)
+    assert s["time_success"] == 50.0 and s["score"] == pytest.approx(0.225)
+    assert s["stuck_with_recovery"] == 1
