@@ -1,9 +1,10 @@
 """The closed loop: observe, plan, saturate, integrate, move obstacles, check collision.
 
 An episode always ends: the goal is reached (:meth:`Scenario.at_goal`: within the tolerance,
-and at the goal heading when the scenario asks for one) or a collision happens (``terminated``), or the
-step cap is hit (``truncated``); with a :class:`~edwa_opt.stuck.StuckCriterion` it also ends
-when the robot makes no progress (outcome ``"stuck"``, terminated); a planner that raises ends its episode with outcome
+and at the goal heading when the scenario asks for one) or a collision happens
+(``terminated``), or the step cap is hit (``truncated``); with a
+:class:`~edwa_opt.stuck.StuckCriterion` it also ends when the robot makes no progress (outcome
+``"stuck"``, terminated); a planner that raises ends its episode with outcome
 ``"planner_error"`` instead of crashing a sweep. Loops count integer steps.
 """
 

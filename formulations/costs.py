@@ -180,8 +180,9 @@ def velocity(v, v_max: float, v_min: float = 0.0, rule: str = "affine",
     rule : {"affine", "forward"}
         See above (:data:`VELOCITY_RULES`).
     smoothing : float
-        ε ≥ 0, m/s: with ``"forward"``, max(v, 0) is replaced by (v + sqrt(v² + ε²) − ε)/2 (0 at
-        v = 0, within ε/2 of max(v, 0), smooth) for gradient-based optimisers; 0 is the kink.
+        ε ≥ 0, m/s: with ``"forward"``, max(v, 0) is replaced by (v + sqrt(v² + ε²) − ε)/2
+        (0 at v = 0, within ε/2 of max(v, 0), smooth) for gradient-based optimisers; 0 is the
+        kink.
 
     Examples
     --------

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from edwa_opt import get_fixture, make_planner, simulate
+from edwa_opt import make_planner, simulate
 from edwa_opt.errors import ConfigurationError
 from edwa_opt.goal_alignment import GoalAlignment, GoalAlignmentConfig
 from edwa_opt.protocol import Observation, PlanStatus

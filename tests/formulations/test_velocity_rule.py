@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings as hsettings
 from hypothesis import strategies as st
 
-from formulations.costs import VELOCITY_RULES, ObjectiveWeights, velocity
+from formulations.costs import VELOCITY_RULES, velocity
 from formulations.search import window_search
 from tests.paper import ROBOT, settings, weights
 
