@@ -403,7 +403,8 @@ class CylinderSweepConfig:
     cylinders : CylinderFieldConfig
         How the fields are drawn (robot radius, v_max, step cap).
     options : mapping of planner name to mapping of options
-        Planner options; every planner gets ``velocity_rule="forward"`` unless set here
+        Planner options; every planner that has the option gets ``velocity_rule="forward"``
+        unless set here
         (the reversing robot's velocity term, see :func:`formulations.costs.velocity`).
     """
 
@@ -435,10 +436,17 @@ class CylinderSweepConfig:
         elif not isinstance(self.cylinders, CylinderFieldConfig):
             raise ConfigurationError(f"cylinders must be a CylinderFieldConfig, got "
                                      f"{self.cylinders!r}")
-        opts = {str(k): {"velocity_rule": "forward", **dict(v)}
-                for k, v in dict(self.options).items()}
+        from edwa_opt.registry import planner_spec
+
+        given = {str(k): dict(v) for k, v in dict(self.options).items()}
+        unused = sorted(set(given) - set(self.planners))
+        if unused:
+            raise ConfigurationError(f"options given for planner(s) {unused} not in the sweep")
+        opts = {}
         for name in self.planners:
-            opts.setdefault(name, {"velocity_rule": "forward"})
+            rule = {"velocity_rule": "forward"} \
+                if "velocity_rule" in planner_spec(name).option_names() else {}
+            opts[name] = {**rule, **given.get(name, {})}
             make_config(name, **opts[name])   # unknown planner or option: fail now
         object.__setattr__(self, "options", opts)
 
