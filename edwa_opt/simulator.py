@@ -1,13 +1,15 @@
 """The closed loop: observe, plan, saturate, integrate, move obstacles, check collision.
 
-An episode always ends: the goal is reached or a collision happens (``terminated``), or the
-step cap is hit (``truncated``); with a :class:`~edwa_opt.stuck.StuckCriterion` it also ends
-when the robot makes no progress (outcome ``"stuck"``, terminated). Nothing raised inside the
-loop escapes it: a planner, observer or clearance check that raises ends its episode with
-outcome ``"planner_error"``, ``"observer_error"`` or ``"metric_error"`` (the traceback is the
-message) instead of crashing a sweep, and after a planner or observer error the robot brakes
-for one recorded step (the hardest braking command inside V_c ∩ V_d, status
-``solver_failure``). Loops count integer steps.
+An episode always ends: the goal is reached (:meth:`Scenario.at_goal`: within the tolerance,
+and at the goal heading when the scenario asks for one) or a collision happens
+(``terminated``), or the step cap is hit (``truncated``); with a
+:class:`~edwa_opt.stuck.StuckCriterion` it also ends when the robot makes no progress (outcome
+``"stuck"``, terminated). Nothing raised inside the loop escapes it: a planner, observer or
+clearance check that raises ends its episode with outcome ``"planner_error"``,
+``"observer_error"`` or ``"metric_error"`` (the traceback is the message) instead of crashing
+a sweep, and after a planner or observer error the robot brakes for one recorded step (the
+hardest braking command inside V_c ∩ V_d, status ``solver_failure``). Loops count integer
+steps.
 """
 
 from __future__ import annotations
@@ -142,7 +144,8 @@ def observe(scenario: Scenario, state: np.ndarray, t: float) -> Observation:
     centers, velocities = scenario.obstacles.state([t])
     return Observation(state=state, goal=scenario.goal, start=scenario.start[:2],
                        obstacle_centers=centers[0], obstacle_radii=scenario.obstacles.radii,
-                       obstacle_velocities=velocities[0], time=t)
+                       obstacle_velocities=velocities[0], time=t,
+                       goal_heading=scenario.goal_heading)
 
 
 def swept_clearance(pose, command, t0: float, dt: float, scenario: Scenario,
@@ -292,9 +295,6 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     name = getattr(planner, "name", type(planner).__name__)
     observer = observe if observer is None else observer
 
-    def goal_distance(s):
-        return float(np.hypot(*(s[:2] - np.asarray(scenario.goal))))
-
     def step_clearance(pose, cmd, t):
         """(gap to the discs and extra obstacles, gap to the walls) over the step, m."""
         # The Euler plant drives a straight segment (the heading turns only at the step's end).
@@ -319,7 +319,7 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
             planner.reset(first)
         except Exception:  # a failing reset is the planner's failure too, not the sweep's
             outcome, message, cap = "planner_error", traceback.format_exc(limit=8), 0
-    if cap and goal_distance(state) <= scenario.goal_tolerance:
+    if cap and scenario.at_goal(state[:3]):
         outcome, message, cap = "goal", "started within the goal tolerance", 0
     for k in range(cap):
         t = k * dt
@@ -363,7 +363,7 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
             what = "contact" if gap < 0 else "contact with a wall"
             outcome, message = "collision", f"{what} during step {k} (t = {t:.2f} s)"
             break
-        if goal_distance(state) <= scenario.goal_tolerance:
+        if scenario.at_goal(state[:3]):
             outcome, message = "goal", f"goal reached after {k + 1} steps"
             break
         if stuck is not None and is_stuck(np.array(states[-look_back:])[:, :2], scenario.goal,

@@ -26,7 +26,7 @@ from formulations.nmpc_inputs import PARAMETER_FIELDS, ParameterLayout
 def _random_fields(rng, n):
     return {"state": rng.normal(size=5), "goal": rng.normal(size=2), "start": rng.normal(size=2),
             "centers": rng.normal(size=(n, 2)), "velocities": rng.normal(size=(n, 2)),
-            "radii": rng.uniform(0.1, 2.0, n)}
+            "radii": rng.uniform(0.1, 2.0, n), "approach": rng.uniform(0.0, 1.0, 2)}
 
 
 @settings(max_examples=40, deadline=None)
@@ -35,7 +35,7 @@ def test_pack_then_unpack_returns_the_inputs(n, seed):
     layout = ParameterLayout(n)
     fields = _random_fields(np.random.default_rng(seed), n)
     p = layout.pack(**fields)
-    assert p.shape == (layout.size,) == (9 + 5 * n,)
+    assert p.shape == (layout.size,) == (11 + 5 * n,)
     out = layout.unpack(p)
     assert tuple(out) == PARAMETER_FIELDS
     for name in PARAMETER_FIELDS:
@@ -57,7 +57,9 @@ def test_fields_tile_the_vector_in_order_row_by_row(n):
     p = layout.pack(np.arange(5), [5, 6], [7, 8], np.arange(2 * n).reshape(n, 2) + 9,
                     np.arange(2 * n).reshape(n, 2) + 9 + 2 * n, np.arange(n) + 9 + 4 * n + 1)
     np.testing.assert_array_equal(p[:9 + 4 * n], np.arange(9 + 4 * n))
-    np.testing.assert_array_equal(p[9 + 4 * n:], np.arange(n) + 9 + 4 * n + 1)
+    np.testing.assert_array_equal(p[9 + 4 * n:9 + 5 * n], np.arange(n) + 9 + 4 * n + 1)
+    # approach (off by default: a = 0, a cap no speed reaches)
+    assert p[9 + 5 * n] == 0.0 and p[10 + 5 * n] >= 1e3
 
 
 def test_wrong_sizes_are_rejected():
@@ -67,7 +69,7 @@ def test_wrong_sizes_are_rejected():
         layout.pack(**{**fields, "centers": fields["centers"][:1]})
     with pytest.raises(ValueError, match=r"goal must have shape \(2,\)"):
         layout.pack(**{**fields, "goal": [1.0, 2.0, 3.0]})
-    with pytest.raises(ValueError, match="has 19 entries, got 18"):
+    with pytest.raises(ValueError, match="has 21 entries, got 18"):
         layout.unpack(np.zeros(18))
     for bad in (-1, 1.5, True):
         with pytest.raises(ValueError, match="max_obstacles must be an integer >= 0"):
