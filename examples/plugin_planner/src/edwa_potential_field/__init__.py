@@ -22,7 +22,7 @@ import numpy as np
 
 from edwa_opt import ConfigurationError, PlannerSpec, PlanResult, PlanStatus, RobotLimits
 from edwa_opt.config_io import config_view
-from edwa_opt.validation import require_finite_observation, require_int, require_number
+from edwa_opt.validation import require_valid_observation, require_int, require_number
 from formulations.backend import wrap_angle
 from formulations.costs import ObjectiveWeights, trajectory_terms
 from formulations.dynamics import rollout
@@ -110,7 +110,7 @@ class PotentialFieldPlanner:
 
     def plan(self, observation) -> PlanResult:
         t0 = time.perf_counter()
-        require_finite_observation(observation)
+        require_valid_observation(observation)
         c = self.config
         x, y, th, v, w = observation.state
         p = observation.state[:2]
