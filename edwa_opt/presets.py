@@ -99,6 +99,8 @@ class NmpcPreset:
     retry: bool
     blocks: int | None = None
     terminal_speed: float | None = None
+    objective_form: str = "progress"
+    change_weight: float = 0.0
 
     def __post_init__(self) -> None:
         require_number("progress", self.progress, 0.0)
@@ -193,7 +195,8 @@ class Preset:
             max_obstacles=n.max_obstacles, progress_mode=n.progress_mode,
             slack_weight=n.slack_weight, smoothness=n.smoothness, sharpness=n.sharpness,
             kink_smoothing=n.kink_smoothing, terminal_braking=n.terminal_braking,
-            terminal_weight=n.terminal_weight, blocks=n.blocks, terminal_speed=n.terminal_speed)
+            terminal_weight=n.terminal_weight, blocks=n.blocks, terminal_speed=n.terminal_speed,
+            objective_form=n.objective_form, change_weight=n.change_weight)
 
     # ------------------------------------------------------------ reporting
     def to_dict(self) -> dict:
@@ -317,6 +320,15 @@ _PAPER_REASONS = {
     "nmpc.retry": "After a failed solve, one cold retry before falling back.",
     "nmpc.blocks": "None: no move blocking (K = N).",
     "nmpc.terminal_speed": "None: v_max/2.",
+    "nmpc.objective_form": "\"progress\": the objective the NMPC was tuned with (raw terms, "
+                           "smooth clearance, the progress reward; it reaches every scene). "
+                           "\"window\" (nmpc-window) is EDWA's G with the step's window sums "
+                           "as constants, the same objective as edwa; \"smooth\" "
+                           "(nmpc-smooth) adds change_weight's penalty on command changes.",
+    "nmpc.change_weight": "0: only the \"smooth\" form uses it, and the nmpc-smooth spec sets "
+                          "0.3 there (w_Δ on the mean squared normalised command change, "
+                          "measured on paper_scene_1/2 and classic: see the README's NMPC "
+                          "objectives section).",
     "goal_seeking.k_v": "A baseline without obstacle avoidance: 1/s from distance to speed.",
     "goal_seeking.k_omega": "2/s from heading error to turn rate.",
 }
@@ -336,7 +348,8 @@ PAPER = Preset(
                     smoothness=1e-3, sharpness=20.0, kink_smoothing=0.05,
                     terminal_braking=True, terminal_weight=0.0,
                     solver=SolverSettings(name="fatrop", options={}, jit=False),
-                    seeding="none", warm_start=True, retry=True),
+                    seeding="none", warm_start=True, retry=True, objective_form="progress",
+                    change_weight=0.3),
     goal_seeking=GoalSeekingGains(k_v=1.0, k_omega=2.0),
     reasons=_PAPER_REASONS,
 )

@@ -38,6 +38,9 @@ __all__ = [
     "objective_terms",
     "trajectory_terms",
     "objective",
+    "NORMALISED_TERMS",
+    "window_sums",
+    "normalised_objective",
 ]
 
 HEADING_TERMS: tuple[str, ...] = ("heading", "dh")
@@ -345,7 +348,7 @@ eq. 10), ``clearance`` (eq. 6's dist), ``velocity`` (eq. 8's vel), ``progress`` 
 
 def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
                     weights: ObjectiveWeights, smoothing: float = 0.0,
-                    v_min: float = 0.0) -> dict:
+                    v_min: float = 0.0, heading_error=None) -> dict:
     """Raw (un-normalised) terms of G for trajectories ending at ``end_pose``.
 
     Parameters
@@ -367,6 +370,10 @@ def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
     v_min : float
         Robot's minimum linear velocity, m/s (< v_max); :func:`velocity` maps [v_min, v_max]
         to [0, 1] (0, the default, is eq. 8 as printed). Both planners pass the robot's.
+    heading_error : array or symbol, optional
+        θ of eq. 7 given instead of computed from ``end_pose`` (the NMPC's window form
+        carries it as an epigraph variable e ≥ |θ|, exact at its optimum because G decreases
+        in |θ|, and smooth where |θ| has its kink).
 
     Returns
     -------
@@ -377,7 +384,8 @@ def objective_terms(end_pose, v, min_distance, goal, start, v_max: float,
         floors it with :func:`floored_progress`), and ``aim``: the heading-like term that G
         uses (``heading`` for DWA, ``weighted_heading`` for EDWA).
     """
-    h = heading(end_pose, goal, smoothing)
+    h = heading(end_pose, goal, smoothing) if heading_error is None \
+        else 1 - heading_error / math.pi
     d_ratio = goal_distance_ratio(end_pose, goal, start, smoothing)
     dh = distance_weighted_heading(h, d_ratio, weights.reading)
     terms = {
@@ -451,4 +459,73 @@ def objective(terms: Mapping, weights: ObjectiveWeights, normalisation: str = "n
     total = 0.0
     for w, key in parts:
         total = total + w * normalise(terms[key], normalisation, mask)
+    return total
+
+
+NORMALISED_TERMS: tuple[str, ...] = ("aim", "clearance", "velocity", "progress")
+"""The terms eq. 12-14 normalise, in the order their sums are stored (the window search's
+``SCORED_TERMS``)."""
+
+
+def window_sums(terms: Mapping, mask=None) -> dict[str, float]:
+    """The denominators of eq. 12-14: each normalised term summed over the samples in ``mask``.
+
+    ``normalise(values, "sum", mask)`` is ``values / S`` (0 where S = 0) with exactly these
+    S; with them fixed, :func:`normalised_objective` is the window search's G as a function
+    of one trajectory's raw terms, which is what the NMPC's ``"window"`` form optimises.
+
+    Parameters
+    ----------
+    terms : Mapping[str, array (S,)]
+        Raw terms of the samples (:func:`objective_terms`, progress floored as the window
+        search scores it).
+    mask : array_like of bool, shape (S,), optional
+        The samples that take part (the admissible ones); all when None.
+
+    Returns
+    -------
+    dict[str, float]
+        One sum per key of :data:`NORMALISED_TERMS`.
+    """
+    out = {}
+    for key in NORMALISED_TERMS:
+        values = np.asarray(terms[key], dtype=float)
+        keep = np.ones(values.shape, bool) if mask is None else np.asarray(mask, bool)
+        out[key] = float(np.where(keep, values, 0.0).sum(axis=-1))
+    return out
+
+
+def normalised_objective(terms: Mapping, sums, weights: ObjectiveWeights):
+    """G of eq. 5 / 9 after eq. 12-14 with the denominators given as constants.
+
+    ``G = α·aim/S_aim + β·clearance/S_clearance + γ·velocity/S_velocity
+    (+ progress·progress/S_progress)``; a term whose sum is 0 carries no preference and
+    contributes 0, as in :func:`normalise`. With the sums of :func:`window_sums` over a
+    window's admissible samples this is, sample by sample, the score the window search gives
+    (the same divisions in the same order), and it is defined for any trajectory: numbers or
+    CasADi symbols (the sums may be NLP parameters).
+
+    Parameters
+    ----------
+    terms : Mapping
+        Raw terms (numbers, arrays or symbols) with the keys of :data:`NORMALISED_TERMS`.
+    sums : Mapping or sequence
+        S per key of :data:`NORMALISED_TERMS` (a sequence in that order).
+    weights : ObjectiveWeights
+    """
+    if not isinstance(sums, Mapping):
+        sums = dict(zip(NORMALISED_TERMS, (sums[i] for i in range(len(NORMALISED_TERMS)))))
+    parts = [(weights.alpha, "aim"), (weights.beta, "clearance"), (weights.gamma, "velocity")]
+    if weights.progress > 0:
+        parts.append((weights.progress, "progress"))
+    total = 0
+    for w, key in parts:
+        s, value = sums[key], terms[key]
+        if B.is_symbolic(s, value):
+            share = B.if_else(s == 0, 0.0, value / B.if_else(s == 0, 1.0, s))
+        else:
+            s = np.asarray(s, dtype=float)
+            share = np.where(s == 0.0, 0.0, np.asarray(value, dtype=float)
+                             / np.where(s == 0.0, 1.0, s))
+        total = total + w * share
     return total

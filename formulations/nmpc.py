@@ -15,7 +15,8 @@ Layout (``n`` obstacle slots, N steps)::
     state  x_k = [p_x, p_y, θ, v_prev, ω_prev, m (, σ)]    k = 0 … N
     input  u_k = [v, ω]                                      k = 0 … N-1
     w      = [x_0, u_0, x_1, u_1, …, x_{N-1}, u_{N-1}, x_N]  (the order Fatrop requires)
-    p      = [x, y, θ, v, ω | goal (2) | start (2) | centres (n·2) | velocities (n·2) | radii (n)]
+    p      = [x, y, θ, v, ω | goal (2) | start (2) | centres (n·2) | velocities (n·2) | radii (n)
+              | normalisers (4, the "window" form only)]
              (written down once, as :class:`~formulations.nmpc_inputs.ParameterLayout`)
 
 The previous command rides in the state so that every constraint couples one stage only (the
@@ -23,8 +24,25 @@ rate limit |u_k − u_{k−1}| ≤ (a·dt, b·dt) is ``u_k − x_k[3:5]``), whic
 structure-exploiting solvers need. ``m`` is an epigraph variable for eq. 6's l (the smallest
 surface distance over the predicted states), carried constant along the horizon: the
 constraints m ≤ d_kj make m the trajectory's clearance at the optimum, the objective rewards it
-through :func:`formulations.costs.smooth_clearance`, and its lower bound (the margin, or the
-margin minus an exactly-penalised slack σ ≥ 0) is the collision constraint itself.
+through :func:`formulations.costs.smooth_clearance` (eq. 6 itself, m ≤ L, in the ``"window"``
+form), and its lower bound (the margin, or the margin minus an exactly-penalised slack σ ≥ 0)
+is the collision constraint itself.
+
+The objective has three forms (:data:`~formulations.nmpc_spec.OBJECTIVE_FORMS`), with
+R = (1/N)·Σ_k (Δv_k/(a·dt))² + (Δω_k/(b·dt))² the mean squared command change (Δ_0 from the
+current command)::
+
+    progress:  J = −[α·Dh(x_N) + β·dist_s(m) + γ·vel(v̄) + w_p·(1 − mean_k Dist(x_k))] + w_s·R
+    window:    J = −[α·aim(x_N)/S_a + β·dist(m)/S_c + γ·vel(v̄)/S_v (+ w_p·max(0, prog)/S_p)]
+                   + w_s·R,   m ≤ L, S the step's window sums (the ``normalisers`` of p)
+    smooth:    the progress form with w_s replaced by w_Δ = ``change_weight``
+
+(+ w_σ·σ + w_T·eᵀPe in all three). With one constant command (``blocks=1``) the window form's
+G is the window search's own score of that command, term by term, except that the program
+measures l at the nodes x_0 … x_N where the search takes the minimum over the continuous
+arc: l_nodes ≥ l_arc (by at most the sagitta between two nodes, < v·dt/2), so
+G_program ≥ G_search by β·(dist(l_nodes) − dist(l_arc))/S_c and no more
+(tests/formulations/test_nmpc_objective.py).
 """
 
 from __future__ import annotations
@@ -35,19 +53,21 @@ import casadi as ca
 import numpy as np
 
 from . import backend as B
-from .costs import (objective, objective_terms, running_progress, smooth_clearance,
-                    trajectory_terms)
+from .costs import (NORMALISED_TERMS, heading_error, normalised_objective, objective,
+                    objective_terms, running_progress, smooth_clearance, trajectory_terms)
 from .dynamics import rollout_sequence, unicycle_step
 from .geometry import surface_distance
 from .nmpc_inputs import (PARAMETER_FIELDS, ParameterLayout, obstacle_reach_gaps, obstacle_slots,
                           predict_obstacles)
 from .nmpc_solvers import NmpcSolution, NmpcSolver
-from .nmpc_spec import NmpcSettings, NmpcSpec, block_starts, terminal_cost_matrix
+from .nmpc_spec import (OBJECTIVE_FORMS, NmpcSettings, NmpcSpec, block_starts,
+                        terminal_cost_matrix)
 from .window import braking_command, dynamic_window, window_samples
 
 __all__ = [
     "NmpcSettings",
     "NmpcSpec",
+    "OBJECTIVE_FORMS",
     "NmpcProgram",
     "build_program",
     "make_solver",
@@ -111,10 +131,19 @@ class NmpcProgram:
         self.spec = spec
         s, n, N = spec, spec.max_obstacles, spec.n_steps
         self.state_names = ("x", "y", "theta", "v_prev", "omega_prev", "clearance") \
-            + (("slack",) if s.has_slack else ())
+            + (("slack",) if s.has_slack else ()) \
+            + (("heading_error",) if s.objective_form == "window" else ())
         nx, nu = len(self.state_names), 2
         self.nx, self.nu = nx, nu
-        self.layout = ParameterLayout(n)
+        self.layout = ParameterLayout(
+            n, len(NORMALISED_TERMS) if s.objective_form == "window" else 0)
+        # The window search's l is the minimum over the arc from t = 0: the window form
+        # measures m from x_0 too (a constant row; the search has it in every sample).
+        self._clears_start = s.objective_form == "window"
+        # ... and carries eq. 7's |θ| at x_N as an epigraph variable e (rows e ≥ ±θ): G
+        # decreases in |θ|, so e = |θ| at the optimum, exactly, without |θ|'s kink.
+        self._e = self.state_names.index("heading_error") \
+            if s.objective_form == "window" else None
         self.n_p = self.layout.size
         self._terminal_p = None if s.terminal_weight == 0 else terminal_cost_matrix(
             s.terminal_speed or s.v_max / 2, s.dt, r=(1 / s.v_max**2, 1 / s.omega_max**2))
@@ -123,7 +152,7 @@ class NmpcProgram:
         X = [ca.SX.sym(f"x_{k}", nx) for k in range(N + 1)]
         U = [ca.SX.sym(f"u_{k}", nu) for k in range(N)]
         P = ca.SX.sym("p", self.n_p)
-        x0, goal, start, centers, velocities, radii = self._split_parameters(P)
+        x0, goal, start, centers, velocities, radii, sums = self._split_parameters(P)
 
         # ------------------------------------------------------------------ dynamics
         def transition(x, u):
@@ -131,14 +160,15 @@ class NmpcProgram:
             return ca.vertcat(unicycle_step(x[:3], u, s.dt, s.integrator), u, x[5:])
 
         # ------------------------------------------------------------------ objective
-        # J = −G + w_s·(1/N)·Σ_k ‖(u_k − u_{k−1}) / (a·dt, b·dt)‖² + w_σ·σ (+ w_T·eᵀPe), with
-        # G = α·Dh(x_N) + β·dist_s(m) + γ·vel(mean v) + w_p·(1 − mean_k Dist(x_k))   (eq. 9),
-        # every term from formulations.costs (dist_s: the smooth form of eq. 6).
+        # J = −G + w·(1/N)·Σ_k ‖(u_k − u_{k−1}) / (a·dt, b·dt)‖² + w_σ·σ (+ w_T·eᵀPe), G in
+        # the spec's objective form (see the module's docstring), every term from
+        # formulations.costs.
         slack = X[N][6] if s.has_slack else 0.0
         predicted = [X[k][:3] for k in range(1, N + 1)]
         previous = [X[k][3:5] for k in range(N)]   # u_{k-1}, carried in the state
         f, self._cost_parts = self._cost(predicted, U, previous, X[N][5], slack, goal, start,
-                                         x0[:2])
+                                         x0[:2], sums,
+                                         None if self._e is None else X[N][self._e])
 
         # ------------------------------------------------------------------ constraints
         # Stage by stage, the dynamics gap first, written x_{k+1} - F(x_k, u_k) (the order and
@@ -174,10 +204,16 @@ class NmpcProgram:
                     add(U[k] - X[k][3:5], -rate, rate, "rate", k)
                 else:
                     add(U[k] - X[k][3:5], 0.0, 0.0, "rate", k)
-            if k >= 1 and n > 0:
-                # m ≤ d_kj: every predicted state against every predicted obstacle
+            if n > 0 and (k >= 1 or self._clears_start):
+                # m ≤ d_kj: every predicted state against every predicted obstacle (and the
+                # current one in the window form, whose search starts its arcs there)
                 d = self._surface_distance(X[k][:2], k * s.dt, centers, velocities, radii)
                 add(d - X[k][5], 0.0, ca.inf, "obstacle", k)
+            if k == N and self._e is not None:
+                # e ≥ |θ_N|, θ_N the heading error of eq. 7 at the plan's end
+                theta = B.wrap_angle(B.atan2(goal[1] - X[N][1], goal[0] - X[N][0]) - X[N][2])
+                add(ca.vertcat(X[N][self._e] - theta, X[N][self._e] + theta), 0.0, ca.inf,
+                    "heading", k)
             if k == N and n > 0 and s.terminal_braking:
                 # d_Nj − v²/(2a) ≥ margin (− σ): able to stop after the horizon (cf. V_m, eq. 3)
                 add(d - self._braking_distance(X[N][3]) + slack, s.collision_margin, ca.inf, "braking", k)
@@ -193,6 +229,8 @@ class NmpcProgram:
         lo_x[5], hi_x[5] = (-np.inf if s.has_slack else s.collision_margin), s.clearance_cap
         if s.has_slack:
             lo_x[6] = 0.0
+        if self._e is not None:
+            lo_x[self._e], hi_x[self._e] = 0.0, math.pi
         lo_u = np.array([s.v_min, -s.omega_max])
         hi_u = np.array([s.v_max, s.omega_max])
         self.lbx = np.concatenate([lo_x] + [np.concatenate((lo_u, lo_x))] * N)
@@ -241,28 +279,42 @@ class NmpcProgram:
         """v²/(2a): the distance to stop from speed v at the linear acceleration limit, m."""
         return v**2 / (2 * self.spec.linear_accel)
 
-    def _cost(self, poses, commands, previous, clearance, slack, goal, start, origin):
-        """J = −G + smoothness + slack + terminal, G from the shared cost terms (eq. 5/9).
+    def _cost(self, poses, commands, previous, clearance, slack, goal, start, origin, sums,
+              heading_error=None):
+        """J = −G + change penalty + slack + terminal, G from the shared cost terms (eq. 5/9)
+        in the spec's ``objective_form``.
 
-        ``poses`` are the predicted poses x_1 … x_N. Returns J and the named parts
+        ``poses`` are the predicted poses x_1 … x_N, ``sums`` the window sums S (the
+        ``normalisers`` of p; empty unless the form is ``"window"``), ``heading_error`` the
+        window form's epigraph variable e of |θ| at x_N. Returns J and the named parts
         (expressions) that make it up.
         """
         s = self.spec
         N = len(commands)
         end_pose = poses[-1]
         v_mean = sum(u[0] for u in commands) / N
+        # the window form has the paper's definitions (no kink smoothing; e replaces |θ|)
+        eps = 0.0 if s.objective_form == "window" else s.kink_smoothing
         terms = objective_terms(end_pose, v_mean, clearance, goal, start, s.v_max, s.weights,
-                                smoothing=s.kink_smoothing, v_min=s.v_min)
+                                smoothing=eps, v_min=s.v_min, heading_error=heading_error)
         if s.progress_mode == "mean" and s.weights.progress > 0:
-            terms["progress"] = running_progress(poses, goal, start, s.kink_smoothing)
-        # eq. 6 in the smooth form that tends to it (a gradient everywhere)
-        terms["clearance"] = smooth_clearance(clearance, s.weights.safe_distance, s.sharpness)
-        gain = objective(terms, s.weights, "none")
+            terms["progress"] = running_progress(poses, goal, start, eps)
+        if s.objective_form == "window":
+            # EDWA's G after eq. 12-14 with the step's window sums as constants: eq. 6 exact
+            # (m ≤ L, the search's cap), progress floored as the search scores it.
+            terms["progress"] = B.fmax(terms["progress"], 0.0)
+            gain = normalised_objective(terms, sums, s.weights)
+        else:
+            # eq. 6 in the smooth form that tends to it (a gradient everywhere)
+            terms["clearance"] = smooth_clearance(clearance, s.weights.safe_distance,
+                                                  s.sharpness)
+            gain = objective(terms, s.weights, "none")
         dv, dw = s.rate
         smooth = sum(((u[0] - q[0]) / dv) ** 2 + ((u[1] - q[1]) / dw) ** 2
                      for u, q in zip(commands, previous)) / N
         parts = {"G": gain, "smoothness": smooth, "slack": slack, "terminal": 0.0}
-        total = -gain + s.smoothness * smooth + s.slack_weight * slack
+        change_weight = s.change_weight if s.objective_form == "smooth" else s.smoothness
+        total = -gain + change_weight * smooth + s.slack_weight * slack
         if self._terminal_p is not None:
             parts["terminal"] = self._terminal(end_pose, goal, origin)
             total = total + s.terminal_weight * parts["terminal"]
@@ -292,7 +344,7 @@ class NmpcProgram:
         N = s.n_steps
         U = ca.SX.sym("U", self.nu, N)
         P = ca.SX.sym("p", self.n_p)
-        x0, goal, start, centers, velocities, radii = self._split_parameters(P)
+        x0, goal, start, centers, velocities, radii, sums = self._split_parameters(P)
         pose, poses = x0[:3], []
         for k in range(N):
             pose = unicycle_step(pose, U[:, k], s.dt, s.integrator)
@@ -300,7 +352,9 @@ class NmpcProgram:
         if s.max_obstacles:
             gaps = [self._surface_distance(poses[k][:2], (k + 1) * s.dt, centers, velocities,
                                            radii) for k in range(N)]
-            l_min = ca.mmin(ca.vertcat(*gaps))
+            start_gap = [self._surface_distance(x0[:2], 0.0, centers, velocities, radii)] \
+                if self._clears_start else []
+            l_min = ca.mmin(ca.vertcat(*start_gap, *gaps))
             brake = ca.mmin(gaps[-1]) - self._braking_distance(U[0, N - 1]) \
                 if s.terminal_braking else ca.DM(np.inf)
         else:
@@ -308,17 +362,22 @@ class NmpcProgram:
         m = ca.fmin(s.clearance_cap, l_min)
         slack = ca.fmax(0.0, s.collision_margin - ca.fmin(m, brake)) if s.has_slack else 0.0
         previous = [x0[3:5]] + [U[:, k] for k in range(N - 1)]
+        # e at its best given U: |θ| itself
+        e = heading_error(poses[-1], goal) if self._e is not None else None
         cost, _ = self._cost(poses, [U[:, k] for k in range(N)], previous, m, slack, goal,
-                             start, x0[:2])
+                             start, x0[:2], sums, e)
         feasible = ca.if_else(ca.fmin(l_min, brake) >= s.collision_margin - 1e-9, 1.0, 0.0) \
             if not s.has_slack else 1.0
         return ca.Function("sequence_cost", [U, P], [cost, feasible, l_min])
 
     # ---------------------------------------------------------------- numeric interface
-    def parameters(self, state, goal, start, centers=(), velocities=(), radii=()) -> np.ndarray:
+    def parameters(self, state, goal, start, centers=(), velocities=(), radii=(),
+                   normalisers=()) -> np.ndarray:
         """Pack the per-step data into p (:meth:`ParameterLayout.pack`); obstacles must fill
-        exactly ``max_obstacles`` slots (see :func:`obstacle_slots`)."""
-        return self.layout.pack(state, goal, start, centers, velocities, radii)
+        exactly ``max_obstacles`` slots (see :func:`obstacle_slots`); ``normalisers``, the
+        step's window sums (:func:`formulations.costs.window_sums`), are required by the
+        ``"window"`` form and must be empty otherwise."""
+        return self.layout.pack(state, goal, start, centers, velocities, radii, normalisers)
 
     def unpack(self, w) -> dict:
         """Poses (N+1, 3), commands (N, 2), clearance m and slack σ from a decision vector."""
@@ -406,7 +465,7 @@ class NmpcProgram:
 
     def cost_parts(self, w, p) -> dict[str, float]:
         """What the NMPC optimises at w, beside the shared terms: ``G`` (eq. 9 of the raw
-        terms), ``min_distance`` (l, the smallest node distance, m), ``braking_gap``
+        terms; in the ``"window"`` form after eq. 12-14 with the step's sums), ``min_distance`` (l, the smallest node distance, m), ``braking_gap``
         (:meth:`braking_gap`, m), ``smooth_clearance`` (the smooth eq. 6 of the clearance
         variable m, as optimised) and the objective's parts ``nmpc_G``, ``nmpc_smoothness``,
         ``nmpc_slack``, ``nmpc_terminal``."""
@@ -414,7 +473,12 @@ class NmpcProgram:
         parts = self.unpack(w)
         pv = np.asarray(p, dtype=float)
         terms = self.sequence_terms(parts["poses"], parts["commands"], pv)
-        out = {"G": float(objective(terms, s.weights, "none")),
+        if s.objective_form == "window":  # the window search's G, with the step's sums
+            gain = normalised_objective({**terms, "progress": max(terms["progress"], 0.0)},
+                                        self.layout.unpack(pv)["normalisers"], s.weights)
+        else:
+            gain = objective(terms, s.weights, "none")
+        out = {"G": float(gain),
                "min_distance": self.node_clearance(parts["poses"], pv),
                "braking_gap": self.braking_gap(parts["poses"], parts["commands"], pv),
                "smooth_clearance": float(smooth_clearance(parts["clearance"],
@@ -434,6 +498,10 @@ class NmpcProgram:
         commands = np.broadcast_to(np.asarray(commands, dtype=float), (s.n_steps, 2))
         poses = rollout_sequence(state[:3], commands, s.dt, s.integrator)
         m = min(s.clearance_cap, self.node_clearance(poses, p))
+        if self._clears_start and s.max_obstacles:
+            centers, radii = self.predicted_obstacles(p)
+            m = min(m, float(surface_distance(state[:2], centers[0], radii,
+                                              s.robot_radius).min()))
         w = np.zeros(self.n_w)
         xs = np.zeros((s.n_steps + 1, self.nx))
         xs[:, :3] = poses
@@ -443,6 +511,8 @@ class NmpcProgram:
         if s.has_slack:
             xs[:, 6] = max(0.0, s.collision_margin - m,
                            s.collision_margin - self.braking_gap(poses, commands, p))
+        if self._e is not None:
+            xs[:, self._e] = float(heading_error(poses[-1], self.layout.unpack(p)["goal"]))
         w[self.x_index] = xs
         w[self.u_index] = commands
         return w

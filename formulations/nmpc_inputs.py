@@ -17,7 +17,8 @@ __all__ = ["PARAMETER_FIELDS", "ParameterLayout", "predict_obstacles", "obstacle
 
 _FAR = 1.0e3  # m: where unused obstacle slots are parked, far beyond any horizon's reach
 
-PARAMETER_FIELDS: tuple[str, ...] = ("state", "goal", "start", "centers", "velocities", "radii")
+PARAMETER_FIELDS: tuple[str, ...] = ("state", "goal", "start", "centers", "velocities", "radii",
+                                     "normalisers")
 """The per-step data of the NMPC program, in the order they sit in its parameter vector p."""
 
 
@@ -25,10 +26,15 @@ PARAMETER_FIELDS: tuple[str, ...] = ("state", "goal", "start", "centers", "veloc
 class ParameterLayout:
     """Where each per-step datum sits in the NMPC program's parameter vector p.
 
-    With n obstacle slots, p is, in order (:data:`PARAMETER_FIELDS`)::
+    With n obstacle slots and k normalisers, p is, in order (:data:`PARAMETER_FIELDS`)::
 
         state (5: x, y, θ, v, ω) | goal (2) | start (2) | centers (n, 2) | velocities (n, 2)
-        | radii (n)
+        | radii (n) | normalisers (k)
+
+    ``normalisers`` are the step's eq. 12-14 denominators, the window sums S of
+    :data:`formulations.costs.NORMALISED_TERMS` over the admissible samples
+    (:func:`formulations.costs.window_sums`); k = 4 for the ``"window"`` objective form, 0
+    (the field is empty) otherwise.
 
     2-D fields are stored row by row (centre 0's x, y, then centre 1's, ...). The program's
     builder reads its symbols through :attr:`slices`, and :meth:`pack` / :meth:`unpack` write
@@ -38,6 +44,8 @@ class ParameterLayout:
     ----------
     max_obstacles : int
         Obstacle slots n (≥ 0).
+    n_normalisers : int
+        k (0 or 4), the length of the ``normalisers`` field.
 
     Examples
     --------
@@ -50,19 +58,21 @@ class ParameterLayout:
     """
 
     max_obstacles: int
+    n_normalisers: int = 0
 
     def __post_init__(self) -> None:
-        n = self.max_obstacles
-        if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-            raise ValueError(f"max_obstacles must be an integer >= 0, got {n!r}")
-        object.__setattr__(self, "max_obstacles", int(n))
+        for name in ("max_obstacles", "n_normalisers"):
+            n = getattr(self, name)
+            if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {n!r}")
+            object.__setattr__(self, name, int(n))
 
     @property
     def shapes(self) -> dict[str, tuple[int, ...]]:
         """Shape of every field, in order."""
         n = self.max_obstacles
         return {"state": (5,), "goal": (2,), "start": (2,), "centers": (n, 2),
-                "velocities": (n, 2), "radii": (n,)}
+                "velocities": (n, 2), "radii": (n,), "normalisers": (self.n_normalisers,)}
 
     @property
     def slices(self) -> dict[str, slice]:
@@ -76,12 +86,14 @@ class ParameterLayout:
 
     @property
     def size(self) -> int:
-        """Length of p: 9 + 5·n."""
-        return 9 + 5 * self.max_obstacles
+        """Length of p: 9 + 5·n + k."""
+        return 9 + 5 * self.max_obstacles + self.n_normalisers
 
-    def pack(self, state, goal, start, centers=(), velocities=(), radii=()) -> np.ndarray:
+    def pack(self, state, goal, start, centers=(), velocities=(), radii=(),
+             normalisers=()) -> np.ndarray:
         """p from the per-step data; the obstacles must fill exactly ``max_obstacles`` slots
-        (see :func:`obstacle_slots`).
+        (see :func:`obstacle_slots`), ``normalisers`` the k entries (a mapping by
+        :data:`~formulations.costs.NORMALISED_TERMS` key, or a sequence in that order).
 
         Raises
         ------
@@ -92,7 +104,8 @@ class ParameterLayout:
         values = {"state": state, "goal": goal, "start": start,
                   "centers": np.asarray(centers, dtype=float).reshape(-1, 2),
                   "velocities": np.asarray(velocities, dtype=float).reshape(-1, 2),
-                  "radii": np.asarray(radii, dtype=float).reshape(-1)}
+                  "radii": np.asarray(radii, dtype=float).reshape(-1),
+                  "normalisers": _normaliser_vector(normalisers)}
         if values["centers"].shape[0] != n or values["velocities"].shape[0] != n \
                 or values["radii"].size != n:
             raise ValueError(f"the program has {n} obstacle slots; got "
@@ -123,6 +136,15 @@ class ParameterLayout:
         shapes = self.shapes
         return {name: p[where].reshape(shapes[name]).copy()
                 for name, where in self.slices.items()}
+
+
+def _normaliser_vector(normalisers) -> np.ndarray:
+    from .costs import NORMALISED_TERMS
+
+    if isinstance(normalisers, dict) or hasattr(normalisers, "keys"):
+        return np.array([normalisers[key] for key in NORMALISED_TERMS], dtype=float)
+    return np.asarray(normalisers, dtype=float).reshape(-1)
+
 
 def predict_obstacles(centers, velocities, n_steps: int, dt: float,
                       prediction: str = "static") -> np.ndarray:

@@ -19,12 +19,31 @@ from .checks import (ConfigurationError, require_bool, require_choice, require_i
 from .costs import PROGRESS_MODES, ObjectiveWeights
 from .dynamics import INTEGRATORS, PREDICTIONS
 
-__all__ = ["SOLVERS", "SolverSettings", "NmpcSettings", "NmpcSpec", "block_starts",
+__all__ = ["SOLVERS", "OBJECTIVE_FORMS", "SolverSettings", "NmpcSettings", "NmpcSpec", "block_starts",
            "terminal_cost_matrix"]
 
 SOLVERS: tuple[str, ...] = ("ipopt", "fatrop", "sqpmethod")
 """CasADi ``nlpsol`` plugins the NMPC can use (see :mod:`formulations.nmpc_solvers`); defined
 here, without CasADi, so that configurations can be checked without importing it."""
+
+OBJECTIVE_FORMS: tuple[str, ...] = ("progress", "window", "smooth")
+"""What the NMPC optimises (:class:`NmpcSettings` ``objective_form``; the formulas are in
+:mod:`formulations.nmpc` and the README):
+
+``"progress"``
+    −G + w_s·R with G = α·Dh(x_N) + β·dist_s(m) + γ·vel(mean v) + w_p·progress, raw terms
+    (no eq. 12-14), a smooth clearance and the goal-progress reward (the NMPC's original
+    objective); R is the mean squared normalised rate, w_s = ``smoothness`` (a regulariser).
+``"window"``
+    −G_c + w_s·R with G_c EDWA's G after eq. 12-14, the denominators being the current step's
+    window sums over the admissible samples (constants per step, NLP parameters), eq. 6
+    exact (l capped at L) and progress floored as the window search scores it: with one
+    constant command (``blocks=1``) the window search's own objective over the continuous
+    window.
+``"smooth"``
+    ``"progress"`` with the command-change penalty raised from the regulariser w_s to
+    ``change_weight``: smoothness optimised directly.
+"""
 
 
 @dataclass(frozen=True, slots=True)
@@ -120,6 +139,12 @@ class NmpcSettings:
         the window search's decision space: one constant command inside V_c ∩ V_d.
     terminal_speed : float or None
         Reference speed of the terminal cost's linearisation, m/s (> 0; v_max/2 when None).
+    objective_form : {"progress", "window", "smooth"}
+        What the program optimises (:data:`OBJECTIVE_FORMS`).
+    change_weight : float
+        w_Δ ≥ 0, the weight of the mean squared command change
+        (1/N)·Σ_k (Δv_k/(a·dt))² + (Δω_k/(b·dt))² (Δ from the current command included) in
+        the ``"smooth"`` form, where it replaces ``smoothness``; > 0 there, unused otherwise.
     """
 
     dt: float
@@ -137,10 +162,18 @@ class NmpcSettings:
     terminal_weight: float
     blocks: int | None = None
     terminal_speed: float | None = None
+    objective_form: Literal["progress", "window", "smooth"] = "progress"
+    change_weight: float = 0.0
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         put("dt", require_number("dt", self.dt, 0.0, 10.0, lo_open=True))
+        put("objective_form", require_choice("objective_form", self.objective_form,
+                                             OBJECTIVE_FORMS))
+        put("change_weight", require_number("change_weight", self.change_weight, 0.0))
+        if self.objective_form == "smooth" and self.change_weight == 0:
+            raise ConfigurationError("change_weight must be > 0 with objective_form 'smooth' "
+                                     "(with 0 it is the 'progress' form)")
         put("horizon_steps", require_int("horizon_steps", self.horizon_steps, 1, 10_000))
         put("integrator", require_choice("integrator", self.integrator, INTEGRATORS))
         put("prediction", require_choice("prediction", self.prediction, PREDICTIONS))
@@ -250,7 +283,10 @@ class NmpcSpec:
 
     @property
     def clearance_cap(self) -> float:
-        """Upper bound of m: 2·L, where the smooth clearance is 1 to within e^{-s}."""
+        """Upper bound of m: 2·L, where the smooth clearance is 1 to within e^{-s}; L in the
+        ``"window"`` form, whose eq. 6 is exact (min(l, L)/L, as the window search caps it)."""
+        if self.objective_form == "window":
+            return self.weights.safe_distance
         return 2.0 * self.weights.safe_distance
 
     @property

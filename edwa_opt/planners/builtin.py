@@ -46,6 +46,19 @@ BUILTIN_SPECS: tuple[PlannerSpec, ...] = (
         description="CasADi NMPC with DWA's plain heading term (eq. 5)",
     ),
     PlannerSpec(
+        name="nmpc-window", entry_point=_NMPC[0], config=_NMPC[1],
+        # EDWA's objective: the window search's weights (its progress weight, 0 in the
+        # presets, not the NMPC's), normalised by the step's window sums
+        defaults={"heading_term": "dh", "objective_form": "window", "progress": 0.0},
+        description="CasADi NMPC optimising EDWA's own G (eq. 9, normalised by the step's "
+                    "window sums, eq. 12-14)",
+    ),
+    PlannerSpec(
+        name="nmpc-smooth", entry_point=_NMPC[0], config=_NMPC[1],
+        defaults={"heading_term": "dh", "objective_form": "smooth"},
+        description="CasADi NMPC (nmpc's objective) with a penalty on command changes",
+    ),
+    PlannerSpec(
         name="nmpc-seeded", entry_point=_NMPC[0], config=_NMPC[1],
         defaults={"heading_term": "dh", "seeding": "grid"},
         description="CasADi NMPC seeded each step from the best EDWA grid sample (hybrid)",

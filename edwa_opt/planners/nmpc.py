@@ -2,7 +2,10 @@
 
 ``nmpc`` optimises the distance-weighted heading objective of eq. 9 (the comparison partner of
 ``edwa``), ``nmpc-dwa`` the plain heading of eq. 5, and ``nmpc-seeded`` starts each step from
-the best sample of the EDWA grid. All take their defaults from a preset
+the best sample of the EDWA grid. ``nmpc-window`` optimises EDWA's own objective (eq. 9 after
+eq. 12-14, normalised by the step's window sums) and ``nmpc-smooth`` the ``nmpc`` objective
+with a penalty on command changes (``objective_form``, see
+:data:`formulations.nmpc_spec.OBJECTIVE_FORMS`). All take their defaults from a preset
 (:mod:`edwa_opt.presets`, ``"paper"`` unless another is named), where every value has its
 reason, including the NMPC's own measured ones (progress 1.0 averaged over the plan, Fatrop,
 terminal braking, slack weight 1000, 10 obstacle slots, kink smoothing 0.05). The shared
@@ -55,7 +58,10 @@ class NmpcConfig:
     program : NmpcSettings
         dt, horizon_steps (N), integrator, obstacle prediction, collision_margin,
         max_obstacles, progress_mode, slack_weight, smoothness, sharpness, kink_smoothing,
-        terminal braking and weight, move blocking (:class:`formulations.nmpc_spec.NmpcSettings`).
+        terminal braking and weight, move blocking, objective_form, change_weight
+        (:class:`formulations.nmpc_spec.NmpcSettings`). With ``objective_form="window"`` each
+        step runs the window search of ``objective`` on ``seed_grid`` (the preset's grid)
+        and passes the sums of its admissible samples' terms to the program.
         ``max_obstacles``: obstacles that no predicted state can come within
         :attr:`~formulations.nmpc.NmpcSpec.influence_distance` of cannot change the program
         and are left out exactly; the others fill the slots nearest first, and if more matter
@@ -94,6 +100,13 @@ class NmpcConfig:
         require_choice("seeding", self.seeding, SEEDINGS)
         object.__setattr__(self, "warm_start", require_bool("warm_start", self.warm_start))
         object.__setattr__(self, "retry", require_bool("retry", self.retry))
+        if self.program.objective_form == "window" and self.objective.progress > 0 \
+                and self.program.progress_mode != self.seed_grid.progress_mode:
+            # the window form scores progress as its window search does
+            raise ConfigurationError(
+                f"objective_form 'window' with progress > 0 needs progress_mode "
+                f"({self.program.progress_mode!r}) equal to seed_progress_mode "
+                f"({self.seed_grid.progress_mode!r})")
         try:  # validate the seeding grid with the program's timing now, by its flat names
             self.seed_search()
         except ConfigurationError as exc:
@@ -180,7 +193,10 @@ class NmpcPlanner:
         except RuntimeError as exc:  # CasADi rejects an option: a configuration error
             raise ConfigurationError(f"solver {s.name!r} rejected its options: "
                                      f"{str(exc).strip().splitlines()[-1]}") from exc
-        self._seeder = self._make_seeder() if config.seeding == "grid" else None
+        # the window search of the same objective: the seed (seeding "grid") and the step's
+        # eq. 12-14 sums (objective_form "window")
+        self._window = self._make_seeder() \
+            if config.seeding == "grid" or config.program.objective_form == "window" else None
         self.construction_time = time.perf_counter() - t0
         self.reset()
 
@@ -219,9 +235,12 @@ class NmpcPlanner:
             obs.pose, obs.obstacle_centers, obs.obstacle_velocities, obs.obstacle_radii,
             self.spec.max_obstacles, self.spec.robot_radius, key=reach, cutoff=cutoff)
         relevant = int(np.count_nonzero(reach < cutoff))
-        p = self.program.parameters(obs.state, obs.goal, obs.start, centers, velocities, radii)
+        self._n_scored = 0   # window-search samples scored (grid seeds, window sums)
+        self._search = None  # this step's window search, run at most once
+        normalisers, window_info = self._normalisers(obs)
+        p = self.program.parameters(obs.state, obs.goal, obs.start, centers, velocities, radii,
+                                    normalisers)
 
-        self._n_scored = 0   # window-search samples scored for guesses (grid seeds)
         attempts = []
         for label, make_guess in self._guesses(obs, p):
             w0, lam_x0, lam_g0 = make_guess()
@@ -237,7 +256,7 @@ class NmpcPlanner:
                 "solve_time": sum(a.solve_time for _, a in attempts),
                 "clearance": sol.clearance, "slack": sol.slack,
                 "max_violation": sol.max_violation, "dropped_obstacles": dropped,
-                "relevant_obstacles": relevant, "culling_exact": dropped == 0}
+                "relevant_obstacles": relevant, "culling_exact": dropped == 0, **window_info}
         if sol.converged and sol.slack > _SLACK_TOL:
             # The exact penalty has local minima that cut a corner although a clear plan
             # exists: while the previous plan is still clear by the margin, keep it.
@@ -291,10 +310,9 @@ class NmpcPlanner:
         samples scored for a guess are counted in ``self._n_scored``."""
         prog = self.program
         out = []
-        if self._seeder is not None:
-            seed = self._seeder.plan(obs)
-            self._n_scored += seed.n_samples
-            if seed.status is PlanStatus.OK:
+        if self.config.seeding == "grid":
+            seed = self._window_search(obs)
+            if seed is not None and seed.feasible:
                 out.append(("grid", lambda: (prog.guess_from_commands(seed.command, p),
                                              None, None)))
         if self.config.warm_start and self._warm is not None:
@@ -305,6 +323,36 @@ class NmpcPlanner:
             # cold: the best constant command of a small grid, by the NMPC's own objective
             out.append(("cold", lambda: self._cold_guess(p)))
         return out[:2] if self.config.retry else out[:1]
+
+    def _window_search(self, obs: Observation):
+        """This step's window search (:class:`~formulations.search.SearchResult`), run once;
+        None if it failed numerically."""
+        if self._search is None:
+            try:
+                self._search = self._window.search(obs)
+            except ArithmeticError:
+                self._search = False
+            else:
+                self._n_scored += self._search.n_samples
+        return self._search or None
+
+    def _normalisers(self, obs: Observation):
+        """The ``"window"`` form's per-step constants: the sums of eq. 12-14 over the window
+        search's admissible samples (over every sample when none is admissible, so that G
+        still ranks the commands; unit sums, the raw terms, if the search failed), and what
+        to report of them in ``info``. Empty for the other forms."""
+        if self.config.program.objective_form != "window":
+            return (), {}
+        from formulations.costs import NORMALISED_TERMS, window_sums
+
+        res = self._window_search(obs)
+        if res is None:
+            sums = dict.fromkeys(NORMALISED_TERMS, 1.0)
+            return sums, {"normalisers": sums, "window_best": math.nan}
+        mask = res.admissible if res.feasible else None
+        sums = window_sums(res.terms, mask)
+        return sums, {"normalisers": sums, "window_best": res.objective,
+                      "window_admissible": res.n_admissible}
 
     def _cold_guess(self, p):
         prog = self.program

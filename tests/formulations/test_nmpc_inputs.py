@@ -23,19 +23,19 @@ from hypothesis import strategies as st
 from formulations.nmpc_inputs import PARAMETER_FIELDS, ParameterLayout
 
 
-def _random_fields(rng, n):
+def _random_fields(rng, n, k=0):
     return {"state": rng.normal(size=5), "goal": rng.normal(size=2), "start": rng.normal(size=2),
             "centers": rng.normal(size=(n, 2)), "velocities": rng.normal(size=(n, 2)),
-            "radii": rng.uniform(0.1, 2.0, n)}
+            "radii": rng.uniform(0.1, 2.0, n), "normalisers": rng.uniform(0.0, 50.0, k)}
 
 
 @settings(max_examples=40, deadline=None)
-@given(n=st.integers(0, 12), seed=st.integers(0, 2**32 - 1))
-def test_pack_then_unpack_returns_the_inputs(n, seed):
-    layout = ParameterLayout(n)
-    fields = _random_fields(np.random.default_rng(seed), n)
+@given(n=st.integers(0, 12), k=st.sampled_from([0, 4]), seed=st.integers(0, 2**32 - 1))
+def test_pack_then_unpack_returns_the_inputs(n, k, seed):
+    layout = ParameterLayout(n, k)
+    fields = _random_fields(np.random.default_rng(seed), n, k)
     p = layout.pack(**fields)
-    assert p.shape == (layout.size,) == (9 + 5 * n,)
+    assert p.shape == (layout.size,) == (9 + 5 * n + k,)
     out = layout.unpack(p)
     assert tuple(out) == PARAMETER_FIELDS
     for name in PARAMETER_FIELDS:
@@ -72,6 +72,23 @@ def test_wrong_sizes_are_rejected():
     for bad in (-1, 1.5, True):
         with pytest.raises(ValueError, match="max_obstacles must be an integer >= 0"):
             ParameterLayout(bad)
+        with pytest.raises(ValueError, match="n_normalisers must be an integer >= 0"):
+            ParameterLayout(2, bad)
+    with pytest.raises(ValueError, match=r"normalisers must have shape \(4,\)"):
+        ParameterLayout(2, 4).pack(**{**fields, "normalisers": [1.0, 2.0]})
+
+
+def test_normalisers_sit_last_and_pack_from_a_mapping_by_term():
+    """The window sums go after the obstacles (the other fields keep their places) and may be
+    given by name, in the order of formulations.costs.NORMALISED_TERMS."""
+    from formulations.costs import NORMALISED_TERMS
+
+    layout = ParameterLayout(1, 4)
+    assert layout.slices["radii"] == ParameterLayout(1).slices["radii"]
+    assert layout.slices["normalisers"] == slice(14, 18)
+    sums = {key: float(i + 1) for i, key in enumerate(NORMALISED_TERMS)}
+    p = layout.pack([0] * 5, [5, 0], [0, 0], [[2, 1]], [[0, 0]], [0.5], sums)
+    assert p[14:].tolist() == [1.0, 2.0, 3.0, 4.0]
 
 
 GOAL, START = np.array([8.0, 6.0]), np.array([0.0, 0.0])
