@@ -121,3 +121,29 @@ def test_running_progress_is_one_minus_mean_dist():
     sym = [ca.SX.sym(f"q{k}", 3) for k in range(3)]
     f = ca.Function("f", sym, [running_progress(sym, GOAL, START)])
     assert float(f(*poses[0])) == pytest.approx(0.5)
+
+
+def test_normalised_objective_with_window_sums_is_eq12_to_14():
+    """With the sums over the masked samples, G of each sample is objective(..., "sum");
+    a term whose sum is 0 carries no preference; symbols give the numbers."""
+    from formulations.costs import NORMALISED_TERMS, normalised_objective, objective, window_sums
+
+    rng = np.random.default_rng(4)
+    terms = {key: rng.uniform(0.0, 1.0, 40) for key in NORMALISED_TERMS}
+    terms["progress"][:] = 0.0
+    mask = rng.uniform(size=40) > 0.3
+    w = paper.weights(progress=0.5)
+    sums = window_sums(terms, mask)
+    assert sums["progress"] == 0.0
+    assert sums["aim"] == pytest.approx(terms["aim"][mask].sum(), rel=1e-15)
+    expected = objective(terms, w, "sum", mask)
+    np.testing.assert_allclose(normalised_objective(terms, sums, w)[mask], expected[mask],
+                               rtol=1e-14)
+    x = ca.SX.sym("x", 4)
+    s = ca.SX.sym("s", 4)
+    g = ca.Function("g", [x, s], [normalised_objective(
+        dict(zip(NORMALISED_TERMS, ca.vertsplit(x))), s, w)])
+    i = int(np.flatnonzero(mask)[0])
+    value = float(g([terms[k][i] for k in NORMALISED_TERMS],
+                    [sums[k] for k in NORMALISED_TERMS]))
+    assert value == pytest.approx(expected[i], rel=1e-14)

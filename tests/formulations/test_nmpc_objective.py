@@ -206,3 +206,25 @@ def test_the_grid_optimum_tends_to_the_continuous_one_as_the_grid_refines(progra
         fine.append(gaps[-1])
     assert max(coarse) > 1e-3
     assert max(fine) < 0.05 * max(coarse)
+
+
+# ------------------------------------------------------------------ the smooth form
+def test_the_smooth_form_is_the_progress_form_with_the_change_penalty_raised():
+    """J_smooth − J_progress = (w_Δ − w_s)·(1/N)·Σ_k (Δv_k/(a·dt))² + (Δω_k/(b·dt))², the change
+    from the current command included, for any command sequence."""
+    progress = build_program(paper.nmpc_spec(max_obstacles=4))
+    smooth = build_program(paper.nmpc_spec(max_obstacles=4, objective_form="smooth",
+                                           change_weight=0.7))
+    s = progress.spec
+    state = np.array([0.5, 0.2, 0.6, 0.4, 0.1])
+    p = progress.parameters(state, GOAL, START, OBSTACLES, np.zeros_like(OBSTACLES), RADII)
+    rng = np.random.default_rng(9)
+    commands = np.stack([np.column_stack((rng.uniform(0.2, 0.9, s.n_steps),
+                                          rng.uniform(-1.0, 1.0, s.n_steps)))
+                         for _ in range(3)])                       # (3, N, 2)
+    j_progress = progress.sequence_cost(commands, p)[0]
+    j_smooth = smooth.sequence_cost(commands, p)[0]
+    previous = np.concatenate((np.broadcast_to(state[3:], (3, 1, 2)), commands[:, :-1]), axis=1)
+    rate = (((commands - previous) / np.array(s.rate)) ** 2).sum(axis=2).mean(axis=1)
+    np.testing.assert_allclose(j_smooth - j_progress, (0.7 - s.smoothness) * rate, atol=1e-12)
+    assert np.all(rate > 0.1)

@@ -54,6 +54,11 @@ def first_observation(scene):
     ({"warm_start": 1}, "warm_start must be True or False"),
     ({"max_obstacles": -1}, "max_obstacles"),
     ({"progress_mode": "end-ish"}, "progress_mode must be one of"),
+    ({"objective_form": "edwa"}, "objective_form must be one of"),
+    ({"change_weight": -0.1}, "change_weight"),
+    ({"objective_form": "smooth", "change_weight": 0.0}, "change_weight must be > 0"),
+    ({"objective_form": "window", "progress": 1.0, "progress_mode": "mean",
+      "seed_progress_mode": "end"}, "needs progress_mode"),
 ])
 def test_config_errors_name_the_field(options, match):
     with pytest.raises(ConfigurationError, match=match):
@@ -310,3 +315,39 @@ def test_closed_loop_with_a_wrapped_heading_equals_the_unwrapped_one():
     wrap = simulate(make_planner("nmpc"), scene, observer=wrapped)
     assert plain.n_steps == wrap.n_steps == 40
     np.testing.assert_allclose(wrap.states, plain.states, atol=1e-7)
+
+
+# ------------------------------------------------------------------ objective forms
+@pytest.mark.parametrize("preset", ["paper"])
+def test_nmpc_window_has_edwa_objective_and_window_search(preset):
+    """nmpc-window optimises the edwa planner's objective, normalised by the sums of the same
+    window search (grid, timing, rules) that edwa runs."""
+    nmpc, edwa = make_config("nmpc-window", preset), make_config("edwa", preset)
+    assert nmpc.program.objective_form == "window"
+    assert nmpc.objective == edwa.objective
+    assert nmpc.seed_search() == edwa.search
+    assert make_config("nmpc-smooth", preset).program.objective_form == "smooth"
+    assert make_config("nmpc", preset).program.objective_form == "progress"
+
+
+def test_nmpc_window_passes_the_window_sums_of_edwa_search(first_observation):
+    """The step's normalisers are eq. 12-14's sums of edwa's own search at that observation,
+    and with one constant command the plan scores at least edwa's best by that G."""
+    from formulations.costs import normalised_objective, window_sums
+
+    obs = first_observation
+    edwa = make_planner("edwa")
+    search = edwa.search(obs)
+    planner = make_planner("nmpc-window", blocks=1)
+    result = planner.plan(obs)
+    assert result.status is PlanStatus.OK
+    assert result.info["normalisers"] == window_sums(search.terms, search.admissible)
+    assert result.info["window_best"] == pytest.approx(search.objective, abs=1e-15)
+    assert result.info["cost_parts"]["nmpc_G"] >= search.objective - 1e-9
+    # the window search's own score of the returned command, with the same constants
+    ev = evaluate_samples(result.command[None], obs.pose, obs.goal, obs.start,
+                          obs.obstacle_centers, obs.obstacle_radii, PAPER_ROBOT,
+                          edwa.config.objective, edwa.config.search)
+    g = float(normalised_objective(ev.terms, result.info["normalisers"],
+                                   edwa.config.objective)[0])
+    assert ev.admissible[0] and g == pytest.approx(result.info["cost_parts"]["G"], abs=1e-3)
