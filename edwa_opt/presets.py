@@ -325,10 +325,12 @@ _PAPER_REASONS = {
                            "\"window\" (nmpc-window) is EDWA's G with the step's window sums "
                            "as constants, the same objective as edwa; \"smooth\" "
                            "(nmpc-smooth) adds change_weight's penalty on command changes.",
-    "nmpc.change_weight": "0: only the \"smooth\" form uses it, and the nmpc-smooth spec sets "
-                          "0.3 there (w_Δ on the mean squared normalised command change, "
-                          "measured on paper_scene_1/2 and classic: see the README's NMPC "
-                          "objectives section).",
+    "nmpc.change_weight": "w_Δ of the \"smooth\" form (unused by the others) on the mean "
+                          "squared normalised command change. Measured on paper_scene_1/2 and "
+                          "classic: 0.01 and 0.03 reach all three (0.03: σ(ω) 0.67/0.37/0.54 "
+                          "against nmpc's 0.73/0.48/0.65), 0.1, 0.3 and 1 time out on "
+                          "paper_scene_1 (1500 steps, σ(ω) 0.02-0.06): 0.03 is the largest "
+                          "weight tried that still reaches every scene.",
     "goal_seeking.k_v": "A baseline without obstacle avoidance: 1/s from distance to speed.",
     "goal_seeking.k_omega": "2/s from heading error to turn rate.",
 }
@@ -349,7 +351,7 @@ PAPER = Preset(
                     terminal_braking=True, terminal_weight=0.0,
                     solver=SolverSettings(name="fatrop", options={}, jit=False),
                     seeding="none", warm_start=True, retry=True, objective_form="progress",
-                    change_weight=0.3),
+                    change_weight=0.03),
     goal_seeking=GoalSeekingGains(k_v=1.0, k_omega=2.0),
     reasons=_PAPER_REASONS,
 )

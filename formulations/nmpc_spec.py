@@ -126,6 +126,8 @@ class NmpcSettings:
         to the goal): |θ| and ‖p − goal‖ have kinks exactly where the optimum likes to sit (the
         end pointing at the goal, or on it), which stalls Newton-type solvers; sqrt(·² + ε²) − ε
         moves the objective by less than ε/π in heading and ε/‖goal − start‖ in Dist.
+        Unused by the ``"window"`` form, which keeps the paper's definitions (|θ| at x_N as
+        an exact epigraph variable instead).
     terminal_braking : bool
         Require, at the last predicted state, a surface distance of at least
         ``collision_margin + v²/(2a)`` to every obstacle (v the last command): the robot can

@@ -8,8 +8,13 @@ from edwa_opt.navigation.occupancy import OccupancyGrid
 from edwa_opt.robot import RobotLimits
 
 
-# Planners that avoid obstacles (goal-seeking drives straight at the goal by design).
-AVOIDING = tuple(name for name in available_planners() if name != "goal-seeking")
+# Planners that avoid obstacles (goal-seeking drives straight at the goal by design) and are
+# meant to reach the goal. The NMPC objective variants are comparison partners measured by the
+# experiments, not navigators: nmpc-window optimises EDWA's G as it is (no progress reward; it
+# times out on the fixtures) and nmpc-smooth trades reaching for smooth commands.
+OBJECTIVE_VARIANTS = ("nmpc-window", "nmpc-smooth")
+AVOIDING = tuple(name for name in available_planners()
+                 if name != "goal-seeking" and name not in OBJECTIVE_VARIANTS)
 
 
 class Recorder:
