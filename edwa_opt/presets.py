@@ -97,10 +97,10 @@ class NmpcPreset:
     seeding: str
     warm_start: bool
     retry: bool
+    objective_form: str
+    change_weight: float
     blocks: int | None = None
     terminal_speed: float | None = None
-    objective_form: str = "progress"
-    change_weight: float = 0.0
 
     def __post_init__(self) -> None:
         require_number("progress", self.progress, 0.0)

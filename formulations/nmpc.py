@@ -97,7 +97,8 @@ class NmpcProgram:
     ...                         prediction="static", collision_margin=0.01, max_obstacles=1,
     ...                         progress_mode="mean", slack_weight=1000.0, smoothness=1e-3,
     ...                         sharpness=20.0, kink_smoothing=0.05, terminal_braking=True,
-    ...                         terminal_weight=0.0)
+    ...                         terminal_weight=0.0, objective_form="progress",
+    ...                         change_weight=0.0)
     >>> program = build_program(NmpcSpec(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0,
     ...                                  angular_accel=4.0, robot_radius=0.0, weights=weights,
     ...                                  settings=settings))

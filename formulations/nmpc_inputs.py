@@ -44,8 +44,8 @@ class ParameterLayout:
     ----------
     max_obstacles : int
         Obstacle slots n (≥ 0).
-    n_normalisers : int
-        k (0 or 4), the length of the ``normalisers`` field.
+    n_normalisers : int or None
+        k (0 or 4), the length of the ``normalisers`` field; None means 0.
 
     Examples
     --------
@@ -58,9 +58,11 @@ class ParameterLayout:
     """
 
     max_obstacles: int
-    n_normalisers: int = 0
+    n_normalisers: int | None = None
 
     def __post_init__(self) -> None:
+        if self.n_normalisers is None:
+            object.__setattr__(self, "n_normalisers", 0)
         for name in ("max_obstacles", "n_normalisers"):
             n = getattr(self, name)
             if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:

@@ -162,10 +162,10 @@ class NmpcSettings:
     kink_smoothing: float
     terminal_braking: bool
     terminal_weight: float
+    objective_form: Literal["progress", "window", "smooth"]
+    change_weight: float
     blocks: int | None = None
     terminal_speed: float | None = None
-    objective_form: Literal["progress", "window", "smooth"] = "progress"
-    change_weight: float = 0.0
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731

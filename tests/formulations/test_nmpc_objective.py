@@ -7,7 +7,7 @@ What "exactly" means here, tested below:
   the NLP minimises) satisfies  −J(u) = G_search(u) + β·(dist(l_nodes) − dist(l_arc))/S_c
   to 1e-12, where G_search(u) is the window search's own score (``SearchResult.scores``) and
   S_c the clearance sum. Every other term (Dh, vel, the eq. 12-14 divisions) is identical;
-  the one difference is that the program measures l at the nodes x_1 … x_N, the search
+  the one difference is that the program measures l at the nodes x_0 … x_N, the search
   over the continuous arc (closed form), so 0 ≤ l_nodes − l_arc ≤ v·dt/2.
 * Hence G_program ≥ G_search pointwise, and the certificate holds without tolerance on the
   search's side: EDWA's best grid score ≤ the program's continuous optimum of the same G
