@@ -98,6 +98,8 @@ class NmpcPreset:
     seeding: str
     warm_start: bool
     retry: bool
+    objective_form: str
+    change_weight: float
     blocks: int | None = None
     terminal_speed: float | None = None
     approach_radius: float | None = None
@@ -197,7 +199,8 @@ class Preset:
             slack_weight=n.slack_weight, smoothness=n.smoothness, sharpness=n.sharpness,
             kink_smoothing=n.kink_smoothing, terminal_braking=n.terminal_braking,
             terminal_weight=n.terminal_weight, blocks=n.blocks, terminal_speed=n.terminal_speed,
-            approach_radius=n.approach_radius)
+            approach_radius=n.approach_radius, objective_form=n.objective_form,
+            change_weight=n.change_weight)
 
     # ------------------------------------------------------------ reporting
     def to_dict(self) -> dict:
@@ -334,6 +337,17 @@ _PAPER_REASONS = {
                             "clearance and progress only near the goal); without it the "
                             "NMPC circles 0.13-0.6 m from a 0.1 m goal on classic and "
                             "paper_scene_2 (issue 12).",
+    "nmpc.objective_form": "\"progress\": the objective the NMPC was tuned with (raw terms, "
+                           "smooth clearance, the progress reward; it reaches every scene). "
+                           "\"window\" (nmpc-window) is EDWA's G with the step's window sums "
+                           "as constants, the same objective as edwa; \"smooth\" "
+                           "(nmpc-smooth) adds change_weight's penalty on command changes.",
+    "nmpc.change_weight": "w_Δ of the \"smooth\" form (unused by the others) on the mean "
+                          "squared normalised command change. Measured on paper_scene_1/2 and "
+                          "classic: 0.01 and 0.03 reach all three (0.03: σ(ω) 0.67/0.37/0.54 "
+                          "against nmpc's 0.73/0.48/0.65), 0.1, 0.3 and 1 time out on "
+                          "paper_scene_1 (1500 steps, σ(ω) 0.02-0.06): 0.03 is the largest "
+                          "weight tried that still reaches every scene.",
     "goal_seeking.k_v": "A baseline without obstacle avoidance: 1/s from distance to speed.",
     "goal_seeking.k_omega": "2/s from heading error to turn rate.",
 }
@@ -354,7 +368,8 @@ PAPER = Preset(
                     smoothness=1e-3, sharpness=20.0, kink_smoothing=0.05,
                     terminal_braking=True, terminal_weight=0.0,
                     solver=SolverSettings(name="fatrop", options={}, jit=False),
-                    seeding="none", warm_start=True, retry=True),
+                    seeding="none", warm_start=True, retry=True, objective_form="progress",
+                    change_weight=0.03),
     goal_seeking=GoalSeekingGains(k_v=1.0, k_omega=2.0),
     reasons=_PAPER_REASONS,
 )

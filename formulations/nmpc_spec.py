@@ -19,12 +19,31 @@ from .checks import (ConfigurationError, require_bool, require_choice, require_i
 from .costs import PROGRESS_MODES, ObjectiveWeights
 from .dynamics import INTEGRATORS, PREDICTIONS
 
-__all__ = ["SOLVERS", "SolverSettings", "NmpcSettings", "NmpcSpec", "block_starts",
+__all__ = ["SOLVERS", "OBJECTIVE_FORMS", "SolverSettings", "NmpcSettings", "NmpcSpec", "block_starts",
            "terminal_cost_matrix"]
 
 SOLVERS: tuple[str, ...] = ("ipopt", "fatrop", "sqpmethod")
 """CasADi ``nlpsol`` plugins the NMPC can use (see :mod:`formulations.nmpc_solvers`); defined
 here, without CasADi, so that configurations can be checked without importing it."""
+
+OBJECTIVE_FORMS: tuple[str, ...] = ("progress", "window", "smooth")
+"""What the NMPC optimises (:class:`NmpcSettings` ``objective_form``; the formulas are in
+:mod:`formulations.nmpc` and the README):
+
+``"progress"``
+    −G + w_s·R with G = α·Dh(x_N) + β·dist_s(m) + γ·vel(mean v) + w_p·progress, raw terms
+    (no eq. 12-14), a smooth clearance and the goal-progress reward (the NMPC's original
+    objective); R is the mean squared normalised rate, w_s = ``smoothness`` (a regulariser).
+``"window"``
+    −G_c + w_s·R with G_c EDWA's G after eq. 12-14, the denominators being the current step's
+    window sums over the admissible samples (constants per step, NLP parameters), eq. 6
+    exact (l capped at L) and progress floored as the window search scores it: with one
+    constant command (``blocks=1``) the window search's own objective over the continuous
+    window.
+``"smooth"``
+    ``"progress"`` with the command-change penalty raised from the regulariser w_s to
+    ``change_weight``: smoothness optimised directly.
+"""
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,6 +127,8 @@ class NmpcSettings:
         to the goal): |θ| and ‖p − goal‖ have kinks exactly where the optimum likes to sit (the
         end pointing at the goal, or on it), which stalls Newton-type solvers; sqrt(·² + ε²) − ε
         moves the objective by less than ε/π in heading and ε/‖goal − start‖ in Dist.
+        Unused by the ``"window"`` form, which keeps the paper's definitions (|θ| at x_N as
+        an exact epigraph variable instead).
     terminal_braking : bool
         Require, at the last predicted state, a surface distance of at least
         ``collision_margin + v²/(2a)`` to every obstacle (v the last command): the robot can
@@ -127,6 +148,12 @@ class NmpcSettings:
         and the objective's heading-like and velocity rewards give way to clearance and
         progress (:func:`formulations.nmpc_inputs.approach_parameters`): the counterpart of
         the window search's option of the same name.
+    objective_form : {"progress", "window", "smooth"}
+        What the program optimises (:data:`OBJECTIVE_FORMS`).
+    change_weight : float
+        w_Δ ≥ 0, the weight of the mean squared command change
+        (1/N)·Σ_k (Δv_k/(a·dt))² + (Δω_k/(b·dt))² (Δ from the current command included) in
+        the ``"smooth"`` form, where it replaces ``smoothness``; > 0 there, unused otherwise.
     """
 
     dt: float
@@ -142,6 +169,8 @@ class NmpcSettings:
     kink_smoothing: float
     terminal_braking: bool
     terminal_weight: float
+    objective_form: Literal["progress", "window", "smooth"]
+    change_weight: float
     blocks: int | None = None
     terminal_speed: float | None = None
     approach_radius: float | None = None
@@ -152,6 +181,12 @@ class NmpcSettings:
         if self.approach_radius is not None:
             put("approach_radius", require_number("approach_radius", self.approach_radius,
                                                   0.0, 1e3, lo_open=True))
+        put("objective_form", require_choice("objective_form", self.objective_form,
+                                             OBJECTIVE_FORMS))
+        put("change_weight", require_number("change_weight", self.change_weight, 0.0))
+        if self.objective_form == "smooth" and self.change_weight == 0:
+            raise ConfigurationError("change_weight must be > 0 with objective_form 'smooth' "
+                                     "(with 0 it is the 'progress' form)")
         put("horizon_steps", require_int("horizon_steps", self.horizon_steps, 1, 10_000))
         put("integrator", require_choice("integrator", self.integrator, INTEGRATORS))
         put("prediction", require_choice("prediction", self.prediction, PREDICTIONS))
@@ -261,7 +296,10 @@ class NmpcSpec:
 
     @property
     def clearance_cap(self) -> float:
-        """Upper bound of m: 2·L, where the smooth clearance is 1 to within e^{-s}."""
+        """Upper bound of m: 2·L, where the smooth clearance is 1 to within e^{-s}; L in the
+        ``"window"`` form, whose eq. 6 is exact (min(l, L)/L, as the window search caps it)."""
+        if self.objective_form == "window":
+            return self.weights.safe_distance
         return 2.0 * self.weights.safe_distance
 
     @property
