@@ -9,7 +9,9 @@ Examples
 --------
 ::
 
-    edwa-opt paper                                   # Tables 1-2, eq. 15, Figures 4-7
+    edwa-opt paper                                   # Tables 1-2, eq. 15, Figures 4-7, claims
+    edwa-opt paper -K 50                             # the claims on 50 scenes per preset
+    edwa-opt run --preset paper --planner edwa --scenario program_scene_1
     edwa-opt run --planner edwa --scenario paper_scene_2
     edwa-opt run --planner dwa --scenario my_scene.toml --set dv=0.02
     edwa-opt sweep -K 30 --densities 10,20,30 --workers 2
@@ -173,15 +175,26 @@ def _say_wrapped(text: str, args) -> None:
 def _cmd_paper(args) -> int:
     from .paper import PaperConfig, paper_verdict, run_paper
 
-    options = parse_options(args.set, args.planners)
+    options = parse_options(args.set, tuple(dict.fromkeys(args.planners
+                                                          + args.population_planners)))
     config = PaperConfig(planners=args.planners, scenes=args.scenes, max_steps=args.max_steps,
-                         options=options, figures=not args.no_figures, baseline=args.baseline)
+                         options=options, figures=not args.no_figures, baseline=args.baseline,
+                         presets=args.preset, n_scenes=args.n_scenes,
+                         population_planners=args.population_planners, seed=args.seed)
     t0 = time.perf_counter()
     with _executor(args) as ex:
         result = run_paper(config, args.out, ex, progress=not args.no_progress)
     for table in result.tables:
         _say(table.to_text(_width(args)))
         _say()
+    for line in result.explanations:
+        _say_wrapped(line, args)
+    if result.explanations:
+        _say()
+    from .paper import claim_lines
+
+    for line in claim_lines(result.claims):
+        _say_wrapped(line, args)
     _say_wrapped(f"wrote {len(result.files)} files to {Path(args.out)}/ "
                  f"({', '.join(sorted(p.name for p in result.files.values()))}) "
                  f"in {time.perf_counter() - t0:.1f} s", args)
@@ -201,9 +214,12 @@ def _cmd_run(args) -> int:
 
     scenario = load_scene(args.scenario)
     options = parse_options(args.set, (args.planner,), allow_bare=True).get(args.planner, {})
+    from edwa_opt.registry import make_config
+
+    make_config(args.planner, args.preset, **options)   # bad preset or option: fail now
     task = EpisodeTask(scene_id=scenario.name, planner=args.planner, scene=scenario,
                        options=tuple(sorted(options.items())), max_steps=args.max_steps,
-                       keep_log=True, record_predictions=not args.no_gif)
+                       keep_log=True, record_predictions=not args.no_gif, preset=args.preset)
     with _step_bar(args, args.max_steps or scenario.max_steps) as observer:
         result = run_episode(task, observer=observer)
     row = {k: v for k, v in result.row.items() if k != "scene_id"}  # scene_id == scenario
@@ -229,7 +245,7 @@ def _cmd_run(args) -> int:
     png = save_figure(run_figure(scenario, result.log), out / f"{stem}.png")
     _say(f"wrote {png}")
     config = write_config_json(out / "config.json", {
-        "preset": result.log.config.get("preset", "paper"),
+        "preset": result.log.config.get("preset", args.preset),
         "planners": {args.planner: result.log.config}})
     _say(f"wrote {config}")
     if not args.no_gif:
@@ -305,7 +321,8 @@ def _cmd_sweep(args) -> int:
     config = SweepConfig(planners=args.planners, n_scenes=args.n_scenes,
                          densities=args.densities, motions=args.motions,
                          moving_fraction=args.moving_fraction, base_seed=args.seed,
-                         max_steps=args.max_steps, options=parse_options(args.set, args.planners))
+                         max_steps=args.max_steps, options=parse_options(args.set, args.planners),
+                         preset=args.preset)
     t0 = time.perf_counter()
     with _executor(args) as ex:
         _say(f"sweep: {config.n_scenes} scenes × {len(config.families())} families × "
@@ -418,8 +435,11 @@ def _cmd_list(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``edwa-opt`` (exposed for documentation and tests)."""
-    from .paper import PAPER_DEFAULT_PLANNERS
-    from .paper_values import PAPER_SCENES
+    from edwa_opt.fixtures import PROGRAM_SEED
+    from edwa_opt.presets import DEFAULT_PRESET
+
+    from .paper import (DEFAULT_N_SCENES, PAPER_DEFAULT_PLANNERS, PAPER_DEFAULT_SCENES,
+                        PAPER_PRESETS, POPULATION_PLANNERS)
     from .sweep import MOTIONS, SweepConfig
 
     parser = _Parser(prog="edwa-opt", description="DWA, EDWA and NMPC local planners compared "
@@ -430,14 +450,26 @@ def build_parser() -> argparse.ArgumentParser:
     fmt = _Formatter
 
     p = sub.add_parser("paper", formatter_class=fmt, help="the paper's Tables 1-2, eq. 15 and "
-                       "Figures 4-7 on paper_scene_1 and paper_scene_2",
-                       description="Run every planner on the paper's scenes and print Table 1 "
-                       "(σ(ω), running time), eq. 15's ξ over DWA and Table 2 (dramatic changes) "
-                       "beside the paper's values; write CSV, Markdown and Figures 4-7.")
+                       "Figures 4-7 on its two scenes, and its claims tested on K scenes",
+                       description="Under each preset (the paper's program, then Section 4's "
+                       "numbers read as values): every planner on the paper's two scenes, "
+                       "Table 1 (σ(ω), running time), eq. 15's ξ over DWA and Table 2 (dramatic "
+                       "changes, two counting rules) beside the paper's values; then DWA, EDWA "
+                       "and edwa-error on K seeded scenes of the program's population, with the "
+                       "paper's claims tested paired per scene. Writes CSV, Markdown and "
+                       "Figures 4-7.")
     p.add_argument("--planners", type=_names, default=",".join(PAPER_DEFAULT_PLANNERS),
                    help="comma-separated planner names")
-    p.add_argument("--scenes", type=_names, default=",".join(PAPER_SCENES),
+    p.add_argument("--scenes", type=_names, default=",".join(PAPER_DEFAULT_SCENES),
                    help="comma-separated fixture names")
+    p.add_argument("--preset", type=_names, default=",".join(PAPER_PRESETS),
+                   help="comma-separated presets, each a full run (edwa-opt list)")
+    p.add_argument("-K", "--n-scenes", type=_nonnegative_int, default=DEFAULT_N_SCENES,
+                   help="scenes of the program's population per preset (0 skips them)")
+    p.add_argument("--population-planners", type=_names, default=",".join(POPULATION_PLANNERS),
+                   help="planners compared on the population")
+    p.add_argument("--seed", type=_nonnegative_int, default=PROGRAM_SEED,
+                   help="root seed of the population")
     p.add_argument("--baseline", default=None,
                    help="σ1 of eq. 15 (default dwa if run, else the first planner)")
     p.add_argument("--max-steps", type=_positive_int, default=None,
@@ -454,6 +486,8 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Run one planner on a fixture or a scenario file, print "
                        "every metric, and write the trajectory plot and an animated GIF.")
     p.add_argument("--planner", default="edwa", help="planner name (edwa-opt list)")
+    p.add_argument("--preset", default=DEFAULT_PRESET, help="preset of the planner's defaults "
+                   "and of the plant (paper: the program's, with its Euler plant)")
     p.add_argument("--scenario", default="paper_scene_1",
                    help="fixture name, navigation fixture name (edwa-opt list) or "
                         "scenario file (.toml or .json)")
@@ -492,6 +526,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="step cap per episode (default: the scenes' own, 1500)")
     p.add_argument("--set", action="append", default=[], metavar="PLANNER.OPTION=VALUE",
                    help="planner option (repeatable)")
+    p.add_argument("--preset", default=DEFAULT_PRESET, help="preset of every planner's "
+                   "defaults and of the plant")
     p.add_argument("--compare", action="append", default=[], metavar="PLANNER:BASELINE",
                    help="paired Wilcoxon test of PLANNER − BASELINE (repeatable; default "
                         "edwa:dwa and nmpc:edwa)")

@@ -13,6 +13,7 @@ from typing import Any, Mapping
 
 from edwa_opt.fixtures import random_scene
 from edwa_opt.metrics import episode_metrics
+from edwa_opt.presets import DEFAULT_PRESET, get_preset
 from edwa_opt.registry import make_planner
 from edwa_opt.scenario import Scenario
 from edwa_opt.simulator import EpisodeLog, simulate
@@ -63,6 +64,11 @@ class EpisodeTask:
         Return the full :class:`~edwa_opt.simulator.EpisodeLog` (for figures), not only the row.
     record_predictions : bool
         Keep each step's predicted trajectory in the log (for animations).
+    preset : str, optional
+        Preset of the planner's defaults (:func:`edwa_opt.available_presets`); the library's
+        default when None. The preset also says how the robot is simulated
+        (:attr:`edwa_opt.presets.Preset.simulation`: ``"paper"`` moves it by the program's
+        Euler step).
     """
 
     scene_id: str
@@ -73,6 +79,7 @@ class EpisodeTask:
     columns: tuple[tuple[str, Any], ...] = ()
     keep_log: bool = False
     record_predictions: bool = False
+    preset: str | None = None
 
     def scenario(self) -> Scenario:
         return self.scene.build() if isinstance(self.scene, RandomSceneSpec) else self.scene
@@ -92,9 +99,11 @@ def run_episode(task: EpisodeTask, *, observer=None) -> EpisodeResult:
     ``observer`` is passed to :func:`~edwa_opt.simulator.simulate` (in-process callers only,
     e.g. a progress bar that counts the steps)."""
     scenario = task.scenario()
-    planner = make_planner(task.planner, **dict(task.options))
+    preset = get_preset(DEFAULT_PRESET if task.preset is None else task.preset)
+    planner = make_planner(task.planner, preset=preset, **dict(task.options))
     log = simulate(planner, scenario, max_steps=task.max_steps,
-                   record_predictions=task.record_predictions, observer=observer)
+                   record_predictions=task.record_predictions, observer=observer,
+                   plant=preset.simulation.plant)
     metrics = episode_metrics(log)
     row = {"scene_id": task.scene_id, "planner": task.planner, **dict(task.columns)}
     row.update((k, v) for k, v in metrics.items() if k != "planner")

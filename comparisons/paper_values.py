@@ -21,9 +21,13 @@ from __future__ import annotations
 from types import MappingProxyType
 
 __all__ = ["PAPER_DT", "PAPER_SCENES", "PAPER_PLANNERS", "PAPER_TABLE_1", "PAPER_TABLE_2", "PAPER_XI",
-           "PAPER_TIME_INCREASE", "PAPER_ALIASES", "paper_value"]
+           "PAPER_TIME_INCREASE", "PAPER_ALIASES", "PAPER_SCENE_ALIASES", "paper_value"]
 
 PAPER_SCENES = ("paper_scene_1", "paper_scene_2")
+#: Fixtures that stand for the paper's Scenes 1 and 2 too: the program's population's scenes
+#: that match the text (:func:`edwa_opt.fixtures.program_scene_1`), set beside the same values.
+PAPER_SCENE_ALIASES = MappingProxyType({"program_scene_1": "paper_scene_1",
+                                        "program_scene_2": "paper_scene_2"})
 #: The paper's control period, s: its running times are steps of this period (see above).
 PAPER_DT = 0.1
 PAPER_PLANNERS = ("dwa", "edwa")
@@ -70,6 +74,7 @@ def paper_value(planner: str, scene: str, quantity: str):
     2
     """
     planner = PAPER_ALIASES.get(planner, planner)
+    scene = PAPER_SCENE_ALIASES.get(scene, scene)
     if quantity == "xi":
         return PAPER_XI.get(scene) if planner == "edwa" else None
     if quantity == "time_increase":

@@ -224,12 +224,15 @@ def write_parquet(path, rows: Sequence[Mapping[str, str]], columns: Sequence[str
 
 
 def run_configuration(planners: Sequence[str], options: Mapping[str, Mapping[str, Any]] | None = None,
-                      preset: str = "paper") -> dict:
+                      preset: str | None = None) -> dict:
     """The resolved configuration of every planner of a run (:func:`edwa_opt.resolve_config`),
     as written to ``config.json``: ``{"preset": name, "planners": {planner: {...}}}``."""
     from edwa_opt.registry import resolve_config
 
+    from edwa_opt.presets import DEFAULT_PRESET
+
     options = options or {}
+    preset = DEFAULT_PRESET if preset is None else preset
     return {"preset": preset,
             "planners": {name: resolve_config(name, preset=preset, **dict(options.get(name, {})))
                          for name in planners}}

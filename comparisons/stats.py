@@ -22,6 +22,7 @@ __all__ = [
     "mean_interval",
     "wilson_interval",
     "paired_wilcoxon",
+    "paired_sign_test",
     "summarise_planners",
     "outcome_rates",
     "paired_comparisons",
@@ -218,6 +219,46 @@ def paired_wilcoxon(a: Sequence[float], b: Sequence[float]) -> dict:
     if nonzero < 6:
         out["note"] = f"only {nonzero} non-zero differences: p < 0.05 is unreachable"
     return out
+
+
+def paired_sign_test(a: Sequence[float], b: Sequence[float]) -> dict:
+    """Sign test of the paired differences ``a - b``, and the matched-pairs rank-biserial
+    correlation as the effect size.
+
+    Pairs with a non-finite member and zero differences are dropped. The sign test's p is the
+    two-sided exact binomial probability of the number of positive differences among the
+    non-zero ones under p = 1/2. The rank-biserial correlation is ``(R⁺ − R⁻)/(R⁺ + R⁻)``
+    with R± the sums of the average ranks of |d| over the positive and negative differences:
+    +1 when every difference is positive, −1 when every one is negative.
+
+    Returns
+    -------
+    dict
+        ``n_positive``, ``n_negative``, ``sign_p_value`` (NaN without a non-zero difference)
+        and ``rank_biserial`` (NaN likewise).
+
+    Examples
+    --------
+    >>> r = paired_sign_test([1, 2, 3, 4, 5, 6], [0, 0, 0, 0, 0, 0])
+    >>> r["n_positive"], round(r["sign_p_value"], 5), r["rank_biserial"]
+    (6, 0.03125, 1.0)
+    """
+    x = np.array([as_float(v) for v in a], dtype=float)
+    y = np.array([as_float(v) for v in b], dtype=float)
+    if x.shape != y.shape:
+        raise ConfigurationError(f"paired samples must have the same length, got {x.size} "
+                                 f"and {y.size}")
+    d = (x - y)[np.isfinite(x) & np.isfinite(y)]
+    d = d[d != 0]
+    pos, neg = int(np.count_nonzero(d > 0)), int(np.count_nonzero(d < 0))
+    if d.size == 0:
+        return {"n_positive": 0, "n_negative": 0, "sign_p_value": math.nan,
+                "rank_biserial": math.nan}
+    ranks = _st.rankdata(np.abs(d))
+    r_pos, r_neg = float(ranks[d > 0].sum()), float(ranks[d < 0].sum())
+    return {"n_positive": pos, "n_negative": neg,
+            "sign_p_value": float(_st.binomtest(pos, pos + neg, 0.5).pvalue),
+            "rank_biserial": (r_pos - r_neg) / (r_pos + r_neg)}
 
 
 def _by(rows: Iterable[Mapping], key: str) -> dict[str, list[Mapping]]:

@@ -31,6 +31,8 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field
+
+from edwa_opt.presets import DEFAULT_PRESET, get_preset
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -92,6 +94,8 @@ class SweepConfig:
         Step cap per episode (≥ 1); the scenes' own cap (1500 steps) when None.
     options : mapping of planner name to mapping of options
         Planner options (validated against the planners' configurations).
+    preset : str, optional
+        Preset of every planner's defaults and of the plant (the library default when None).
     """
 
     planners: tuple[str, ...] = ("dwa", "edwa", "edwa-error", "nmpc")
@@ -102,8 +106,11 @@ class SweepConfig:
     base_seed: int = 0
     max_steps: int | None = None
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    preset: str | None = None
 
     def __post_init__(self) -> None:
+        if self.preset is not None:
+            get_preset(self.preset)   # unknown preset: fail now with the valid names
         planners = _tuple("planners", self.planners)
         object.__setattr__(self, "planners", planners)
         require_int("n_scenes", self.n_scenes, lo=1)
@@ -126,7 +133,7 @@ class SweepConfig:
             raise ConfigurationError(f"options given for planner(s) {unused} not in the sweep "
                                      f"({', '.join(planners)})")
         for name in planners:  # unknown planner or option: fail now, not in a worker
-            make_config(name, **opts.get(name, {}))
+            make_config(name, self.preset or DEFAULT_PRESET, **opts.get(name, {}))
         object.__setattr__(self, "options", opts)
 
     def families(self) -> list[tuple[int, str, int, int]]:
@@ -147,7 +154,7 @@ class SweepConfig:
 
     def configuration(self) -> dict:
         """The resolved configuration of every planner (``config.json``)."""
-        return run_configuration(self.planners, self.options)
+        return run_configuration(self.planners, self.options, self.preset)
 
 
 @dataclass(frozen=True, slots=True)
@@ -185,7 +192,7 @@ def sweep_tasks(config: SweepConfig) -> list[EpisodeTask]:
                 tasks.append(EpisodeTask(
                     scene_id=f"{family}-k{k:04d}", planner=planner, scene=spec,
                     options=tuple(sorted(config.options.get(planner, {}).items())),
-                    max_steps=config.max_steps, columns=columns))
+                    max_steps=config.max_steps, columns=columns, preset=config.preset))
     return tasks
 
 

@@ -8,7 +8,10 @@ reaches every planner: the window search (``dwa``, ``edwa``, ``edwa-error``), th
 
 Presets are named entries of a registry (:func:`register_preset`, :func:`get_preset`,
 :func:`available_presets`): a second setting of the experiments is one new entry, usually
-``dataclasses.replace`` of the ``paper`` preset. :attr:`Preset.reasons` maps each field's path
+``dataclasses.replace`` of the ``paper`` preset. Two are built in: ``paper``, the classic DWA
+program the paper's simulation is built on (Section 4's "1.0, 2.0, 3.0, 4.0, 5, 6" are that
+program's parameter indices, DESIGN.md "Paper parameters"), and ``printed-values``, those
+numbers read as values (the project's first reading), for the sensitivity to the reading. :attr:`Preset.reasons` maps each field's path
 (``"search.dv"``) to why it has its value; :meth:`Preset.describe` prints the table.
 
 The NMPC's reasons were measured in closed loop with Fatrop on ``classic``, ``paper_scene_1``,
@@ -34,8 +37,8 @@ from .robot import RobotLimits
 from .validation import (require_bool, require_choice, require_number, require_optional_int,
                          unknown_name)
 
-__all__ = ["Timing", "SearchGrid", "NmpcPreset", "GoalSeekingGains", "Preset", "SEEDINGS",
-           "PAPER", "register_preset", "get_preset", "available_presets", "unregister_preset"]
+__all__ = ["Timing", "SearchGrid", "NmpcPreset", "GoalSeekingGains", "Simulation", "Preset",
+           "SEEDINGS", "PLANTS", "PAPER", "PRINTED_VALUES", "DEFAULT_PRESET", "register_preset", "get_preset", "available_presets", "unregister_preset"]
 
 SEEDINGS: tuple[str, ...] = ("none", "grid")
 """How the NMPC's first solve of a step is started: ``"grid"`` from the best EDWA sample."""
@@ -68,15 +71,56 @@ class Timing:
 
 @dataclass(frozen=True, slots=True)
 class SearchGrid:
-    """The window search's own settings (grid, normalisation, eq. 3's ω rule, progress)."""
+    """The window search's own settings (grid, normalisation, eq. 3's ω rule, progress, and
+    which of the program's rules replace the project's: see
+    :class:`formulations.search.SearchSettings`)."""
 
     dv: float
     domega: float
     normalisation: str
     omega_rule: str
     progress_mode: str
+    clearance_rule: str
+    clearance_cap: float
+    admissibility: str
+    grid_rule: str
+    heading_rule: str
     n_v: int | None = None
     n_omega: int | None = None
+
+    def settings(self, timing: "Timing") -> SearchSettings:
+        """The :class:`~formulations.search.SearchSettings` of this grid with ``timing``'s dt,
+        horizon, integrator, prediction and margin (any object with those attributes)."""
+        return SearchSettings(
+            dt=timing.dt, horizon_steps=timing.horizon_steps, dv=self.dv, domega=self.domega,
+            normalisation=self.normalisation, integrator=timing.integrator,
+            prediction=timing.prediction, omega_rule=self.omega_rule,
+            collision_margin=timing.collision_margin, progress_mode=self.progress_mode,
+            n_v=self.n_v, n_omega=self.n_omega, clearance_rule=self.clearance_rule,
+            clearance_cap=self.clearance_cap, admissibility=self.admissibility,
+            grid_rule=self.grid_rule, heading_rule=self.heading_rule)
+
+
+PLANTS: tuple[str, ...] = ("exact", "euler")
+"""How the simulator moves the robot (:data:`edwa_opt.simulator.PLANTS`)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Simulation:
+    """How an experiment simulates the robot under this preset (not a planner setting).
+
+    Parameters
+    ----------
+    plant : {"exact", "euler"}
+        ``simulate(plant=...)``: the exact arc of each held command, or the program's Euler
+        step (position along the current heading, then the heading turns). The experiments
+        (:mod:`comparisons`) pass it; :func:`edwa_opt.simulate` itself defaults to "exact".
+    """
+
+    plant: str = "exact"
+
+    def __post_init__(self) -> None:
+        require_choice("plant", self.plant, PLANTS)
 
 
 @dataclass(frozen=True, slots=True)
@@ -143,6 +187,8 @@ class Preset:
     nmpc : NmpcPreset
         The NMPC's program, solver and strategy.
     goal_seeking : GoalSeekingGains
+    simulation : Simulation
+        The plant the experiments simulate under this preset.
     reasons : Mapping[str, str]
         Why each value: field path (``"timing.dt"``) → reason.
     description : str
@@ -156,6 +202,7 @@ class Preset:
     search: SearchGrid
     nmpc: NmpcPreset
     goal_seeking: GoalSeekingGains
+    simulation: Simulation = Simulation()
     reasons: Mapping[str, str] = field(default_factory=dict)
     description: str = ""
 
@@ -173,12 +220,7 @@ class Preset:
     # ------------------------------------------------------------ derived configurations
     def search_settings(self) -> SearchSettings:
         """The window search's :class:`~formulations.search.SearchSettings`."""
-        t, g = self.timing, self.search
-        return SearchSettings(dt=t.dt, horizon_steps=t.horizon_steps, dv=g.dv, domega=g.domega,
-                              normalisation=g.normalisation, integrator=t.integrator,
-                              prediction=t.prediction, omega_rule=g.omega_rule,
-                              collision_margin=t.collision_margin,
-                              progress_mode=g.progress_mode, n_v=g.n_v, n_omega=g.n_omega)
+        return self.search.settings(self.timing)
 
     def nmpc_objective(self) -> ObjectiveWeights:
         """The NMPC's objective: the shared one with the NMPC's progress weight."""
@@ -235,7 +277,7 @@ class Preset:
                                    for p, v, r in rows])
 
 
-_PAPER_REASONS = {
+_PRINTED_REASONS = {
     "robot.v_min": "The paper samples v ∈ [0, ...] and never drives backwards in simulation.",
     "robot.v_max": "Section 4: v ≤ 1.0 m/s.",
     "robot.omega_max": "Section 4: |ω| ≤ 2.0 rad/s (printed \"m/s\").",
@@ -319,11 +361,19 @@ _PAPER_REASONS = {
     "nmpc.terminal_speed": "None: v_max/2.",
     "goal_seeking.k_v": "A baseline without obstacle avoidance: 1/s from distance to speed.",
     "goal_seeking.k_omega": "2/s from heading error to turn rate.",
+    "search.clearance_rule": "The project's reading: eq. 6's l is the minimum gap along the "
+                             "swept arc.",
+    "search.clearance_cap": "Unused with the swept clearance (L saturates it).",
+    "search.admissibility": "Eq. 3's V_m and the horizon collision check.",
+    "search.grid_rule": "Both window edges, the current and the braking command, spacing at "
+                        "most dv (dω).",
+    "search.heading_rule": "Eq. 7's 1 − θ/π.",
+    "simulation.plant": "The exact arc of each held command.",
 }
 
-PAPER = Preset(
-    name="paper",
-    description="the paper's Section 4 simulation, with DESIGN.md's readings of its misprints",
+PRINTED_VALUES = Preset(
+    name="printed-values",
+    description="Section 4's numbers read as values (the project's first reading)",
     robot=RobotLimits(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0,
                       angular_accel=4.0, radius=0.0),
     timing=Timing(dt=0.1, horizon_steps=30, integrator="exact", prediction="static",
@@ -331,16 +381,79 @@ PAPER = Preset(
     objective=ObjectiveWeights(alpha=0.4, beta=0.3, gamma=0.4, heading_term="heading",
                                reading="paper", safe_distance=1.0, progress=0.0),
     search=SearchGrid(dv=0.05, domega=math.pi / 30, normalisation="sum", omega_rule="printed",
-                      progress_mode="end"),
+                      progress_mode="end", clearance_rule="swept", clearance_cap=1.0,
+                      admissibility="window", grid_rule="window", heading_rule="eq7"),
     nmpc=NmpcPreset(progress=1.0, progress_mode="mean", max_obstacles=10, slack_weight=1000.0,
                     smoothness=1e-3, sharpness=20.0, kink_smoothing=0.05,
                     terminal_braking=True, terminal_weight=0.0,
                     solver=SolverSettings(name="fatrop", options={}, jit=False),
                     seeding="none", warm_start=True, retry=True),
     goal_seeking=GoalSeekingGains(k_v=1.0, k_omega=2.0),
+    reasons=_PRINTED_REASONS,
+)
+"""The ``printed-values`` preset: Section 4's "1.0, 2.0, 3.0, 4.0, 5, 6" read as values (with
+DESIGN.md's readings of the units), the values every planner had before the ``paper`` preset
+became the program; kept to show how much the results depend on that reading."""
+
+_DEG = math.pi / 180.0
+_PROGRAM = ("The classic DWA sample program with moving obstacles that the paper's simulation "
+            "is built on (DESIGN.md, 'Paper parameters'): ")
+_PAPER_REASONS = {
+    **_PRINTED_REASONS,
+    "robot.v_min": _PROGRAM + "v ∈ [0, v_max]; the program never reverses.",
+    "robot.v_max": _PROGRAM + "1.0 m/s (Section 4's '1.0' is also MD_MAX_V's index 1).",
+    "robot.omega_max": _PROGRAM + "20 °/s; Section 4's '2.0' is the index of MD_MAX_W.",
+    "robot.linear_accel": _PROGRAM + "0.2 m/s², the same for speeding up and braking; "
+                          "Section 4's '3.0' is the index of MD_ACC.",
+    "robot.angular_accel": _PROGRAM + "50 °/s²; Section 4's '4.0' is the index of MD_VW.",
+    "robot.radius": _PROGRAM + "a point robot.",
+    "timing.dt": "Section 4 and the program: 0.1 s.",
+    "timing.horizon_steps": _PROGRAM + "3.0 s of prediction = 30 periods.",
+    "timing.integrator": _PROGRAM + "Euler steps (position along the current heading, then "
+                         "the heading turns).",
+    "timing.prediction": _PROGRAM + "the planner scores a static snapshot of the obstacles.",
+    "timing.collision_margin": "Not the program's: its admissibility (end clearance > braking "
+                               "distance) has no margin and ignores this value. Kept at 1 cm "
+                               "for the NMPC's constraint and for searches with the swept "
+                               "rules.",
+    "objective.safe_distance": "L of eq. 6 = the program's clearance cap 2R = 1.0 m: with "
+                               "l ≤ 1.0 m the term is the capped end clearance itself.",
+    "search.dv": _PROGRAM + "0.01 m/s; Section 4's '5' is the index of MD_V_RESOLUTION.",
+    "search.domega": _PROGRAM + "1 °/s; Section 4's '6' is the index of MD_W_RESOLUTION.",
+    "search.omega_rule": "Unused: the program's admissibility replaces eq. 3.",
+    "search.clearance_rule": _PROGRAM + "the distance from the trajectory's END pose to the "
+                             "nearest obstacle surface, not the minimum along it.",
+    "search.clearance_cap": _PROGRAM + "capped at 2R = 1.0 m (R = 0.5 m the obstacles' radius).",
+    "search.admissibility": _PROGRAM + "a sample is kept when its end clearance exceeds its "
+                            "braking distance (Σ v·dt while v drops by a·dt).",
+    "search.grid_rule": _PROGRAM + "from the window's lower edge in whole steps of dv (dω).",
+    "search.heading_rule": _PROGRAM + "180° − the angle to the goal at the end pose, in "
+                           "degrees (proportional to eq. 7: the same ranking after eq. 12).",
+    "nmpc.progress": _PRINTED_REASONS["nmpc.progress"] + " (Measured under printed-values; "
+                     "kept for the program's robot.)",
+    "simulation.plant": _PROGRAM + "the robot moves by the same Euler step it predicts with.",
+}
+
+PAPER = Preset(
+    name="paper",
+    description="the paper's simulation: the classic DWA program's values and rules "
+                "(Section 4's 1-6 are its parameter indices)",
+    robot=RobotLimits(v_min=0.0, v_max=1.0, omega_max=20 * _DEG, linear_accel=0.2,
+                      angular_accel=50 * _DEG, radius=0.0),
+    timing=Timing(dt=0.1, horizon_steps=30, integrator="euler", prediction="static",
+                  collision_margin=0.01),
+    objective=ObjectiveWeights(alpha=0.4, beta=0.3, gamma=0.4, heading_term="heading",
+                               reading="paper", safe_distance=1.0, progress=0.0),
+    search=SearchGrid(dv=0.01, domega=_DEG, normalisation="sum", omega_rule="printed",
+                      progress_mode="end", clearance_rule="end", clearance_cap=1.0,
+                      admissibility="end_braking", grid_rule="program", heading_rule="program"),
+    nmpc=PRINTED_VALUES.nmpc,
+    goal_seeking=PRINTED_VALUES.goal_seeking,
+    simulation=Simulation(plant="euler"),
     reasons=_PAPER_REASONS,
 )
-"""The ``paper`` preset: the values every planner had before presets existed."""
+"""The ``paper`` preset: the program the paper's simulation is built on, its values and its
+rules (DESIGN.md's table), each value with its source in :attr:`Preset.reasons`."""
 
 _PRESETS: dict[str, Preset] = {}
 
@@ -378,3 +491,14 @@ def available_presets() -> tuple[str, ...]:
 
 
 register_preset(PAPER)
+register_preset(PRINTED_VALUES)
+
+DEFAULT_PRESET = "printed-values"
+"""The preset :func:`edwa_opt.make_planner` uses when none is named.
+
+Not ``paper``: the program's rules are the paper's simulation, not a good local planner for a
+library user. Its admissibility keeps trajectories that pass through an obstacle as long as
+they end clear of it, and its robot turns at 20 °/s with 0.2 m/s²: made the default, 53 tests
+of behaviour written for a general planner failed (examples/custom_loop.py no longer reaches
+its goal, the recovery and navigation experiments, the notebooks). The paper's experiment
+(``edwa-opt paper``) names both presets explicitly."""

@@ -2,7 +2,7 @@
 
 A spec names a planner class and its configuration dataclass by import path, so that building
 one planner never imports another's dependencies (CasADi is imported only when an NMPC planner
-is built). A configuration starts from a preset (:mod:`edwa_opt.presets`, ``"paper"`` unless
+is built). A configuration starts from a preset (:mod:`edwa_opt.presets`, ``DEFAULT_PRESET`` = ``"printed-values"`` unless
 another is named); a spec may override some flat options (``edwa`` is ``dwa``'s search with
 ``heading_term="dh"``), and keyword options passed to :func:`make_planner` override both.
 Flat options map to the composed configuration through one alias table
@@ -23,7 +23,7 @@ from .config_io import from_plain, resolved_config, section_types, to_plain
 from .errors import ConfigurationError
 from .planner_spec import RENAMED_OPTIONS, PlannerSpec, resolve_target
 from .planners.builtin import BUILTIN_SPECS
-from .presets import Preset, get_preset
+from .presets import DEFAULT_PRESET, Preset, get_preset
 from .robot import RobotLimits
 from .validation import unknown_name
 
@@ -116,7 +116,7 @@ def _apply(config, options: Mapping[str, Any], paths: Mapping[str, str],
     return dataclasses.replace(config, **changes) if changes else config
 
 
-def make_config(name: str, preset: str | Preset = "paper", **options):
+def make_config(name: str, preset: str | Preset = DEFAULT_PRESET, **options):
     """The configuration a planner named ``name`` would be built with (validated).
 
     Parameters
@@ -157,7 +157,7 @@ def _build(spec: PlannerSpec, robot: RobotLimits, config, preset_name: str):
     return factory(**kwargs)
 
 
-def make_planner(name: str, robot: RobotLimits | None = None, preset: str | Preset = "paper",
+def make_planner(name: str, robot: RobotLimits | None = None, preset: str | Preset = DEFAULT_PRESET,
                  **options):
     """Build a registered planner by name.
 
@@ -168,7 +168,8 @@ def make_planner(name: str, robot: RobotLimits | None = None, preset: str | Pres
     robot : RobotLimits, optional
         Robot limits; the preset's robot when omitted.
     preset : str or Preset
-        The defaults (``"paper"``; see :func:`edwa_opt.available_presets`).
+        The defaults (:data:`~edwa_opt.presets.DEFAULT_PRESET`, ``"printed-values"``; the
+        paper's program is ``"paper"``; see :func:`edwa_opt.available_presets`).
     **options
         Flat options overriding the preset (``horizon_steps=20``, ``alpha=0.5``, ...), or
         whole sections (``objective=ObjectiveWeights(...)``).
@@ -198,7 +199,7 @@ def make_planner(name: str, robot: RobotLimits | None = None, preset: str | Pres
 
 
 def resolve_config(name: str, robot: RobotLimits | None = None,
-                   preset: str | Preset = "paper", **options) -> dict:
+                   preset: str | Preset = DEFAULT_PRESET, **options) -> dict:
     """What :func:`resolved_config` of ``make_planner(name, robot, preset, **options)`` gives,
     without building the planner (no solver is constructed)."""
     preset_obj = get_preset(preset)
@@ -216,7 +217,7 @@ def make_planner_from_config(data: Mapping[str, Any]):
     if not isinstance(data, Mapping) or "planner" not in data:
         raise ConfigurationError("a planner configuration needs at least a 'planner' entry")
     spec = planner_spec(data["planner"])
-    preset_name = data.get("preset", "paper")
+    preset_name = data.get("preset", DEFAULT_PRESET)
     robot = RobotLimits(**data["robot"]) if "robot" in data else get_preset(preset_name).robot
     if "config" not in data:
         return make_planner(spec.name, robot=robot, preset=preset_name)

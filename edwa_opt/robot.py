@@ -55,9 +55,21 @@ class RobotLimits:
 
     @classmethod
     def paper(cls) -> "RobotLimits":
-        """The robot of the ``paper`` preset (the limits of the paper's Section 4; the reasons
-        are in :mod:`edwa_opt.presets`): v ∈ [0, 1.0] m/s, |ω| ≤ 2.0 rad/s, a = 3.0 m/s²,
-        b = 4.0 rad/s², a point robot."""
+        """Section 4's printed limits read as values (the ``printed-values`` preset, the
+        library's default): v ∈ [0, 1.0] m/s, |ω| ≤ 2.0 rad/s, a = 3.0 m/s², b = 4.0 rad/s², a
+        point robot.
+
+        The robot of the paper's simulation, the classic DWA program's (20 °/s, 0.2 m/s²,
+        50 °/s²), is :meth:`program`, the ``paper`` preset's. The name is kept because the
+        library's examples build on it."""
+        from .presets import get_preset
+
+        return get_preset("printed-values").robot
+
+    @classmethod
+    def program(cls) -> "RobotLimits":
+        """The robot of the ``paper`` preset, the classic DWA program the paper's simulation is
+        built on: v ∈ [0, 1.0] m/s, |ω| ≤ 20 °/s, a = 0.2 m/s², b = 50 °/s², a point robot."""
         from .presets import get_preset
 
         return get_preset("paper").robot

@@ -26,6 +26,18 @@ One step of the search, for the robot at pose (x, y, θ) moving at (v₀, ω₀)
    the larger v, then the smaller |ω|, then the lower sample index (so -ω before +ω). With no
    admissible sample the result holds the hardest braking command inside V_c ∩ V_d and
    ``feasible = False`` (never the last sample tried).
+
+**The program's rules** (the classic DWA sample program the paper's simulation is built on,
+:mod:`formulations.program_rules`) are options of :class:`SearchSettings`, one name per idea,
+each beside the project's reading: ``grid_rule="program"`` grids the window from its lower edges
+in whole steps (step 1); ``clearance_rule="end"`` scores eq. 6's l as the distance from the
+trajectory's END position, capped at ``clearance_cap`` (step 2); ``admissibility="end_braking"``
+keeps a sample when that end clearance exceeds its discrete braking distance (step 3, instead
+of V_m and the horizon check); ``heading_rule="program"`` scores the heading in degrees,
+180° − θ (step 4). Every planner built on :func:`window_search` gets them. They are computed
+by :func:`formulations.program_rules.evaluate_program_samples` (numpy: one end point per sample,
+no per-pair arc geometry), whatever the backend; the backend still computes the swept gaps
+when a project rule needs them, and the scores and the choice.
 """
 
 from __future__ import annotations
@@ -37,15 +49,18 @@ from typing import Mapping
 
 import numpy as np
 
-from .checks import require_choice, require_int, require_number, require_optional_int
+from .checks import (ConfigurationError, require_choice, require_int, require_number,
+                     require_optional_int)
 from .costs import (NORMALISATIONS, PROGRESS_MODES, ObjectiveWeights, floored_progress,
                     normalise, objective, objective_terms, running_progress)
 from .dynamics import INTEGRATORS, PREDICTIONS, arc_pose, rollout
 from .geometry import Workspace, arc_gap, local_coordinates, polyline_gap
+from .program_rules import HEADING_RULES, evaluate_program_samples, program_samples
 from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, braking_length,
                      dynamic_window, window_samples)
 
-__all__ = ["TIE_TOLERANCE", "SCORED_TERMS", "BACKENDS", "SearchSettings", "SampleEvaluation",
+__all__ = ["TIE_TOLERANCE", "SCORED_TERMS", "BACKENDS", "CLEARANCE_RULES", "ADMISSIBILITY_RULES",
+           "GRID_RULES", "HEADING_RULES", "check_rules", "SearchSettings", "SampleEvaluation",
            "SearchResult", "evaluate_samples", "score_samples", "select_sample", "window_search"]
 
 TIE_TOLERANCE = 1e-12
@@ -53,6 +68,17 @@ TIE_TOLERANCE = 1e-12
 SCORED_TERMS: tuple[str, ...] = ("aim", "clearance", "velocity", "progress")
 """Terms that enter G (``aim`` is heading for DWA, weighted_heading (Dh) for EDWA); each is
 normalised."""
+
+CLEARANCE_RULES: tuple[str, ...] = ("swept", "end")
+"""l of eq. 6: the minimum gap along the swept trajectory (the project's), or the gap at its end
+position capped at ``clearance_cap`` (the program's, :func:`~formulations.program_rules.end_clearance`)."""
+ADMISSIBILITY_RULES: tuple[str, ...] = ("window", "end_braking")
+"""V_r: no contact within the horizon and eq. 3's V_m (the project's), or end clearance >
+discrete braking distance (the program's, :func:`~formulations.program_rules.braking_admissible_end`)."""
+GRID_RULES: tuple[str, ...] = ("window", "program")
+"""The grid over V_c ∩ V_d: :func:`~formulations.window.window_samples` (both edges, the current
+and the braking command), or :func:`~formulations.program_rules.program_samples` (from the lower
+edges in whole steps, as the program builds it)."""
 
 _STILL = 1e-12  # m/s: slower samples are treated as standing still
 
@@ -90,6 +116,34 @@ class SearchSettings:
         (1 − Dist averaged over the predicted states x_1 … x_T), the NMPC's definition and
         option name (:class:`formulations.nmpc_spec.NmpcSpec`). Either is floored at 0
         (:func:`formulations.costs.floored_progress`) so that eq. 12-14 stay well defined.
+    n_v, n_omega : int or None
+        Sample counts per axis, with ``grid_rule="window"`` only.
+    clearance_rule : {"swept", "end"}
+        l of eq. 6 (:data:`CLEARANCE_RULES`): the minimum along the swept trajectory, or the
+        program's end-pose clearance capped at ``clearance_cap``.
+    clearance_cap : float
+        Cap of the end clearance, m (> 0; :data:`~formulations.program_rules.PROGRAM_CLEARANCE_CAP`
+        is the program's), used with ``clearance_rule="end"`` or
+        ``admissibility="end_braking"``; the program's is 2R = 1.0 m. Eq. 6 then scores
+        ``min(l, cap, L)``: with L equal to the cap, as in the ``paper`` preset, the capped
+        clearance itself.
+    admissibility : {"window", "end_braking"}
+        V_r (:data:`ADMISSIBILITY_RULES`): the horizon check within ``collision_margin`` and
+        eq. 3's V_m, or the program's "end clearance > braking distance" (which has no margin:
+        ``collision_margin`` and ``omega_rule`` are then unused by the admissibility).
+    grid_rule : {"window", "program"}
+        How V_c ∩ V_d is gridded (:data:`GRID_RULES`).
+    heading_rule : {"eq7", "program"}
+        Eq. 7's ``1 − θ/π`` or the program's ``180° − θ`` in degrees
+        (:func:`~formulations.program_rules.program_heading`). Proportional, so after eq. 12's
+        sum normalisation both rank (and score) every sample alike; they differ with
+        ``normalisation="none"``. The program's degrees are invalid under eq. 10's "error"
+        reading (:func:`check_rules`).
+
+    Notes
+    -----
+    With ``prediction="constant_velocity"`` the end clearance is measured to the obstacles'
+    positions predicted at the horizon's end (the program itself plans on a snapshot).
     """
 
     dt: float
@@ -102,6 +156,11 @@ class SearchSettings:
     omega_rule: str
     collision_margin: float
     progress_mode: str
+    clearance_rule: str
+    clearance_cap: float
+    admissibility: str
+    grid_rule: str
+    heading_rule: str
     n_v: int | None = None
     n_omega: int | None = None
 
@@ -121,11 +180,45 @@ class SearchSettings:
         put("collision_margin", require_number("collision_margin", self.collision_margin, 0.0))
         put("progress_mode", require_choice("progress_mode", self.progress_mode,
                                             PROGRESS_MODES))
+        put("clearance_rule", require_choice("clearance_rule", self.clearance_rule,
+                                             CLEARANCE_RULES))
+        put("clearance_cap", require_number("clearance_cap", self.clearance_cap, 0.0,
+                                            lo_open=True))
+        put("admissibility", require_choice("admissibility", self.admissibility,
+                                            ADMISSIBILITY_RULES))
+        put("grid_rule", require_choice("grid_rule", self.grid_rule, GRID_RULES))
+        put("heading_rule", require_choice("heading_rule", self.heading_rule, HEADING_RULES))
+        if self.grid_rule == "program" and (self.n_v is not None or self.n_omega is not None):
+            raise ConfigurationError("n_v and n_omega apply to grid_rule='window'; "
+                                     "grid_rule='program' steps by dv and domega")
+
+    @property
+    def program_rules(self) -> bool:
+        """True when a rule of the program replaces the project's in steps 2-4."""
+        return (self.clearance_rule != "swept" or self.admissibility != "window"
+                or self.heading_rule != "eq7")
 
     @property
     def horizon(self) -> float:
         """Prediction time T, s."""
         return self.horizon_steps * self.dt
+
+
+def check_rules(weights: ObjectiveWeights, settings: SearchSettings) -> None:
+    """Raise when the objective and the search's rules cannot go together.
+
+    The program's heading in degrees (``heading_rule="program"``) is not defined under eq. 10's
+    "error" reading, ``1 − Dist·(1 − heading)``, which needs eq. 7's heading in [0, 1].
+
+    Raises
+    ------
+    ConfigurationError
+    """
+    if (settings.heading_rule == "program" and weights.heading_term == "dh"
+            and weights.reading == "error"):
+        raise ConfigurationError("heading_rule='program' scores degrees; eq. 10's 'error' "
+                                 "reading needs eq. 7's heading in [0, 1]: use "
+                                 "heading_rule='eq7' (it ranks alike after eq. 12)")
 
 
 def _frozen(array) -> np.ndarray:
@@ -304,7 +397,63 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
     Returns
     -------
     SampleEvaluation
+        Under the program's rules (``settings.program_rules``) its ``terms`` also hold
+        ``heading_deg``, the program's heading, and ``contact_length`` is ``inf`` when only
+        the program's admissibility is asked for.
     """
+    if settings.program_rules:
+        return _evaluate_with_program_rules(commands, pose, goal, start, centers, radii,
+                                            limits, weights, settings, velocities=velocities,
+                                            robot_radius=robot_radius, workspace=workspace,
+                                            backend=backend)
+    return _evaluate_project(commands, pose, goal, start, centers, radii, limits, weights,
+                             settings, velocities=velocities, robot_radius=robot_radius,
+                             workspace=workspace, backend=backend)
+
+
+def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, limits,
+                                 weights, settings, *, velocities, robot_radius, workspace,
+                                 backend) -> SampleEvaluation:
+    """Steps 2-4 with the rules ``settings`` names: the program's from
+    :func:`~formulations.program_rules.evaluate_program_samples`, the project's from
+    :func:`_evaluate_project`, each quantity taken from the rule that owns it."""
+    check_rules(weights, settings)
+    centers = np.asarray(centers, dtype=float).reshape(-1, 2)
+    end_centers = centers
+    if settings.prediction == "constant_velocity" and velocities is not None and centers.size:
+        end_centers = centers + settings.horizon * np.asarray(velocities, float).reshape(-1, 2)
+    prog = evaluate_program_samples(
+        commands, pose, goal, start, end_centers, radii, limits, weights, dt=settings.dt,
+        horizon_steps=settings.horizon_steps, clearance_cap=settings.clearance_cap,
+        heading_rule=settings.heading_rule, integrator=settings.integrator,
+        progress_mode=settings.progress_mode, robot_radius=robot_radius)
+    need_project = settings.clearance_rule == "swept" or settings.admissibility == "window"
+    if not need_project:
+        return SampleEvaluation(commands=prog.commands, end_poses=prog.end_poses,
+                                min_gap=prog.min_gap, contact_length=prog.contact_length,
+                                collision=prog.collision, braking=prog.braking,
+                                terms=prog.terms)
+    proj = _evaluate_project(commands, pose, goal, start, centers, radii, limits, weights,
+                             settings, velocities=velocities, robot_radius=robot_radius,
+                             workspace=workspace, backend=backend)
+    if settings.clearance_rule == "end":
+        terms, min_gap = dict(prog.terms), prog.min_gap
+    else:   # swept clearance; the heading (and Dh, aim) as heading_rule scores it
+        terms, min_gap = dict(proj.terms), proj.min_gap
+        for key in ("heading", "weighted_heading", "aim", "heading_deg"):
+            terms[key] = prog.terms[key]
+    judge = proj if settings.admissibility == "window" else prog
+    return SampleEvaluation(commands=proj.commands, end_poses=proj.end_poses, min_gap=min_gap,
+                            contact_length=proj.contact_length, collision=judge.collision,
+                            braking=judge.braking, terms=_frozen_terms(terms))
+
+
+def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limits,
+                      weights: ObjectiveWeights, settings: SearchSettings, *,
+                      velocities=None, robot_radius: float = 0.0,
+                      workspace: Workspace | None = None,
+                      backend: str = "auto") -> SampleEvaluation:
+    """Steps 2-4 by the project's rules (swept clearance, V_m and the horizon check, eq. 7)."""
     kernel = _kernel(backend)
     cmds = np.array(commands, dtype=float).reshape(-1, 2)   # a copy: it is frozen below
     pose = np.asarray(pose, dtype=float).reshape(3)
@@ -459,8 +608,8 @@ class SearchResult:
     trajectory : ndarray (T + 1, 3)
         Predicted poses of ``command`` held over the horizon.
     braking_command : ndarray (2,)
-        The hardest braking command inside V_c ∩ V_d (always a grid sample when the grid was
-        built by the search).
+        The hardest braking command inside V_c ∩ V_d (a grid sample when the search built the
+        grid with ``grid_rule="window"``; the program's grid need not contain it).
     """
 
     commands: np.ndarray
@@ -560,7 +709,9 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     ...                            reading="paper", safe_distance=1.0, progress=0.0)
     >>> settings = SearchSettings(dt=0.1, horizon_steps=30, dv=0.05, domega=np.pi / 30,
     ...                           normalisation="sum", integrator="exact", prediction="static",
-    ...                           omega_rule="printed", collision_margin=0.01, progress_mode="end")
+    ...                           omega_rule="printed", collision_margin=0.01, progress_mode="end",
+    ...                           clearance_rule="swept", clearance_cap=1.0, admissibility="window",
+    ...                           grid_rule="window", heading_rule="eq7")
     >>> r = window_search([0, 0, 0], [0, 0], [10, 0], [0, 0], [], [], lim, weights, settings)
     >>> np.round(r.command, 12).tolist(), r.feasible
     ([0.3, 0.0], True)
@@ -568,7 +719,9 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     v0, w0 = (float(c) for c in np.asarray(velocity, dtype=float).reshape(2))
     window = dynamic_window(v0, w0, limits, settings.dt)
     brake = braking_command(v0, w0, limits, settings.dt)
-    if commands is None:
+    if commands is None and settings.grid_rule == "program":
+        commands = program_samples(window, settings.dv, settings.domega)
+    elif commands is None:
         commands = window_samples(window, dv=settings.dv, domega=settings.domega,
                                   n_v=settings.n_v, n_omega=settings.n_omega,
                                   include=((v0, w0), tuple(brake)))

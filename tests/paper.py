@@ -1,14 +1,16 @@
-"""The ``paper`` preset's values for tests that call formulations directly.
+"""The ``printed-values`` preset's values for tests that call formulations directly.
 
-The formulations dataclasses carry no preset values; tests take them from the one preset
-(:data:`edwa_opt.presets.PAPER`) instead of retyping numbers, changing only what they test.
+The formulations dataclasses carry no preset values; tests take them from one preset
+(:data:`edwa_opt.presets.PRINTED_VALUES`, the values these tests were written for, the
+``paper`` preset's before it became the classic program) instead of retyping numbers,
+changing only what they test.
 """
 
 from __future__ import annotations
 
 import dataclasses
 
-from edwa_opt.presets import PAPER
+from edwa_opt.presets import PRINTED_VALUES as PAPER
 from formulations.costs import ObjectiveWeights
 from formulations.nmpc_spec import NmpcSpec
 from formulations.search import SearchSettings

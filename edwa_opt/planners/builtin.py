@@ -32,7 +32,7 @@ BUILTIN_SPECS: tuple[PlannerSpec, ...] = (
     ),
     PlannerSpec(
         name="edwa-error", entry_point=_WINDOW[0], config=_WINDOW[1],
-        defaults={"heading_term": "dh", "reading": "error"},
+        defaults={"heading_term": "dh", "reading": "error", "heading_rule": "eq7"},
         description="EDWA with eq. 10 read as the text intends: Dist weights the heading error",
     ),
     PlannerSpec(

@@ -3,7 +3,7 @@
 ``nmpc`` optimises the distance-weighted heading objective of eq. 9 (the comparison partner of
 ``edwa``), ``nmpc-dwa`` the plain heading of eq. 5, and ``nmpc-seeded`` starts each step from
 the best sample of the EDWA grid. All take their defaults from a preset
-(:mod:`edwa_opt.presets`, ``"paper"`` unless another is named), where every value has its
+(:mod:`edwa_opt.presets`, ``"printed-values"`` unless another is named), where every value has its
 reason, including the NMPC's own measured ones (progress 1.0 averaged over the plan, Fatrop,
 terminal braking, slack weight 1000, 10 obstacle slots, kink smoothing 0.05). The shared
 values (robot, dt, horizon, weights, L, margin, integrator, prediction) are the window
@@ -116,12 +116,7 @@ class NmpcConfig:
     def seed_search(self) -> SearchSettings:
         """The seeding window search's settings: the program's dt, horizon, integrator,
         prediction and margin on ``seed_grid``."""
-        p, g = self.program, self.seed_grid
-        return SearchSettings(dt=p.dt, horizon_steps=p.horizon_steps, dv=g.dv, domega=g.domega,
-                              normalisation=g.normalisation, integrator=p.integrator,
-                              prediction=p.prediction, omega_rule=g.omega_rule,
-                              collision_margin=p.collision_margin,
-                              progress_mode=g.progress_mode, n_v=g.n_v, n_omega=g.n_omega)
+        return self.seed_grid.settings(self.program)
 
 
 class NmpcPlanner:

@@ -6,7 +6,7 @@ distance-weighted heading Dh of eq. 10 (eq. 9); the registry's spec for ``edwa``
 
 Defaults
 --------
-Every value comes from a preset (:mod:`edwa_opt.presets`, ``"paper"`` unless another is
+Every value comes from a preset (:mod:`edwa_opt.presets`, ``"printed-values"`` unless another is
 named), where each has its reason; :class:`WindowSearchConfig` is composed of the two
 formulations dataclasses the search takes, :class:`~formulations.costs.ObjectiveWeights` and
 :class:`~formulations.search.SearchSettings`.
@@ -22,7 +22,7 @@ import numpy as np
 from formulations.costs import TERM_KEYS, ObjectiveWeights, floored_progress, trajectory_terms
 from formulations.dynamics import rollout
 from formulations.geometry import Workspace, surface_distance
-from formulations.search import SearchResult, SearchSettings, window_search
+from formulations.search import SearchResult, SearchSettings, check_rules, window_search
 from formulations.window import braking_command
 
 from ..config_io import config_view
@@ -65,6 +65,7 @@ class WindowSearchConfig:
             if not isinstance(getattr(self, name), cls):
                 raise ConfigurationError(f"{name} must be a {cls.__name__}, got "
                                          f"{getattr(self, name)!r}")
+        check_rules(self.objective, self.search)
 
     @classmethod
     def from_preset(cls, preset) -> "WindowSearchConfig":

@@ -109,7 +109,7 @@ def test_run_prints_metrics_and_writes_plot_and_gif(tmp_path, capsys):
     assert (tmp_path / "mine_goal-seeking.png").stat().st_size > 0
     assert (tmp_path / "mine_goal-seeking.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     recorded = json.loads((tmp_path / "config.json").read_text())
-    assert recorded == {"preset": "paper",
+    assert recorded == {"preset": "printed-values",       # the library default
                         "planners": {"goal-seeking": resolve_config("goal-seeking")}}
 
 
@@ -189,7 +189,7 @@ def test_scheduler_without_dask_installed_gives_an_install_hint(tmp_path, capsys
 # -- widths and the paper verdict ------------------------------------------------------------
 def test_paper_output_fits_100_columns_and_ends_with_a_verdict(tmp_path, capsys):
     args = ["paper", "--planners", "dwa,edwa-error,goal-seeking", "--no-figures", "--no-progress",
-            "--out", str(tmp_path)]
+            "-K", "2", "--max-steps", "80", "--out", str(tmp_path)]
     code, out, _ = run_cli(args, capsys)
     assert code == 0
     lines = out.rstrip("\n").splitlines()

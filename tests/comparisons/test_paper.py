@@ -21,8 +21,9 @@ from edwa_opt.errors import ConfigurationError
 # The paper command's real default: dwa, edwa and nmpc.
 PLANNERS = PAPER_DEFAULT_PLANNERS
 
-TABLE_FILES = ("episodes.csv", "table1.csv", "xi.csv", "table2.csv", "results.md")
-FIGURES = ("figure4_paper_scene_1.png", "figure5_paper_scene_2.png",
+TABLE_FILES = ("episodes.csv", "table1.csv", "xi.csv", "table2.csv", "results.md", "claims.csv",
+               "outcomes.csv")
+FIGURES = ("figure4_program_scene_1.png", "figure5_program_scene_2.png",
            "figure6_stability_time.png", "figure7_changes.png")
 PAPER_HEADERS = ("σ(ω) paper", "steps paper", "ξ paper", "time increase paper",
                  "ω changes paper", "v changes paper")
@@ -46,28 +47,70 @@ def test_paper_values_are_consistent_with_the_papers_own_arithmetic():
 
 def test_paper_command_writes_every_table_and_figure(tmp_path, capsys):
     assert set(PLANNERS) <= set(available_planners())
-    code = main(["paper", "--max-steps", "25", "--out", str(tmp_path), "--no-progress"])
+    code = main(["paper", "--max-steps", "25", "-K", "2", "--out", str(tmp_path),
+                 "--no-progress"])
     out = capsys.readouterr().out
     assert code == 0
     for name in TABLE_FILES + FIGURES:
         assert (tmp_path / name).stat().st_size > 0, name
-    for header in ("Table 1", "Eq. 15", "Table 2") + PAPER_HEADERS:
+    for header in ("Table 1", "Eq. 15", "Table 2", "[paper]", "[printed-values]",
+                   "two counting rules", "approximate the paper's count by eye",
+                   "Outcomes on K = 2 scenes") + PAPER_HEADERS:
         assert header in out
     assert "0.1123" in out and "31.7%" in out and "399" in out   # the paper's numbers
     assert "nmpc" in out
     rows = list(csv.DictReader(open(tmp_path / "episodes.csv")))
-    assert [(r["scene_id"], r["planner"]) for r in rows] == \
-        [(s, p) for s in ("paper_scene_1", "paper_scene_2") for p in PLANNERS]
+    scenes = [(r["preset"], r["scene_id"], r["planner"]) for r in rows if r["set"] == "scenes"]
+    # The NMPC runs on the two scenes under the paper preset only.
+    assert scenes == [(p, s, q) for p in ("paper", "printed-values")
+                      for s in ("program_scene_1", "program_scene_2") for q in PLANNERS
+                      if q != "nmpc" or p == "paper"]
+    population = [(r["preset"], r["scene_id"], r["planner"]) for r in rows
+                  if r["set"] == "population"]
+    assert population == [(p, f"program_s2023_{i}", q) for p in ("paper", "printed-values")
+                          for i in range(2) for q in ("dwa", "edwa", "edwa-error")]
     assert all(int(r["steps"]) <= 25 for r in rows)
     table1 = list(csv.DictReader(open(tmp_path / "table1.csv")))
-    assert {"omega_std", "paper_omega_std", "steps", "paper_running_time"} <= set(table1[0])
+    assert {"preset", "omega_std", "paper_omega_std", "steps", "paper_running_time"} <= set(table1[0])
+    table2 = list(csv.DictReader(open(tmp_path / "table2.csv")))
+    assert {"omega_changes", "omega_changes_eye", "v_changes", "v_changes_eye"} <= set(table2[0])
+    claims = list(csv.DictReader(open(tmp_path / "claims.csv")))
+    assert {(c["preset"], c["planner"]) for c in claims} == {
+        (p, q) for p in ("paper", "printed-values") for q in ("edwa", "edwa-error")}
+    assert {"n_pairs", "wilcoxon_p", "sign_p", "rank_biserial", "verdict"} <= set(claims[0])
+    # 2 scenes cannot give 6 non-zero pairs: every claim is "not testable", and says so.
+    assert {c["verdict"] for c in claims} == {"not testable"}
+    assert "not testable" in out and "pairs" in out
     markdown = (tmp_path / "results.md").read_text()
     assert "| scene | planner |" in markdown and "σ(ω) paper" in markdown
     recorded = json.loads((tmp_path / "config.json").read_text())
-    assert recorded == {"preset": "paper",
-                        "planners": {p: resolve_config(p) for p in PLANNERS}}
+    assert recorded["presets"] == ["paper", "printed-values"]
+    assert recorded["planners"]["paper/edwa"] == resolve_config("edwa", preset="paper")
+    assert recorded["planners"]["printed-values/dwa"] == resolve_config("dwa",
+                                                                        preset="printed-values")
 
 
+def test_population_claims_from_hand_made_rows():
+    from comparisons.paper import population_claims
+
+    # EDWA's σ(ω) is lower on 7 of 8 scenes where both reach the goal, higher on one; a
+    # ninth scene where EDWA collides is left out of the pairs.
+    rows = []
+    for i in range(9):
+        base = {"preset": "paper", "set": "population", "scene_id": f"s{i}", "steps": 100,
+                "omega_changes": 5, "omega_changes_eye": 5, "v_changes": 5, "v_changes_eye": 5}
+        rows.append({**base, "planner": "dwa", "outcome": "goal", "omega_std": 0.2})
+        rows.append({**base, "planner": "edwa", "outcome": "goal" if i < 8 else "collision",
+                     "omega_std": 0.1 + 0.01 * i if i != 7 else 0.201})
+    claims = {c["metric"]: c for c in population_claims(rows, ("paper",), ("dwa", "edwa"))}
+    sigma = claims["omega_std"]
+    assert sigma["n_pairs"] == 8
+    # Wilcoxon, 8 pairs, the one positive difference (+0.001) the smallest: W+ = 1, exact
+    # two-sided p = 2·P(W ≤ 1) = 2·2/256; the sign test: 1 of 8 positive, p = 2·9/256.
+    assert sigma["wilcoxon_p"] == pytest.approx(4 / 256)
+    assert sigma["sign_p"] == pytest.approx(2 * 9 / 256)
+    assert sigma["verdict"] == "holds" and sigma["wilcoxon_p"] < 0.05
+    assert claims["steps"]["verdict"] == "not testable"          # every difference is zero
 def test_console_script_paper_runs(tmp_path):
     exe = shutil.which("edwa-opt")
     if exe is None:

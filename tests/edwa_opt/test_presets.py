@@ -15,7 +15,7 @@ import pytest
 import tomli_w
 
 import formulations
-from edwa_opt import (PAPER, PAPER_ROBOT, ConfigurationError, Observation, PlannerSpec,
+from edwa_opt import (PAPER, PAPER_ROBOT, PRINTED_VALUES, ConfigurationError, Observation, PlannerSpec,
                       RobotLimits, UnknownNameError, available_planners, available_presets,
                       get_fixture, get_preset, make_config, make_planner,
                       make_planner_from_config, register_planner, register_preset,
@@ -32,28 +32,55 @@ STRUCTURAL_NONE = {"n_v", "n_omega", "blocks", "terminal_speed", "cache_dir"}
 
 
 # ------------------------------------------------------------------ the paper preset
-def test_the_paper_preset_is_the_papers_section_4_as_before():
-    p = get_preset("paper")
-    assert p is PAPER and "paper" in available_presets()
+def test_the_printed_values_preset_is_section_4_as_before():
+    p = get_preset("printed-values")
+    assert p is PRINTED_VALUES and "printed-values" in available_presets()
+    assert p.description == "Section 4's numbers read as values (the project's first reading)"
     assert (p.timing.dt, p.timing.horizon_steps, p.timing.collision_margin) == (0.1, 30, 0.01)
     o = p.objective
     assert (o.alpha, o.beta, o.gamma, o.safe_distance, o.progress) == (0.4, 0.3, 0.4, 1.0, 0.0)
     assert (p.search.dv, p.search.domega) == (0.05, math.pi / 30)
+    assert (p.search.clearance_rule, p.search.admissibility, p.search.grid_rule,
+            p.search.heading_rule, p.simulation.plant) == ("swept", "window", "window", "eq7",
+                                                           "exact")
     assert (p.nmpc.progress, p.nmpc.progress_mode, p.nmpc.max_obstacles,
             p.nmpc.solver.name) == (1.0, "mean", 10, "fatrop")
     assert RobotLimits.paper() == PAPER_ROBOT == p.robot
     assert (p.robot.v_max, p.robot.omega_max, p.robot.linear_accel) == (1.0, 2.0, 3.0)
+    assert make_config("dwa") == make_config("dwa", "printed-values")   # the library default
 
 
-def test_every_value_of_the_paper_preset_has_its_reason():
+def test_the_paper_preset_is_the_program():
     p = get_preset("paper")
-    assert set(p.reasons) == set(p.paths())
-    assert all(len(r) > 5 for r in p.reasons.values())
-    text = p.describe()
-    for path in p.paths():
-        assert path in text
-    assert "Printed \"5 m/s\"" in p.reasons["search.dv"]
-    assert "Fatrop" in p.reasons["nmpc.solver.name"]
+    assert p is PAPER
+    r = p.robot
+    assert (r.v_min, r.v_max, r.linear_accel, r.radius) == (0.0, 1.0, 0.2, 0.0)
+    assert r.omega_max == pytest.approx(math.radians(20))
+    assert r.angular_accel == pytest.approx(math.radians(50))
+    assert RobotLimits.program() == r
+    assert (p.timing.dt, p.timing.horizon_steps, p.timing.integrator, p.timing.prediction) == (
+        0.1, 30, "euler", "static")
+    o = p.objective
+    assert (o.alpha, o.beta, o.gamma, o.safe_distance) == (0.4, 0.3, 0.4, 1.0)
+    g = p.search
+    assert (g.dv, g.domega) == (0.01, pytest.approx(math.radians(1)))
+    assert (g.clearance_rule, g.clearance_cap, g.admissibility, g.grid_rule, g.heading_rule) == (
+        "end", 1.0, "end_braking", "program", "program")
+    # L of eq. 6 is the program's cap 2R: the clearance term is the capped end clearance.
+    assert o.safe_distance == g.clearance_cap == 1.0
+    assert p.simulation.plant == "euler"
+    assert "index" in p.reasons["search.dv"] and "program" in p.reasons["simulation.plant"]
+
+
+def test_every_value_of_every_preset_has_its_reason():
+    for p in (get_preset("paper"), get_preset("printed-values")):
+        assert set(p.reasons) == set(p.paths())
+        assert all(len(r) > 5 for r in p.reasons.values())
+        text = p.describe()
+        for path in p.paths():
+            assert path in text
+        assert "Fatrop" in p.reasons["nmpc.solver.name"]
+    assert "Printed \"5 m/s\"" in get_preset("printed-values").reasons["search.dv"]
 
 
 def test_a_preset_is_a_plain_dict():

@@ -1,5 +1,5 @@
 """Regression pins: outcome and step count of three planners on the three fixtures at the
-``paper`` preset, recorded on main before the configuration tree replaced the per-planner
+``printed-values`` preset (the ``paper`` preset before it became the classic program), recorded on main before the configuration tree replaced the per-planner
 defaults (/work/baseline/fixtures_main.json). A change here is a change of behaviour: it must
 be deliberate, and the pins updated with the reason in the commit."""
 
@@ -23,6 +23,6 @@ PINS = {
 
 
 @pytest.mark.parametrize("planner, fixture", sorted(PINS))
-def test_regression_pin_outcome_and_steps_at_the_paper_preset(planner, fixture):
-    log = simulate(make_planner(planner, preset="paper"), get_fixture(fixture))
+def test_regression_pin_outcome_and_steps_at_the_printed_values_preset(planner, fixture):
+    log = simulate(make_planner(planner, preset="printed-values"), get_fixture(fixture))
     assert (log.outcome, log.n_steps) == PINS[planner, fixture]

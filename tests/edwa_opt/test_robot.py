@@ -9,7 +9,7 @@ import pytest
 from edwa_opt import PAPER_ROBOT, ConfigurationError, RobotLimits
 
 
-def test_paper_preset_has_section_4_values():
+def test_paper_robot_has_section_4_printed_values():
     r = RobotLimits.paper()
     assert (r.v_min, r.v_max, r.omega_max) == (0.0, 1.0, 2.0)
     assert (r.linear_accel, r.angular_accel) == (3.0, 4.0)

@@ -92,16 +92,20 @@ class _Recorder:
 
 
 @needs_numba
-@pytest.mark.parametrize("planner", ["dwa", "edwa-error"])
+@pytest.mark.parametrize("planner, preset", [("dwa", "printed-values"),
+                                             ("edwa-error", "printed-values"),
+                                             ("edwa", "paper"), ("edwa-error", "paper")])
 @pytest.mark.parametrize("fixture", ["classic", "paper_scene_1", "paper_scene_2"])
-def test_fixture_episodes_choose_identical_commands(planner, fixture, monkeypatch):
+def test_fixture_episodes_choose_identical_commands(planner, preset, fixture, monkeypatch):
     from edwa_opt import get_fixture, make_planner, simulate
     from edwa_opt.planners import window_planner
 
     # The episode is driven by the numpy reference; every observation is then searched by both.
     monkeypatch.setattr(window_planner, "window_search",
                         functools.partial(window_search, backend="numpy"))
-    p = make_planner(planner)
+    # "paper": the program's rules (numpy) with the compiled scoring; edwa-error under it
+    # mixes them with eq. 7's heading.
+    p = make_planner(planner, preset=preset)
     rec = _Recorder(p)
     simulate(rec, get_fixture(fixture))
     assert rec.observations
