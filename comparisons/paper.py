@@ -48,16 +48,17 @@ from .tables import Column, Table, markdown_document
 __all__ = ["PAPER_DEFAULT_PLANNERS", "PAPER_DEFAULT_SCENES", "PAPER_PRESETS",
            "POPULATION_PLANNERS", "DEFAULT_N_SCENES", "CLAIMS", "PaperConfig", "PaperResult",
            "paper_tasks", "run_paper", "paper_tables", "population_claims", "population_outcomes",
-           "failure_explanations", "FIGURE_NUMBERS"]
+           "failure_explanations", "claim_lines", "paper_verdict", "FIGURE_NUMBERS"]
 
 PAPER_DEFAULT_PLANNERS = ("dwa", "edwa", "edwa-error", "nmpc")
 PAPER_DEFAULT_SCENES = ("program_scene_1", "program_scene_2")
 PAPER_PRESETS = ("paper", "printed-values")
 POPULATION_PLANNERS = ("dwa", "edwa", "edwa-error")
 DEFAULT_N_SCENES = 30
-"""K, scenes of the program's population per preset. 10 keeps ``edwa-opt paper`` near a minute
-on a two-core machine (measured: see README) and is the smallest K at which a Wilcoxon test
-can reach p < 0.05 with a few pairs lost to failed episodes (it needs 6 non-zero pairs)."""
+"""K, scenes of the program's population per preset. Measured: K = 30 costs 58 s of CPU time for
+the whole command (3.6 min of wall time on a loaded two-core machine), K = 10 costs 33 s but
+left 4 pairs where both DWA and EDWA reached the goal (a Wilcoxon test needs 6 non-zero pairs
+for p < 0.05); with K = 30 the ``paper`` preset gives 7-9 pairs."""
 NMPC_PRESETS = ("paper",)
 """Presets under which the (slow) NMPC runs on the two scenes; never on the population."""
 # The paper's figure of each scene (Figure 4: Scene 1, Figure 5: Scene 2).
