@@ -65,7 +65,7 @@ BAD_ARGUMENTS = [
      "planner 'dwa' is not in the sweep"),
     (["sweep", "--planners", "goal-seeking", "--compare", "goal-seeking"], "PLANNER:BASELINE"),
     (["paper", "--planners", "goal-seeking", "--scenes", "nowhere"], "unknown fixture 'nowhere'"),
-    (["paper", "--planners", "goal-seeking", "--set", "dwa.dv=0.1"], "is not being run"),
+    (["paper", "--planners", "goal-seeking", "--set", "nmpc.dv=0.1"], "is not being run"),
     (["frobnicate"], "invalid choice"),
 ]
 
