@@ -413,10 +413,9 @@ def paper_verdict(result: "PaperResult") -> str:
     testable = sum(1 for c in claims if c["verdict"] != "not testable")
     text = f"verdict: {reached} of {len(rows)} episodes reached the goal"
     if claims:
-        text += (f"; {held} of {testable} testable claims hold on the program's population "
-                 f"({len(claims) - testable} not testable)")
+        text += f"; {held} of {testable} testable claims hold ({len(claims) - testable} not testable)"
     else:
-        text += "; no EDWA-vs-DWA pair was run on the population, so no claim was tested"
+        text += "; no claim tested (no EDWA-DWA pair on the population)"
     return text
 
 

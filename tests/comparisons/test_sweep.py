@@ -239,3 +239,18 @@ def test_a_planner_may_be_added_to_a_sweep_directory_and_config_json_lists_the_r
                         "planners": {p: resolve_config(p) for p in PLANNERS}}
     manifest = json.loads((tmp_path / "sweep.json").read_text())["defining"]["planners"]
     assert set(manifest) == set(PLANNERS)
+
+
+def test_a_sweep_under_a_named_preset_runs_every_task_under_it():
+    from comparisons.sweep import SweepConfig, sweep_tasks
+    from edwa_opt import resolve_config
+    from edwa_opt.errors import UnknownNameError
+
+    config = SweepConfig(planners=("dwa",), n_scenes=1, densities=(3,), preset="paper")
+    assert {t.preset for t in sweep_tasks(config)} == {"paper"}
+    assert config.configuration() == {"preset": "paper",
+                                      "planners": {"dwa": resolve_config("dwa", preset="paper")}}
+    assert {t.preset for t in sweep_tasks(SweepConfig(planners=("dwa",), n_scenes=1,
+                                                      densities=(3,)))} == {None}
+    with pytest.raises(UnknownNameError, match="preset"):
+        SweepConfig(planners=("dwa",), preset="nope")
