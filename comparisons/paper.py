@@ -98,8 +98,9 @@ class PaperConfig:
         Planners of the population (the NMPC is too slow for it).
     seed : int
         Root seed of the population.
-    nmpc_presets : tuple of str
-        Presets under which NMPC planners among ``planners`` run (they are slow).
+    nmpc_presets : tuple of str, optional
+        Presets under which NMPC planners among ``planners`` run (they are slow); by default
+        ``paper`` when it is among ``presets``, else the first preset.
     baseline : str, optional
         The σ1 of eq. 15: ``"dwa"`` when it is among the planners, else the first planner.
     max_steps : int, optional
@@ -115,7 +116,7 @@ class PaperConfig:
     n_scenes: int = DEFAULT_N_SCENES
     population_planners: tuple[str, ...] = POPULATION_PLANNERS
     seed: int = PROGRAM_SEED
-    nmpc_presets: tuple[str, ...] = NMPC_PRESETS
+    nmpc_presets: tuple[str, ...] | None = None
     baseline: str | None = None
     max_steps: int | None = None
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
@@ -130,6 +131,8 @@ class PaperConfig:
                                          f"got {list(values)}")
             object.__setattr__(self, name, values)
         nmpc_presets = self.nmpc_presets
+        if nmpc_presets is None:
+            nmpc_presets = tuple(p for p in NMPC_PRESETS if p in self.presets) or self.presets[:1]
         object.__setattr__(self, "nmpc_presets", (nmpc_presets,) if isinstance(nmpc_presets, str)
                            else tuple(nmpc_presets))
         for scene in self.scenes:

@@ -192,3 +192,18 @@ def test_bars_of_episodes_that_missed_the_goal_are_labelled_with_their_outcome()
                            (("steps", "running_time", "running time (steps)"),), "t")
     texts = [t.get_text() for t in fig.axes[0].texts]
     assert texts == ["timeout"]
+
+
+def test_the_nmpc_runs_under_the_paper_preset_or_the_only_one():
+    from comparisons.paper import paper_tasks
+
+    assert PaperConfig().nmpc_presets == ("paper",)
+    only = PaperConfig(presets=("printed-values",), n_scenes=1)
+    assert only.nmpc_presets == ("printed-values",)
+    tasks = paper_tasks(only)
+    assert {(t.preset, t.planner) for t in tasks if t.planner == "nmpc"} == {
+        ("printed-values", "nmpc")}
+    assert [t.scene_id for t in tasks if t.columns[1] == ("set", "population")] == \
+        ["program_s2023_0"] * 3
+    with pytest.raises(Exception, match="preset"):
+        PaperConfig(presets=("nope",))
