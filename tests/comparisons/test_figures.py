@@ -118,7 +118,8 @@ def captured(monkeypatch):
 
 
 def test_paper_figures_contain_every_path(tmp_path, captured, capsys):
-    assert main(["paper", "--planners", "dwa,goal-seeking", "--no-progress",
+    assert main(["paper", "--planners", "dwa,goal-seeking", "--no-progress", "--scenes",
+                 "paper_scene_1,paper_scene_2", "--preset", "printed-values", "-K", "0",
                  "--out", str(tmp_path)]) == 0
     names = {p.name for p, _ in captured}
     assert {"figure4_paper_scene_1.png", "figure5_paper_scene_2.png"} <= names

@@ -216,10 +216,10 @@ def test_resume_is_refused_when_the_preset_changed_under_the_same_overrides(tmp_
 
     config = SweepConfig(**{**SMALL, "n_scenes": 1, "densities": (4,), "motions": ("static",)})
     run_sweep(config, tmp_path, progress=False)
-    paper = presets.get_preset("paper")
-    changed = dataclasses.replace(paper, timing=dataclasses.replace(paper.timing,
-                                                                    horizon_steps=20))
-    monkeypatch.setitem(presets._PRESETS, "paper", changed)
+    default = presets.get_preset(presets.DEFAULT_PRESET)
+    changed = dataclasses.replace(default, timing=dataclasses.replace(default.timing,
+                                                                      horizon_steps=20))
+    monkeypatch.setitem(presets._PRESETS, presets.DEFAULT_PRESET, changed)
     with pytest.raises(ConfigurationError, match=r"first differing keys: "
                                                  r"config\.search\.horizon_steps"):
         run_sweep(config, tmp_path, progress=False)
@@ -235,7 +235,7 @@ def test_a_planner_may_be_added_to_a_sweep_directory_and_config_json_lists_the_r
     both = run_sweep(SweepConfig(**config), tmp_path, progress=False, log=lambda *_: None)
     assert (both.ran, both.skipped) == (1, 1)
     recorded = json.loads((tmp_path / "config.json").read_text())
-    assert recorded == {"preset": "paper",
+    assert recorded == {"preset": "printed-values",       # the library default
                         "planners": {p: resolve_config(p) for p in PLANNERS}}
     manifest = json.loads((tmp_path / "sweep.json").read_text())["defining"]["planners"]
     assert set(manifest) == set(PLANNERS)
