@@ -604,7 +604,8 @@ def build_parser() -> argparse.ArgumentParser:
                        "type, default, allowed values and meaning.")
     p.add_argument("--options", metavar="PLANNER", default=None,
                    help="print every option of PLANNER instead")
-    p.add_argument("--preset", default="paper", help="preset the --options defaults come from")
+    p.add_argument("--preset", default=DEFAULT_PRESET,
+                   help="preset the --options defaults come from")
     p.set_defaults(func=_cmd_list)
     return parser
 

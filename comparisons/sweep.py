@@ -482,11 +482,11 @@ class CylinderSweepConfig:
         object.__setattr__(self, "options", opts)
 
     def robot(self):
-        """The field's robot: the paper's turn rate and accelerations, the field's radius and
-        v_max, reversing at ``reverse_speed``."""
-        from edwa_opt.presets import PAPER
+        """The field's robot: the default preset's turn rate and accelerations, the field's
+        radius and v_max, reversing at ``reverse_speed``."""
+        from edwa_opt.presets import DEFAULT_PRESET, get_preset
 
-        return PAPER.robot.replace(v_min=-self.reverse_speed, v_max=self.cylinders.v_max,
+        return get_preset(DEFAULT_PRESET).robot.replace(v_min=-self.reverse_speed, v_max=self.cylinders.v_max,
                                    radius=self.cylinders.robot_radius)
 
     def tasks(self) -> list[tuple]:

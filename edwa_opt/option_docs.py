@@ -22,7 +22,7 @@ from typing import Any
 from formulations.checks import recording_rules
 
 from .config_io import section_types
-from .presets import Preset
+from .presets import DEFAULT_PRESET, Preset
 
 __all__ = ["OptionDoc", "planner_options", "parameter_docs", "format_options", "plain_text"]
 
@@ -140,7 +140,7 @@ def _allowed(rule: str) -> str:
     return f"number in {rule}" if rule[:1] in "([" else rule
 
 
-def planner_options(name: str, preset: str | Preset = "paper") -> tuple[OptionDoc, ...]:
+def planner_options(name: str, preset: str | Preset = DEFAULT_PRESET) -> tuple[OptionDoc, ...]:
     """Every flat option of the registered planner ``name``, in the configuration's order.
 
     Examples
@@ -187,7 +187,7 @@ def planner_options(name: str, preset: str | Preset = "paper") -> tuple[OptionDo
     return tuple(out)
 
 
-def format_options(name: str, preset: str | Preset = "paper", width: int = 100) -> str:
+def format_options(name: str, preset: str | Preset = DEFAULT_PRESET, width: int = 100) -> str:
     """The text ``edwa-opt list --options NAME`` prints: one line per option (name, type,
     default, allowed values), its meaning wrapped below it."""
     from .presets import get_preset

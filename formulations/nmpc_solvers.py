@@ -205,8 +205,13 @@ class NmpcSolver:
         # an evaluation is NaN (e.g. a guess whose every node sits on the goal, where the
         # heading's atan2 has no derivative), and regularity_check does not stop it.
         expr = program.nlp
+        # f, ∇f, g and the nonzeros of ∂g/∂x at the guess: a NaN in any of them (e.g. the
+        # gradient of a distance at its kink, a robot exactly on an obstacle's centre) makes
+        # Fatrop loop for ever, so such a guess never reaches a solver.
+        jac = ca.jacobian(expr["g"], expr["x"])
         self._guess_check = ca.Function("nmpc_guess_check", [expr["x"], expr["p"]],
-                                        [expr["f"], ca.gradient(expr["f"], expr["x"])])
+                                        [ca.vertcat(expr["f"], ca.gradient(expr["f"], expr["x"]),
+                                                    expr["g"], jac.nz[:])])
         self._solver = ca.nlpsol(f"nmpc_{solver}", solver, nlp, warm_opts)
         self._cold_solver = ca.nlpsol(f"nmpc_{solver}_cold", solver, nlp, cold_opts)
         self.construction_time = time.perf_counter() - t0
@@ -279,10 +284,9 @@ class NmpcSolver:
             args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
         solver = self._cold_solver if cold else self._solver
         t0 = time.perf_counter()
-        f0, g0 = self._guess_check(args["x0"], p)
-        if not (np.all(np.isfinite(np.asarray(f0))) and np.all(np.isfinite(np.asarray(g0)))):
-            out, error = None, ("non-finite objective or gradient at the initial guess; not "
-                                "passed to the solver")
+        if not np.all(np.isfinite(np.asarray(self._guess_check(args["x0"], p)))):
+            out, error = None, ("non-finite objective or gradient (or constraint Jacobian) at "
+                                "the initial guess; not passed to the solver")
         else:
             try:
                 out = solver(**args)

@@ -40,8 +40,9 @@ def test_docs_build_without_warnings_and_show_the_library_tables(tmp_path):
     presets = _text(out / "presets.html")
     for path in PAPER.paths():
         assert path in presets, path
-    assert PAPER.reasons["search.dv"].split(":")[0].replace('"', "") in \
-        presets.replace("“", "").replace("”", "")
+    # Sphinx turns straight quotes and apostrophes into typographic ones
+    plain = presets.translate(str.maketrans({"“": None, "”": None, "‘": "'", "’": "'"}))
+    assert PAPER.reasons["search.dv"].split(":")[0].replace('"', "") in plain
     planners = _text(out / "planners.html")
     for option in planner_options("nmpc-seeded"):
         assert option.name in planners, option.name

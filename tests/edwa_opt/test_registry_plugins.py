@@ -18,9 +18,10 @@ import pytest
 from edwa_opt import make_planner, registry, simulate
 from edwa_opt.errors import UnknownNameError
 from edwa_opt.fixtures import FIXTURES
+from edwa_opt.planners.builtin import BUILTIN_SPECS
 from edwa_opt.registry import PLUGIN_GROUP, PluginWarning, available_planners, planner_spec
 
-BUILTIN = ("dwa", "edwa", "edwa-error", "goal-seeking", "nmpc", "nmpc-dwa", "nmpc-seeded")
+BUILTIN = tuple(spec.name for spec in BUILTIN_SPECS)  # every built-in, whatever their number
 
 # A plugin module: a planner that reuses the built-in goal-seeking class under its own name.
 GOOD = '''

@@ -6,11 +6,11 @@ from __future__ import annotations
 import pytest
 
 from edwa_opt import get_fixture, make_planner, simulate
-from edwa_opt.presets import PAPER
+from edwa_opt.presets import DEFAULT_PRESET, get_preset
 
 FIXTURES = ("classic", "paper_scene_1", "paper_scene_2")
-FORWARD = PAPER.robot
-REVERSING = PAPER.robot.replace(v_min=-0.5)
+FORWARD = get_preset(DEFAULT_PRESET).robot   # the robot the planners' default preset is for
+REVERSING = FORWARD.replace(v_min=-0.5)
 
 
 def _outcomes(planner: str, fixture: str):
