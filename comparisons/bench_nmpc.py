@@ -12,6 +12,22 @@ The issue's targets on this 2-core machine are a median of at most 2 ms and a p9
 5 ms with the best solver, without giving up convergence. ``numpy_ref_us`` (one 16,000-element
 numpy addition, timed in the same run) tells how loaded the machine was.
 
+**Paired before/after** (``case = "paired"``): the NMPC variants of :data:`VARIANTS` plan
+every observation of one closed loop (driven by the first, the code path before issue 13: no
+compiled code and the reported terms evaluated in every step), in an order that rotates from
+step to step, each with its own warm start, so that the machine's load falls on all of them
+alike; ``cpu_ratio`` is the first variant's CPU median over each one's. Per variant: CPU and
+wall median / p95 of ``plan()``, iterations per step, the solver's CPU time per iteration
+(``solve_cpu_ms / iterations`` of each step, the call's fixed cost included), and how many
+steps were converged solves, guarded real-time iterates, fallbacks to the converged solve
+after the guard rejected an iterate, or no solve's plan (``solve_kind``).
+**Outcomes** (``case = "outcome"``): every variant drives each of the fixtures on its own
+(classic, paper_scene_1, paper_scene_2, random 1-3 with 15 static and 5 moving obstacles);
+``same_as_converged`` says whether the outcome equals the converged variant's and the step
+count is within 5 % of it. ``load_1min`` is the 1-minute load average when the row was
+measured (the machine may be shared: compare the ratios, measured in one run, not the
+absolute times across runs).
+
 Run ``python -m comparisons.bench_nmpc [--quick] [--solvers fatrop ipopt] [--jit]`` or
 ``edwa-opt bench``.
 """
@@ -20,6 +36,8 @@ from __future__ import annotations
 
 import argparse
 import collections
+import os
+import sys
 import time
 from typing import Sequence
 
@@ -29,14 +47,204 @@ from edwa_opt import get_fixture, make_planner, random_scene, simulate
 
 from .tables import format_rows
 
-__all__ = ["SOLVERS", "COLUMNS", "closed_loop", "run", "format_table", "main"]
+__all__ = ["SOLVERS", "COLUMNS", "VARIANTS", "OUTCOME_SCENES", "closed_loop", "paired",
+           "outcomes", "run", "format_table", "main"]
 
 SOLVERS = ("fatrop", "ipopt", "sqpmethod")
-COLUMNS = ("case", "planner", "solver", "reading", "scene", "obstacles", "horizon_steps",
+COLUMNS = ("case", "planner", "solver", "reading", "jit", "scene", "obstacles", "horizon_steps",
            "outcome", "steps", "min_clearance", "median_ms", "p95_ms", "max_ms",
            "cpu_median_ms", "cpu_p95_ms", "solve_median_ms", "iter_median", "iter_p95",
            "iter_max", "not_converged", "fallbacks", "solver_failures", "construction_s",
            "compile_s")
+
+
+#: The NMPC variants compared step by step, as (label, make_planner options, read terms):
+#: "before" is the code path before issue 13 (no compiled code, the reported terms and cost
+#: parts evaluated in every step, as they then were); "lazy terms" the same solve with the
+#: terms left unread; "converged" the default now (compiled code too); "rti" the guarded
+#: real-time iteration.
+VARIANTS: tuple[tuple[str, dict, bool], ...] = (
+    ("before", {"jit": False}, True),
+    ("lazy terms", {"jit": False}, False),
+    ("converged", {"jit": True}, False),
+    ("rti", {"jit": True, "scheme": "rti"}, False),
+)
+OUTCOME_SCENES = ("classic", "paper_scene_1", "paper_scene_2", "random_1", "random_2",
+                  "random_3")
+PAIRED_COLUMNS = ("case", "planner", "variant", "solver", "scheme", "jit", "scene", "obstacles",
+                  "horizon_steps", "steps", "outcome", "min_clearance", "same_as_converged",
+                  "median_ms", "p95_ms", "cpu_median_ms", "cpu_p95_ms", "cpu_ratio",
+                  "iter_median", "iter_p95", "cpu_ms_per_iter", "converged",
+                  "guarded_iterate", "fallback", "no_solve", "construction_s", "compile_s",
+                  "load_1min")
+
+
+def _load() -> float:
+    try:
+        return float(os.getloadavg()[0])
+    except OSError:  # pragma: no cover - not every platform has it
+        return float("nan")
+
+
+def _touch(result) -> None:
+    """Read everything reported, as the code before issue 13 computed it in every step."""
+    dict(result.terms)
+    parts = result.info.get("cost_parts")
+    if parts is not None:
+        dict(parts)
+
+
+class _Stats:
+    """Per-step timings of one variant."""
+
+    def __init__(self):
+        self.cpu, self.wall, self.iters, self.solve_cpu, self.kinds = [], [], [], [], []
+
+    def record(self, planner, observation, read_terms: bool):
+        c0, w0 = time.process_time(), time.perf_counter()
+        result = planner.plan(observation)
+        if read_terms:
+            _touch(result)
+        self.wall.append(time.perf_counter() - w0)
+        self.cpu.append(time.process_time() - c0)
+        self.iters.append(result.n_iterations)
+        self.solve_cpu.append(float(result.info.get("solve_cpu_time", np.nan)))
+        self.kinds.append(result.info.get("solve_kind", "none"))
+        return result
+
+    def row(self) -> dict:
+        cpu, wall = np.array(self.cpu) * 1e3, np.array(self.wall) * 1e3
+        iters = np.array(self.iters, dtype=float)
+        per_iter = np.array(self.solve_cpu) * 1e3 / np.where(iters > 0, iters, np.nan)
+        kinds = collections.Counter(self.kinds)
+        return {"median_ms": float(np.median(wall)), "p95_ms": float(np.percentile(wall, 95)),
+                "cpu_median_ms": float(np.median(cpu)),
+                "cpu_p95_ms": float(np.percentile(cpu, 95)),
+                "iter_median": float(np.median(iters)),
+                "iter_p95": float(np.percentile(iters, 95)),
+                "cpu_ms_per_iter": float(np.nanmedian(per_iter))
+                if np.isfinite(per_iter).any() else float("nan"),
+                "converged": kinds["converged"], "guarded_iterate": kinds["guarded_iterate"],
+                "fallback": kinds["fallback"], "no_solve": kinds["none"]}
+
+
+def _compile_time(planner) -> float:
+    """Seconds the planner spent compiling (its solver's and the RTI's; 0 on cache hits)."""
+    rti = getattr(planner, "_rti", None)
+    return float(planner.solver.compile_time) + (float(rti.compile_time) if rti else 0.0)
+
+
+def _build(options: dict):
+    t0 = time.perf_counter()
+    planner = make_planner("nmpc", **options)
+    return planner, time.perf_counter() - t0
+
+
+def paired(scene: str = "paper_scene_1", variants=VARIANTS, max_steps: int | None = None,
+           progress=None) -> list[dict]:
+    """One closed loop driven by the first variant; every variant plans every observation
+    (the order rotating from step to step), one row per variant (see the module docstring).
+    ``progress(text)`` is called once per step if given."""
+    built = [(label, *_build(opts), opts, read) for label, opts, read in variants]
+    stats = [_Stats() for _ in built]
+    count = [0]
+
+    class Driver:
+        name, robot, dt = "paired", built[0][1].robot, built[0][1].dt
+
+        def reset(self, observation=None):
+            for _, planner, *_ in built:
+                planner.reset(observation)
+
+        def plan(self, observation):
+            k = count[0] = count[0] + 1
+            order = [(i + k) % len(built) for i in range(len(built))]
+            results = {}
+            for i in order:
+                _, planner, _, _, read = built[i]
+                results[i] = stats[i].record(planner, observation, read)
+            if progress is not None:
+                progress(f"paired {scene}: step {k}")
+            return results[0]
+
+    load0 = _load()
+    sc = _scene(scene)
+    log = simulate(Driver(), sc, max_steps=max_steps)
+    load = (load0 + _load()) / 2
+    rows = []
+    for (label, planner, construction, opts, _), st in zip(built, stats):
+        rows.append({"case": "paired", "planner": "nmpc", "variant": label,
+                     "solver": planner.config.solver.name,
+                     "scheme": planner.config.solver.scheme, "jit": planner.solver.jit,
+                     "scene": scene, "obstacles": len(sc.obstacles),
+                     "horizon_steps": planner.config.program.horizon_steps,
+                     "steps": log.n_steps, "outcome": log.outcome, **st.row(),
+                     "construction_s": construction,
+                     "compile_s": _compile_time(planner), "load_1min": load})
+    for row in rows:
+        row["cpu_ratio"] = rows[0]["cpu_median_ms"] / row["cpu_median_ms"]
+    return rows
+
+
+def outcomes(scenes=OUTCOME_SCENES, variants=VARIANTS, max_steps: int | None = None,
+             progress=None) -> list[dict]:
+    """Each variant drives each scene on its own: outcome, steps, clearance, timings."""
+    rows = []
+    for label, opts, read in variants:
+        planner, construction = _build(opts)
+        for scene in scenes:
+            st = _Stats()
+            steps = [0]
+
+            class Timed:
+                name, robot, dt = planner.name, planner.robot, planner.dt
+
+                def reset(self, observation=None):
+                    planner.reset(observation)
+
+                def plan(self, observation):
+                    steps[0] += 1
+                    if progress is not None:
+                        progress(f"outcomes {label} {scene}: step {steps[0]}")
+                    return st.record(planner, observation, read)
+
+            load0 = _load()
+            sc = _scene(scene)
+            log = simulate(Timed(), sc, max_steps=max_steps)
+            rows.append({"case": "outcome", "planner": "nmpc", "variant": label,
+                         "solver": planner.config.solver.name,
+                         "scheme": planner.config.solver.scheme, "jit": planner.solver.jit,
+                         "scene": scene, "obstacles": len(sc.obstacles),
+                         "horizon_steps": planner.config.program.horizon_steps,
+                         "steps": log.n_steps,
+                         "outcome": log.outcome,
+                         "min_clearance": float(np.min(log.clearance)) if log.n_steps
+                         else float("nan"), **st.row(), "construction_s": construction,
+                         "compile_s": _compile_time(planner),
+                         "load_1min": (load0 + _load()) / 2})
+    reference = {r["scene"]: r for r in rows if r["variant"] == "converged"}
+    for row in rows:
+        ref = reference.get(row["scene"])
+        if ref is not None:
+            row["same_as_converged"] = bool(
+                row["outcome"] == ref["outcome"]
+                and abs(row["steps"] - ref["steps"]) <= 0.05 * ref["steps"])
+    return rows
+
+
+def _progress_line(enabled: bool):
+    """A one-line progress report on stderr (rewritten in place), or None."""
+    if not enabled:
+        return None
+    last = [0.0]
+
+    def say(text: str) -> None:
+        now = time.perf_counter()
+        if now - last[0] > 0.2:
+            last[0] = now
+            sys.stderr.write(f"\r\x1b[Knmpc bench: {text}")
+            sys.stderr.flush()
+    return say
 
 
 def _scene(name: str):
@@ -76,9 +284,9 @@ def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: in
     count = collections.Counter(statuses)
     return {
         "case": "closed_loop", "planner": planner, "solver": solver,
-        "reading": nmpc.config.objective.reading, "scene": scene, "obstacles": len(sc.obstacles),
-        "horizon_steps": nmpc.config.program.horizon_steps, "outcome": log.outcome,
-        "steps": log.n_steps,
+        "reading": nmpc.config.objective.reading, "jit": nmpc.solver.jit, "scene": scene,
+        "obstacles": len(sc.obstacles), "horizon_steps": nmpc.config.program.horizon_steps,
+        "outcome": log.outcome, "steps": log.n_steps,
         "min_clearance": float(np.min(log.clearance)) if log.n_steps else float("nan"),
         "median_ms": float(np.median(wall_ms)), "p95_ms": float(np.percentile(wall_ms, 95)),
         "max_ms": float(np.max(wall_ms)), "cpu_median_ms": float(np.median(cpu_ms)),
@@ -103,28 +311,42 @@ def _numpy_reference(repeats: int) -> float:
 
 def run(quick: bool = False, solvers: Sequence[str] = SOLVERS,
         scenes: Sequence[str] | None = None, planner: str = "nmpc",
-        max_steps: int | None = None, **options) -> list[dict]:
-    """Every (solver, scene) closed loop as a table row.
+        max_steps: int | None = None, progress: bool = True, variants=VARIANTS,
+        **options) -> list[dict]:
+    """Every (solver, scene) closed loop as a table row, then the paired before/after rows
+    (:func:`paired`) and the outcome rows (:func:`outcomes`) of ``variants`` (none if empty).
 
-    ``quick`` keeps ``paper_scene_1`` and one random scene, caps the episodes at 150 steps
-    (their outcome then reads ``timeout``) and runs ``sqpmethod``, the slowest by far, for
-    60 steps of ``paper_scene_1`` only.
+    ``quick`` keeps ``paper_scene_1`` and one random scene, caps the episodes at 100 steps
+    (their outcome then reads ``timeout``), leaves out ``sqpmethod`` (the slowest by far)
+    and the outcome rows, and pairs the variants on 100 steps of paper_scene_1.
+    ``progress``: a progress line on stderr.
     """
+    say = _progress_line(progress)
+    # the per-solver rows run uncompiled unless asked (a cold cache would compile each
+    # solver's functions first, 15-20 s each); the paired rows measure what jit does
+    options.setdefault("jit", False)
     if scenes is None:
         scenes = ("paper_scene_1", "random_1") if quick else \
             ("paper_scene_1", "random_1", "random_2", "random_3")
     if quick and max_steps is None:
-        max_steps = 150
+        max_steps = 100
     ref = _numpy_reference(300)
     rows = []
     for solver in solvers:
         for scene in scenes:
             steps = max_steps
             if quick and solver == "sqpmethod":
-                if scene != scenes[0]:
-                    continue
-                steps = min(max_steps, 60)
+                continue   # a step takes 0.19 s median, 3.4 s p95 (60 steps, load 8-10)
+            if say is not None:
+                say(f"{solver} {scene}")
             rows.append(closed_loop(solver, scene, planner=planner, max_steps=steps, **options))
+    if variants:
+        rows += paired("paper_scene_1", variants, max_steps=max_steps,
+                       progress=say)
+        if not quick:
+            rows += outcomes(OUTCOME_SCENES, variants, max_steps=max_steps, progress=say)
+    if say is not None:
+        sys.stderr.write("\r\x1b[K")
     for row in rows:
         row["numpy_ref_us"] = ref
     return rows
@@ -132,12 +354,21 @@ def run(quick: bool = False, solvers: Sequence[str] = SOLVERS,
 
 def format_table(rows: Sequence[dict]) -> str:
     """A plain-text table of :func:`run`'s rows."""
-    return format_rows(rows, [k for k in COLUMNS + ("numpy_ref_us",) if any(k in r for r in rows)])
+    blocks = []
+    solver_rows = [r for r in rows if r["case"] == "closed_loop"]
+    other = [r for r in rows if r["case"] != "closed_loop"]
+    if solver_rows:
+        blocks.append(format_rows(solver_rows, [k for k in COLUMNS + ("numpy_ref_us",)
+                                                if any(k in r for r in solver_rows)]))
+    if other:
+        blocks.append(format_rows(other, [k for k in PAIRED_COLUMNS
+                                          if any(k in r for r in other)]))
+    return "\n\n".join(blocks)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="two scenes, 150-step episodes")
+    parser.add_argument("--quick", action="store_true", help="two scenes, 100-step episodes, no sqpmethod")
     parser.add_argument("--solvers", nargs="+", default=list(SOLVERS), choices=SOLVERS)
     parser.add_argument("--scenes", nargs="+", default=None,
                         help="fixture names or random_<seed>")
@@ -145,13 +376,19 @@ def main(argv: Sequence[str] | None = None) -> int:
                         choices=("nmpc", "nmpc-dwa", "nmpc-seeded"))
     parser.add_argument("--reading", choices=("error", "paper"), default=None)
     parser.add_argument("--max-steps", type=int, default=None)
-    parser.add_argument("--jit", action="store_true", help="compiled NLP functions (cached)")
+    parser.add_argument("--jit", action="store_true",
+                        help="compiled NLP functions (cached) in the per-solver rows")
+    parser.add_argument("--no-paired", action="store_true",
+                        help="leave out the paired before/after and outcome rows")
+    parser.add_argument("--no-progress", action="store_true", help="no progress line")
     args = parser.parse_args(argv)
-    options = {"jit": True} if args.jit else {}
+    # the per-solver rows keep their historical setting (no compiled code) unless --jit
+    options = {"jit": args.jit}
     if args.reading:
         options["reading"] = args.reading
     rows = run(quick=args.quick, solvers=args.solvers, scenes=args.scenes, planner=args.planner,
-               max_steps=args.max_steps, **options)
+               max_steps=args.max_steps, progress=not args.no_progress,
+               variants=() if args.no_paired else VARIANTS, **options)
     print(format_table(rows))
     return 0
 

@@ -388,10 +388,13 @@ BENCH_LEADING_COLUMNS = ("benchmark", "case", "planner", "solver", "scene", "obs
                          "max_ms", "cpu_median_ms", "cpu_p95_ms")
 
 
-def _call_run(module, quick: bool):
+def _call_run(module, quick: bool, progress: bool = True):
     run = module.run
     params = inspect.signature(run).parameters
-    return run(quick=quick) if "quick" in params else run()
+    kwargs = {"quick": quick} if "quick" in params else {}
+    if "progress" in params:   # a benchmark's own progress line (bench_nmpc's steps)
+        kwargs["progress"] = progress
+    return run(**kwargs)
 
 
 def _cmd_bench(args) -> int:
@@ -411,7 +414,7 @@ def _cmd_bench(args) -> int:
                 raise
             missing.append(name)
             continue
-        result = _call_run(module, args.quick)
+        result = _call_run(module, args.quick, not args.no_progress)
         for row in (result if isinstance(result, list) else list(result)):
             rows.append({"benchmark": name.rpartition(".")[2].removeprefix("bench_"),
                          **dict(row)})

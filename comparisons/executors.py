@@ -17,7 +17,9 @@ order of completion, so a sweep's results are the same whatever the number of wo
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import multiprocessing
+import os
 from typing import Any, Callable, Iterator, Protocol, Sequence
 
 from edwa_opt.errors import ConfigurationError, OptionalDependencyError
@@ -82,11 +84,12 @@ class ProcessPoolExecutor:
     def map_unordered(self, fn, items):
         if not items:
             return
-        if self._pool is None:
-            self._pool = cf.ProcessPoolExecutor(
-                max_workers=min(self.workers, len(items)),
-                mp_context=multiprocessing.get_context("spawn"))
-        futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
+        with _one_thread_per_worker():   # the workers are spawned by these submits
+            if self._pool is None:
+                self._pool = cf.ProcessPoolExecutor(
+                    max_workers=min(self.workers, len(items)),
+                    mp_context=multiprocessing.get_context("spawn"))
+            futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
         try:
             for fut in cf.as_completed(futures):
                 yield futures[fut], fut.result()
@@ -104,6 +107,26 @@ class ProcessPoolExecutor:
 
     def __exit__(self, *exc):
         self.close()
+
+
+#: Thread-pool sizes a spawned worker starts with, unless the user set them: the workers
+#: are the parallelism, and a BLAS or OpenMP pool per worker would oversubscribe the cores
+#: (OpenBLAS spins its threads while waiting).
+WORKER_THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+                     "NUMBA_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def _one_thread_per_worker():
+    """Set :data:`WORKER_THREAD_ENV` to 1 (where unset) while workers are spawned (they
+    inherit the environment and read it when numpy loads), then restore it."""
+    added = [k for k in WORKER_THREAD_ENV if k not in os.environ]
+    os.environ.update({k: "1" for k in added})
+    try:
+        yield
+    finally:
+        for k in added:
+            os.environ.pop(k, None)
 
 
 def _import_distributed():

@@ -310,7 +310,21 @@ _PAPER_REASONS = {
     "nmpc.solver.name": "Fatrop converged as reliably as IPOPT on the same scenes, 3-5 times "
                         "faster per step here.",
     "nmpc.solver.options": "The plugins' measured options (formulations.nmpc_solvers).",
-    "nmpc.solver.jit": "Off: compiling costs seconds per program; on for long runs.",
+    "nmpc.solver.jit": "None: on unless $EDWA_OPT_JIT=0 (the test suite sets it). Issue 13, "
+                       "paired on paper_scene_1 (python -m comparisons.bench_nmpc): CPU "
+                       "median per step 7.84 ms without compiled code, 7.03 ms with it "
+                       "(gcc -O1, compiled once per program in 16-18 s and cached on disk; "
+                       "-O2 gained 3 % more for twice the compile time).",
+    "nmpc.solver.scheme": "\"converged\": the guarded real-time iteration (\"rti\") took 4.0 ms "
+                          "a step against 8.76 on the same states, but in its own closed loop "
+                          "one SQP iteration a step settled on slow plans that pass the guard "
+                          "(541-1500 steps where the converged solve takes 163-216; a timeout "
+                          "on random seed 3).",
+    "nmpc.solver.rti_iterations": "1: the classic real-time iteration (one SQP step per "
+                                  "control period).",
+    "nmpc.solver.rti_options": "None beyond the scheme's own: sqpmethod, HPIPM on the stage "
+                               "structure in mode speed_abs (0.86 ms a QP against 1.44 with "
+                               "speed).",
     "nmpc.solver.cache_dir": "None: $EDWA_OPT_CACHE or ~/.cache/edwa-opt.",
     "nmpc.seeding": "\"none\"; the nmpc-seeded spec sets \"grid\" (the hybrid planner).",
     "nmpc.warm_start": "The previous solution shifted by one step is a good guess.",
@@ -335,7 +349,9 @@ PAPER = Preset(
     nmpc=NmpcPreset(progress=1.0, progress_mode="mean", max_obstacles=10, slack_weight=1000.0,
                     smoothness=1e-3, sharpness=20.0, kink_smoothing=0.05,
                     terminal_braking=True, terminal_weight=0.0,
-                    solver=SolverSettings(name="fatrop", options={}, jit=False),
+                    solver=SolverSettings(name="fatrop", options={}, jit=None,
+                                          scheme="converged", rti_iterations=1,
+                                          rti_options={}),
                     seeding="none", warm_start=True, retry=True),
     goal_seeking=GoalSeekingGains(k_v=1.0, k_omega=2.0),
     reasons=_PAPER_REASONS,

@@ -89,6 +89,17 @@ def require_choice(name: str, value, choices: Iterable[str]) -> str:
     return value
 
 
+def require_optional_bool(name: str, value):
+    """None, or :func:`require_bool`."""
+    if value is None:
+        return None
+    import numpy as np
+
+    if not isinstance(value, (bool, np.bool_)):
+        raise ConfigurationError(f"{name} must be True, False or None, got {value!r}")
+    return bool(value)
+
+
 def require_bool(name: str, value) -> bool:
     """``value`` when it is True or False (numpy bools accepted, returned as bool)."""
     import numpy as np

@@ -29,6 +29,7 @@ margin minus an exactly-penalised slack σ ≥ 0) is the collision constraint it
 
 from __future__ import annotations
 
+import functools
 import math
 
 import casadi as ca
@@ -382,6 +383,61 @@ class NmpcProgram:
                     np.max(self.lbx - w, initial=0.0), np.max(w - self.ubx, initial=0.0))
         return float(worst)
 
+    def stage_structure(self) -> dict[str, list[int] | int]:
+        """The stage sizes of the program as CasADi's structured QP solvers take them
+        (``hpipm``'s ``N``, ``nx``, ``nu``, ``ng``): per stage k = 0 … N the state and input
+        sizes and the number of constraint rows other than the dynamics gap (those rows of
+        stage k follow its gap rows in g, the layout HPIPM expects)."""
+        N = self.spec.n_steps
+        ng = [0] * (N + 1)
+        for k, kind, _ in self.g_keys:
+            if kind != "gap":
+                ng[k] += 1
+        return {"N": N, "nx": [self.nx] * (N + 1), "nu": [self.nu] * N + [0], "ng": ng}
+
+    def check_plan(self, commands, p, tolerance: float = 1e-6) -> tuple[bool, np.ndarray, str]:
+        """Check a command sequence against every constraint of the program, independently
+        of any solver: the rollout of the commands from the current state (so the dynamics
+        gap is zero by construction), the velocity box V_c, the rate limits of V_d from the
+        current command (and constant commands inside move blocks), the margin at every
+        predicted state k = 1 … N and terminal braking (d_N − v²/(2a) ≥ margin).
+
+        Returns (ok, poses (N+1, 3) of the rollout, why it failed: "" when ok). ``tolerance``
+        absorbs the solver's bound relaxation (m, m/s, rad/s)."""
+        s = self.spec
+        q = self.layout.unpack(p)
+        state = q["state"]
+        u = np.asarray(commands, dtype=float).reshape(s.n_steps, 2)
+        poses = rollout_sequence(state[:3], u, s.dt, s.integrator)
+        if not np.all(np.isfinite(u)):
+            return False, poses, "non-finite command"
+        box = max(np.max(s.v_min - u[:, 0]), np.max(u[:, 0] - s.v_max),
+                  np.max(np.abs(u[:, 1]) - s.omega_max))
+        if box > tolerance:
+            return False, poses, f"velocity box exceeded by {box:.2e}"
+        du = np.abs(np.diff(np.vstack((state[3:5], u)), axis=0))
+        limit = np.tile(np.asarray(s.rate), (s.n_steps, 1))
+        inside = np.ones(s.n_steps, dtype=bool)
+        inside[block_starts(s.n_steps, s.n_blocks)] = False
+        limit[inside] = 0.0   # move blocking: no change inside a block
+        rate = float(np.max(du - limit))
+        if rate > tolerance:
+            return False, poses, f"rate limit exceeded by {rate:.2e}"
+        if s.max_obstacles:
+            # node_clearance and braking_gap, from one unpacking of p
+            centers = predict_obstacles(q["centers"], q["velocities"], s.n_steps, s.dt,
+                                        s.prediction)
+            gaps = surface_distance(poses[1:, None, :2], centers[1:], q["radii"],
+                                    s.robot_radius)
+            clearance = float(gaps.min())
+            if clearance < s.collision_margin - tolerance:
+                return False, poses, f"clearance {clearance:.4f} m below the margin"
+            if s.terminal_braking:
+                brake = float(gaps[-1].min()) - u[-1, 0] ** 2 / (2 * s.linear_accel)
+                if brake < s.collision_margin - tolerance:
+                    return False, poses, f"terminal braking gap {brake:.4f} m below the margin"
+        return True, poses, ""
+
     def stationarity(self, w, p, lam_x, lam_g) -> float:
         """‖∇f + ∇g·λ_g + λ_x‖∞ at (w, λ): the KKT stationarity residual (CasADi's sign
         convention for the multipliers)."""
@@ -404,16 +460,18 @@ class NmpcProgram:
                                 q["start"], s.v_max, s.weights, v_min=s.v_min,
                                 progress_mode=s.progress_mode)
 
-    def cost_parts(self, w, p) -> dict[str, float]:
+    def cost_parts(self, w, p, terms=None) -> dict[str, float]:
         """What the NMPC optimises at w, beside the shared terms: ``G`` (eq. 9 of the raw
         terms), ``min_distance`` (l, the smallest node distance, m), ``braking_gap``
         (:meth:`braking_gap`, m), ``smooth_clearance`` (the smooth eq. 6 of the clearance
         variable m, as optimised) and the objective's parts ``nmpc_G``, ``nmpc_smoothness``,
-        ``nmpc_slack``, ``nmpc_terminal``."""
+        ``nmpc_slack``, ``nmpc_terminal``. ``terms``, :meth:`terms` of (w, p) if already
+        computed."""
         s = self.spec
         parts = self.unpack(w)
         pv = np.asarray(p, dtype=float)
-        terms = self.sequence_terms(parts["poses"], parts["commands"], pv)
+        if terms is None:
+            terms = self.sequence_terms(parts["poses"], parts["commands"], pv)
         out = {"G": float(objective(terms, s.weights, "none")),
                "min_distance": self.node_clearance(parts["poses"], pv),
                "braking_gap": self.braking_gap(parts["poses"], parts["commands"], pv),
@@ -481,8 +539,9 @@ class NmpcProgram:
         """The warm start of the next step: primal and dual vectors moved one stage earlier,
         the initial state replaced by the current one, the last command repeated and the last
         state extrapolated with it (duals of the last stage repeated)."""
-        w = np.asarray(w, dtype=float)[self.w_shift].copy()
-        w[self.x_index[0, :5]] = self.layout.unpack(p)["state"]
+        q = self.layout.unpack(p)
+        w = np.asarray(w, dtype=float)[self.w_shift]   # fancy indexing: already a copy
+        w[self.x_index[0, :5]] = q["state"]
         # the repeated last stage would leave a gap of one step: extrapolate x_N instead
         last, u_last = w[self.x_index[-2]], w[self.u_index[-1]]
         w[self.x_index[-1, :3]] = unicycle_step(last[:3], u_last, self.spec.dt,
@@ -498,15 +557,19 @@ class NmpcProgram:
         # ... and keep m ≤ d at the new last state, so that the guess stays feasible
         s = self.spec
         if s.max_obstacles:
-            centers, radii = self.predicted_obstacles(p)
-            d_last = float(surface_distance(w[self.x_index[-1, :2]], centers[-1], radii,
+            # the obstacles at t_N only (what predicted_obstacles(p)[0][-1] is)
+            centers = q["centers"] if s.prediction == "static" else \
+                q["centers"] + s.horizon * q["velocities"]
+            d_last = float(surface_distance(w[self.x_index[-1, :2]], centers, q["radii"],
                                             s.robot_radius).min())
             m = min(float(w[self.x_index[0, 5]]), d_last)
             if not s.has_slack:
                 m = max(m, s.collision_margin)
             w[self.x_index[:, 5]] = m
             if s.has_slack:
-                brake = self.braking_gap(w[self.x_index[:, :3]], w[self.u_index], p)
+                # braking_gap at the new last state: d_N − v²/(2a), v the repeated command
+                brake = d_last - float(u_last[0]) ** 2 / (2 * s.linear_accel) \
+                    if s.terminal_braking else math.inf
                 w[self.x_index[:, 6]] = max(float(w[self.x_index[0, 6]]), s.collision_margin - m,
                                             s.collision_margin - brake)
         return w, np.asarray(lam_x, dtype=float)[self.w_shift], \
@@ -514,8 +577,17 @@ class NmpcProgram:
 
 
 def build_program(spec: NmpcSpec) -> NmpcProgram:
-    """Build the NLP once (about 0.1 s for N = 30 and 20 obstacles)."""
-    return NmpcProgram(spec)
+    """Build the NLP once (0.3-0.7 s for N = 30 and 10 slots on this machine); the last
+    few programs are kept, keyed on the (frozen, hashable) spec, so that the planners of a
+    sweep's episodes share one program instead of rebuilding it every episode. A program
+    is not changed by solving it (its only state is a cache of mapped functions)."""
+    try:
+        return _cached_program(spec)
+    except TypeError:   # a spec holding something unhashable: build it afresh
+        return NmpcProgram(spec)
+
+
+_cached_program = functools.lru_cache(maxsize=8)(NmpcProgram)
 
 
 # ============================================================================ solve

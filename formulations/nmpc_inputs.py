@@ -5,6 +5,8 @@ dynamics.)"""
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,7 +71,7 @@ class ParameterLayout:
         """Where every field's entries sit in p."""
         out, at = {}, 0
         for name, shape in self.shapes.items():
-            size = int(np.prod(shape))
+            size = math.prod(shape)   # not np.prod: this runs a few times per NMPC step
             out[name] = slice(at, at + size)
             at += size
         return out

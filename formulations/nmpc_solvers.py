@@ -37,6 +37,7 @@ import shutil
 import subprocess
 import tempfile
 import time
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -51,6 +52,8 @@ from .nmpc_spec import SOLVERS  # noqa: E402  (defined without CasADi)
 
 #: Wall-clock bound of one IPOPT call, s (a step's solve takes 5-100 ms here).
 SOLVE_TIME_LIMIT = 5.0
+# -O1: the generated code is straight-line arithmetic; -O2 compiled slower for no gain here
+_CFLAGS: tuple[str, ...] = ("-O1", "-fPIC", "-shared")
 
 
 def default_options(solver: str) -> dict:
@@ -134,6 +137,8 @@ class NmpcSolution:
     iterations : int
     solve_time : float
         Wall-clock seconds of the solver call.
+    cpu_time : float
+        Process CPU seconds of the solver call (immune to being descheduled).
     max_violation : float
         Largest bound or constraint violation at w.
     """
@@ -153,6 +158,7 @@ class NmpcSolution:
     solve_time: float
     max_violation: float
     stats: Mapping[str, Any] = field(default_factory=dict)
+    cpu_time: float = 0.0
 
 
 class NmpcSolver:
@@ -196,11 +202,15 @@ class NmpcSolver:
         self.compile_time, self.cache_hit = 0.0, False
         nlp = program.nlp
         warm_opts, cold_opts = self.options, cold
+        self.jit = False
         if jit:
             cache = Path(cache_dir) if cache_dir else default_cache_dir()
-            nlp = self._compiled(self.options, cache)
-            # the library already holds every derivative; there is nothing left to expand
-            warm_opts, cold_opts = {**warm_opts, "expand": False}, {**cold_opts, "expand": False}
+            library = self._compiled(self.options, cache)
+            if library is not None:
+                nlp, self.jit = library, True
+                # the library already holds every derivative; there is nothing left to expand
+                warm_opts = {**warm_opts, "expand": False}
+                cold_opts = {**cold_opts, "expand": False}
         # f and ∇f at the initial guess, checked before every call: Fatrop never returns once
         # an evaluation is NaN (e.g. a guess whose every node sits on the goal, where the
         # heading's atan2 has no derivative), and regularity_check does not stop it.
@@ -230,37 +240,55 @@ class NmpcSolver:
         return opts
 
     # ---------------------------------------------------------------- compiled code
-    def _compiled(self, opts: dict, cache_dir: Path) -> str:
-        """Path of a shared library with the NLP's functions, compiled on first use."""
+    def _compiled(self, opts: dict, cache_dir: Path) -> str | None:
+        """Path of a shared library with the NLP's functions, compiled on first use; None
+        (with a warning) when there is no C compiler or the compilation fails, and the
+        solver then runs the functions in CasADi's virtual machine.
+
+        The cache key is a hash of everything that changes the generated code: the program
+        itself (x, p, f and g as one serialised CasADi Function, so every spec field that
+        reaches the expressions), the plugin and its options (they decide which derivative
+        functions are generated), CasADi's version, the compiler and its flags."""
+        compiler = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+        if compiler is None:
+            warnings.warn("jit=True needs a C compiler (gcc or cc, or $CC) on PATH; the NMPC "
+                          "runs without compiled code", RuntimeWarning, stacklevel=3)
+            return None
+        nlp = self.program.nlp
         key = hashlib.sha256()
-        key.update(ca.__version__.encode())
-        key.update(self.solver_name.encode())
-        key.update(repr(sorted((k, repr(v)) for k, v in opts.items())).encode())
-        for name in ("x", "p", "f", "g"):
-            key.update(str(self.program.nlp[name]).encode())
-        digest = key.hexdigest()[:16]
+        for part in (ca.__version__, self.solver_name, compiler, " ".join(_CFLAGS),
+                     repr(sorted((k, repr(v)) for k, v in opts.items()))):
+            key.update(part.encode())
+            key.update(b"\0")
+        key.update(ca.Function("nlp", [nlp["x"], nlp["p"]], [nlp["f"], nlp["g"]]).serialize()
+                   .encode())
+        digest = key.hexdigest()[:20]
         cache_dir.mkdir(parents=True, exist_ok=True)
         lib = cache_dir / f"nmpc_{self.solver_name}_{digest}.so"
         if lib.exists():
             self.cache_hit = True
             return str(lib)
-        compiler = shutil.which("gcc") or shutil.which("cc")
-        if compiler is None:
-            raise RuntimeError("jit=True needs a C compiler (gcc or cc) on PATH")
         t0 = time.perf_counter()
-        builder = ca.nlpsol("nmpc_codegen", self.solver_name, self.program.nlp, opts)
-        with tempfile.TemporaryDirectory(dir=cache_dir) as tmp:
-            source = Path(tmp) / "nlp.c"
-            cwd = os.getcwd()
-            try:
-                os.chdir(tmp)
-                builder.generate_dependencies("nlp.c")
-            finally:
-                os.chdir(cwd)
-            partial = Path(tmp) / lib.name
-            subprocess.run([compiler, "-O2", "-fPIC", "-shared", str(source), "-o", str(partial)],
-                           check=True, capture_output=True)
-            os.replace(partial, lib)  # atomic: a concurrent build never sees half a library
+        builder = ca.nlpsol("nmpc_codegen", self.solver_name, nlp, opts)
+        try:
+            with tempfile.TemporaryDirectory(dir=cache_dir) as tmp:
+                source = Path(tmp) / "nlp.c"
+                cwd = os.getcwd()
+                try:
+                    os.chdir(tmp)
+                    builder.generate_dependencies("nlp.c")
+                finally:
+                    os.chdir(cwd)
+                partial = Path(tmp) / lib.name
+                subprocess.run([compiler, *_CFLAGS, str(source), "-o", str(partial)],
+                               check=True, capture_output=True)
+                os.replace(partial, lib)  # atomic: a concurrent build never sees half a library
+        except (OSError, subprocess.CalledProcessError) as exc:
+            detail = getattr(exc, "stderr", b"") or b""
+            warnings.warn(f"compiling the NMPC's functions failed ({exc}; "
+                          f"{detail.decode(errors='replace').strip()[:200]}); the NMPC runs "
+                          "without compiled code", RuntimeWarning, stacklevel=3)
+            return None
         self.compile_time = time.perf_counter() - t0
         return str(lib)
 
@@ -278,7 +306,7 @@ class NmpcSolver:
         if self.uses_duals and not cold and lam_x0 is not None and lam_g0 is not None:
             args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
         solver = self._cold_solver if cold else self._solver
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         f0, g0 = self._guess_check(args["x0"], p)
         if not (np.all(np.isfinite(np.asarray(f0))) and np.all(np.isfinite(np.asarray(g0)))):
             out, error = None, ("non-finite objective or gradient at the initial guess; not "
@@ -289,7 +317,7 @@ class NmpcSolver:
                 error = ""
             except Exception as exc:  # a numerical failure must not escape the control loop
                 out, error = None, f"{type(exc).__name__}: {str(exc).strip().splitlines()[-1]}"
-        elapsed = time.perf_counter() - t0
+        elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
         stats = dict(solver.stats()) if out is not None else {}
         if out is None:
             w = np.asarray(w0, dtype=float)
@@ -297,14 +325,13 @@ class NmpcSolver:
             lam_g = np.zeros(prog.n_g)
             cost = math.nan
         else:
-            w = np.asarray(out["x"], dtype=float).reshape(-1)
-            lam_x = np.asarray(out["lam_x"], dtype=float).reshape(-1)
-            lam_g = np.asarray(out["lam_g"], dtype=float).reshape(-1)
+            # DM.full() is one copy into a numpy array (np.asarray goes through __array__)
+            w, lam_x, lam_g = (out[k].full().ravel() for k in ("x", "lam_x", "lam_g"))
             cost = float(out["f"])
         iterations = int(stats.get("iter_count", 0) or 0)
         status = str(stats.get("return_status", "exception" if error else "unknown"))
         # the solver's own g at w: no second evaluation of the constraints
-        g = None if out is None else np.asarray(out["g"], dtype=float).reshape(-1)
+        g = None if out is None else out["g"].full().ravel()
         violation = prog.violation(w, p, g) if np.all(np.isfinite(w)) else math.inf
         reasons = []
         if error:
@@ -326,4 +353,5 @@ class NmpcSolver:
             commands=parts["commands"], clearance=parts["clearance"], slack=parts["slack"],
             converged=not reasons, status=status,
             message="; ".join(reasons) if reasons else f"converged ({status})",
-            iterations=iterations, solve_time=elapsed, max_violation=violation, stats=stats)
+            iterations=iterations, solve_time=elapsed, max_violation=violation, stats=stats,
+            cpu_time=cpu)

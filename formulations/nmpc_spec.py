@@ -9,22 +9,26 @@ NMPC's own options; :func:`block_starts` lays out move blocking and
 from __future__ import annotations
 
 import dataclasses
+import os
 from dataclasses import dataclass
 from typing import Any, Literal, Mapping
 
 import numpy as np
 
 from .checks import (ConfigurationError, require_bool, require_choice, require_int,
-                     require_number)
+                     require_number, require_optional_bool)
 from .costs import PROGRESS_MODES, ObjectiveWeights
 from .dynamics import INTEGRATORS, PREDICTIONS
 
-__all__ = ["SOLVERS", "SolverSettings", "NmpcSettings", "NmpcSpec", "block_starts",
+__all__ = ["SOLVERS", "SCHEMES", "SolverSettings", "NmpcSettings", "NmpcSpec", "block_starts",
            "terminal_cost_matrix"]
 
 SOLVERS: tuple[str, ...] = ("ipopt", "fatrop", "sqpmethod")
 """CasADi ``nlpsol`` plugins the NMPC can use (see :mod:`formulations.nmpc_solvers`); defined
 here, without CasADi, so that configurations can be checked without importing it."""
+
+SCHEMES: tuple[str, ...] = ("converged", "rti")
+"""How each step is solved: to convergence, or by a guarded real-time iteration."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -36,37 +40,73 @@ class SolverSettings:
     name : {"ipopt", "fatrop", "sqpmethod"}
     options : Mapping
         Merged into the plugin's options; the key ``"casadi"`` holds ``nlpsol``'s own.
-    jit : bool
-        Compile the NLP's functions to C, cached on disk (``cache_dir``).
+    jit : bool or None
+        Compile the NLP's functions to C, cached on disk (``cache_dir``). None means on,
+        unless the environment variable ``EDWA_OPT_JIT`` is ``0`` (the test suite sets it:
+        every program variant would compile once, 15-20 s each); see :attr:`use_jit`.
+        Without a C compiler, or if compiling fails, the solver warns and runs without
+        compiled code.
+    scheme : {"converged", "rti"}
+        ``"converged"``: every step solves the program to convergence with ``name``.
+        ``"rti"``: a real-time iteration: ``rti_iterations`` SQP iterations (CasADi's
+        ``sqpmethod``, QPs by HPIPM on the program's stage structure) from the previous
+        step's shifted primal and dual solution, used only if the rollout of its commands
+        passes :meth:`formulations.nmpc.NmpcProgram.check_plan`, else the step falls back
+        to the converged solve.
+    rti_iterations : int
+        SQP iterations per step of the ``"rti"`` scheme (≥ 1).
+    rti_options : Mapping
+        Merged into the options of the RTI's ``sqpmethod`` (e.g.
+        ``{"qpsol_options": {"hpipm": {"mode": "balance"}}}``).
     cache_dir : str or None
         Compiled-code cache directory (``$EDWA_OPT_CACHE`` or ``~/.cache/edwa-opt`` if None).
     """
 
     name: str
     options: Mapping[str, Any]
-    jit: bool
+    jit: bool | None
+    scheme: str
+    rti_iterations: int
+    rti_options: Mapping[str, Any]
     cache_dir: str | None = None
 
     def __post_init__(self) -> None:
         require_choice("solver", self.name, SOLVERS)
-        if not isinstance(self.options, Mapping):
-            raise ConfigurationError(
-                f"solver_options must be a mapping, got {type(self.options).__name__}")
-        # A copy (a plain dict, so that the settings pickle for worker processes).
-        object.__setattr__(self, "options", dict(self.options))
-        object.__setattr__(self, "jit", require_bool("jit", self.jit))
+        for name in ("options", "rti_options"):
+            value = getattr(self, name)
+            if not isinstance(value, Mapping):
+                flat = "solver_options" if name == "options" else name
+                raise ConfigurationError(
+                    f"{flat} must be a mapping, got {type(value).__name__}")
+            # A copy (a plain dict, so that the settings pickle for worker processes).
+            object.__setattr__(self, name, dict(value))
+        object.__setattr__(self, "jit", require_optional_bool("jit", self.jit))
+        require_choice("scheme", self.scheme, SCHEMES)
+        object.__setattr__(self, "rti_iterations",
+                           require_int("rti_iterations", self.rti_iterations, 1))
         if self.cache_dir is not None and not isinstance(self.cache_dir, str):
             raise ConfigurationError(f"cache_dir must be a path string or None, got "
                                      f"{self.cache_dir!r}")
 
+    @property
+    def use_jit(self) -> bool:
+        """Whether the solver compiles its functions: ``jit``, or when it is None, unless
+        ``$EDWA_OPT_JIT`` is ``0``."""
+        if self.jit is not None:
+            return self.jit
+        return os.environ.get("EDWA_OPT_JIT", "1").strip() != "0"
+
+    def _key(self) -> tuple:
+        return (self.name, repr(sorted(self.options.items())), self.jit, self.scheme,
+                self.rti_iterations, repr(sorted(self.rti_options.items())), self.cache_dir)
+
     def __eq__(self, other) -> bool:
         if not isinstance(other, SolverSettings):
             return NotImplemented
-        return (self.name, self.options, self.jit, self.cache_dir) == \
-            (other.name, other.options, other.jit, other.cache_dir)
+        return self._key() == other._key()
 
     def __hash__(self) -> int:
-        return hash((self.name, repr(sorted(self.options.items())), self.jit, self.cache_dir))
+        return hash(self._key())
 
 
 @dataclass(frozen=True, slots=True)

@@ -10,6 +10,9 @@ from __future__ import annotations
 import os
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# The NMPC compiles each program variant on first use (15-20 s each): the suite builds dozens
+# of variants, so it runs them uncompiled; the jit tests ask for jit=True explicitly.
+os.environ.setdefault("EDWA_OPT_JIT", "0")
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402

@@ -18,7 +18,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from collections import abc
 from dataclasses import dataclass, field
+from typing import Callable, Iterator, Mapping
 
 import numpy as np
 
@@ -34,7 +36,7 @@ from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
 from ..validation import require_bool, require_choice, require_valid_observation
 
-__all__ = ["NmpcConfig", "NmpcPlanner"]
+__all__ = ["NmpcConfig", "NmpcPlanner", "LazyMapping"]
 
 _RATE_TOL = 1e-6  # rad/s, m/s: what the fallback plan's first command may exceed V_d by
 _SLACK_TOL = 1e-4  # m: a slack above this means the plan violates the margin
@@ -62,7 +64,11 @@ class NmpcConfig:
         than there are slots the farthest are dropped (``info["culling_exact"]`` False).
     solver : SolverSettings
         Solver name (flat option ``solver``), its options (``solver_options``), ``jit``,
-        ``cache_dir``.
+        ``cache_dir`` and how each step is solved: ``scheme`` (``"converged"`` or the
+        guarded real-time iteration ``"rti"``), ``rti_iterations``, ``rti_options``
+        (:class:`formulations.nmpc_spec.SolverSettings`). The first step of an episode (no
+        warm start) is always a converged solve, and ``nmpc-seeded`` (``seeding="grid"``)
+        ignores the scheme.
     seeding : {"none", "grid"}
         ``"grid"``: the first solve of each step starts from the best sample of a window
         search over the same objective, horizon and prediction (the hybrid planner), on the
@@ -143,7 +149,11 @@ class NmpcPlanner:
     of ``nmpc-seeded``, the small grid of a cold start). ``info`` holds each datum once:
     ``commands`` (N, 2), the command sequence whose rollout is ``trajectory``; ``attempts``,
     (guess label, solver status, iterations) of each solve, the last the one used;
-    ``solve_time``; the last solve's ``clearance``, ``slack``, ``max_violation``; the culling
+    ``solve_time`` and ``solve_cpu_time`` (wall-clock and CPU seconds in the solver);
+    ``solve_kind``: ``"converged"``, ``"guarded_iterate"`` (the RTI's iterate passed the
+    guard), ``"fallback"`` (the guard rejected it, ``info["guard"]`` says why, and the
+    converged solve supplied the plan) or ``"none"`` (no solve's plan was used: the status
+    says what was); the last solve's ``clearance``, ``slack``, ``max_violation``; the culling
     counts ``dropped_obstacles``, ``relevant_obstacles``, ``culling_exact``; ``cost_parts``
     (:meth:`~formulations.nmpc.NmpcProgram.cost_parts`) when the plan is the solver's, else
     ``iterate`` (the solver's last ``poses``, ``commands``, ``w``) when it was not used.
@@ -174,8 +184,9 @@ class NmpcPlanner:
         self.spec = NmpcSpec.from_parts(robot, config.objective, config.program)
         self.program = build_program(self.spec)
         s = config.solver
+        jit = s.use_jit
         try:
-            self.solver = NmpcSolver(self.program, s.name, s.options, jit=s.jit,
+            self.solver = NmpcSolver(self.program, s.name, s.options, jit=jit,
                                      cache_dir=s.cache_dir)
         except RuntimeError as exc:  # CasADi rejects an option: a configuration error
             lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
@@ -183,6 +194,21 @@ class NmpcPlanner:
             named = [ln for ln in lines if "option" in ln.lower() and "print_options" not in ln]
             raise ConfigurationError(f"solver {s.name!r} rejected its options: "
                                      f"{(named or lines)[-1]}") from exc
+        self._rti = None
+        if s.scheme == "rti":
+            rti_options = _merge_options({"max_iter": s.rti_iterations, "qpsol": "hpipm"},
+                                         s.rti_options)
+            if rti_options["qpsol"] == "hpipm":
+                # HPIPM solves one stage at a time only when told the stage sizes
+                rti_options["qpsol_options"] = _merge_options(
+                    {**self.program.stage_structure(), "hpipm": {"mode": "speed_abs"}},
+                    rti_options.get("qpsol_options", {}))
+            try:
+                self._rti = NmpcSolver(self.program, "sqpmethod", rti_options, jit=jit,
+                                       cache_dir=s.cache_dir)
+            except RuntimeError as exc:
+                raise ConfigurationError(f"rti_options were rejected: "
+                                         f"{str(exc).strip().splitlines()[-1]}") from exc
         self._probe_options()
         self._seeder = self._make_seeder() if config.seeding == "grid" else None
         self.construction_time = time.perf_counter() - t0
@@ -251,9 +277,21 @@ class NmpcPlanner:
         relevant = int(np.count_nonzero(reach < cutoff))
         p = self.program.parameters(obs.state, obs.goal, obs.start, centers, velocities, radii)
 
+        culling = {"dropped_obstacles": dropped, "relevant_obstacles": relevant,
+                   "culling_exact": dropped == 0}
         self._n_scored = 0   # window-search samples scored for guesses (grid seeds)
-        attempts = []
-        for label, make_guess in self._guesses(obs, p):
+        attempts, shifted, guard = [], None, ""
+        if self._rti is not None and self._warm is not None and self.config.warm_start \
+                and self._seeder is None:
+            # Real-time iteration: a few SQP steps from the shifted primal and dual solution,
+            # used only if the rollout of its commands passes every constraint.
+            shifted = self._warm = self.program.shift(*self._warm, p)
+            sol = self._rti.solve(p, *shifted)
+            result, guard = self._guarded(obs, p, sol, culling, t0)
+            if result is not None:
+                return result
+            attempts.append(("rti", sol))
+        for label, make_guess in self._guesses(obs, p, shifted):
             w0, lam_x0, lam_g0 = make_guess()
             sol = self.solver.solve(p, w0, lam_x0, lam_g0, cold=label != "shifted")
             attempts.append((label, sol))
@@ -265,9 +303,12 @@ class NmpcPlanner:
         info = {"solver": self.config.solver.name,
                 "attempts": tuple((lab, a.status, a.iterations) for lab, a in attempts),
                 "solve_time": sum(a.solve_time for _, a in attempts),
+                "solve_cpu_time": sum(a.cpu_time for _, a in attempts),
+                "solve_kind": "none",
                 "clearance": sol.clearance, "slack": sol.slack,
-                "max_violation": sol.max_violation, "dropped_obstacles": dropped,
-                "relevant_obstacles": relevant, "culling_exact": dropped == 0}
+                "max_violation": sol.max_violation, **culling}
+        if guard:
+            info["guard"] = guard
         if sol.converged and sol.slack > _SLACK_TOL:
             # The exact penalty has local minima that cut a corner although a clear plan
             # exists: while the previous plan is still clear by the margin, keep it.
@@ -288,18 +329,23 @@ class NmpcPlanner:
                             f"{sol.slack:.3g} m) and braking keeps more clearance than it",
                     info={**info, "iterate": _iterate(sol)})
         if sol.converged:
+            info["solve_kind"] = "fallback" if guard else "converged"
             self._warm = (sol.w, sol.lam_x, sol.lam_g)
             self._plan, self._plan_age = sol.commands.copy(), 0
             command = clip_to_window(sol.commands[0], obs.state[3], obs.state[4], self.robot,
                                      self.dt)  # removes the solver's ~1e-8 bound relaxation
             message = sol.message if sol.slack <= _SLACK_TOL else \
                 f"{sol.message}; margin violated by {sol.slack:.3g} m (slack), no clear plan"
+            # The terms and cost parts are for reporting only (≈ 0.55 ms a step, 10 % of a
+            # solve): evaluated when first read, from this step's w and p.
+            program, w = self.program, sol.w
+            terms = LazyMapping(lambda: program.terms(w, p))
             return PlanResult(
                 command=command, status=PlanStatus.OK, message=message,
-                trajectory=sol.poses, objective=-sol.cost, terms=self.program.terms(sol.w, p),
+                trajectory=sol.poses, objective=-sol.cost, terms=terms,
                 **counts, compute_time=time.perf_counter() - t0,
                 info={**info, "commands": sol.commands,
-                      "cost_parts": self.program.cost_parts(sol.w, p)},
+                      "cost_parts": LazyMapping(lambda: program.cost_parts(w, p, terms))},
                 config=self._config_view)
         return self._fallback(obs, p, attempts, counts, info, t0)
 
@@ -309,15 +355,49 @@ class NmpcPlanner:
         commands, poses = plan
         commands = np.broadcast_to(np.asarray(commands, dtype=float), (self.spec.n_steps, 2))
         fields["info"] = {**fields["info"], "commands": commands}
-        return PlanResult(trajectory=poses, objective=math.nan,
-                          terms=self.program.sequence_terms(poses, commands, p), **counts,
+        program = self.program
+        terms = LazyMapping(lambda: program.sequence_terms(poses, commands, p))
+        return PlanResult(trajectory=poses, objective=math.nan, terms=terms, **counts,
                           compute_time=time.perf_counter() - t0, config=self._config_view,
                           **fields)
 
-    def _guesses(self, obs: Observation, p):
+    def _guarded(self, obs, p, sol, culling, t0):
+        """The real-time iterate ``sol`` as this step's plan if it passes the guard, else
+        (None, why). The guard (:meth:`~formulations.nmpc.NmpcProgram.check_plan`) rolls the
+        iterate's commands out through the plant model and checks the velocity box, the rate
+        limits, the margin at every predicted state and terminal braking; the iterate must
+        also have moved (an SQP that returns its guess unchanged has not looked at this
+        step's data). The returned trajectory is that rollout."""
+        if sol.iterations < 1:
+            return None, f"the SQP returned without iterating ({sol.status})"
+        if not np.all(np.isfinite(sol.w)):
+            return None, "non-finite iterate"
+        ok, poses, why = self.program.check_plan(sol.commands, p)
+        if not ok:
+            return None, why
+        self._warm = (sol.w, sol.lam_x, sol.lam_g)
+        self._plan, self._plan_age = sol.commands.copy(), 0
+        command = clip_to_window(sol.commands[0], obs.state[3], obs.state[4], self.robot,
+                                 self.dt)
+        program, commands = self.program, sol.commands
+        terms = LazyMapping(lambda: program.sequence_terms(poses, commands, p))
+        info = {"solver": "sqpmethod", "attempts": (("rti", sol.status, sol.iterations),),
+                "solve_time": sol.solve_time, "solve_cpu_time": sol.cpu_time,
+                "solve_kind": "guarded_iterate",
+                "clearance": sol.clearance, "slack": sol.slack,
+                "max_violation": sol.max_violation, **culling, "commands": commands}
+        return PlanResult(
+            command=command, status=PlanStatus.OK,
+            message=f"guarded iterate ({sol.iterations} SQP iteration(s), {sol.status}); "
+                    "its rollout meets every constraint",
+            trajectory=poses, objective=-sol.cost, terms=terms, n_samples=0,
+            n_iterations=sol.iterations, compute_time=time.perf_counter() - t0,
+            info=info, config=self._config_view), ""
+
+    def _guesses(self, obs: Observation, p, shifted=None):
         """Initial guesses to try in order, as (label, () -> (w0, lam_x0, lam_g0)); each is
         computed only if the attempts before it failed. Only the shifted previous solution is
-        a warm start; the others are solved with the solver's cold-start options. Grid
+        a warm start (``shifted``, when this step has already shifted it); the others are solved with the solver's cold-start options. Grid
         samples scored for a guess are counted in ``self._n_scored``."""
         prog = self.program
         out = []
@@ -328,8 +408,9 @@ class NmpcPlanner:
                 out.append(("grid", lambda: (prog.guess_from_commands(seed.command, p),
                                              None, None)))
         if self.config.warm_start and self._warm is not None:
-            shifted = prog.shift(*self._warm, p)
-            self._warm = shifted  # a later failure shifts it once more
+            if shifted is None:
+                shifted = prog.shift(*self._warm, p)
+                self._warm = shifted  # a later failure shifts it once more
             out.append(("shifted", lambda: shifted))
         if not out or self.config.retry:
             # cold: the best constant command of a small grid, by the NMPC's own objective
@@ -396,7 +477,52 @@ class NmpcPlanner:
                             info=info)
 
 
+class LazyMapping(abc.Mapping):
+    """A read-only mapping computed by ``factory()`` when first read (then kept).
+
+    The NMPC's ``PlanResult.terms`` and ``info["cost_parts"]`` are reporting, not control:
+    evaluating them costs about a tenth of a step, so they are evaluated only if someone
+    looks. It compares, iterates and pickles as the dict it stands for.
+    """
+
+    __slots__ = ("_factory", "_data")
+
+    def __init__(self, factory: Callable[[], Mapping]):
+        self._factory, self._data = factory, None
+
+    def _get(self) -> dict:
+        if self._data is None:
+            self._data, self._factory = dict(self._factory()), None
+        return self._data
+
+    def __getitem__(self, key):
+        return self._get()[key]
+
+    def __iter__(self) -> Iterator:
+        return iter(self._get())
+
+    def __len__(self) -> int:
+        return len(self._get())
+
+    def __repr__(self) -> str:
+        return repr(self._get())
+
+    def __reduce__(self):
+        return (dict, (self._get(),))
+
+
 def _iterate(sol) -> dict:
     """The solver's last iterate, when the returned plan is not it."""
     return {"poses": sol.poses, "commands": sol.commands, "w": sol.w}
+
+
+def _merge_options(base: Mapping, extra: Mapping) -> dict:
+    """``base`` updated by ``extra``, nested mappings merged key by key."""
+    out = dict(base)
+    for key, value in extra.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = _merge_options(out[key], value)
+        else:
+            out[key] = value
+    return out
 
