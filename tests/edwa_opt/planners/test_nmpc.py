@@ -55,6 +55,10 @@ def first_observation(scene):
     ({"warm_start": 1}, "warm_start must be True or False"),
     ({"max_obstacles": -1}, "max_obstacles"),
     ({"progress_mode": "end-ish"}, "progress_mode must be one of"),
+    ({"jit": "yes"}, "jit must be True, False or None"),
+    ({"scheme": "sqp"}, "scheme must be one of"),
+    ({"rti_iterations": 0}, "rti_iterations"),
+    ({"rti_options": 1}, "rti_options must be a mapping"),
 ])
 def test_config_errors_name_the_field(options, match):
     with pytest.raises(ConfigurationError, match=match):
@@ -366,3 +370,102 @@ def test_a_guess_with_a_nan_gradient_is_not_handed_to_fatrop():
         pytest.fail("the NMPC did not return on a guess whose gradient is NaN")
     status, message = out.strip().splitlines()[-1].split(" | ")
     assert status == "solver_failure" and "non-finite objective or gradient" in message
+
+
+# ---------------------------------------------------------------- issue 13: speed
+def test_jit_default_follows_the_environment(monkeypatch):
+    monkeypatch.setenv("EDWA_OPT_JIT", "0")
+    assert make_config("nmpc").solver.use_jit is False
+    assert make_config("nmpc", jit=True).solver.use_jit is True
+    monkeypatch.delenv("EDWA_OPT_JIT")
+    assert make_config("nmpc").solver.jit is None and make_config("nmpc").solver.use_jit is True
+    assert make_config("nmpc", jit=False).solver.use_jit is False
+
+
+def test_lazy_mapping_computes_once_when_read_and_pickles_as_a_dict():
+    import pickle
+
+    from edwa_opt.planners.nmpc import LazyMapping
+
+    calls = []
+    lazy = LazyMapping(lambda: calls.append(1) or {"a": 1.0, "b": 2.0})
+    assert calls == []
+    assert lazy["a"] == 1.0 and dict(lazy) == {"a": 1.0, "b": 2.0} and len(lazy) == 2
+    assert lazy == {"a": 1.0, "b": 2.0} and calls == [1]
+    assert pickle.loads(pickle.dumps(lazy)) == {"a": 1.0, "b": 2.0}
+    assert type(pickle.loads(pickle.dumps(lazy))) is dict
+
+
+def test_terms_are_not_evaluated_unless_read(scene, first_observation, monkeypatch):
+    planner = make_planner("nmpc")
+    calls = []
+    original = planner.program.sequence_terms
+    monkeypatch.setattr(planner.program, "sequence_terms",
+                        lambda *a: calls.append(1) or original(*a))
+    log = simulate(planner, scene, max_steps=3)
+    assert log.n_steps == 3 and calls == []
+    result = planner.plan(first_observation)
+    assert calls == []
+    assert tuple(result.terms) == TERM_KEYS and len(calls) == 1
+    assert result.info["cost_parts"]["G"] == pytest.approx(
+        float(objective(result.terms, planner.spec.weights, "none")))
+    assert len(calls) == 1   # the cost parts reuse the terms already computed
+
+
+def _recording(planner):
+    """The planner, with every (observation, result) of its plan calls appended to a list."""
+    results = []
+    original = planner.plan
+
+    def record(obs):
+        result = original(obs)
+        results.append((obs, result))
+        return result
+
+    planner.plan = record
+    return results
+
+
+def test_rti_steps_are_guarded_iterates_whose_rollout_meets_every_constraint(scene):
+    from formulations.dynamics import rollout_sequence
+
+    planner = make_planner("nmpc", scheme="rti")
+    results = _recording(planner)
+    log = simulate(planner, scene, max_steps=25)
+    assert log.n_steps == 25 and log.clearance.min() > 0
+    kinds = [r.info["solve_kind"] for _, r in results]
+    assert kinds[0] == "converged"          # no warm start yet: a converged solve
+    assert set(kinds) <= {"converged", "guarded_iterate", "fallback", "none"}
+    assert kinds.count("guarded_iterate") >= 20
+    margin = planner.spec.collision_margin
+    for obs, r in results:
+        if r.info["solve_kind"] != "guarded_iterate":
+            continue
+        assert r.status is PlanStatus.OK and r.info["attempts"][0][0] == "rti"
+        commands = r.info["commands"]
+        np.testing.assert_allclose(r.trajectory, rollout_sequence(obs.pose, commands, 0.1),
+                                   atol=1e-12)
+        assert _in_window(r.command, obs.state, tol=1e-6)
+        p = planner.program.parameters(obs.state, obs.goal, obs.start, *_slots(planner, obs))
+        assert planner.program.node_clearance(r.trajectory, p) >= margin - 1e-6
+
+
+def test_a_rejected_iterate_falls_back_to_the_converged_solve(scene, monkeypatch):
+    planner = make_planner("nmpc", scheme="rti")
+    simulate(planner, scene, max_steps=2)   # a warm start to iterate from
+    monkeypatch.setattr(planner.program, "check_plan",
+                        lambda commands, p: (False, None, "clearance -1 m below the margin"))
+    results = _recording(planner)
+    simulate(planner, scene, max_steps=3)
+    later = [r for _, r in results[1:]]   # the first step of the new episode has no warm start
+    assert later and all(r.info["solve_kind"] == "fallback" for r in later)
+    for r in later:
+        assert r.info["guard"] == "clearance -1 m below the margin"
+        labels = [a[0] for a in r.info["attempts"]]
+        assert labels[0] == "rti" and labels[1] == "shifted" and r.status is PlanStatus.OK
+        assert r.n_iterations == sum(a[2] for a in r.info["attempts"])
+
+
+def test_rejected_rti_options_are_a_configuration_error():
+    with pytest.raises(ConfigurationError, match="rti_options were rejected"):
+        make_planner("nmpc", scheme="rti", rti_options={"no_such_option": 1})
