@@ -256,3 +256,106 @@ def test_shift_unwraps_the_guess_heading_against_the_observed_one(program):
         np.testing.assert_array_equal(w[other], plain[other])
         # no 2π jump between stage 0 (observed) and stage 1 (guess)
         assert abs(w[theta[1]] - w[theta[0]]) < 1.0
+
+
+# ---------------------------------------------------------------- issue 13: guard and structure
+def test_stage_structure_partitions_the_constraints(program):
+    """Every row of g is a dynamics gap (nx per stage 0 … N-1) or a stage-k row counted in
+    ng[k]; stage 0 holds the initial state (5), the slack row and the rate limits."""
+    s = program.stage_structure()
+    N, n = program.spec.n_steps, program.spec.max_obstacles
+    assert s["N"] == N and len(s["nx"]) == len(s["nu"]) == len(s["ng"]) == N + 1
+    assert sum(s["nx"][1:]) + sum(s["ng"]) == program.n_g
+    assert sum(s["nx"]) + sum(s["nu"]) == program.n_w
+    assert s["ng"][0] == 5 + 1 + 2 and s["ng"][1] == 2 + n and s["ng"][N] == 2 * n
+
+
+def _solved(program, state):
+    p = _parameters(program, state)
+    sol = NmpcSolver(program, "fatrop").solve(p, program.braking_guess(p), cold=True)
+    assert sol.converged
+    return p, sol
+
+
+def test_check_plan_accepts_a_converged_plan_and_returns_its_rollout(program):
+    state = np.array([0.0, 0.0, 0.6, 0.5, 0.0])
+    p, sol = _solved(program, state)
+    ok, poses, why = program.check_plan(sol.commands, p)
+    assert ok and why == ""
+    # the rollout is the plan the solver predicted (its dynamics gap is ~0)
+    np.testing.assert_allclose(poses, sol.poses, atol=1e-5)
+
+
+def test_check_plan_rejects_each_violated_constraint(program):
+    state = np.array([0.0, 0.0, 0.6, 0.5, 0.0])
+    p, sol = _solved(program, state)
+    s = program.spec
+    too_fast = sol.commands.copy()
+    too_fast[5, 0] = s.v_max + 0.01
+    assert "box" in program.check_plan(too_fast, p)[2]
+    jump = sol.commands.copy()
+    jump[0, 1] = state[4] + s.angular_accel * s.dt + 0.01   # |Δω| above b·dt at k = 0
+    assert "rate" in program.check_plan(jump, p)[2]
+    # straight at the first obstacle at full speed: the rollout crosses it
+    heading = math.atan2(OBSTACLES[0, 1], OBSTACLES[0, 0])
+    p_at = _parameters(program, np.array([0.0, 0.0, heading, 1.0, 0.0]))
+    ok, poses, why = program.check_plan(np.tile([1.0, 0.0], (s.n_steps, 1)), p_at)
+    assert not ok and "clearance" in why
+    assert surface_distance(poses[1:, :2][:, None], OBSTACLES, RADII).min() < \
+        s.collision_margin
+
+
+def test_check_plan_checks_terminal_braking():
+    """A plan that ends at full speed just clear of an obstacle (d_N < margin + v²/2a) breaks
+    the terminal braking row although every node keeps the margin."""
+    program = build_program(paper.nmpc_spec(horizon_steps=10, max_obstacles=1))
+    s = program.spec
+    commands = np.tile([1.0, 0.0], (10, 1))
+    # end at x = 1.0; an obstacle surface 0.1 m ahead: 0.1 < 0.01 + 1/6
+    p = program.parameters([0, 0, 0, 1.0, 0], GOAL, START, [[1.6, 0.0]], [[0, 0]], [0.5])
+    ok, _, why = program.check_plan(commands, p)
+    assert not ok and "braking" in why
+    poses = rollout_sequence([0, 0, 0], commands, s.dt)
+    assert program.node_clearance(poses, p) >= s.collision_margin
+    assert program.braking_gap(poses, commands, p) < s.collision_margin
+
+
+def test_check_plan_holds_commands_inside_move_blocks():
+    """With K blocks a command may change only at a block start: a change inside a block
+    breaks the plan although it is well inside the rate limits."""
+    program = build_program(paper.nmpc_spec(horizon_steps=6, max_obstacles=1, blocks=2))
+    p = program.parameters([0, 0, 0, 0.2, 0], GOAL, START, [[50.0, 50.0]], [[0, 0]], [0.5])
+    held = np.tile([0.2, 0.0], (6, 1))
+    assert program.check_plan(held, p)[0]
+    inside = held.copy()
+    inside[1:3, 0] = 0.25      # changes at k = 1, inside the first block (starts 0 and 3)
+    ok, _, why = program.check_plan(inside, p)
+    assert not ok and "rate" in why
+    at_start = held.copy()
+    at_start[3:, 0] = 0.25     # changes at k = 3, a block start, by less than a·dt
+    assert program.check_plan(at_start, p)[0]
+
+
+def test_shift_matches_the_reference_on_the_last_stage(program):
+    """The shift's own arithmetic at t_N (obstacles at t_N, braking gap of the repeated
+    command) agrees with the program's general functions on the shifted guess."""
+    rng = np.random.default_rng(13)
+    state = _random_state(rng)
+    p, sol = _solved(program, state)
+    w, _, _ = program.shift(sol.w, sol.lam_x, sol.lam_g, p)
+    parts = program.unpack(w)
+    centers, radii = program.predicted_obstacles(p)
+    d_last = surface_distance(parts["poses"][-1, :2], centers[-1], radii,
+                              program.spec.robot_radius).min()
+    m = w[program.x_index[:, 5]]
+    assert np.all(m == m[0]) and m[0] <= d_last + 1e-12
+    brake = program.braking_gap(parts["poses"], parts["commands"], p)
+    s = program.spec
+    assert w[program.x_index[0, 6]] >= s.collision_margin - brake - 1e-12
+
+
+def test_build_program_shares_one_program_per_spec():
+    a = build_program(paper.nmpc_spec(horizon_steps=4, max_obstacles=1))
+    b = build_program(paper.nmpc_spec(horizon_steps=4, max_obstacles=1))
+    c = build_program(paper.nmpc_spec(horizon_steps=4, max_obstacles=2))
+    assert a is b and c is not a and c.spec.max_obstacles == 2

@@ -107,3 +107,74 @@ def test_compiled_code_is_cached_on_disk(tmp_path):
     a, b = NmpcSolver(program, "ipopt").solve(p, w0), second.solve(p, w0)
     assert a.converged and b.converged and b.cost == pytest.approx(a.cost, abs=1e-9)
 
+
+
+# ---------------------------------------------------------------- issue 13: compiled code
+def test_jit_without_a_compiler_warns_and_solves_uncompiled(program, tmp_path, monkeypatch):
+    import shutil
+
+    monkeypatch.setattr(shutil, "which", lambda name: None)
+    with pytest.warns(RuntimeWarning, match="C compiler"):
+        solver = NmpcSolver(program, "fatrop", jit=True, cache_dir=tmp_path)
+    assert not solver.jit and solver.compile_time == 0.0
+    assert not list(tmp_path.glob("*.so"))
+    p = _parameters(program, np.array([0.0, 0.0, 0.6, 0.5, 0.0]))
+    assert solver.solve(p, program.braking_guess(p), cold=True).converged
+
+
+def test_a_failed_compilation_warns_and_solves_uncompiled(tmp_path, monkeypatch):
+    import subprocess
+
+    def fail(*args, **kwargs):
+        raise subprocess.CalledProcessError(1, args[0], stderr=b"cc: fatal error")
+
+    program = build_program(paper.nmpc_spec(horizon_steps=3, max_obstacles=1))
+    monkeypatch.setattr(subprocess, "run", fail)
+    with pytest.warns(RuntimeWarning, match="compiling"):
+        solver = NmpcSolver(program, "fatrop", jit=True, cache_dir=tmp_path)
+    assert not solver.jit and not list(tmp_path.glob("*.so"))
+
+
+class _NoSolver:
+    """Stands in for ca.nlpsol when only the code-generation path is exercised."""
+
+    def generate_dependencies(self, name):
+        with open(name, "w") as f:
+            f.write("")
+
+
+def test_the_cache_key_changes_with_the_program(tmp_path, monkeypatch):
+    """Programs that differ in any expression get different libraries; the same program
+    built twice (new symbols, same expressions) gets the same one, and so does one that
+    differs only in bounds (the margin sits in lbg, passed at every call, not compiled).
+    Compilation is stubbed: only the file names are compared."""
+    import subprocess
+    from pathlib import Path
+
+    import casadi as ca
+
+    from formulations.nmpc import NmpcProgram
+
+    def fake(cmd, **kwargs):
+        Path(cmd[cmd.index("-o") + 1]).write_bytes(b"")
+        return subprocess.CompletedProcess(cmd, 0)
+
+    monkeypatch.setattr(subprocess, "run", fake)
+    monkeypatch.setattr(ca, "nlpsol", lambda *a, **k: _NoSolver())
+    names = []
+    for spec in (paper.nmpc_spec(horizon_steps=3, max_obstacles=1),
+                 paper.nmpc_spec(horizon_steps=3, max_obstacles=1),
+                 paper.nmpc_spec(horizon_steps=3, max_obstacles=1, collision_margin=0.02),
+                 paper.nmpc_spec(horizon_steps=3, max_obstacles=1, robot_radius=0.1),
+                 paper.nmpc_spec(horizon_steps=3, max_obstacles=1, slack_weight=500.0)):
+        NmpcSolver(NmpcProgram(spec), "fatrop", jit=True, cache_dir=tmp_path)  # new symbols
+        names.append(sorted(p.name for p in tmp_path.glob("*.so")))
+    assert len(names[0]) == 1 and names[1] == names[0] and names[2] == names[0]
+    assert len(names[3]) == 2 and len(names[4]) == 3
+
+
+def test_solutions_report_their_cpu_time(program):
+    p = _parameters(program, np.array([0.0, 0.0, 0.6, 0.5, 0.0]))
+    sol = NmpcSolver(program, "fatrop").solve(p, program.braking_guess(p), cold=True)
+    assert sol.converged and sol.cpu_time > 0.0
+    assert isinstance(sol.w, np.ndarray) and sol.w.shape == (program.n_w,)

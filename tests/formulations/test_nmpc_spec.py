@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from formulations.nmpc_spec import block_starts, terminal_cost_matrix
+from formulations.checks import ConfigurationError
+from formulations.nmpc_spec import SolverSettings, block_starts, terminal_cost_matrix
 from tests import paper
 
 
@@ -40,3 +41,34 @@ def test_spec_rejects_bad_values(options, match):
     with pytest.raises(ValueError, match=match):
         paper.nmpc_spec(**options)
 
+
+
+def _solver_settings(**changes) -> SolverSettings:
+    base = dict(name="fatrop", options={}, jit=None, scheme="converged", rti_iterations=1,
+                rti_options={})
+    return SolverSettings(**{**base, **changes})
+
+
+@pytest.mark.parametrize("options, match", [
+    ({"jit": "yes"}, "jit must be True, False or None"),
+    ({"scheme": "sqp"}, "scheme must be one of"),
+    ({"rti_iterations": 0}, r"rti_iterations must be an integer >= 1"),
+    ({"rti_iterations": 1.5}, "rti_iterations must be an integer"),
+    ({"rti_options": [("max_iter", 2)]}, "rti_options must be a mapping"),
+    ({"options": 3}, "solver_options must be a mapping"),
+])
+def test_solver_settings_reject_bad_values(options, match):
+    with pytest.raises(ConfigurationError, match=match):
+        _solver_settings(**options)
+
+
+def test_solver_settings_compare_and_hash_by_value(monkeypatch):
+    a = _solver_settings(scheme="rti", rti_options={"max_iter": 2})
+    b = _solver_settings(scheme="rti", rti_options={"max_iter": 2})
+    assert a == b and hash(a) == hash(b)
+    assert a != _solver_settings(scheme="rti", rti_options={"max_iter": 3})
+    assert a != _solver_settings(scheme="rti", rti_iterations=2, rti_options={"max_iter": 2})
+    monkeypatch.setenv("EDWA_OPT_JIT", " 0 ")
+    assert not a.use_jit and _solver_settings(jit=True).use_jit
+    monkeypatch.setenv("EDWA_OPT_JIT", "1")
+    assert a.use_jit and not _solver_settings(jit=False).use_jit
