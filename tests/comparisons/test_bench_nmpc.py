@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from comparisons.bench_nmpc import COLUMNS, closed_loop, format_table, main, run
+from comparisons.bench_nmpc import (COLUMNS, PAIRED_COLUMNS, closed_loop, format_table, main,
+                                    outcomes, paired, run)
 
 
 def test_closed_loop_row_has_every_column_and_counts_the_steps():
@@ -15,9 +16,37 @@ def test_closed_loop_row_has_every_column_and_counts_the_steps():
 
 
 def test_run_and_table(capsys):
-    rows = run(solvers=("ipopt",), scenes=("random_1",), max_steps=3)
+    rows = run(solvers=("ipopt",), scenes=("random_1",), max_steps=3, variants=())
     assert [r["scene"] for r in rows] == ["random_1"] and rows[0]["obstacles"] == 20
     table = format_table(rows)
     assert table.splitlines()[0].split()[:3] == ["case", "planner", "solver"]
-    assert main(["--solvers", "fatrop", "--scenes", "classic", "--max-steps", "2"]) == 0
+    assert main(["--solvers", "fatrop", "--scenes", "classic", "--max-steps", "2",
+                 "--no-paired", "--no-progress"]) == 0
     assert "classic" in capsys.readouterr().out
+
+
+# uncompiled variants: the suite must not compile (the benchmark's own VARIANTS do)
+VARIANTS = (("before", {"jit": False}, True), ("converged", {"jit": False}, False),
+            ("rti", {"jit": False, "scheme": "rti"}, False))
+
+
+def test_paired_rows_time_every_variant_on_the_same_steps():
+    seen = []
+    rows = paired("classic", VARIANTS, max_steps=4, progress=seen.append)
+    assert [r["variant"] for r in rows] == ["before", "converged", "rti"]
+    assert all(r["steps"] == 4 and r["case"] == "paired" for r in rows)
+    assert rows[0]["cpu_ratio"] == 1.0 and all(r["cpu_ratio"] > 0 for r in rows)
+    # every variant planned every step; the RTI's first step is a converged solve
+    for r in rows:
+        assert r["converged"] + r["guarded_iterate"] + r["fallback"] + r["no_solve"] == 4
+    assert rows[2]["converged"] >= 1 and rows[0]["guarded_iterate"] == 0
+    assert len(seen) == 4 and seen[-1].endswith("step 4")
+    assert set(PAIRED_COLUMNS) - {"min_clearance", "same_as_converged"} <= set(rows[0])
+
+
+def test_outcome_rows_compare_with_the_converged_variant():
+    rows = outcomes(("classic",), VARIANTS[1:], max_steps=5)
+    assert [r["variant"] for r in rows] == ["converged", "rti"]
+    assert rows[0]["same_as_converged"] is True       # itself
+    assert all(r["outcome"] == "timeout" and r["steps"] == 5 for r in rows)
+    assert "outcome" in format_table(rows)
