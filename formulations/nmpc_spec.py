@@ -40,12 +40,6 @@ class SolverSettings:
     name : {"ipopt", "fatrop", "sqpmethod"}
     options : Mapping
         Merged into the plugin's options; the key ``"casadi"`` holds ``nlpsol``'s own.
-    jit : bool or None
-        Compile the NLP's functions to C, cached on disk (``cache_dir``). None means on,
-        unless the environment variable ``EDWA_OPT_JIT`` is ``0`` (the test suite sets it:
-        every program variant would compile once, 15-20 s each); see :attr:`use_jit`.
-        Without a C compiler, or if compiling fails, the solver warns and runs without
-        compiled code.
     scheme : {"converged", "rti"}
         ``"converged"``: every step solves the program to convergence with ``name``.
         ``"rti"``: a real-time iteration: ``rti_iterations`` SQP iterations (CasADi's
@@ -58,16 +52,22 @@ class SolverSettings:
     rti_options : Mapping
         Merged into the options of the RTI's ``sqpmethod`` (e.g.
         ``{"qpsol_options": {"hpipm": {"mode": "balance"}}}``).
+    jit : bool or None
+        Compile the NLP's functions to C, cached on disk (``cache_dir``). None means on,
+        unless the environment variable ``EDWA_OPT_JIT`` is ``0`` (the test suite sets it:
+        every program variant would compile once, 15-20 s each); see :attr:`use_jit`.
+        Without a C compiler, or if compiling fails, the solver warns and runs without
+        compiled code.
     cache_dir : str or None
         Compiled-code cache directory (``$EDWA_OPT_CACHE`` or ``~/.cache/edwa-opt`` if None).
     """
 
     name: str
     options: Mapping[str, Any]
-    jit: bool | None
     scheme: str
     rti_iterations: int
     rti_options: Mapping[str, Any]
+    jit: bool | None = None   # None survives TOML (which drops None) as the default
     cache_dir: str | None = None
 
     def __post_init__(self) -> None:

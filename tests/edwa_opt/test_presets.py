@@ -28,7 +28,9 @@ from formulations.checks import ConfigurationError as FormulationsConfigurationE
 BUILTINS = ("dwa", "edwa", "edwa-error", "goal-seeking", "nmpc", "nmpc-dwa", "nmpc-seeded")
 # Fields of formulations dataclasses that may default to None: structural options that mean
 # "not used" (sample counts instead of resolutions, no move blocking, v_max/2, default cache).
-STRUCTURAL_NONE = {"n_v", "n_omega", "blocks", "terminal_speed", "cache_dir"}
+# (jit None: decided at run time from $EDWA_OPT_JIT; a default so that TOML, which drops None,
+# round-trips it)
+STRUCTURAL_NONE = {"n_v", "n_omega", "blocks", "terminal_speed", "cache_dir", "jit"}
 
 
 # ------------------------------------------------------------------ the paper preset
