@@ -5,7 +5,8 @@
 the best sample of the EDWA grid. All take their defaults from a preset
 (:mod:`edwa_opt.presets`, ``"paper"`` unless another is named), where every value has its
 reason, including the NMPC's own measured ones (progress 1.0 averaged over the plan, Fatrop,
-terminal braking, slack weight 1000, 10 obstacle slots, kink smoothing 0.05). The shared
+terminal braking, slack weight 1000, 10 obstacle slots, kink smoothing 0.05, compiled code
+on by default, the converged scheme rather than the guarded real-time iteration). The shared
 values (robot, dt, horizon, weights, L, margin, integrator, prediction) are the window
 search's, so the two meet on equal footing by construction.
 
