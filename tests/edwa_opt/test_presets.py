@@ -28,9 +28,10 @@ from formulations.checks import ConfigurationError as FormulationsConfigurationE
 BUILTINS = ("dwa", "edwa", "edwa-error", "goal-seeking", "nmpc", "nmpc-dwa", "nmpc-seeded")
 # Fields of formulations dataclasses that may default to None: structural options that mean
 # "not used" (sample counts instead of resolutions, no move blocking, v_max/2, default cache,
-# no goal approach, no normalisers in the NMPC parameter vector).
+# no goal approach, no normalisers in the NMPC parameter vector). (jit None: decided at run
+# time from $EDWA_OPT_JIT; a default so that TOML, which drops None, round-trips it.)
 STRUCTURAL_NONE = {"n_v", "n_omega", "blocks", "terminal_speed", "cache_dir", "approach_radius",
-                   "n_normalisers"}
+                   "n_normalisers", "jit"}
 
 
 # ------------------------------------------------------------------ the paper preset
