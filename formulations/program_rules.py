@@ -41,14 +41,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from types import MappingProxyType
-from typing import Mapping
 
 import numpy as np
 
 from .costs import (ObjectiveWeights, floored_progress, heading_error, objective_terms,
                     running_progress, distance_weighted_heading)
 from .dynamics import INTEGRATORS, rollout
+from .evaluation import SampleEvaluation, frozen, frozen_terms
 from .geometry import surface_distance
 
 __all__ = ["HEADING_RULES", "PROGRAM_CLEARANCE_CAP", "GRID_TOLERANCE", "end_clearance",
@@ -317,14 +316,8 @@ def program_heading(end_pose, goal, fold: bool = True) -> np.ndarray:
     return 180.0 - np.abs(bearing - np.degrees(th))
 
 
-def _frozen(array) -> np.ndarray:
-    out = np.array(array)
-    out.setflags(write=False)
-    return out
-
-
 @dataclass(frozen=True, slots=True)
-class ProgramEvaluation:
+class ProgramEvaluation(SampleEvaluation):
     """Prediction, admissibility and raw terms of S commands under the program's rules.
 
     The attributes shared with :class:`formulations.search.SampleEvaluation` mean the same
@@ -354,20 +347,8 @@ class ProgramEvaluation:
         ``heading_deg``, the program's heading (:func:`program_heading`), always.
     """
 
-    commands: np.ndarray
-    end_poses: np.ndarray
     end_clearance: np.ndarray
-    min_gap: np.ndarray
     braking_distance: np.ndarray
-    contact_length: np.ndarray
-    collision: np.ndarray
-    braking: np.ndarray
-    terms: Mapping[str, np.ndarray]
-
-    @property
-    def admissible(self) -> np.ndarray:
-        """``end_clearance > braking_distance`` (:func:`braking_admissible_end`)."""
-        return ~(self.collision | self.braking)
 
 
 def evaluate_program_samples(commands, pose, goal, start, centers, radii, limits,
@@ -468,11 +449,10 @@ def evaluate_program_samples(commands, pose, goal, start, centers, radii, limits
         terms["progress"] = running_progress(positions[:, 1:], goal, start)
     terms["progress"] = floored_progress(terms["progress"])
     shape = v.shape
-    frozen_terms = MappingProxyType({key: _frozen(np.broadcast_to(np.asarray(val, float), shape))
-                                     for key, val in terms.items()})
-    return ProgramEvaluation(commands=_frozen(cmds), end_poses=_frozen(end_poses),
-                             end_clearance=_frozen(clear), min_gap=_frozen(clear),
-                             braking_distance=_frozen(brake),
-                             contact_length=_frozen(np.full(shape, np.inf)),
-                             collision=_frozen(collision), braking=_frozen(braking),
-                             terms=frozen_terms)
+    return ProgramEvaluation(commands=frozen(cmds, True), end_poses=frozen(end_poses, True),
+                             end_clearance=frozen(clear, True), min_gap=frozen(clear, True),
+                             braking_distance=frozen(brake, True),
+                             contact_length=frozen(np.full(shape, np.inf)),
+                             collision=frozen(collision, True), braking=frozen(braking, True),
+                             terms=frozen_terms({key: np.array(val, dtype=float)
+                                                 for key, val in terms.items()}))

@@ -44,7 +44,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Mapping
 
 import numpy as np
@@ -54,6 +53,7 @@ from .checks import (ConfigurationError, require_choice, require_int, require_nu
 from .costs import (NORMALISATIONS, PROGRESS_MODES, ObjectiveWeights, floored_progress,
                     normalise, objective, objective_terms, running_progress)
 from .dynamics import INTEGRATORS, PREDICTIONS, arc_pose, rollout
+from .evaluation import SampleEvaluation, frozen, frozen_terms
 from .geometry import Workspace, arc_gap, local_coordinates, polyline_gap
 from .program_rules import HEADING_RULES, evaluate_program_samples, program_samples
 from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, braking_length,
@@ -235,62 +235,6 @@ def check_rules(weights: ObjectiveWeights, settings: SearchSettings) -> None:
         raise ConfigurationError("heading_rule='program' scores degrees; eq. 10's 'error' "
                                  "reading needs eq. 7's heading in [0, 1]: use "
                                  "heading_rule='eq7' (it ranks alike after eq. 12)")
-
-
-def _frozen(array) -> np.ndarray:
-    out = np.asarray(array)
-    out.setflags(write=False)
-    return out
-
-
-def _frozen_terms(terms: Mapping) -> Mapping[str, np.ndarray]:
-    shape = np.shape(terms["velocity"])
-    out = {}
-    for key, value in terms.items():
-        value = np.asarray(value, dtype=float)
-        out[key] = _frozen(value if value.shape == shape else np.broadcast_to(value, shape))
-    return MappingProxyType(out)
-
-
-@dataclass(frozen=True, slots=True)
-class SampleEvaluation:
-    """Prediction, admissibility and raw terms of S commands (steps 2-4, before normalising).
-
-    Attributes
-    ----------
-    commands : ndarray (S, 2)
-    end_poses : ndarray (S, 3)
-        Pose at the end of each predicted trajectory.
-    min_gap : ndarray (S,)
-        Smallest robot-to-obstacle gap over the horizon, saturated at the safe distance L,
-        m: ``min(l, L)``, all that eq. 6 uses (pairs that cannot come within L are skipped).
-    contact_length : ndarray (S,)
-        Arc length before the first contact (dist(v, ω) of eq. 3), m; ``inf`` when none.
-        Static obstacles farther than both L beyond the horizon's arc and the braking length
-        (:func:`~formulations.window.braking_length`) are skipped, so contacts that far, which
-        cannot change admissibility, may show as ``inf``.
-    collision : ndarray (S,) of bool
-        ``min_gap <= collision_margin``.
-    braking : ndarray (S,) of bool
-        Fails V_m (eq. 3).
-    terms : Mapping[str, ndarray (S,)]
-        Raw terms of :func:`formulations.costs.objective_terms` (the keys of
-        :data:`formulations.costs.TERM_KEYS`); ``progress`` as ``settings.progress_mode``
-        measures it, floored at 0.
-    """
-
-    commands: np.ndarray
-    end_poses: np.ndarray
-    min_gap: np.ndarray
-    contact_length: np.ndarray
-    collision: np.ndarray
-    braking: np.ndarray
-    terms: Mapping[str, np.ndarray]
-
-    @property
-    def admissible(self) -> np.ndarray:
-        """Samples in V_r: no collision and braking-admissible."""
-        return ~(self.collision | self.braking)
 
 
 def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Workspace):
@@ -504,7 +448,7 @@ def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, li
     judge = proj if settings.admissibility == "window" else prog
     return SampleEvaluation(commands=proj.commands, end_poses=proj.end_poses, min_gap=min_gap,
                             contact_length=proj.contact_length, collision=judge.collision,
-                            braking=judge.braking, terms=_frozen_terms(terms))
+                            braking=judge.braking, terms=frozen_terms(terms))
 
 
 def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limits,
@@ -588,10 +532,10 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
             terms["aim"] = goal_closeness(states, goal, settings.approach_radius)
             terms["velocity"] = np.zeros_like(v)
     terms["progress"] = floored_progress(terms["progress"])
-    return SampleEvaluation(commands=_frozen(cmds), end_poses=_frozen(end_poses),
-                            min_gap=_frozen(min_gap), contact_length=_frozen(contact),
-                            collision=_frozen(collision), braking=_frozen(braking),
-                            terms=_frozen_terms(terms))
+    return SampleEvaluation(commands=frozen(cmds), end_poses=frozen(end_poses),
+                            min_gap=frozen(min_gap), contact_length=frozen(contact),
+                            collision=frozen(collision), braking=frozen(braking),
+                            terms=frozen_terms(terms))
 
 
 def score_samples(terms: Mapping, admissible, weights: ObjectiveWeights,
@@ -622,7 +566,7 @@ def score_samples(terms: Mapping, admissible, weights: ObjectiveWeights,
     # G of the normalised terms: eq. 5 / 9 applied to eq. 12-14's output.
     scores = np.asarray(objective(normalised, weights, "none"), dtype=float)
     scores = np.where(mask, scores, np.nan)
-    return _frozen_terms(normalised), _frozen(scores)
+    return frozen_terms(normalised), frozen(scores)
 
 
 def select_sample(scores, commands) -> int:
@@ -806,7 +750,7 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
         rows, scores, chosen = kernel.score_select(
             np.stack([ev.terms[key] for key in SCORED_TERMS]), ev.admissible, ev.commands,
             np.array(w, dtype=float), settings.normalisation == "sum")
-        normalised, scores = _frozen_terms(dict(zip(SCORED_TERMS, rows))), _frozen(scores)
+        normalised, scores = frozen_terms(dict(zip(SCORED_TERMS, rows))), frozen(scores)
     command = ev.commands[chosen].copy() if chosen >= 0 else brake
     trajectory = rollout(pose, command[None], settings.dt, settings.horizon_steps,
                          settings.integrator)[0]
@@ -814,5 +758,5 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                         end_poses=ev.end_poses, min_gap=ev.min_gap,
                         contact_length=ev.contact_length, terms=ev.terms, normalised=normalised,
                         scores=scores, collision=ev.collision, braking=ev.braking, chosen=chosen,
-                        command=_frozen(command), trajectory=_frozen(trajectory),
-                        braking_command=_frozen(brake))
+                        command=frozen(command), trajectory=frozen(trajectory),
+                        braking_command=frozen(brake))
