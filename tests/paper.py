@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
+
 from edwa_opt.presets import PRINTED_VALUES as PAPER
 from formulations.costs import ObjectiveWeights
 from formulations.nmpc_spec import NmpcSpec
@@ -44,3 +46,19 @@ def nmpc_spec(weights: ObjectiveWeights | None = None, **changes) -> NmpcSpec:
     return NmpcSpec.from_parts(limits, weights or nmpc_weights(),
                                dataclasses.replace(PAPER.nmpc_settings(), **changes),
                                robot_radius=radius)
+
+
+# -- the NMPC program tests' scene: four discs between the start and the goal -----------------
+NMPC_GOAL, NMPC_START = np.array([10.0, 10.0]), np.array([0.0, 0.0])
+NMPC_OBSTACLES = np.array([[2.0, 1.2], [3.5, 3.0], [1.0, 3.0], [5.0, 5.5]])
+NMPC_RADII = np.full(4, 0.5)
+
+
+def nmpc_parameters(program, state, centers=NMPC_OBSTACLES, radii=NMPC_RADII, velocities=None):
+    """The program's parameter vector for ``state`` in that scene, the obstacles in its slots."""
+    from formulations.nmpc_inputs import obstacle_slots
+
+    velocities = np.zeros_like(centers) if velocities is None else velocities
+    c, v, r, _ = obstacle_slots(state[:2], centers, velocities, radii,
+                                program.spec.max_obstacles)
+    return program.parameters(state, NMPC_GOAL, NMPC_START, c, v, r)

@@ -10,27 +10,20 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from formulations.costs import (clearance, goal_distance_ratio, heading,
-                                heading_error, objective, objective_terms, running_progress,
-                                smooth_clearance)
-from formulations.dynamics import rollout, rollout_sequence, unicycle_step
+from formulations.costs import objective, objective_terms, running_progress, smooth_clearance
+from formulations.dynamics import rollout_sequence
 from formulations.geometry import surface_distance
-from formulations.nmpc import (block_starts, build_program, obstacle_slots,
-                               predict_obstacles, terminal_cost_matrix)
-from formulations.nmpc_solvers import NmpcSolver, default_options
+from formulations.nmpc import block_starts, build_program, predict_obstacles
+from formulations.nmpc_solvers import NmpcSolver
 from formulations.window import dynamic_window, window_samples
 from tests import paper
 
-GOAL, START = np.array([10.0, 10.0]), np.array([0.0, 0.0])
-OBSTACLES = np.array([[2.0, 1.2], [3.5, 3.0], [1.0, 3.0], [5.0, 5.5]])
-RADII = np.full(4, 0.5)
+GOAL, START = paper.NMPC_GOAL, paper.NMPC_START
+OBSTACLES = paper.NMPC_OBSTACLES
+RADII = paper.NMPC_RADII
 
 
-def _parameters(program, state, centers=OBSTACLES, radii=RADII, velocities=None):
-    n = program.spec.max_obstacles
-    velocities = np.zeros_like(centers) if velocities is None else velocities
-    c, v, r, _ = obstacle_slots(state[:2], centers, velocities, radii, n)
-    return program.parameters(state, GOAL, START, c, v, r)
+_parameters = paper.nmpc_parameters
 
 
 def _random_state(rng):

@@ -32,9 +32,9 @@ from formulations.search import evaluate_samples, window_search
 from formulations.window import dynamic_window, window_samples
 from tests import paper
 
-GOAL, START = np.array([10.0, 10.0]), np.array([0.0, 0.0])
-OBSTACLES = np.array([[2.0, 1.2], [3.5, 3.0], [1.0, 3.0], [5.0, 5.5]])
-RADII = np.full(4, 0.5)
+GOAL, START = paper.NMPC_GOAL, paper.NMPC_START
+OBSTACLES = paper.NMPC_OBSTACLES
+RADII = paper.NMPC_RADII
 EDWA = paper.weights(heading_term="dh")   # the edwa planner's objective
 SEARCH = paper.settings()                  # and its window search
 

@@ -7,25 +7,21 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from formulations.nmpc import build_program, obstacle_slots
+from formulations.nmpc import build_program
 from formulations.nmpc_solvers import NmpcSolver, default_options
 from tests import paper
 
 
-GOAL, START = np.array([10.0, 10.0]), np.array([0.0, 0.0])
+GOAL, START = paper.NMPC_GOAL, paper.NMPC_START
 
 
-OBSTACLES = np.array([[2.0, 1.2], [3.5, 3.0], [1.0, 3.0], [5.0, 5.5]])
+OBSTACLES = paper.NMPC_OBSTACLES
 
 
-RADII = np.full(4, 0.5)
+RADII = paper.NMPC_RADII
 
 
-def _parameters(program, state, centers=OBSTACLES, radii=RADII, velocities=None):
-    n = program.spec.max_obstacles
-    velocities = np.zeros_like(centers) if velocities is None else velocities
-    c, v, r, _ = obstacle_slots(state[:2], centers, velocities, radii, n)
-    return program.parameters(state, GOAL, START, c, v, r)
+_parameters = paper.nmpc_parameters
 
 
 @pytest.fixture(scope="module")
