@@ -12,7 +12,7 @@ import numpy as np
 
 from .errors import InputError
 from .robot import RobotLimits
-from .validation import WORKSPACE_LIMIT, require_in_workspace
+from .validation import require_in_workspace
 
 __all__ = ["PlanStatus", "Observation", "PlanResult", "Planner", "safe_braking_command"]
 
