@@ -10,6 +10,8 @@ from typing import Any, Mapping, Protocol, runtime_checkable
 
 import numpy as np
 
+from formulations.walls import as_walls
+
 from .errors import InputError
 from .robot import RobotLimits
 from .validation import require_in_workspace
@@ -118,13 +120,16 @@ class Observation:
     goal_heading : float or None
         Requested final heading at the goal, rad (the scenario's ``goal_heading``), or None
         when any heading will do (:class:`edwa_opt.goal_alignment.GoalAlignment` turns to it).
+    walls : array_like, shape (m, 2, 2)
+        Static line-segment walls ``[[ax, ay], [bx, by]]``, m (the scenario's walls, see
+        :mod:`formulations.walls`); none by default, as on the paper's map.
 
     Raises
     ------
     InputError
         For NaN or infinite values, magnitudes above the workspace limit
-        (:data:`edwa_opt.validation.WORKSPACE_LIMIT`, 1e6), wrong shapes, or non-positive
-        radii.
+        (:data:`edwa_opt.validation.WORKSPACE_LIMIT`, 1e6), wrong shapes, non-positive
+        radii or zero-length walls.
     """
 
     state: np.ndarray
@@ -135,6 +140,7 @@ class Observation:
     obstacle_velocities: np.ndarray | None = None
     time: float = 0.0
     goal_heading: float | None = None
+    walls: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 2)))
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -159,10 +165,17 @@ class Observation:
         vel = np.zeros((n, 2)) if self.obstacle_velocities is None else self.obstacle_velocities
         set_(self, "obstacle_velocities", _array("obstacle_velocities", vel, (n, 2)))
         set_(self, "time", _seconds(self.time))
+        try:
+            walls = as_walls(self.walls)
+        except ValueError as exc:
+            raise InputError(f"walls: {exc}") from None
+        require_in_workspace("walls", walls, InputError)
+        walls.setflags(write=False)
+        set_(self, "walls", walls)
 
     @classmethod
     def from_arrays(cls, *, state, goal, start=None, centers=None, radii=None,
-                    velocities=None, time=0.0) -> "Observation":
+                    velocities=None, time=0.0, walls=None) -> "Observation":
         """An observation from arrays of any common layout, for planners run outside
         :func:`edwa_opt.simulate` (another simulator, a robot's own loop).
 
@@ -186,6 +199,8 @@ class Observation:
             Obstacle velocities, m/s (zeros when omitted).
         time : float, numpy scalar or 1-element array
             Seconds.
+        walls : array_like, shape (m, 2, 2), optional
+            Line-segment walls, m (none when omitted).
 
         Returns
         -------
@@ -225,7 +240,8 @@ class Observation:
             radii = np.full(n, radii[0])
         vel = None if velocities is None else _points("velocities", velocities, n)
         return cls(state=state, goal=goal, start=start, obstacle_centers=centers,
-                   obstacle_radii=radii, obstacle_velocities=vel, time=time)
+                   obstacle_radii=radii, obstacle_velocities=vel, time=time,
+                   walls=np.zeros((0, 2, 2)) if walls is None else walls)
 
     @property
     def pose(self) -> np.ndarray:
@@ -240,6 +256,10 @@ class Observation:
     @property
     def n_obstacles(self) -> int:
         return int(self.obstacle_radii.size)
+
+    @property
+    def n_walls(self) -> int:
+        return int(self.walls.shape[0])
 
 
 def safe_braking_command(observation, limits, dt: float) -> np.ndarray:

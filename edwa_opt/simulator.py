@@ -145,7 +145,7 @@ def observe(scenario: Scenario, state: np.ndarray, t: float) -> Observation:
     return Observation(state=state, goal=scenario.goal, start=scenario.start[:2],
                        obstacle_centers=centers[0], obstacle_radii=scenario.obstacles.radii,
                        obstacle_velocities=velocities[0], time=t,
-                       goal_heading=scenario.goal_heading)
+                       goal_heading=scenario.goal_heading, walls=scenario.wall_array)
 
 
 def swept_clearance(pose, command, t0: float, dt: float, scenario: Scenario,

@@ -43,7 +43,7 @@ def require_in_workspace(name: str, values, error=ConfigurationError) -> None:
 
 
 _OBSERVATION_ARRAYS = ("state", "goal", "start", "obstacle_centers", "obstacle_radii",
-                       "obstacle_velocities")
+                       "obstacle_velocities", "walls")
 
 
 def observation_fault(observation) -> str:

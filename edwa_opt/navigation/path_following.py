@@ -226,7 +226,8 @@ class PathFollowingPlanner:
             centers, radii = np.vstack((centers, mc)), np.concatenate((radii, mr))
             velocities = np.vstack((velocities, np.zeros_like(mc)))
         return Observation(state=obs.state, goal=goal, start=start, obstacle_centers=centers,
-                           obstacle_radii=radii, obstacle_velocities=velocities, time=obs.time)
+                           obstacle_radii=radii, obstacle_velocities=velocities, time=obs.time,
+                           walls=obs.walls)
 
     # -- planner protocol --------------------------------------------------------------------
     def reset(self, observation: Observation | None = None) -> None:

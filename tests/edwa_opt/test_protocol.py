@@ -37,6 +37,10 @@ def _obs(**changes):
     (dict(time=math.nan), r"time must be a finite number of seconds"),
     (dict(time=True), r"time must be a finite number of seconds"),
     (dict(time="0"), r"time must be a finite number of seconds"),
+    (dict(walls=[[0, 0, 1, 1]]), r"walls: walls must have shape \(N, 2, 2\)"),
+    (dict(walls=[[[0, 0], [0, 0]]]), r"walls: walls \[0\] have zero length"),
+    (dict(walls=[[[0, 0], [math.nan, 1]]]), r"walls: walls must have finite coordinates"),
+    (dict(walls=[[[0, 0], [2e6, 1]]]), r"walls must be finite with \|value\| <= 1e\+06"),
 ])
 def test_malformed_observations_are_rejected(changes, match):
     with pytest.raises(InputError, match=match):
@@ -65,6 +69,24 @@ def test_observation_without_obstacles():
     obs = _obs(obstacle_centers=[], obstacle_radii=[])
     assert obs.obstacle_centers.shape == (0, 2) and obs.n_obstacles == 0
     assert obs.obstacle_velocities.shape == (0, 2)
+    assert obs.walls.shape == (0, 2, 2) and obs.n_walls == 0
+
+
+def test_walls_are_a_read_only_copy_and_reach_the_planner_from_the_scenario():
+    from edwa_opt.fixtures import get_fixture
+    from edwa_opt.simulator import observe
+
+    segment = np.array([[[0.0, 3.0], [4.0, 3.0]]])
+    obs = _obs(walls=segment)
+    segment[0, 0, 0] = 9.0
+    assert obs.walls[0, 0, 0] == 0.0 and obs.n_walls == 1
+    with pytest.raises(ValueError):
+        obs.walls[0, 0, 0] = 1.0
+    one = _obs(walls=[[0.0, 3.0], [4.0, 3.0]])                  # a single (2, 2) segment
+    np.testing.assert_array_equal(one.walls, obs.walls)
+    scene = get_fixture("classic").replace(walls=[((-1.0, -1.0), (12.0, -1.0))])
+    seen = observe(scene, np.zeros(5), 0.0)
+    np.testing.assert_array_equal(seen.walls, [[[-1.0, -1.0], [12.0, -1.0]]])
 
 
 def test_plan_status_values():
