@@ -275,8 +275,13 @@ def _arc_gap_kernel(k_in, S, qx, qy, rho, ex, ey, f, b):
         x = np.abs(k[meet])
         x *= 0.5 * h
         np.clip(x, 1e-300, 1.0, out=x)
-        entry = s_star[meet] - h * (np.arcsin(x) / x)   # asin(x)/x is exactly 1 below 1e-8
+        half = h * (np.arcsin(x) / x)                   # asin(x)/x is exactly 1 below 1e-8
+        entry = s_star[meet] - half
+        # s = 0 inside [entry, exit] means the start is on the surface (|q| > ρ only by
+        # rounding): contact now, not a full turn later. Otherwise the next entry ahead.
+        on_surface = (entry < 0.0) & (s_star[meet] + half >= 0.0)
         entry += (entry < 0.0) * period[meet]
+        entry[on_surface] = 0.0
         contact[meet] = np.where(entry < _NEVER, entry, np.inf)
     return gap, contact
 

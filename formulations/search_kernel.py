@@ -88,8 +88,10 @@ def arc_pair(k_in, S, qx, qy, rho, ex, ey, cap):
         h = math.sqrt(max((rho - d) * (rho + d), 0.0) / max(m, 1e-300))
         x = abs(k) * (0.5 * h)
         x = min(max(x, 1e-300), 1.0)
-        entry = s_star - h * (math.asin(x) / x)
-        entry = entry + (period if entry < 0.0 else 0.0)
+        half = h * (math.asin(x) / x)
+        entry = s_star - half
+        if entry < 0.0:   # on the surface by rounding (s = 0 in [entry, exit]) or next turn
+            entry = 0.0 if s_star + half >= 0.0 else entry + period
         contact = entry if entry < _NEVER else np.inf
     else:
         contact = np.inf

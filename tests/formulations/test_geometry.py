@@ -75,6 +75,18 @@ def test_contact_length_matches_dense_sampling(k, qx, qy, rho):
         assert not clearly_in.size
 
 
+@pytest.mark.parametrize("k, qx, qy, rho", [
+    (5.6757872143886794e-11, 0.2072747306414239, -0.5350033690107593, 0.5737520534301707),
+    (4.963772364193624e-09, 0.19227402597293797, -0.29339819170030623, 0.3507873999402653),
+])
+def test_a_start_on_the_surface_by_rounding_touches_now_not_a_turn_later(k, qx, qy, rho):
+    # |q| exceeds ρ by one ulp and the arc heads into the disc (q_x > 0): the first contact
+    # is at s = 0, not after going once round a circle of radius 1/κ (> 1e8 m).
+    assert math.hypot(qx, qy) > rho and math.hypot(qx, qy) - rho < 1e-15
+    _, contact = arc_gap(k, 0.0, qx, qy, rho)
+    assert contact == 0.0
+
+
 def test_straight_segment_past_a_disc_by_hand():
     # Segment from (0, 0) to (3, 0); disc of radius 0.5 at (2, 1.2): nearest approach 1.2 m.
     gap, contact = arc_gap(0.0, 3.0, 2.0, 1.2, 0.5)
