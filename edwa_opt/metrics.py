@@ -14,6 +14,7 @@ The paper's measures (Section 4):
 The extras used to compare planners on equal footing: wall-clock compute time per planning step
 (:func:`compute_time_stats`), path length, minimum clearance, mean |Δv| and |Δω| per step, and
 the energy of a documented differential-drive model (:class:`EnergyModel`, :func:`energy`).
+Section 5's "backs up a distance" is :func:`back_off` (the largest retreat driven backwards).
 
 :func:`episode_metrics` gathers all of them into one flat dict of plain Python scalars, the row
 format every sweep and paper table builds on; its keys are documented in :data:`METRICS`.
@@ -51,6 +52,10 @@ __all__ = [
     "path_length",
     "min_clearance",
     "mean_abs_change",
+    "REVERSE_TOLERANCE",
+    "BackOff",
+    "signed_step_lengths",
+    "back_off",
     "energy",
     "episode_metrics",
 ]
@@ -291,6 +296,123 @@ def mean_abs_change(signal) -> float:
     """
     x = _signal("signal", signal)
     return float(np.mean(np.abs(np.diff(x)))) if x.size >= 2 else math.nan
+
+
+#: A step shorter than this backwards, m, counts as standing still in :func:`back_off`
+#: (braking to rest can end a hair below zero in floating point).
+REVERSE_TOLERANCE = 1e-6
+
+
+def signed_step_lengths(states) -> np.ndarray:
+    """Signed length of each step of a trajectory along the robot's heading, m.
+
+    Step k goes from pose k to pose k + 1; its length is the displacement projected on the mean
+    heading θ̄_k = θ_k + wrap(θ_{k+1} − θ_k)/2: positive driving forwards, negative in reverse.
+    For a command held over the step and integrated exactly (an arc, the simulator's plant) the
+    chord points along θ̄_k, so this is ± the chord; with the Euler plant it is the step's
+    v·dt times cos(ω·dt/2).
+
+    Parameters
+    ----------
+    states : array_like, shape (n + 1, k ≥ 3)
+        Poses ``[x, y, θ, ...]`` at the sample instants (an episode log's ``states``).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    s = np.asarray(states, dtype=float)
+    if s.ndim != 2 or s.shape[1] < 3:
+        raise InputError(f"states must have shape (n + 1, >= 3) of [x, y, θ, ...], got "
+                         f"{s.shape}")
+    if not np.all(np.isfinite(s[:, :3])):
+        raise InputError("states must be finite")
+    d = np.diff(s[:, :2], axis=0)
+    dth = np.diff(s[:, 2])
+    mid = s[:-1, 2] + np.arctan2(np.sin(dth), np.cos(dth)) / 2
+    return d[:, 0] * np.cos(mid) + d[:, 1] * np.sin(mid)
+
+
+@dataclass(frozen=True, slots=True)
+class BackOff:
+    """How far a robot backed off (:func:`back_off`); times are NaN when it never reversed.
+
+    Attributes
+    ----------
+    distance : float
+        The largest retreat, m: the largest drop of the signed odometer (the cumulative signed
+        step length along the heading) below its running maximum. 0 for a robot that never
+        drives backwards.
+    start_time, end_time : float
+        When that retreat began (the last instant at the odometer's maximum before it) and when
+        it was deepest, s.
+    first_reverse_time : float
+        When the robot first drove backwards (the start of the first backward step), s.
+    reversed_distance : float
+        Every backward step's length summed, m (≥ ``distance``).
+    """
+
+    distance: float
+    start_time: float
+    end_time: float
+    first_reverse_time: float
+    reversed_distance: float
+
+    @property
+    def reversed(self) -> bool:
+        """Whether the robot drove backwards at all."""
+        return self.reversed_distance > 0.0
+
+
+def back_off(states, times=None, *, since: float | None = None,
+             tolerance: float = REVERSE_TOLERANCE) -> BackOff:
+    """How far the robot backed off: its largest retreat driven backwards (Section 5).
+
+    The paper's robot "stops briefly and then retreats a long distance along the oblique rear"
+    under DWA (Figure 9) and "backs up a short distance" under EDWA (Figure 10). The odometer
+    S_t = Σ_{k<t} s_k sums the signed step lengths s_k of :func:`signed_step_lengths` (driving
+    forwards adds, reversing subtracts); the back-off is max_t (max_{u≤t} S_u − S_t), the
+    deepest drop of S below its running maximum. A single reverse of length L gives L; forward
+    driving only gives 0; a wiggle (back a, forward b < a, back c) gives a − b + c, the net
+    retreat from the farthest point, so a retreat that pauses or jitters forwards is measured
+    whole. Turning round and driving forwards is not a back-off (see
+    :func:`edwa_opt.navigation.metrics.progress_loss` for ground lost along a path).
+
+    Parameters
+    ----------
+    states : array_like, shape (n + 1, k ≥ 3)
+        Poses ``[x, y, θ, ...]`` at the sample instants (an episode log's ``states``).
+    times : array_like, shape (n + 1,), optional
+        Their times, s; the sample index when omitted.
+    since : float, optional
+        Measure only from this time on (e.g. when an obstacle appears): the running maximum
+        starts there. From the start when omitted.
+    tolerance : float
+        Backward steps shorter than this, m (≥ 0), count as standing still
+        (:data:`REVERSE_TOLERANCE`).
+
+    Returns
+    -------
+    BackOff
+    """
+    s = signed_step_lengths(states)
+    n = s.size
+    t = np.arange(n + 1, dtype=float) if times is None else np.asarray(times, dtype=float)
+    if t.shape != (n + 1,):
+        raise InputError(f"times must have one value per state ({n + 1}), got shape {t.shape}")
+    tolerance = require_number("tolerance", tolerance, lo=0.0)
+    s = np.where(s < -tolerance, s, np.maximum(s, 0.0))
+    if since is not None:
+        s = np.where(t[:-1] >= require_number("since", since) - 1e-12, s, 0.0)
+    back = s < 0
+    if not back.any():
+        return BackOff(0.0, math.nan, math.nan, math.nan, 0.0)
+    odometer = np.concatenate(([0.0], np.cumsum(s)))
+    drop = np.maximum.accumulate(odometer) - odometer
+    end = int(np.argmax(drop))
+    start = end - int(np.argmax(odometer[end::-1]))   # the last instant at the maximum
+    return BackOff(float(drop[end]), float(t[start]), float(t[end]),
+                   float(t[int(np.argmax(back))]), float(-s[back].sum()))
 
 
 @dataclass(frozen=True, slots=True)

@@ -450,3 +450,91 @@ def test_episode_metrics_of_a_simulated_collision(make_scenario, scripted_planne
     row = episode_metrics(simulate(scripted_planner([(1.0, 0.0)]), scene))
     assert row["collision"] and row["min_clearance"] < 0 and row["steps"] == 8
     assert row["compute_max_ms"] == pytest.approx(8.0)   # the scripted planner's own timing
+
+
+# -- back-off (Section 5) -------------------------------------------------------------------
+
+def _poses(xs, theta=0.0, y=0.0):
+    """Poses along the x axis at the given x, all with heading ``theta``."""
+    xs = np.asarray(xs, float)
+    return np.column_stack((xs, np.full_like(xs, y), np.full_like(xs, theta)))
+
+
+def test_back_off_of_a_straight_reverse_of_known_length():
+    from edwa_opt.metrics import back_off
+
+    # Facing +x: forward to x = 2, then 1.2 m straight back in 0.1 m steps, then stand.
+    xs = np.concatenate((np.linspace(0, 2, 11), 2 - 0.1 * np.arange(1, 13), [0.8, 0.8]))
+    times = 0.1 * np.arange(xs.size)
+    b = back_off(_poses(xs), times)
+    assert b.distance == pytest.approx(1.2)
+    assert b.reversed_distance == pytest.approx(1.2)
+    assert b.reversed
+    assert b.start_time == pytest.approx(1.0) and b.first_reverse_time == pytest.approx(1.0)
+    assert b.end_time == pytest.approx(2.2)
+    # Facing −x, the same motion along +x is reversing from the start: 0.8 m back.
+    assert back_off(_poses([0.0, 0.4, 0.8], theta=math.pi)).distance == pytest.approx(0.8)
+
+
+def test_back_off_of_a_forward_only_run_is_zero():
+    from edwa_opt.metrics import back_off
+
+    # An arc driven forwards, exactly integrated, then a stop and a turn on the spot.
+    arc = rollout([0.0, 0.0, 0.3], [[0.5, 0.8]], 0.1, 40)[0]
+    spin = np.column_stack((np.repeat(arc[-1:, :2], 5, axis=0),
+                            arc[-1, 2] + 0.3 * np.arange(1, 6)))
+    b = back_off(np.vstack((arc, spin)))
+    assert b.distance == 0.0 and b.reversed_distance == 0.0 and not b.reversed
+    assert math.isnan(b.start_time) and math.isnan(b.first_reverse_time)
+    # Turning round and driving forwards the way it came is not a back-off either.
+    assert back_off(np.vstack((_poses([0, 1, 2]), _poses([2, 1, 0], theta=math.pi)))
+                    ).distance == 0.0
+
+
+def test_back_off_of_a_wiggle_is_the_net_retreat_from_the_farthest_point():
+    from edwa_opt.metrics import back_off
+
+    # Forward 1.0, back 0.3, forward 0.2, back 0.3, forward 2.0: deepest drop 1.0 − 0.6 = 0.4.
+    xs = [0.0, 0.5, 1.0, 0.85, 0.7, 0.9, 0.75, 0.6, 1.6, 2.6]
+    b = back_off(_poses(xs), 0.5 * np.arange(len(xs)))
+    assert b.distance == pytest.approx(0.4)
+    assert b.reversed_distance == pytest.approx(0.6)
+    assert (b.start_time, b.first_reverse_time, b.end_time) == pytest.approx((1.0, 1.0, 3.5))
+    # Measured only from t = 2.0 (x = 0.7): forward 0.2, then back 0.3 below that maximum.
+    late = back_off(_poses(xs), 0.5 * np.arange(len(xs)), since=2.0)
+    assert late.distance == pytest.approx(0.3) and late.first_reverse_time == pytest.approx(2.5)
+
+
+def test_back_off_of_a_reversing_arc_matches_its_length_and_ignores_float_noise():
+    from edwa_opt.metrics import back_off, signed_step_lengths
+
+    # 30 steps of (v, ω) = (−0.2, 0.5) exactly integrated: chords of 2|v/ω|·sin(ω·dt/2).
+    arc = rollout([1.0, 2.0, 0.7], [[-0.2, 0.5]], 0.1, 30)[0]
+    chord = 2 * 0.2 / 0.5 * math.sin(0.5 * 0.1 / 2)
+    assert signed_step_lengths(arc) == pytest.approx(np.full(30, -chord))
+    assert back_off(arc).distance == pytest.approx(30 * chord)
+    # A stop that ends 1e-12 m behind its position is standing still, not a back-off.
+    noisy = _poses([0.0, 1.0, 1.0 - 1e-12, 1.0 - 2e-12])
+    assert back_off(noisy).distance == 0.0 and not back_off(noisy).reversed
+
+
+@given(st.lists(st.floats(-1.0, 1.0, **finite), min_size=1, max_size=30))
+def test_back_off_is_bounded_by_the_reversed_distance(steps):
+    from edwa_opt.metrics import back_off
+
+    b = back_off(_poses(np.concatenate(([0.0], np.cumsum(steps)))))
+    backwards = -sum(s for s in steps if s < -1e-6)
+    assert 0.0 <= b.distance <= b.reversed_distance + 1e-9
+    assert b.reversed_distance == pytest.approx(backwards, abs=1e-9)
+    assert b.distance >= max([-s for s in steps if s < -1e-6], default=0.0) - 1e-9
+
+
+def test_back_off_rejects_malformed_input():
+    from edwa_opt.metrics import back_off
+
+    with pytest.raises(InputError, match="states"):
+        back_off(np.zeros((4, 2)))
+    with pytest.raises(InputError, match="times"):
+        back_off(_poses([0.0, 1.0]), times=[0.0])
+    with pytest.raises(ConfigurationError, match="tolerance"):
+        back_off(_poses([0.0, 1.0]), tolerance=-1.0)
