@@ -20,9 +20,8 @@ from .experiment import NavigationExperiment
 from .fixtures import (NAVIGATION_FIXTURES, SECTION5_ROBOT, corridor_map, corridor_sudden_obstacle,
                        get_navigation_fixture)
 from .global_path import GlobalPlanner
-from .metrics import (NAVIGATION_METRICS, back_off_distance, heading_variation,
-                      moving_obstacle_gap, navigation_metrics, path_deviation, path_progress,
-                      reverse_distance)
+from .metrics import (NAVIGATION_METRICS, heading_variation, moving_obstacle_gap,
+                      navigation_metrics, path_deviation, path_progress, progress_loss)
 from .occupancy import OccupancyGrid
 from .path_following import NavigationConfig, PathFollowingPlanner, ReplanEvent
 from .sensor import RangeSensor, SensorObserver
@@ -31,7 +30,7 @@ __all__ = [
     "OccupancyGrid", "RangeSensor", "SensorObserver", "GlobalPlanner", "NavigationConfig",
     "PathFollowingPlanner", "ReplanEvent", "NavigationExperiment", "NAVIGATION_FIXTURES",
     "SECTION5_ROBOT", "corridor_map", "corridor_sudden_obstacle", "get_navigation_fixture",
-    "NavigationResult", "navigate", "run_navigation", "NAVIGATION_METRICS", "back_off_distance",
+    "NavigationResult", "navigate", "run_navigation", "NAVIGATION_METRICS", "progress_loss",
     "heading_variation", "moving_obstacle_gap", "navigation_metrics", "path_deviation",
-    "path_progress", "reverse_distance",
+    "path_progress",
 ]

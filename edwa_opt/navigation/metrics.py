@@ -3,7 +3,9 @@ how far the robot backs off from a sudden obstacle, how smooth its path is).
 
 They complement :func:`edwa_opt.metrics.episode_metrics`, which :func:`navigation_metrics`
 includes, and are measured against the *initial* global path (the one planned before the
-obstacle appeared), so that every planner is measured against the same line.
+obstacle appeared), so that every planner is measured against the same line. The back-off
+itself (the retreat driven backwards) is :func:`edwa_opt.metrics.back_off`, defined there once;
+:func:`progress_loss` is the ground lost along the path, which also counts turning away.
 """
 
 from __future__ import annotations
@@ -13,14 +15,15 @@ import numpy as np
 from formulations.backend import wrap_angle
 from formulations.grid_paths import project_onto_polyline
 
-from ..metrics import episode_metrics
+from ..metrics import back_off, episode_metrics
 
-__all__ = ["path_progress", "back_off_distance", "reverse_distance", "path_deviation",
+__all__ = ["path_progress", "progress_loss", "path_deviation",
            "heading_variation", "moving_obstacle_gap", "navigation_metrics", "NAVIGATION_METRICS"]
 
 NAVIGATION_METRICS = {
-    "back_off": "largest loss of progress along the initial global path, m",
-    "reverse_distance": "distance driven backwards (v < 0), Σ max(-v, 0)·dt, m",
+    "back_off": "largest retreat driven backwards (edwa_opt.metrics.back_off), m",
+    "reverse_distance": "every backward step's length summed, m",
+    "progress_loss": "largest loss of progress along the initial global path, m",
     "max_deviation": "largest distance from the initial global path, m",
     "heading_variation": "total turning of the driven path, Σ|Δθ|, rad",
     "min_moving_gap": "smallest gap to a moving obstacle at the sample instants, m",
@@ -43,16 +46,13 @@ def path_progress(positions, path) -> tuple[np.ndarray, np.ndarray]:
     return project_onto_polyline(path, np.asarray(positions, float).reshape(-1, 2))
 
 
-def back_off_distance(positions, path) -> float:
+def progress_loss(positions, path) -> float:
     """Largest loss of progress along ``path``: max over t of (best progress so far − progress
-    at t), m. 0 for a robot that never gives ground, whether it reverses or turns away."""
+    at t), m. 0 for a robot that never gives ground; unlike
+    :func:`edwa_opt.metrics.back_off` it counts ground lost by turning away as well as by
+    reversing."""
     s, _ = path_progress(positions, path)
     return float(np.max(np.maximum.accumulate(s) - s)) if s.size else 0.0
-
-
-def reverse_distance(v, dt: float) -> float:
-    """Distance driven backwards, Σ max(-v, 0)·dt, m."""
-    return float(np.sum(np.maximum(-np.asarray(v, float), 0.0)) * dt)
 
 
 def path_deviation(positions, path) -> float:
@@ -82,9 +82,11 @@ def navigation_metrics(result) -> dict:
     log, path = result.log, result.initial_path
     xy = log.states[:, :2]
     row = episode_metrics(log)
+    retreat = back_off(log.states, log.times)
     row.update({
-        "back_off": back_off_distance(xy, path),
-        "reverse_distance": reverse_distance(log.commands[:, 0], log.dt),
+        "back_off": retreat.distance,
+        "reverse_distance": retreat.reversed_distance,
+        "progress_loss": progress_loss(xy, path),
         "max_deviation": path_deviation(xy, path),
         "heading_variation": heading_variation(log.states[:, 2]),
         "min_moving_gap": moving_obstacle_gap(log),

@@ -6,7 +6,9 @@ import csv
 
 import pytest
 
-from comparisons.section5 import SECTION5_COLUMNS, main, run_section5
+from comparisons.section5 import (BACK_OFF_COLUMNS, BACK_OFF_PLANNERS, PAPER_BACK_OFF,
+                                  REVERSE_SPEED, SECTION5_COLUMNS, main, run_back_off,
+                                  run_section5)
 from edwa_opt import available_planners
 
 
@@ -50,3 +52,51 @@ def test_cli_runs_the_navigation_fixture(tmp_path, capsys):
     assert status == 0
     assert "back_off" in out and "replans" in out
     assert (tmp_path / "corridor_sudden_obstacle_dwa.png").exists()
+
+
+def test_back_off_table_structure_on_a_short_run(tmp_path, monkeypatch):
+    import comparisons.section5 as section5
+
+    calls = []
+
+    def recording(name, exp, **kw):
+        calls.append((name, exp.robot.v_min, kw.get("velocity_rule")))
+        return navigate(name, exp, **kw)
+
+    navigate = section5.navigate
+    monkeypatch.setattr(section5, "navigate", recording)
+    result = run_back_off(("dwa", "edwa"), reverse_speed=0.3, out=tmp_path, max_steps=40)
+    # The forward-only robot as the default command; the reversing one with the forward rule.
+    assert calls == [("dwa", 0.0, None), ("edwa", 0.0, None),
+                     ("dwa", -0.3, "forward"), ("edwa", -0.3, "forward")]
+    assert [(r["robot"], r["planner"]) for r in result.rows] == [
+        ("forward-only", "dwa"), ("forward-only", "edwa"),
+        ("reversing 0.3 m/s", "dwa"), ("reversing 0.3 m/s", "edwa")]
+    assert all(set(BACK_OFF_COLUMNS) <= set(r) for r in result.rows)
+    assert set(result.runs) == {"forward-only", "reversing 0.3 m/s"}
+    for row in result.rows:
+        assert row["steps"] == 40 and row["outcome"] == "timeout"
+        assert row["back_off"] >= 0.0 and row["reverse_distance"] >= row["back_off"]
+        assert row["paper"] == PAPER_BACK_OFF[row["planner"]][0]
+        assert row["min_ball_gap"] > 0.0
+    # The forward-only robot cannot back off.
+    assert all(r["back_off"] == 0.0 and not r["reversed"] for r in result.rows[:2])
+    assert result.appear_time == 3.0
+    text = result.to_text()
+    assert text.splitlines()[0].split() == list(BACK_OFF_COLUMNS)
+    assert "retreats a long distance" in text and "backs up a short distance" in text
+    with open(result.files["csv"]) as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 4 and list(rows[0]) == [*BACK_OFF_COLUMNS, "paper_statement"]
+    assert result.files["figure"].exists()
+    with pytest.raises(ValueError, match="reverse_speed"):
+        run_back_off(("dwa",), reverse_speed=0.0, max_steps=2)
+
+
+def test_reversing_option_of_the_command(tmp_path, capsys):
+    assert main(["--reversing", "--planners", "dwa", "--max-steps", "5",
+                 "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert f"reversing {REVERSE_SPEED:g} m/s" in out and "forward-only" in out
+    assert (tmp_path / "back_off.csv").exists() and not (tmp_path / "section5.csv").exists()
+    assert BACK_OFF_PLANNERS[:2] == ("dwa", "edwa")
