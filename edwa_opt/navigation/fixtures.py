@@ -26,10 +26,9 @@ __all__ = ["SECTION5_ROBOT", "corridor_sudden_obstacle", "NAVIGATION_FIXTURES",
            "get_navigation_fixture"]
 
 # A small indoor differential-drive robot like the paper's ROS platform: slower than the
-# simulated robot of Section 4, with a 0.2 m disc. v_min = 0 as in Section 4: the window
-# search samples v ≥ 0 only (its arcs are collision-checked for forward motion), so a
-# "retreat" is a turn away, measured as lost progress along the path; pass
-# ``reverse_speed`` > 0 to corridor_sudden_obstacle for a robot that may reverse.
+# simulated robot of Section 4, with a 0.2 m disc. v_min = 0 as in Section 4, so a "retreat"
+# can only be a turn away (navigation metric progress_loss); pass ``reverse_speed`` > 0 to
+# corridor_sudden_obstacle for a robot that may reverse (metrics.back_off measures it).
 SECTION5_ROBOT = RobotLimits(v_min=0.0, v_max=0.6, omega_max=1.5, linear_accel=2.0,
                              angular_accel=4.0, radius=0.2)
 
