@@ -29,9 +29,9 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
+from edwa_opt.metrics import back_off
 from edwa_opt.navigation import NavigationResult, navigate
 from edwa_opt.navigation.fixtures import get_navigation_fixture
-from edwa_opt.metrics import back_off
 from edwa_opt.navigation.metrics import moving_obstacle_gap, navigation_metrics, progress_loss
 from edwa_opt.plotting import (draw_start_goal, fit_limits, place_legend, plot_velocities,
                                save_figure)
@@ -47,8 +47,8 @@ __all__ = ["map_background", "SECTION5_PLANNERS", "SECTION5_COLUMNS", "Section5R
 SECTION5_PLANNERS = ("dwa", "edwa", "nmpc")
 #: The columns of the printed table and the CSV file.
 SECTION5_COLUMNS = ("planner", "outcome", "sim_time", "path_length", "back_off",
-                    "reverse_distance", "progress_loss", "max_deviation", "min_moving_gap", "min_clearance",
-                    "omega_std", "mean_abs_domega", "omega_changes", "v_changes",
+                    "reverse_distance", "progress_loss", "max_deviation", "min_moving_gap",
+                    "min_clearance", "omega_std", "mean_abs_domega", "omega_changes", "v_changes",
                     "heading_variation", "replans", "compute_median_ms")
 
 
