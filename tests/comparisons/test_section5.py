@@ -100,3 +100,15 @@ def test_reversing_option_of_the_command(tmp_path, capsys):
     assert f"reversing {REVERSE_SPEED:g} m/s" in out and "forward-only" in out
     assert (tmp_path / "back_off.csv").exists() and not (tmp_path / "section5.csv").exists()
     assert BACK_OFF_PLANNERS[:2] == ("dwa", "edwa")
+
+
+@pytest.mark.slow
+def test_full_back_off_table(tmp_path):
+    result = run_back_off(out=tmp_path)
+    planners = [p for p in BACK_OFF_PLANNERS if p in available_planners()]
+    assert [r["planner"] for r in result.rows] == planners * 2
+    for row in result.rows:
+        assert row["back_off"] <= row["reverse_distance"] + 1e-9
+        assert row["reversed"] == (row["reverse_distance"] > 0)
+        if row["robot"] == "forward-only":       # v_min = 0: it cannot drive backwards
+            assert row["back_off"] == 0.0 and not row["reversed"]
