@@ -68,7 +68,7 @@ class EpisodeTask:
         Preset of the planner's defaults (:func:`edwa_opt.available_presets`); the library's
         default when None. The preset also says how the robot is simulated
         (:attr:`edwa_opt.presets.Preset.simulation`: ``"paper"`` moves it by the program's
-        Euler step).
+        Euler step; ``"robust"`` ends an episode ``"stuck"`` when the robot makes no progress).
     """
 
     scene_id: str
@@ -103,7 +103,7 @@ def run_episode(task: EpisodeTask, *, observer=None) -> EpisodeResult:
     planner = make_planner(task.planner, preset=preset, **dict(task.options))
     log = simulate(planner, scenario, max_steps=task.max_steps,
                    record_predictions=task.record_predictions, observer=observer,
-                   plant=preset.simulation.plant)
+                   plant=preset.simulation.plant, stuck=preset.simulation.stuck)
     metrics = episode_metrics(log)
     row = {"scene_id": task.scene_id, "planner": task.planner, **dict(task.columns)}
     row.update((k, v) for k, v in metrics.items() if k != "planner")

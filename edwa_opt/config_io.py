@@ -78,8 +78,13 @@ def resolved_config(planner) -> dict:
     with only dicts, lists, str, float, int, bool and None (it round-trips through JSON; for
     TOML drop the None entries with :func:`drop_none`, which
     :func:`edwa_opt.make_planner_from_config` restores). A planner without some of the attributes
-    (a third-party one) gives what it has, at least ``{"planner": name}``.
+    (a third-party one) gives what it has, at least ``{"planner": name}``. A wrapper describes
+    itself through its own ``resolved_config()`` method (the recovery wrapper: its inner
+    planner's configuration and a ``"recovery"`` entry).
     """
+    own = getattr(type(planner), "resolved_config", None)
+    if callable(own):
+        return own(planner)
     out: dict[str, Any] = {"planner": str(getattr(planner, "name", type(planner).__name__))}
     preset = getattr(planner, "preset", None)
     if isinstance(preset, str):

@@ -33,12 +33,15 @@ from formulations.search import SearchSettings
 
 from .config_io import to_plain
 from .errors import ConfigurationError
+from .recovery import RecoveryConfig
 from .robot import RobotLimits
+from .stuck import StuckCriterion
 from .validation import (require_bool, require_choice, require_number, require_optional_int,
                          unknown_name)
 
 __all__ = ["Timing", "SearchGrid", "NmpcPreset", "GoalSeekingGains", "Simulation", "Preset",
-           "SEEDINGS", "PLANTS", "PAPER", "PRINTED_VALUES", "DEFAULT_PRESET", "register_preset", "get_preset", "available_presets", "unregister_preset"]
+           "SEEDINGS", "PLANTS", "PAPER", "PRINTED_VALUES", "ROBUST", "DEFAULT_PRESET", "register_preset",
+           "get_preset", "available_presets", "unregister_preset"]
 
 SEEDINGS: tuple[str, ...] = ("none", "grid")
 """How the NMPC's first solve of a step is started: ``"grid"`` from the best EDWA sample."""
@@ -117,12 +120,20 @@ class Simulation:
         ``simulate(plant=...)``: the exact arc of each held command, or the program's Euler
         step (position along the current heading, then the heading turns). The experiments
         (:mod:`comparisons`) pass it; :func:`edwa_opt.simulate` itself defaults to "exact".
+    stuck : StuckCriterion, optional
+        ``simulate(stuck=...)``: the episode ends ``"stuck"`` when the robot makes no progress
+        by this criterion (:mod:`edwa_opt.stuck`); None: never (it runs into the step cap).
+        The experiments pass it; it is also the deadline of the preset's recovery.
     """
 
     plant: str = "exact"
+    stuck: StuckCriterion | None = None
 
     def __post_init__(self) -> None:
         require_choice("plant", self.plant, PLANTS)
+        if self.stuck is not None and not isinstance(self.stuck, StuckCriterion):
+            raise ConfigurationError(f"simulation.stuck must be a StuckCriterion or None, got "
+                                     f"{self.stuck!r}")
 
 
 @dataclass(frozen=True, slots=True)
@@ -193,7 +204,12 @@ class Preset:
         The NMPC's program, solver and strategy.
     goal_seeking : GoalSeekingGains
     simulation : Simulation
-        The plant the experiments simulate under this preset.
+        The plant and the stuck criterion the experiments simulate under this preset.
+    recovery : RecoveryConfig, optional
+        Recovery behaviours (:class:`edwa_opt.recovery.RecoveryPlanner`) that
+        :func:`edwa_opt.make_planner` wraps every planner in unless told otherwise; None: bare
+        planners. Its ``deadline`` is ``simulation.stuck`` (filled in when left None; a
+        different one raises).
     reasons : Mapping[str, str]
         Why each value: field path (``"timing.dt"``) → reason.
     description : str
@@ -208,12 +224,26 @@ class Preset:
     nmpc: NmpcPreset
     goal_seeking: GoalSeekingGains
     simulation: Simulation = Simulation()
+    recovery: RecoveryConfig | None = None
     reasons: Mapping[str, str] = field(default_factory=dict)
     description: str = ""
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ConfigurationError(f"preset name must be a non-empty string, got {self.name!r}")
+        if self.recovery is not None:
+            if not isinstance(self.recovery, RecoveryConfig):
+                raise ConfigurationError(f"preset {self.name!r}: recovery must be a "
+                                         f"RecoveryConfig or None, got {self.recovery!r}")
+            stuck = self.simulation.stuck
+            if self.recovery.deadline is None and stuck is not None:
+                # the recovery acts before the episode's own stuck outcome (RecoveryConfig)
+                object.__setattr__(self, "recovery",
+                                   dataclasses.replace(self.recovery, deadline=stuck))
+            elif self.recovery.deadline != stuck:
+                raise ConfigurationError(
+                    f"preset {self.name!r}: recovery.deadline ({self.recovery.deadline}) must "
+                    f"be simulation.stuck ({stuck}), the criterion the recovery acts before")
         object.__setattr__(self, "reasons", MappingProxyType(dict(self.reasons)))
         unknown = sorted(set(self.reasons) - set(self.paths()))
         if unknown:
@@ -264,7 +294,11 @@ class Preset:
 
         for f in dataclasses.fields(self):
             if f.name not in ("name", "reasons", "description"):
-                walk(f"{f.name}.", getattr(self, f.name))
+                value = getattr(self, f.name)
+                if dataclasses.is_dataclass(value):
+                    walk(f"{f.name}.", value)
+                else:  # an optional section that is off (recovery None)
+                    out.append(f.name)
         return tuple(out)
 
     def value(self, path: str) -> Any:
@@ -414,6 +448,10 @@ _PRINTED_REASONS = {
                         "most dv (dω).",
     "search.heading_rule": "Eq. 7's 1 − θ/π.",
     "simulation.plant": "The exact arc of each held command.",
+    "simulation.stuck": "None: the paper's episodes end at the goal, in a collision or at the "
+                        "step cap; no stuck outcome.",
+    "recovery": "None: bare planners. The paper has no recovery behaviours (they are an option "
+                "this preset turns off, so its results are unchanged).",
 }
 
 PRINTED_VALUES = Preset(
@@ -505,6 +543,82 @@ PAPER = Preset(
 """The ``paper`` preset: the program the paper's simulation is built on, its values and its
 rules (DESIGN.md's table), each value with its source in :attr:`Preset.reasons`."""
 
+_ISSUE = "Issue 12 (robust navigation off the happy path): "
+_STUCK = StuckCriterion(window=20.0, displacement=0.25, progress=0.1)
+_ROBUST_REASONS = {
+    **_PRINTED_REASONS,
+    "timing.prediction": _ISSUE + "with the paper's static snapshot 8.5 % (dwa) and 3 % "
+                         "(edwa-error) of seeded moving scenes ended in contact, with "
+                         "constant-velocity prediction none did; README 'Robustness' has this "
+                         "preset's measurement and its command.",
+    "objective.velocity_rule": _ISSUE + "\"forward\" (max(v, 0)/v_max) is identical to eq. 8 "
+                               "for a forward-only robot (tests/formulations/"
+                               "test_velocity_rule.py proves it), and a robot that reverses "
+                               "no longer stands still under eq. 12's sum normalisation, as it "
+                               "does with \"affine\".",
+    "search.approach_radius": _ISSUE + "with a 0.1 m goal tolerance dwa stalls about 0.2 m "
+                              "short (the heading at a 3 s arc's end); within 1.0 m of the "
+                              "goal the speed is scaled by d/R and a goal-closeness critic "
+                              "replaces the heading: every fixture's goal reached at 0.1 m.",
+    "nmpc.approach_radius": _ISSUE + "without it the NMPC circles 0.13-0.6 m from a 0.1 m goal "
+                            "on classic and paper_scene_2; 1.0 m (speed cap v_max·d/R, "
+                            "clearance and progress only near the goal) reaches it.",
+    "simulation.stuck.window": _ISSUE + "a standstill is reported as \"stuck\" instead of running "
+                        "1,500 steps into a timeout. 20 s holds the recovery's 3 s trigger "
+                        "and a whole cycle of its four behaviours (about 19 s for a "
+                        "reversing robot), so an episode ends stuck only after its recovery "
+                        "was tried; 0.25 m and 0.1 m: less net motion and less approach than "
+                        "a slow detour or a creep towards the goal gives in 20 s.",
+    "simulation.stuck.displacement": "See simulation.stuck.window.",
+    "simulation.stuck.progress": "See simulation.stuck.window.",
+    "recovery.behaviours": _ISSUE + "Nav2's recovery behaviours, on for users: rotate in "
+                           "place, back up (reversing robots only, on a clear path), wait "
+                           "(moving obstacles may clear the way), re-plan.",
+    "recovery.trigger.window": "3 s of no progress starts a recovery, at most half the "
+                               "simulation's stuck window (RecoveryConfig checks it).",
+    "recovery.trigger.displacement": "Less than 0.05 m of net motion in 3 s: standing, turning "
+                                     "in place or dithering.",
+    "recovery.trigger.progress": "Less than 0.05 m towards the goal in 3 s (a creep at "
+                                 "1.7 cm/s or more is left alone).",
+    "recovery.infeasible_steps": "10 steps (1 s) without an admissible command also start a "
+                                 "recovery.",
+    "recovery.rotate_angle": "A quarter turn towards the goal's side: new arcs for the window "
+                             "search, without turning back into the dead end.",
+    "recovery.rotate_speed": "1 rad/s, saturated to the robot's ω limit.",
+    "recovery.backup_distance": "0.3 m: about a robot diameter out of a cup.",
+    "recovery.backup_speed": "0.1 m/s: slow, because the robot cannot see behind it better "
+                             "than the observed obstacles tell.",
+    "recovery.backup_margin": "5 cm clearance along the straight backwards path.",
+    "recovery.wait_time": "2 s: a moving obstacle at 0.5 m/s moves 1 m.",
+    "recovery.max_cycles": "Three tries of the whole list, then the planner is left alone (the "
+                           "episode may end stuck).",
+    "recovery.deadline.window": "The simulation's stuck criterion (filled in from "
+                                "simulation.stuck): = simulation.stuck.window.",
+    "recovery.deadline.displacement": "= simulation.stuck.displacement.",
+    "recovery.deadline.progress": "= simulation.stuck.progress.",
+}
+for _path in ("simulation.stuck", "recovery"):  # sections here, not single values
+    del _ROBUST_REASONS[_path]
+
+ROBUST = Preset(
+    name="robust",
+    description="for users (the library's default): printed-values with constant-velocity "
+                "prediction, reversing-safe velocity term, goal approach, recovery and a stuck "
+                "outcome (issue 12)",
+    robot=PRINTED_VALUES.robot,
+    timing=dataclasses.replace(PRINTED_VALUES.timing, prediction="constant_velocity"),
+    objective=dataclasses.replace(PRINTED_VALUES.objective, velocity_rule="forward"),
+    search=dataclasses.replace(PRINTED_VALUES.search, approach_radius=1.0),
+    nmpc=dataclasses.replace(PRINTED_VALUES.nmpc, approach_radius=1.0),
+    goal_seeking=PRINTED_VALUES.goal_seeking,
+    simulation=Simulation(plant="exact", stuck=_STUCK),
+    recovery=RecoveryConfig(),
+    reasons=_ROBUST_REASONS,
+)
+"""The ``robust`` preset, :data:`DEFAULT_PRESET`: ``printed-values`` with every behaviour of
+issue 12 that the paper's presets turn off switched on (each field that differs has its
+reason, citing the issue's measurement)."""
+
 _PRESETS: dict[str, Preset] = {}
 
 
@@ -542,13 +656,14 @@ def available_presets() -> tuple[str, ...]:
 
 register_preset(PAPER)
 register_preset(PRINTED_VALUES)
+register_preset(ROBUST)
 
-DEFAULT_PRESET = "printed-values"
-"""The preset :func:`edwa_opt.make_planner` uses when none is named.
+DEFAULT_PRESET = "robust"
+"""The preset :func:`edwa_opt.make_planner` uses when none is named: :data:`ROBUST`.
 
 Not ``paper``: the program's rules are the paper's simulation, not a good local planner for a
-library user. Its admissibility keeps trajectories that pass through an obstacle as long as
-they end clear of it, and its robot turns at 20 °/s with 0.2 m/s²: made the default, 53 tests
-of behaviour written for a general planner failed (examples/custom_loop.py no longer reaches
-its goal, the recovery and navigation experiments, the notebooks). The paper's experiment
-(``edwa-opt paper``) names both presets explicitly."""
+library user (its admissibility keeps trajectories that pass through an obstacle as long as
+they end clear of it, and its robot turns at 20 °/s with 0.2 m/s²). Not ``printed-values``
+either: it keeps the paper's static snapshot of moving obstacles and has no recovery (issue
+12). The paper's experiment (``edwa-opt paper``) names its presets explicitly, and every test
+that pins the paper's or the program's behaviour names its preset."""

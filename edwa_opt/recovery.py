@@ -13,7 +13,7 @@ of its list, then hands control back:
 ``back_up``
     Drive straight backwards by ``backup_distance`` at ``backup_speed``; only for a robot that
     can reverse (v_min < 0), and only while the straight backwards path is clear of the
-    observed obstacles (and of the wrapper's walls) by ``backup_margin`` -- checked in closed
+    observed obstacles and walls (and of the wrapper's own walls) by ``backup_margin`` -- checked in closed
     form before every step (:func:`formulations.geometry.arc_clearance`,
     :func:`formulations.walls.arc_segment_clearance`); otherwise it is skipped or cut short.
 ``wait``
@@ -22,9 +22,25 @@ of its list, then hands control back:
     Reset the inner planner (warm starts, previous plans, global paths) and plan afresh.
 
 Every command the wrapper issues itself is saturated to V_c ∩ V_d (eq. 1-2) from the current
-velocity and reported with status ``recovery``; ``info["recovery"]`` names the behaviour. The
-list is tried in order, and again, up to ``max_cycles`` times; after that the inner planner's
-results are passed through (an episode that stays stuck then ends ``stuck`` in the simulator).
+velocity and reported with status ``recovery``; ``info["recovery"]`` names the behaviour, and
+the step that starts a behaviour carries ``info["recovery_started"]`` (the simulator collects
+those in :attr:`edwa_opt.simulator.EpisodeLog.recoveries`). The list is tried in order, and
+again, up to ``max_cycles`` times; after that the inner planner's results are passed through
+(an episode that stays stuck then ends ``stuck`` in the simulator).
+
+**Trigger and deadline.** The simulator's stuck outcome (:func:`edwa_opt.simulate` with
+``stuck=``) is the wrapper's *deadline* (:attr:`RecoveryConfig.deadline`): the trigger's window
+must be at most half of it, so that a recovery started by the trigger has the other half to
+move the robot, and, as a last resort, the wrapper starts a recovery at the step after which
+the deadline's criterion could hold (:func:`edwa_opt.stuck.may_be_stuck_next`, with the
+distance of the command about to be sent as the bound). So with ground-truth observations no
+episode ends ``stuck`` before a recovery behaviour has been started (unless the
+``max_cycles`` are used up, i.e. every behaviour was tried).
+
+The wrapper is transparent: ``config`` is the inner planner's configuration (the wrapper's own
+is :attr:`RecoveryPlanner.recovery`), other attributes are the inner planner's, and
+:meth:`RecoveryPlanner.resolved_config` is the inner planner's resolved configuration with a
+``"recovery"`` entry (:func:`edwa_opt.make_planner_from_config` rebuilds the wrapper from it).
 """
 
 from __future__ import annotations
@@ -33,6 +49,7 @@ import math
 import time
 from collections import deque
 from dataclasses import dataclass, field, replace
+from typing import Mapping
 
 import numpy as np
 
@@ -44,7 +61,7 @@ from formulations.window import clip_to_window
 
 from .errors import ConfigurationError
 from .protocol import Observation, PlanResult, PlanStatus
-from .stuck import StuckCriterion, is_stuck, window_steps
+from .stuck import StuckCriterion, is_stuck, may_be_stuck_next, window_steps
 from .validation import require_int, require_number
 
 __all__ = ["BEHAVIOURS", "RecoveryConfig", "RecoveryPlanner"]
@@ -79,6 +96,11 @@ class RecoveryConfig:
         Duration of ``wait``, s (> 0).
     max_cycles : int
         Times the whole list is tried (≥ 1).
+    deadline : StuckCriterion, optional
+        The simulator's stuck criterion the recovery must act before (see the module
+        docstring): ``trigger.window`` must be at most half of ``deadline.window``, and a
+        recovery is started at the latest one step before ``deadline`` could end the episode.
+        None: no deadline (only the trigger).
     """
 
     behaviours: tuple = BEHAVIOURS
@@ -92,6 +114,7 @@ class RecoveryConfig:
     backup_margin: float = 0.05
     wait_time: float = 2.0
     max_cycles: int = 3
+    deadline: StuckCriterion | None = None
 
     def __post_init__(self) -> None:
         names = tuple(self.behaviours) if not isinstance(self.behaviours, str) else None
@@ -110,6 +133,17 @@ class RecoveryConfig:
         require_number("backup_margin", self.backup_margin, lo=0.0, hi=1e3)
         require_number("wait_time", self.wait_time, lo=0.0, lo_open=True, hi=1e4)
         require_int("max_cycles", self.max_cycles, lo=1)
+        if isinstance(self.deadline, Mapping):  # from plain data (config.json)
+            object.__setattr__(self, "deadline", StuckCriterion(**self.deadline))
+        if self.deadline is not None:
+            if not isinstance(self.deadline, StuckCriterion):
+                raise ConfigurationError(
+                    f"deadline must be a StuckCriterion or None, got {self.deadline!r}")
+            if self.trigger.window > self.deadline.window / 2:
+                raise ConfigurationError(
+                    f"trigger.window must be at most half of deadline.window (the simulator's "
+                    f"stuck window, {self.deadline.window:g} s) so that a recovery has time to "
+                    f"act before the episode ends stuck, got {self.trigger.window:g} s")
 
 
 class RecoveryPlanner:
@@ -120,23 +154,33 @@ class RecoveryPlanner:
     inner : Planner
         The wrapped planner; its ``robot`` (limits) and ``dt`` are used by the behaviours.
     config : RecoveryConfig, optional
+        The behaviours, the trigger and the deadline (kept as :attr:`recovery`).
     walls : array_like (N, 2, 2), optional
-        Walls the backwards path must also keep clear of (observations hold no walls).
+        Walls the backwards path must keep clear of, besides the observation's own
+        (:attr:`edwa_opt.protocol.Observation.walls`).
     robot : RobotLimits, optional
         The limits, when the inner planner has no ``robot`` attribute.
+
+    Attributes
+    ----------
+    recovery : RecoveryConfig
+    history : list of (float, str)
+        (time, behaviour) of every behaviour started since the last reset.
 
     Examples
     --------
     >>> from edwa_opt import make_planner
-    >>> p = RecoveryPlanner(make_planner("dwa"))
-    >>> p.name, p.config.behaviours
+    >>> p = RecoveryPlanner(make_planner("dwa", recovery=False))
+    >>> p.name, p.recovery.behaviours
     ('dwa+recovery', ('rotate', 'back_up', 'wait', 'replan'))
+    >>> p.config is p.inner.config     # the inner planner's configuration
+    True
     """
 
     def __init__(self, inner, config: RecoveryConfig | None = None, *, walls=None, robot=None):
         self.inner = inner
-        self.config = RecoveryConfig() if config is None else config
-        if not isinstance(self.config, RecoveryConfig):
+        self.recovery = RecoveryConfig() if config is None else config
+        if not isinstance(self.recovery, RecoveryConfig):
             raise ConfigurationError(f"config must be a RecoveryConfig, got {config!r}")
         self.robot = robot if robot is not None else getattr(inner, "robot", None)
         if self.robot is None:
@@ -149,9 +193,27 @@ class RecoveryPlanner:
         self.name = f"{getattr(inner, 'name', type(inner).__name__)}+recovery"
         self._clear()
 
+    def __getattr__(self, name):
+        # only called for attributes the wrapper lacks: they are the inner planner's
+        if name == "inner" or name.startswith("__"):
+            raise AttributeError(name)
+        return getattr(self.inner, name)
+
+    @property
+    def config(self):
+        """The inner planner's configuration (the wrapper's own is :attr:`recovery`)."""
+        return self.inner.config
+
     @property
     def dt(self) -> float:
         return float(getattr(self.inner, "dt", 0.1))
+
+    def resolved_config(self) -> dict:
+        """The inner planner's :func:`~edwa_opt.resolved_config` with ``"recovery"``, this
+        wrapper's :class:`RecoveryConfig` as plain data."""
+        from .config_io import resolved_config, to_plain
+
+        return {**resolved_config(self.inner), "recovery": to_plain(self.recovery)}
 
     def reset(self, observation: Observation | None = None) -> None:
         """Reset the inner planner and forget the progress history and the behaviours tried."""
@@ -159,44 +221,70 @@ class RecoveryPlanner:
         self._clear()
 
     def _clear(self) -> None:
-        self._positions = deque(maxlen=window_steps(self.config.trigger, self.dt) + 1)
+        c = self.recovery
+        self._positions = deque(maxlen=window_steps(c.trigger, self.dt) + 1)
+        # the deadline's history is the simulator's: never cleared within an episode
+        self._recent = deque(maxlen=window_steps(c.deadline, self.dt) + 1
+                             if c.deadline is not None else 1)
         self._bad = 0            # consecutive infeasible / solver-failure results
         self._tried = 0          # behaviours started (over all cycles)
         self._active = None      # name of the running behaviour
         self._memo = {}          # its progress (angle turned, start position, steps)
+        self._started = []       # behaviours started at this step (reported in info)
         self.history = []        # (time, behaviour) of every behaviour started
 
     # ------------------------------------------------------------------------ one step
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
         obs = observation
+        c = self.recovery
+        self._started = []
         self._positions.append(np.array(obs.pose[:2]))
+        self._recent.append(np.array(obs.pose[:2]))
+        exhausted = self._tried >= c.max_cycles * len(c.behaviours)
         if self._active is None:
             result = self.inner.plan(obs)
             bad = result.status in (PlanStatus.INFEASIBLE, PlanStatus.SOLVER_FAILURE)
             self._bad = self._bad + 1 if bad else 0
-            stuck = is_stuck(np.array(self._positions), obs.goal, self.dt, self.config.trigger)
-            exhausted = self._tried >= self.config.max_cycles * len(self.config.behaviours)
-            if exhausted or not (stuck or self._bad >= self.config.infeasible_steps):
+            if exhausted:
+                return result
+            stuck = is_stuck(np.array(self._positions), obs.goal, self.dt, c.trigger)
+            if not (stuck or self._bad >= c.infeasible_steps or self._deadline_near(obs, result)):
                 return result
             self._start_next(obs)
         while self._active is not None:
             out = self._step(obs, t0)
             if out is not None:
-                return out
+                return self._report(out)
             self._finish()
-            if self._tried < self.config.max_cycles * len(self.config.behaviours) \
-                    and self._memo.get("skipped"):
+            if self._tried < c.max_cycles * len(c.behaviours) and self._memo.get("skipped"):
                 self._start_next(obs)      # a skipped behaviour gives way to the next at once
-        return self.inner.plan(obs)
+        return self._report(self.inner.plan(obs))
+
+    def _deadline_near(self, obs: Observation, result: PlanResult) -> bool:
+        """Whether the deadline's stuck criterion could hold after ``result``'s command."""
+        if self.recovery.deadline is None:
+            return False
+        cmd = clip_to_window(result.command, obs.state[3], obs.state[4], self.robot, self.dt)
+        step = abs(float(cmd[0])) * self.dt + 1e-9   # the farthest the robot can get
+        return may_be_stuck_next(np.array(self._recent), obs.goal, self.dt,
+                                 self.recovery.deadline, step)
+
+    def _report(self, result: PlanResult) -> PlanResult:
+        """``result`` with the behaviour started at this step, if any, in its info."""
+        if not self._started:
+            return result
+        return replace(result, info={**result.info, "recovery_started": tuple(self._started),
+                                     "recoveries": self._tried})
 
     def _start_next(self, obs: Observation) -> None:
-        names = self.config.behaviours
+        names = self.recovery.behaviours
         self._active = names[self._tried % len(names)]
         self._tried += 1
         self._memo = {"steps": 0, "start": np.array(obs.pose[:2]), "theta": float(obs.pose[2]),
                       "turned": 0.0}
         self.history.append((obs.time, self._active))
+        self._started.append(self._active)
 
     def _finish(self) -> None:
         # the inner planner gets a fresh window to show progress before the next behaviour
@@ -221,14 +309,15 @@ class RecoveryPlanner:
         if obs.n_obstacles:
             gap = float(arc_clearance(obs.pose, cmd, distance / speed, obs.obstacle_centers,
                                       obs.obstacle_radii, self.robot.radius)[0].min())
-        if len(self.walls):
+        walls = self.walls if not obs.n_walls else np.concatenate((self.walls, obs.walls))
+        if len(walls):
             gap = min(gap, float(arc_segment_clearance(obs.pose, cmd, distance / speed,
-                                                       self.walls, self.robot.radius)[0].min()))
-        return gap >= self.config.backup_margin
+                                                       walls, self.robot.radius)[0].min()))
+        return gap >= self.recovery.backup_margin
 
     def _step(self, obs: Observation, t0: float) -> PlanResult | None:
         """One step of the active behaviour, or None when it has finished (or is skipped)."""
-        c, m = self.config, self._memo
+        c, m = self.recovery, self._memo
         dt = self.dt
         m["steps"] += 1
         if self._active == "rotate":

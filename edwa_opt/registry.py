@@ -2,8 +2,8 @@
 
 A spec names a planner class and its configuration dataclass by import path, so that building
 one planner never imports another's dependencies (CasADi is imported only when an NMPC planner
-is built). A configuration starts from a preset (:mod:`edwa_opt.presets`, ``DEFAULT_PRESET`` = ``"printed-values"`` unless
-another is named); a spec may override some flat options (``edwa`` is ``dwa``'s search with
+is built). A configuration starts from a preset (:mod:`edwa_opt.presets`, ``DEFAULT_PRESET`` =
+``"robust"`` unless another is named); a spec may override some flat options (``edwa`` is ``dwa``'s search with
 ``heading_term="dh"``), and keyword options passed to :func:`make_planner` override both.
 Flat options map to the composed configuration through one alias table
 (:func:`edwa_opt.planner_spec.option_paths`).
@@ -245,7 +245,7 @@ def _build(spec: PlannerSpec, robot: RobotLimits, config, preset_name: str):
 
 
 def make_planner(name: str, robot: RobotLimits | None = None,
-                 preset: str | Preset = DEFAULT_PRESET, *, recovery=False, **options):
+                 preset: str | Preset = DEFAULT_PRESET, *, recovery=None, **options):
     """Build a registered planner by name.
 
     Parameters
@@ -255,16 +255,20 @@ def make_planner(name: str, robot: RobotLimits | None = None,
     robot : RobotLimits, optional
         Robot limits; the preset's robot when omitted.
     preset : str or Preset
-        The defaults (:data:`~edwa_opt.presets.DEFAULT_PRESET`, ``"printed-values"``; the
-        paper's program is ``"paper"``; see :func:`edwa_opt.available_presets`).
+        The defaults (:data:`~edwa_opt.presets.DEFAULT_PRESET`, ``"robust"``: constant-velocity
+        prediction, goal approach, recovery; the paper's program is ``"paper"``, Section 4's
+        numbers read as values ``"printed-values"``; see :func:`edwa_opt.available_presets`).
     **options
         Flat options overriding the preset (``horizon_steps=20``, ``alpha=0.5``, ...), or
         whole sections (``objective=ObjectiveWeights(...)``).
-    recovery : bool or RecoveryConfig
+    recovery : None, bool or RecoveryConfig
         Wrap the planner in :class:`edwa_opt.recovery.RecoveryPlanner` (rotate, back up,
-        wait, re-plan when it stops making progress): ``True`` with the default
-        :class:`~edwa_opt.recovery.RecoveryConfig`, or with the one given. ``False`` (the
-        default) returns the bare planner.
+        wait, re-plan when it stops making progress). None (the default): as the preset says
+        (:attr:`Preset.recovery <edwa_opt.presets.Preset.recovery>`; ``"robust"`` wraps,
+        ``"paper"`` and ``"printed-values"`` do not). ``True``: wrap, with the preset's
+        :class:`~edwa_opt.recovery.RecoveryConfig` or else the default one (its deadline the
+        preset's ``simulation.stuck``). A RecoveryConfig: wrap with it. ``False``: the bare
+        planner.
 
     Raises
     ------
@@ -276,10 +280,14 @@ def make_planner(name: str, robot: RobotLimits | None = None,
     Examples
     --------
     >>> from edwa_opt import make_planner
-    >>> make_planner("goal-seeking").name
+    >>> make_planner("goal-seeking", recovery=False).name
     'goal-seeking'
+    >>> make_planner("dwa").name          # the robust preset wraps it in recovery
+    'dwa+recovery'
     >>> make_planner("dwa", horizon_steps=20).config.search.horizon_steps
     20
+    >>> make_planner("dwa", preset="paper").name
+    'dwa'
     """
     preset_obj = get_preset(preset)
     robot = preset_obj.robot if robot is None else robot
@@ -288,20 +296,24 @@ def make_planner(name: str, robot: RobotLimits | None = None,
     spec = planner_spec(name)
     config = make_config(name, preset_obj, **options)
     planner = _build(spec, robot, config, preset_obj.name)
-    return _with_recovery(planner, recovery)
+    return _with_recovery(planner, recovery, preset_obj)
 
 
-def _with_recovery(planner, recovery):
-    """``planner``, wrapped in a RecoveryPlanner when ``recovery`` asks for one."""
-    if recovery is False or recovery is None:
-        return planner
+def _with_recovery(planner, recovery, preset: Preset):
+    """``planner``, wrapped in a RecoveryPlanner when ``recovery`` (or, when None, the
+    preset) asks for one."""
     from .recovery import RecoveryConfig, RecoveryPlanner
 
+    if recovery is None:
+        recovery = preset.recovery if preset.recovery is not None else False
+    if recovery is False:
+        return planner
     if recovery is True:
-        return RecoveryPlanner(planner)
+        recovery = preset.recovery if preset.recovery is not None else \
+            RecoveryConfig(deadline=preset.simulation.stuck)
     if isinstance(recovery, RecoveryConfig):
         return RecoveryPlanner(planner, recovery)
-    raise ConfigurationError(f"recovery must be True, False or a RecoveryConfig, got "
+    raise ConfigurationError(f"recovery must be None, True, False or a RecoveryConfig, got "
                              f"{recovery!r}")
 
 
@@ -319,14 +331,28 @@ def make_planner_from_config(data: Mapping[str, Any]):
     """Rebuild a planner from :func:`resolved_config`'s dict (after JSON or TOML).
 
     The configuration is rebuilt field by field (no preset is consulted, so a planner made
-    with an unregistered preset rebuilds too); the preset's name is kept as a label.
+    with an unregistered preset rebuilds too); the preset's name is kept as a label. A
+    ``"recovery"`` entry (what :meth:`RecoveryPlanner.resolved_config
+    <edwa_opt.recovery.RecoveryPlanner.resolved_config>` writes) wraps the planner in its
+    recovery again; without one the planner is bare, whatever the preset says.
     """
     if not isinstance(data, Mapping) or "planner" not in data:
         raise ConfigurationError("a planner configuration needs at least a 'planner' entry")
     spec = planner_spec(data["planner"])
     preset_name = data.get("preset", DEFAULT_PRESET)
     robot = RobotLimits(**data["robot"]) if "robot" in data else get_preset(preset_name).robot
+    recovery = data.get("recovery")
+    if recovery is not None:
+        from .recovery import RecoveryConfig
+
+        recovery = from_plain(RecoveryConfig, recovery)
     if "config" not in data:
-        return make_planner(spec.name, robot=robot, preset=preset_name)
+        return make_planner(spec.name, robot=robot, preset=preset_name,
+                            recovery=False if recovery is None else recovery)
     config = from_plain(spec.config_class(), data["config"])
-    return _build(spec, robot, config, preset_name)
+    planner = _build(spec, robot, config, preset_name)
+    if recovery is None:
+        return planner
+    from .recovery import RecoveryPlanner
+
+    return RecoveryPlanner(planner, recovery)

@@ -98,6 +98,9 @@ class EpisodeLog:
     config : dict
         The planner's resolved configuration (:func:`edwa_opt.resolved_config`: planner, preset,
         robot, config), a plain dict that round-trips through JSON.
+    recoveries : tuple of (float, str)
+        (t_k, behaviour) of every recovery behaviour a wrapper started
+        (``PlanResult.info["recovery_started"]``, :mod:`edwa_opt.recovery`), in order.
     """
 
     scenario: str
@@ -125,6 +128,7 @@ class EpisodeLog:
     predictions: tuple = field(default=())
     plant: str = "exact"
     config: dict = field(default_factory=dict)
+    recoveries: tuple = field(default=())
 
     @property
     def n_steps(self) -> int:
@@ -291,6 +295,7 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
     _check_start_velocity(scenario, robot)
     states, commands, requested, violations = [state.copy()], [], [], []
     statuses, compute, objectives, clearance, predictions = [], [], [], [], []
+    recoveries = []
     outcome, message = "timeout", f"step cap of {cap} steps reached"
     name = getattr(planner, "name", type(planner).__name__)
     observer = observe if observer is None else observer
@@ -351,6 +356,7 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         commands.append(cmd)
         violations.append(bool(np.any(np.abs(cmd - req) > _TOL)))
         statuses.append(result.status.value)
+        recoveries.extend((t, str(b)) for b in result.info.get("recovery_started", ()))
         compute.append(result.compute_time if result.compute_time > 0 else elapsed)
         objectives.append(result.objective)
         if record_predictions:
@@ -410,7 +416,7 @@ def simulate(planner, scenario: Scenario, robot: RobotLimits | None = None, *,
         dt=dt, goal=np.array(scenario.goal), start=np.array(scenario.start[:2]),
         goal_tolerance=scenario.goal_tolerance, robot_radius=robot.radius,
         predictions=tuple(predictions), plant=plant,
-        config=_episode_config(planner, name))
+        config=_episode_config(planner, name), recoveries=tuple(recoveries))
 
 
 def _episode_config(planner, name: str) -> dict:

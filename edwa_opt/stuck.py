@@ -23,7 +23,7 @@ import numpy as np
 
 from .validation import require_number
 
-__all__ = ["StuckCriterion", "window_steps", "is_stuck", "stuck_steps"]
+__all__ = ["StuckCriterion", "window_steps", "is_stuck", "stuck_steps", "may_be_stuck_next"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,3 +99,37 @@ def stuck_steps(positions, goal, dt: float, criterion: StuckCriterion) -> np.nda
     approach = np.hypot(*(a - g).T) - np.hypot(*(b - g).T)
     out[n:] = (moved < criterion.displacement) & (approach < criterion.progress)
     return out
+
+
+def may_be_stuck_next(positions, goal, dt: float, criterion: StuckCriterion,
+                      step: float) -> bool:
+    """Whether :func:`is_stuck` could hold one control period from now, when the robot moves
+    by at most ``step`` metres over that period.
+
+    With positions p_0 … p_n and a window of n_w periods, the next check compares p_{n+1}
+    with a = p_{n+1-n_w}. Since |p_{n+1} − p_n| ≤ step, the net motion will be at least
+    |p_n − a| − step and the approach to the goal at least (|a − g| − |p_n − g|) − step; the
+    criterion can hold next only if both lower bounds are below its thresholds. The answer is
+    conservative: it may be True a step early, never False before a stuck step (the recovery
+    wrapper's guarantee, :mod:`edwa_opt.recovery`).
+
+    Parameters
+    ----------
+    positions : array_like (n + 1, 2)
+        Robot positions at t_0 … t_n (one per control period), m.
+    goal : (float, float)
+    dt : float
+        Control period, s.
+    criterion : StuckCriterion
+    step : float
+        Bound on the distance moved over the next period, m (≥ 0; e.g. |v|·dt).
+    """
+    p = np.asarray(positions, dtype=float).reshape(-1, 2)
+    n = window_steps(criterion, dt)
+    if p.shape[0] < n:  # after the next step the episode is still shorter than the window
+        return False
+    a, b = p[-n], p[-1]
+    g = np.asarray(goal, dtype=float)
+    moved_low = float(np.hypot(*(b - a))) - step
+    approach_low = float(np.hypot(*(a - g)) - np.hypot(*(b - g))) - step
+    return moved_low < criterion.displacement and approach_low < criterion.progress
