@@ -12,7 +12,8 @@ Examples
     edwa-opt paper                                   # Tables 1-2, eq. 15, Figures 4-7, claims
     edwa-opt paper -K 50                             # the claims on 50 scenes per preset
     edwa-opt run --preset paper --planner edwa --scenario program_scene_1
-    edwa-opt run --planner edwa --scenario paper_scene_2
+    edwa-opt run --planner edwa --scenario paper_scene_2   # the library default: robust
+    edwa-opt run --preset printed-values --planner edwa --scenario paper_scene_2
     edwa-opt run --planner dwa --scenario my_scene.toml --set dv=0.02
     edwa-opt sweep -K 30 --densities 10,20,30 --workers 2
     edwa-opt sweep --scheduler tcp://10.0.0.5:8786   # on a Dask cluster
@@ -536,8 +537,9 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Run one planner on a fixture or a scenario file, print "
                        "every metric, and write the trajectory plot and an animated GIF.")
     p.add_argument("--planner", default="edwa", help="planner name (edwa-opt list)")
-    p.add_argument("--preset", default=DEFAULT_PRESET, help="preset of the planner's defaults "
-                   "and of the plant (paper: the program's, with its Euler plant)")
+    p.add_argument("--preset", default=DEFAULT_PRESET, help="preset of the planner's defaults, "
+                   "its recovery, the plant and the stuck criterion (default: the library's, "
+                   "robust; paper: the program's, with its Euler plant, no recovery)")
     p.add_argument("--scenario", default="paper_scene_1",
                    help="fixture name, navigation fixture name (edwa-opt list) or "
                         "scenario file (.toml or .json)")
@@ -577,7 +579,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", default=[], metavar="PLANNER.OPTION=VALUE",
                    help="planner option (repeatable)")
     p.add_argument("--preset", default=DEFAULT_PRESET, help="preset of every planner's "
-                   "defaults and of the plant")
+                   "defaults, their recovery, the plant and the stuck criterion (default: the "
+                   "library's, robust)")
     p.add_argument("--compare", action="append", default=[], metavar="PLANNER:BASELINE",
                    help="paired Wilcoxon test of PLANNER − BASELINE (repeatable; default "
                         "edwa:dwa and nmpc:edwa)")

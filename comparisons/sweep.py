@@ -337,7 +337,8 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
     out = Path(out)
     tasks = sweep_tasks(config)
     for name in config.planners:  # options a solver rejects (e.g. Fatrop's) fail here, once
-        make_planner(name, **config.options.get(name, {}))
+        make_planner(name, preset=config.preset or DEFAULT_PRESET,
+                     **config.options.get(name, {}))
     _check_manifest(out / "sweep.json", config)
     store = EpisodeStore(out / "episodes.csv", key=("scene_id", "planner"))
     timings = EpisodeStore(out / "timings.csv", key=("scene_id", "planner"))
@@ -401,6 +402,9 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
 CYLINDER_MODES: tuple[str, ...] = ("bare", "global_path")
 """How a planner drives a cylinder field: on its own towards the goal, or following the
 global path (:class:`edwa_opt.navigation.PathFollowingPlanner`) of the field's occupancy grid."""
+CYLINDER_PRESET = "printed-values"
+"""The preset the cylinder-field family builds its planners with (its behaviour options,
+``velocity_rule`` and recovery, are the family's own: :class:`CylinderSweepConfig`)."""
 CYLINDER_COLUMNS: tuple[str, ...] = (
     "seed", "planner", "mode", "outcome", "success", "collision", "stuck", "steps", "time",
     "optimal_time", "score", "recoveries", "min_clearance")
@@ -478,15 +482,13 @@ class CylinderSweepConfig:
             rule = {"velocity_rule": "forward"} \
                 if "velocity_rule" in planner_spec(name).option_names() else {}
             opts[name] = {**rule, **given.get(name, {})}
-            make_config(name, **opts[name])   # unknown planner or option: fail now
+            make_config(name, CYLINDER_PRESET, **opts[name])   # unknown name/option: fail now
         object.__setattr__(self, "options", opts)
 
     def robot(self):
-        """The field's robot: the default preset's turn rate and accelerations, the field's
-        radius and v_max, reversing at ``reverse_speed``."""
-        from edwa_opt.presets import DEFAULT_PRESET, get_preset
-
-        return get_preset(DEFAULT_PRESET).robot.replace(v_min=-self.reverse_speed, v_max=self.cylinders.v_max,
+        """The field's robot: :data:`CYLINDER_PRESET`'s turn rate and accelerations, the
+        field's radius and v_max, reversing at ``reverse_speed``."""
+        return get_preset(CYLINDER_PRESET).robot.replace(v_min=-self.reverse_speed, v_max=self.cylinders.v_max,
                                    radius=self.cylinders.robot_radius)
 
     def tasks(self) -> list[tuple]:
@@ -511,7 +513,9 @@ def run_cylinder_episode(task) -> dict:
     scene = cylinder_field(seed, f)
     ot = optimal_time(scene, f.robot_radius, f.v_max, f.resolution)
     robot = c.robot()
-    planner = make_planner(name, robot=robot, **c.options.get(name, {}))
+    # the family's own recovery (below, around the path follower) replaces the preset's
+    planner = make_planner(name, robot=robot, preset=CYLINDER_PRESET, recovery=False,
+                           **c.options.get(name, {}))
     if mode == "global_path":
         # the grid inflated by the robot's radius (cell centres clear of the discs), the one
         # that proved the field solvable; the path follower plans on it as it is

@@ -19,7 +19,8 @@ from .fixtures import (FIXTURES, classic, get_fixture, paper_scene_1, paper_scen
 from .obstacles import (BouncingObstacle, LinearObstacle, ObstacleField, StaticObstacle,
                         WaypointObstacle)
 from .protocol import Observation, Planner, PlanResult, PlanStatus
-from .presets import PAPER, PRINTED_VALUES, Preset, available_presets, get_preset, register_preset
+from .presets import (DEFAULT_PRESET, PAPER, PRINTED_VALUES, ROBUST, Preset, available_presets,
+                      get_preset, register_preset)
 from .registry import (PlannerSpec, available_planners, make_config, make_planner,
                        make_planner_from_config, planner_spec, register_planner,
                        resolve_config, resolved_config, unregister_planner)
@@ -61,7 +62,8 @@ __all__ = [
     "BouncingObstacle", "LinearObstacle", "ObstacleField", "StaticObstacle", "WaypointObstacle",
     "Observation", "Planner", "PlanResult", "PlanStatus", "PlannerSpec", "available_planners",
     "make_config", "make_planner", "planner_spec", "register_planner", "unregister_planner",
-    "make_planner_from_config", "resolve_config", "resolved_config", "Preset", "PAPER", "PRINTED_VALUES", "available_presets",
+    "make_planner_from_config", "resolve_config", "resolved_config", "Preset", "PAPER", "PRINTED_VALUES", "ROBUST",
+    "DEFAULT_PRESET", "available_presets",
     "get_preset", "register_preset",
     "PAPER_ROBOT", "RobotLimits", "Scenario", "load_scenario", "save_scenario", "EpisodeLog",
     "observe", "simulate", "METRICS", "OMEGA_CHANGE_THRESHOLD", "V_CHANGE_THRESHOLD",

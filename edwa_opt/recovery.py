@@ -31,8 +31,11 @@ again, up to ``max_cycles`` times; after that the inner planner's results are pa
 **Trigger and deadline.** The simulator's stuck outcome (:func:`edwa_opt.simulate` with
 ``stuck=``) is the wrapper's *deadline* (:attr:`RecoveryConfig.deadline`): the trigger's window
 must be at most half of it, so that a recovery started by the trigger has the other half to
-move the robot, and, as a last resort, the wrapper starts a recovery at the step after which
-the deadline's criterion could hold (:func:`edwa_opt.stuck.may_be_stuck_next`, with the
+move the robot. The trigger sees a standstill; a robot that keeps moving without progress
+(orbiting, drifting about a point) is caught by the deadline's own criterion at half its
+window (the same displacement, the same rate of approach: half its progress), measured since
+the last behaviour ended. As a last resort the wrapper starts a recovery at the step after
+which the deadline's criterion could hold (:func:`edwa_opt.stuck.may_be_stuck_next`, with the
 distance of the command about to be sent as the bound). So with ground-truth observations no
 episode ends ``stuck`` before a recovery behaviour has been started (unless the
 ``max_cycles`` are used up, i.e. every behaviour was tried).
@@ -192,6 +195,9 @@ class RecoveryPlanner:
             raise ConfigurationError(f"walls: {exc}") from None
         self.name = f"{getattr(inner, 'name', type(inner).__name__)}+recovery"
         self._clear()
+        from .config_io import config_view
+
+        self._view = config_view(self)   # every result carries the wrapper's configuration
 
     def __getattr__(self, name):
         # only called for attributes the wrapper lacks: they are the inner planner's
@@ -223,6 +229,12 @@ class RecoveryPlanner:
     def _clear(self) -> None:
         c = self.recovery
         self._positions = deque(maxlen=window_steps(c.trigger, self.dt) + 1)
+        # the deadline at half its window, since the last behaviour (orbits, drift)
+        self._early = None if c.deadline is None else StuckCriterion(
+            window=c.deadline.window / 2, displacement=c.deadline.displacement,
+            progress=c.deadline.progress / 2)
+        self._since = deque(maxlen=window_steps(self._early, self.dt) + 1
+                            if self._early is not None else 1)
         # the deadline's history is the simulator's: never cleared within an episode
         self._recent = deque(maxlen=window_steps(c.deadline, self.dt) + 1
                              if c.deadline is not None else 1)
@@ -235,12 +247,17 @@ class RecoveryPlanner:
 
     # ------------------------------------------------------------------------ one step
     def plan(self, observation: Observation) -> PlanResult:
+        result = self._plan(observation)
+        return replace(result, config=self._view)
+
+    def _plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
         obs = observation
         c = self.recovery
         self._started = []
         self._positions.append(np.array(obs.pose[:2]))
         self._recent.append(np.array(obs.pose[:2]))
+        self._since.append(np.array(obs.pose[:2]))
         exhausted = self._tried >= c.max_cycles * len(c.behaviours)
         if self._active is None:
             result = self.inner.plan(obs)
@@ -248,7 +265,9 @@ class RecoveryPlanner:
             self._bad = self._bad + 1 if bad else 0
             if exhausted:
                 return result
-            stuck = is_stuck(np.array(self._positions), obs.goal, self.dt, c.trigger)
+            stuck = is_stuck(np.array(self._positions), obs.goal, self.dt, c.trigger) or (
+                self._early is not None
+                and is_stuck(np.array(self._since), obs.goal, self.dt, self._early))
             if not (stuck or self._bad >= c.infeasible_steps or self._deadline_near(obs, result)):
                 return result
             self._start_next(obs)
@@ -290,6 +309,7 @@ class RecoveryPlanner:
         # the inner planner gets a fresh window to show progress before the next behaviour
         self._active = None
         self._positions.clear()
+        self._since.clear()
         self._bad = 0
 
     def _result(self, obs: Observation, command, t0: float, detail: str) -> PlanResult:

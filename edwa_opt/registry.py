@@ -302,29 +302,42 @@ def make_planner(name: str, robot: RobotLimits | None = None,
 def _with_recovery(planner, recovery, preset: Preset):
     """``planner``, wrapped in a RecoveryPlanner when ``recovery`` (or, when None, the
     preset) asks for one."""
-    from .recovery import RecoveryConfig, RecoveryPlanner
+    from .recovery import RecoveryPlanner
+
+    config = _recovery_config(recovery, preset)
+    return planner if config is None else RecoveryPlanner(planner, config)
+
+
+def _recovery_config(recovery, preset: Preset):
+    """The RecoveryConfig that ``recovery`` (see :func:`make_planner`) asks for under
+    ``preset``, or None for a bare planner."""
+    from .recovery import RecoveryConfig
 
     if recovery is None:
-        recovery = preset.recovery if preset.recovery is not None else False
+        return preset.recovery
     if recovery is False:
-        return planner
+        return None
     if recovery is True:
-        recovery = preset.recovery if preset.recovery is not None else \
+        return preset.recovery if preset.recovery is not None else \
             RecoveryConfig(deadline=preset.simulation.stuck)
     if isinstance(recovery, RecoveryConfig):
-        return RecoveryPlanner(planner, recovery)
+        return recovery
     raise ConfigurationError(f"recovery must be None, True, False or a RecoveryConfig, got "
                              f"{recovery!r}")
 
 
 def resolve_config(name: str, robot: RobotLimits | None = None,
-                   preset: str | Preset = DEFAULT_PRESET, **options) -> dict:
-    """What :func:`resolved_config` of ``make_planner(name, robot, preset, **options)`` gives,
-    without building the planner (no solver is constructed)."""
+                   preset: str | Preset = DEFAULT_PRESET, *, recovery=None, **options) -> dict:
+    """What :func:`resolved_config` of ``make_planner(name, robot, preset, recovery=recovery,
+    **options)`` gives, without building the planner (no solver is constructed)."""
     preset_obj = get_preset(preset)
     robot = preset_obj.robot if robot is None else robot
-    return {"planner": name, "preset": preset_obj.name, "robot": to_plain(robot),
-            "config": to_plain(make_config(name, preset_obj, **options))}
+    out = {"planner": name, "preset": preset_obj.name, "robot": to_plain(robot),
+           "config": to_plain(make_config(name, preset_obj, **options))}
+    wrap = _recovery_config(recovery, preset_obj)
+    if wrap is not None:
+        out["recovery"] = to_plain(wrap)
+    return out
 
 
 def make_planner_from_config(data: Mapping[str, Any]):

@@ -39,6 +39,11 @@ class NavigationExperiment:
         to the planners that accept them unless the caller sets them; e.g. enough NMPC
         obstacle slots for a scan's many point returns.
     description : str
+    preset : str
+        Preset of the planners built by name (:func:`edwa_opt.make_planner`):
+        ``"printed-values"``, the setting Section 5's experiment was measured in (no
+        recovery, the obstacles a snapshot unless ``prediction`` is set); ``"robust"`` for the
+        library's user default.
     """
 
     name: str
@@ -49,13 +54,15 @@ class NavigationExperiment:
     navigation: NavigationConfig = field(default_factory=NavigationConfig)
     planner_defaults: Mapping[str, Any] = field(default_factory=dict)
     description: str = ""
+    preset: str = "printed-values"
 
     def build_planner(self, name: str, **options):
         """The registered planner ``name`` with this experiment's robot, its
         :attr:`planner_defaults` that the planner accepts, and ``options`` over them."""
         accepted = set(planner_spec(name).option_names())
         defaults = {k: v for k, v in self.planner_defaults.items() if k in accepted}
-        return make_planner(name, robot=self.robot, **{**defaults, **options})
+        return make_planner(name, robot=self.robot, preset=self.preset,
+                            **{**defaults, **options})
 
     def global_planner(self) -> GlobalPlanner:
         return GlobalPlanner(self.grid, self.robot.radius, margin=self.navigation.inflation_margin,

@@ -110,7 +110,7 @@ def test_run_prints_metrics_and_writes_plot_and_gif(tmp_path, capsys):
     assert (tmp_path / "mine_goal-seeking.png").stat().st_size > 0
     assert (tmp_path / "mine_goal-seeking.gif").read_bytes()[:6] in (b"GIF89a", b"GIF87a")
     recorded = json.loads((tmp_path / "config.json").read_text())
-    assert recorded == {"preset": "printed-values",       # the library default
+    assert recorded == {"preset": "robust",               # the library default
                         "planners": {"goal-seeking": resolve_config("goal-seeking")}}
 
 

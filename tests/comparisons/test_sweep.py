@@ -238,7 +238,7 @@ def test_a_planner_may_be_added_to_a_sweep_directory_and_config_json_lists_the_r
     both = run_sweep(SweepConfig(**config), tmp_path, progress=False, log=lambda *_: None)
     assert (both.ran, both.skipped) == (1, 1)
     recorded = json.loads((tmp_path / "config.json").read_text())
-    assert recorded == {"preset": "printed-values",       # the library default
+    assert recorded == {"preset": "robust",               # the library default
                         "planners": {p: resolve_config(p) for p in PLANNERS}}
     manifest = json.loads((tmp_path / "sweep.json").read_text())["defining"]["planners"]
     assert set(manifest) == set(PLANNERS)

@@ -16,11 +16,14 @@ from edwa_opt.conformance import RULES
 from edwa_opt.planners.goal_seeking import GoalSeekingConfig, GoalSeekingPlanner
 
 
+@pytest.mark.parametrize("recovery", [False, None], ids=["bare", "preset"])
 @pytest.mark.parametrize("name", available_planners())
-def test_every_registered_planner_conforms(name):
-    planner = make_planner(name)
+def test_every_registered_planner_conforms(name, recovery):
+    """Bare, and as the library default builds it (wrapped in its recovery)."""
+    planner = make_planner(name, recovery=recovery)
     report = check_planner(planner)
-    assert isinstance(report, ConformanceReport) and report.planner == name
+    assert isinstance(report, ConformanceReport)
+    assert report.planner == (name if recovery is False else f"{name}+recovery")
     expected = tuple(r for r in RULES if r not in report.skipped)
     assert report.passed == expected
     # Only the baseline without obstacle avoidance skips a rule, and it says why.

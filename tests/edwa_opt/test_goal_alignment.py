@@ -14,6 +14,9 @@ from edwa_opt.goal_alignment import GoalAlignment, GoalAlignmentConfig
 from edwa_opt.protocol import Observation, PlanStatus
 from edwa_opt.scenario import Scenario, load_scenario, save_scenario
 
+# The wrapper on its own: under the robust default the recovery's rotation may align the robot
+PRESET = "printed-values"
+
 
 def _open(goal_heading=None, **kw):
     return Scenario(name="open", bounds=(-1, 6, -3, 3), start=(0, 0, 0), goal=(4, 0),
@@ -42,7 +45,7 @@ def test_bad_heading_tolerance_is_rejected():
 
 def test_without_alignment_the_episode_does_not_end_at_the_position():
     s = _open(goal_heading=math.pi / 2)
-    log = simulate(make_planner("dwa", approach_radius=1.0), s, max_steps=200)
+    log = simulate(make_planner("dwa", preset=PRESET, approach_radius=1.0), s, max_steps=200)
     d = np.hypot(*(log.states[:, :2] - s.goal).T)
     assert d.min() <= 0.1 and log.outcome != "goal"
 
@@ -50,7 +53,7 @@ def test_without_alignment_the_episode_does_not_end_at_the_position():
 @pytest.mark.parametrize("heading", [math.pi / 2, -math.pi, -2.5])
 def test_alignment_turns_in_place_to_the_heading(heading):
     s = _open(goal_heading=heading, goal_heading_tolerance=0.05)
-    p = GoalAlignment(make_planner("dwa", approach_radius=1.0))
+    p = GoalAlignment(make_planner("dwa", preset=PRESET, approach_radius=1.0))
     log = simulate(p, s)
     assert log.success and log.n_violations == 0
     final = log.states[-1]
@@ -59,14 +62,14 @@ def test_alignment_turns_in_place_to_the_heading(heading):
 
 
 def test_alignment_passes_through_without_a_goal_heading():
-    inner = make_planner("dwa")
+    inner = make_planner("dwa", preset=PRESET)
     obs = Observation(state=[3.95, 0, 0, 0, 0], goal=[4, 0], start=[0, 0])
     a, b = inner.plan(obs), GoalAlignment(inner).plan(obs)
     np.testing.assert_array_equal(a.command, b.command)
 
 
 def test_alignment_command_is_inside_the_window_and_brakes():
-    p = GoalAlignment(make_planner("dwa"), GoalAlignmentConfig(xy_tolerance=0.08))
+    p = GoalAlignment(make_planner("dwa", preset=PRESET), GoalAlignmentConfig(xy_tolerance=0.08))
     obs = Observation(state=[3.97, 0, 0, 0.3, 0], goal=[4, 0], start=[0, 0], goal_heading=3.0)
     r = p.plan(obs)
     assert r.status is PlanStatus.OK and r.info["goal_alignment"]

@@ -50,7 +50,7 @@ def test_the_printed_values_preset_is_section_4_as_before():
             p.nmpc.solver.name) == (1.0, "mean", 10, "fatrop")
     assert RobotLimits.paper() == PAPER_ROBOT == p.robot
     assert (p.robot.v_max, p.robot.omega_max, p.robot.linear_accel) == (1.0, 2.0, 3.0)
-    assert make_config("dwa") == make_config("dwa", "printed-values")   # the library default
+    assert p.recovery is None and p.simulation.stuck is None      # every behaviour off
 
 
 def test_the_paper_preset_is_the_program():
@@ -76,7 +76,7 @@ def test_the_paper_preset_is_the_program():
 
 
 def test_every_value_of_every_preset_has_its_reason():
-    for p in (get_preset("paper"), get_preset("printed-values")):
+    for p in (get_preset("paper"), get_preset("printed-values"), get_preset("robust")):
         assert set(p.reasons) == set(p.paths())
         assert all(len(r) > 5 for r in p.reasons.values())
         text = p.describe()
@@ -84,6 +84,59 @@ def test_every_value_of_every_preset_has_its_reason():
             assert path in text
         assert "Fatrop" in p.reasons["nmpc.solver.name"]
     assert "Printed \"5 m/s\"" in get_preset("printed-values").reasons["search.dv"]
+
+
+# ------------------------------------------------------------------ the users' default
+ROBUST_CHANGES = {"timing.prediction": "constant_velocity", "objective.velocity_rule": "forward",
+                  "search.approach_radius": 1.0, "nmpc.approach_radius": 1.0}
+
+
+def test_the_robust_preset_is_printed_values_with_the_behaviours_on():
+    """Each field that differs from printed-values is one of issue 12's behaviours, with its
+    own reason; the recovery and the stuck criterion are the only new sections."""
+    from edwa_opt import DEFAULT_PRESET, ROBUST
+    from edwa_opt.recovery import RecoveryConfig
+    from edwa_opt.stuck import StuckCriterion
+
+    r, pv = get_preset("robust"), get_preset("printed-values")
+    assert r is ROBUST and DEFAULT_PRESET == "robust"
+    shared = set(r.paths()) & set(pv.paths())
+    differ = {p for p in shared if r.value(p) != pv.value(p)}
+    assert differ == set(ROBUST_CHANGES)
+    assert {p: r.value(p) for p in differ} == ROBUST_CHANGES
+    for path in differ | {p for p in r.paths() if p.startswith(("recovery.", "simulation.stuck"))}:
+        assert r.reasons[path] != pv.reasons.get(path), path
+    assert "Issue 12" in r.reasons["timing.prediction"]
+    assert r.simulation.stuck == StuckCriterion(window=20.0, displacement=0.25, progress=0.1)
+    assert r.recovery == RecoveryConfig(deadline=r.simulation.stuck)
+    assert r.robot == pv.robot and r.simulation.plant == "exact"
+    # the library default: make_planner("dwa") is this preset's, wrapped in its recovery
+    assert make_config("dwa") == make_config("dwa", "robust")
+    p = make_planner("dwa")
+    assert p.preset == "robust" and p.recovery == r.recovery
+    assert p.config.search.prediction == "constant_velocity"
+    assert make_planner("nmpc").config.program.approach_radius == 1.0
+
+
+def test_the_papers_presets_keep_every_behaviour_off():
+    for name in ("paper", "printed-values"):
+        p = get_preset(name)
+        assert p.recovery is None and p.simulation.stuck is None
+        assert p.timing.prediction == "static" and p.objective.velocity_rule == "affine"
+        assert p.search.approach_radius is None and p.nmpc.approach_radius is None
+        assert make_planner("dwa", preset=name).name == "dwa"          # no wrapper
+
+
+def test_a_presets_recovery_deadline_is_its_stuck_criterion():
+    from edwa_opt.recovery import RecoveryConfig
+    from edwa_opt.stuck import StuckCriterion
+
+    r = get_preset("robust")
+    with pytest.raises(ConfigurationError, match="recovery.deadline .* must be simulation.stuck"):
+        dataclasses.replace(r, name="x", recovery=RecoveryConfig(
+            deadline=StuckCriterion(window=30.0)))
+    with pytest.raises(ConfigurationError, match="recovery must be a RecoveryConfig"):
+        dataclasses.replace(r, name="x", recovery=True)
 
 
 def test_a_preset_is_a_plain_dict():
@@ -245,9 +298,10 @@ def test_spec_defaults_are_flat_options_over_the_preset(modified_preset):
 # ------------------------------------------------------------------ results record config
 @pytest.mark.parametrize("name", BUILTINS)
 def test_resolved_config_round_trips_through_json_and_toml(name):
-    planner = make_planner(name)
+    planner = make_planner(name)                    # the library default: with its recovery
     d = resolved_config(planner)
-    assert set(d) == {"planner", "preset", "robot", "config"} and d["planner"] == name
+    assert set(d) == {"planner", "preset", "robot", "config", "recovery"}
+    assert d["planner"] == name
     assert d == resolve_config(name)
     assert json.loads(json.dumps(d)) == d
     toml_text = tomli_w.dumps(drop_none(d))
@@ -269,7 +323,7 @@ def test_plan_results_and_episode_logs_carry_the_configuration():
     planner = make_planner("edwa-error")
     obs = Observation(state=[0, 0, 0, 0, 0], goal=[5, 5], start=[0, 0])
     first, second = planner.plan(obs), planner.plan(obs)
-    assert dict(first.config) == resolved_config(planner)
+    assert first.config.to_dict() == resolved_config(planner)   # lists frozen as tuples
     assert first.config is second.config                     # built once per planner
     with pytest.raises(TypeError):
         first.config["planner"] = "other"                    # read-only
@@ -327,7 +381,7 @@ def test_a_registered_config_without_a_preset_uses_its_own_defaults():
 
     register_planner(PlannerSpec("test-own-defaults", Planner, Gains))
     try:
-        p = make_planner("test-own-defaults", gain=2.0)
+        p = make_planner("test-own-defaults", gain=2.0, recovery=False)
         assert resolved_config(p) == {"planner": "test-own-defaults",
                                       "robot": dataclasses.asdict(PAPER_ROBOT),
                                       "config": {"gain": 2.0}}

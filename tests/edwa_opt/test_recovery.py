@@ -33,9 +33,10 @@ def _cup(deep: bool, goal=(4.0, 1.5)) -> Scenario:
 @pytest.mark.parametrize("name", ["dwa", "edwa"])
 def test_nosed_into_a_cup_recovery_escapes_and_the_bare_planner_is_stuck(name):
     robot, scene = _robot(0.0), _cup(deep=False)
-    bare = simulate(make_planner(name, robot=robot), scene, robot, stuck=STUCK)
+    bare = simulate(make_planner(name, robot=robot, preset="printed-values"), scene, robot,
+                    stuck=STUCK)
     assert bare.outcome == "stuck"
-    wrapped = RecoveryPlanner(make_planner(name, robot=robot))
+    wrapped = RecoveryPlanner(make_planner(name, robot=robot, preset="printed-values"))
     log = simulate(wrapped, scene, robot, stuck=STUCK)
     assert log.outcome == "goal" and wrapped.history[0][1] == "rotate"
     assert "recovery" in log.statuses and log.n_violations == 0    # inside V_c ∩ V_d
@@ -45,15 +46,17 @@ def test_a_reversing_robot_backs_out_of_a_deep_cup():
     robot, scene = _robot(-0.3), _cup(deep=True)
     config = RecoveryConfig(behaviours=("back_up", "rotate", "wait", "replan"),
                             backup_distance=0.6, max_cycles=1)
-    wrapped = RecoveryPlanner(make_planner("dwa", robot=robot), config)
+    wrapped = RecoveryPlanner(make_planner("dwa", robot=robot, preset="printed-values"), config)
     log = simulate(wrapped, scene, robot, stuck=STUCK)
     assert wrapped.history[0][1] == "back_up" and log.n_violations == 0
+    assert log.recoveries == tuple(wrapped.history)     # the log says what ran, and when
     backing = np.array([s == "recovery" for s in log.statuses])
     # it drove backwards (v < 0, straight) out of the cup, clear of every disc
     first = np.flatnonzero(backing)[0]
     assert np.all(log.commands[first:first + 5, 0] < 0)
     assert log.states[:, 0].min() < -0.5 and log.clearance.min() > 0.0
-    bare = simulate(make_planner("dwa", robot=robot), scene, robot, stuck=STUCK)
+    bare = simulate(make_planner("dwa", robot=robot, preset="printed-values"), scene, robot,
+                    stuck=STUCK)
     assert bare.outcome == "stuck" and bare.states[:, 0].min() > -0.05
 
 
@@ -62,7 +65,8 @@ def test_back_up_is_skipped_when_the_robot_cannot_reverse_or_the_way_back_is_blo
     blocked = scene.replace(obstacles=list(scene.obstacles) + [StaticObstacle((-0.45, 0.0), 0.1)])
     config = RecoveryConfig(behaviours=("back_up", "wait"), max_cycles=1, wait_time=1.0)
     for robot, sc in ((_robot(0.0), scene), (_robot(-0.3), blocked)):
-        wrapped = RecoveryPlanner(make_planner("dwa", robot=robot), config)
+        wrapped = RecoveryPlanner(make_planner("dwa", robot=robot, preset="printed-values"),
+                                  config)
         log = simulate(wrapped, sc, robot, max_steps=200)
         assert [b for _, b in wrapped.history] == ["back_up", "wait"]
         rec = np.array([s == "recovery" for s in log.statuses])
@@ -72,8 +76,8 @@ def test_back_up_is_skipped_when_the_robot_cannot_reverse_or_the_way_back_is_blo
 
 def test_commands_are_passed_through_unchanged_while_progressing():
     scene = get_fixture("paper_scene_1")
-    bare = simulate(make_planner("dwa"), scene)
-    wrapped = RecoveryPlanner(make_planner("dwa"))
+    bare = simulate(make_planner("dwa", recovery=False), scene)
+    wrapped = RecoveryPlanner(make_planner("dwa", recovery=False))
     log = simulate(wrapped, scene)
     assert bare.outcome == log.outcome == "goal" and wrapped.history == []
     np.testing.assert_array_equal(log.commands, bare.commands)
@@ -120,12 +124,111 @@ def test_make_planner_wraps_in_recovery_when_asked():
     from edwa_opt.errors import ConfigurationError
     from edwa_opt.recovery import RecoveryConfig, RecoveryPlanner
 
-    assert not isinstance(make_planner("dwa"), RecoveryPlanner)
+    assert not isinstance(make_planner("dwa", recovery=False), RecoveryPlanner)
+    assert not isinstance(make_planner("dwa", preset="printed-values"), RecoveryPlanner)
     wrapped = make_planner("edwa-error", recovery=True, horizon_steps=20)
     assert isinstance(wrapped, RecoveryPlanner) and wrapped.name == "edwa-error+recovery"
     assert wrapped.inner.config.search.horizon_steps == 20
     cfg = RecoveryConfig(behaviours=("rotate", "wait"))
-    assert make_planner("dwa", recovery=cfg).config is cfg
+    assert make_planner("dwa", recovery=cfg).recovery is cfg
     import pytest
     with pytest.raises(ConfigurationError, match="recovery"):
         make_planner("dwa", recovery="yes")
+
+
+class _Circler:
+    """Drives a circle of period 10 s: every 3 s window moves the robot ~1.3 m (the trigger
+    never fires), but every 10 s it is back where it was (the simulator's criterion fires)."""
+    name, dt, robot = "circler", 0.1, _robot(0.0)
+
+    def reset(self, observation=None):
+        pass
+
+    def plan(self, observation):
+        from edwa_opt.protocol import PlanResult, PlanStatus
+        return PlanResult(command=(0.5, 2 * np.pi / 10), status=PlanStatus.OK)
+
+
+_OPEN = Scenario("open", (-20, 20, -20, 20), (0.0, 0.0, 0.0), (10.0, 0.0), max_steps=400)
+_DEADLINE = StuckCriterion(window=10.0, displacement=0.25, progress=0.1)
+
+
+def test_no_episode_ends_stuck_before_its_recovery_was_started():
+    # without a deadline the trigger never sees the loop and the episode ends stuck untried
+    alone = RecoveryPlanner(_Circler(), RecoveryConfig(behaviours=("wait",)))
+    log = simulate(alone, _OPEN, stuck=_DEADLINE)
+    assert log.outcome == "stuck" and log.recoveries == () and alone.history == []
+    # with the simulator's criterion as its deadline the wrapper acts before it fires
+    guarded = RecoveryPlanner(_Circler(), RecoveryConfig(behaviours=("wait",),
+                                                         deadline=_DEADLINE))
+    log = simulate(guarded, _OPEN, stuck=_DEADLINE)
+    assert log.recoveries and log.recoveries[0][0] < log.times[-1]
+    assert log.recoveries == tuple(guarded.history)
+    started = [i for i, s in enumerate(log.statuses) if s == "recovery"]
+    assert started and log.times[started[0]] == pytest.approx(log.recoveries[0][0])
+
+
+@pytest.mark.parametrize("trigger, deadline", [(3.0, 10.0), (5.0, 10.0), (4.0, 20.0)])
+def test_the_trigger_must_fire_well_before_the_deadline(trigger, deadline):
+    RecoveryConfig(trigger=StuckCriterion(window=trigger), deadline=StuckCriterion(deadline))
+    with pytest.raises(ConfigurationError, match="trigger.window must be at most half"):
+        RecoveryConfig(trigger=StuckCriterion(window=trigger),
+                       deadline=StuckCriterion(window=1.9 * trigger))
+
+
+def test_the_robust_presets_recovery_has_the_simulations_stuck_criterion_as_deadline():
+    from edwa_opt import get_preset
+    p = get_preset("robust")
+    assert p.recovery.deadline == p.simulation.stuck is not None
+    assert p.recovery.trigger.window <= p.simulation.stuck.window / 2
+    wrapped = make_planner("dwa")                        # the library default: robust
+    assert isinstance(wrapped, RecoveryPlanner) and wrapped.recovery == p.recovery
+    # recovery=True under a preset without one: the default config, the preset's deadline
+    assert make_planner("dwa", preset="paper", recovery=True).recovery == RecoveryConfig()
+    assert not isinstance(make_planner("dwa", preset="paper"), RecoveryPlanner)
+
+
+def test_the_wrapper_is_transparent_and_its_configuration_round_trips():
+    import json
+
+    from edwa_opt import check_planner, make_planner_from_config, resolved_config
+    wrapped = make_planner("edwa-error", horizon_steps=20)
+    assert wrapped.config is wrapped.inner.config and wrapped.preset == "robust"
+    data = json.loads(json.dumps(resolved_config(wrapped)))
+    assert data["planner"] == "edwa-error" and data["recovery"]["deadline"]["window"] == 20.0
+    again = make_planner_from_config(data)
+    assert isinstance(again, RecoveryPlanner) and again.recovery == wrapped.recovery
+    assert resolved_config(again) == data
+    # a bare planner's file has no recovery entry and rebuilds bare, whatever its preset
+    bare = resolved_config(make_planner("dwa", recovery=False))
+    assert "recovery" not in bare and not isinstance(make_planner_from_config(bare),
+                                                     RecoveryPlanner)
+    for name in ("dwa", "edwa-error", "goal-seeking"):
+        assert check_planner(make_planner(name)).planner == f"{name}+recovery"
+
+
+def test_back_up_keeps_clear_of_the_observations_walls():
+    from edwa_opt.protocol import Observation
+    robot = _robot(-0.3)
+    wrapped = RecoveryPlanner(make_planner("dwa", robot=robot, preset="printed-values"))
+    obs = dict(state=(0.0, 0.0, 0.0, 0.0, 0.0), goal=(4.0, 0.0), start=(0.0, 0.0))
+    assert wrapped._backwards_clear(Observation(**obs), 0.1, 0.3)
+    wall = np.array([[[-0.4, -1.0], [-0.4, 1.0]]])      # 0.4 m behind, the robot's radius 0.2
+    assert not wrapped._backwards_clear(Observation(**obs, walls=wall), 0.1, 0.3)
+
+
+def test_an_orbit_without_progress_is_caught_by_half_the_deadline():
+    """A 5 s orbit: every 3 s window moves ~0.8 m (no standstill for the trigger), but the
+    deadline's criterion at half its window (10 s) sees no net motion and starts a recovery
+    10 s before the simulator would end the episode."""
+    class Orbiter(_Circler):
+        def plan(self, observation):
+            from edwa_opt.protocol import PlanResult, PlanStatus
+            return PlanResult(command=(0.5, 2 * np.pi / 5), status=PlanStatus.OK)
+
+    deadline = StuckCriterion(window=20.0, displacement=0.25, progress=0.1)
+    wrapped = RecoveryPlanner(Orbiter(), RecoveryConfig(behaviours=("wait",), max_cycles=1,
+                                                        deadline=deadline))
+    log = simulate(wrapped, _OPEN, stuck=deadline)
+    assert log.recoveries[0][1] == "wait"
+    assert 10.0 <= log.recoveries[0][0] <= 10.0 + 0.2      # half of the 20 s window

@@ -51,10 +51,10 @@ def test_available_planners_lists_goal_seeking_sorted():
 
 
 def test_make_planner_builds_goal_seeking_with_the_paper_robot():
-    p = make_planner("goal-seeking")
+    p = make_planner("goal-seeking", recovery=False)      # the planner itself, unwrapped
     assert isinstance(p, GoalSeekingPlanner) and isinstance(p, Planner)
     assert p.name == "goal-seeking" and p.robot == PAPER_ROBOT
-    assert p.config == GoalSeekingConfig.from_preset(get_preset("paper")) and p.dt == 0.1
+    assert p.config == GoalSeekingConfig.from_preset(get_preset("robust")) and p.dt == 0.1
     robot = RobotLimits.paper().replace(v_max=0.5)
     q = make_planner("goal-seeking", robot=robot, k_v=0.5)
     assert q.robot is robot and q.config.k_v == 0.5
@@ -107,7 +107,7 @@ def test_registered_planner_is_built_with_spec_defaults_and_overrides(temp_spec)
     assert "test-temp-planner" in available_planners()
     assert temp_spec.option_names() == ("gain", "dt")
     assert make_config("test-temp-planner") == _TempConfig(gain=2.0)
-    p = make_planner("test-temp-planner", gain=3.0)
+    p = make_planner("test-temp-planner", gain=3.0, recovery=False)
     assert isinstance(p, _TempPlanner) and p.config.gain == 3.0 and p.name == "test-temp-planner"
     with pytest.raises(ConfigurationError, match="gain must be in"):
         make_planner("test-temp-planner", gain=-1.0)
@@ -138,7 +138,7 @@ def test_spec_defaults_are_read_only():
 def test_every_registered_planner_builds_and_has_a_description(name):
     spec = planner_spec(name)
     assert spec.description
-    planner = make_planner(name)
+    planner = make_planner(name, recovery=False)
     assert isinstance(planner, Planner) and planner.name == name
 
 

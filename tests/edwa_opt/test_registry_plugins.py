@@ -66,10 +66,11 @@ def test_a_plugin_appears_builds_and_runs(plugins):
     plugins("good_dist", {"plug-good": "plug_good:SPEC"},
             {"plug_good": GOOD.format(name="plug-good")})
     assert set(available_planners()) == set(BUILTIN) | {"plug-good"}
-    planner = make_planner("plug-good", k_v=0.5)
-    assert planner.name == "plug-good" and planner.config.k_v == 0.5
+    planner = make_planner("plug-good", k_v=0.5)          # wrapped like every planner
+    assert planner.name == "plug-good+recovery" and planner.config.k_v == 0.5
     log = simulate(planner, FIXTURES["program_scene_1"]())
-    assert log.n_steps > 0 and log.planner == "plug-good"
+    assert log.n_steps > 0 and log.planner == "plug-good+recovery"
+    assert make_planner("plug-good", recovery=False).name == "plug-good"
 
 
 def test_a_callable_entry_point_gives_the_spec(plugins):
@@ -106,7 +107,7 @@ def test_a_broken_plugin_warns_with_its_name_and_leaves_the_rest(plugins, entry,
     assert "'plug-bad'" in message and entry in message and "bad_dist" in message
     assert why in message
     assert set(names) == set(BUILTIN) | {"plug-good"}
-    assert make_planner("dwa").name == "dwa"
+    assert make_planner("dwa", recovery=False).name == "dwa"
     with pytest.raises(UnknownNameError, match="unknown planner 'plug-bad'"):
         planner_spec("plug-bad")
 

@@ -213,7 +213,7 @@ def test_bad_simulate_arguments(make_scenario, scripted_planner, kwargs, match):
 
 def test_goal_seeking_reaches_the_goal_in_a_free_scene(make_scenario):
     scene = make_scenario(start=(0.0, 0.0, 0.1 * math.pi))
-    log = simulate(make_planner("goal-seeking"), scene)
+    log = simulate(make_planner("goal-seeking", preset="printed-values"), scene)
     assert log.outcome == "goal" and log.planner == "goal-seeking"
     assert log.n_violations == 0 and set(log.statuses) == {"ok"}
     assert math.hypot(*(log.states[-1, :2] - scene.goal_xy)) <= scene.goal_tolerance

@@ -237,14 +237,15 @@ def test_forced_solver_failure_brakes_with_a_status_and_never_raises(scene):
 
 
 def test_failure_after_a_converged_step_reuses_the_shifted_plan(scene):
-    planner = make_planner("nmpc")
+    planner = make_planner("nmpc", preset="printed-values")   # the bare planner's internals
     obs = observe(scene, scene.start_state, 0.0)
     first = planner.plan(obs)
     assert first.status is PlanStatus.OK
     planned = first.info["commands"]
     # the robot moved as planned; now make every solve fail
     state = np.concatenate((first.trajectory[1], first.command))
-    failing = make_planner("nmpc", solver_options={"max_iter": 1}, retry=False)
+    failing = make_planner("nmpc", preset="printed-values", solver_options={"max_iter": 1},
+                           retry=False)
     failing._warm, failing._plan, failing._plan_age = planner._warm, planned.copy(), 0
     result = failing.plan(observe(scene, state, 0.1))
     assert result.status is PlanStatus.FALLBACK

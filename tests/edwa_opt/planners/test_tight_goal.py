@@ -13,14 +13,15 @@ from edwa_opt import get_fixture, make_planner, simulate
 from edwa_opt.goal_alignment import GoalAlignment
 
 FIXTURES = ("paper_scene_1", "paper_scene_2", "classic", "program_scene_1", "program_scene_2")
+PRESET = "printed-values"   # the approach is its only change (the robust preset has it on)
 
 
 def _check(planner: str, fixture: str, heading: float | None = None) -> None:
     scenario = get_fixture(fixture)
-    if not simulate(make_planner(planner), scenario).success:
+    if not simulate(make_planner(planner, preset=PRESET), scenario).success:
         pytest.skip(f"{planner} does not reach {fixture}'s goal at its own tolerance either")
     tight = scenario.replace(goal_tolerance=0.1, goal_heading=heading)
-    p = make_planner(planner, approach_radius=1.0)
+    p = make_planner(planner, preset=PRESET, approach_radius=1.0)
     log = simulate(GoalAlignment(p) if heading is not None else p, tight)
     assert log.success, log.message
     assert np.hypot(*(log.states[-1, :2] - tight.goal)) <= 0.1
@@ -41,7 +42,7 @@ def test_window_search_reaches_a_tight_goal_and_heading(fixture):
 
 def test_dwa_stalls_short_of_a_tight_goal_without_the_approach():
     scenario = get_fixture("paper_scene_2").replace(goal_tolerance=0.1)
-    assert not simulate(make_planner("dwa"), scenario, max_steps=500).success
+    assert not simulate(make_planner("dwa", preset=PRESET), scenario, max_steps=500).success
 
 
 @pytest.mark.slow

@@ -18,6 +18,9 @@ from formulations.costs import TERM_KEYS
 from formulations.window import braking_command, dynamic_window
 
 PLANNERS = ("dwa", "edwa")
+# The bare planners at the preset these tests were written at (the library default, "robust",
+# wraps them in recovery and turns on the goal approach and the obstacle prediction).
+PRESET = "printed-values"
 
 
 def _ring_observation(v=1.0):
@@ -30,13 +33,13 @@ def _ring_observation(v=1.0):
 def test_both_names_are_registered_and_share_one_class():
     assert set(PLANNERS) <= set(available_planners())
     for name in PLANNERS:
-        p = make_planner(name)
+        p = make_planner(name, preset=PRESET)
         assert isinstance(p, WindowSearchPlanner) and isinstance(p, Planner)
         assert p.name == name and p.dt == 0.1
 
 
-def test_the_paper_preset_is_the_default():
-    c = make_config("dwa")
+def test_the_printed_values_preset():
+    c = make_config("dwa", PRESET)
     o, s = c.objective, c.search
     assert (o.alpha, o.beta, o.gamma) == (0.4, 0.3, 0.4)
     assert s.dt == 0.1 and s.horizon_steps == 30
@@ -44,13 +47,13 @@ def test_the_paper_preset_is_the_default():
     assert o.safe_distance == 1.0 and s.normalisation == "sum"
     assert o.heading_term == "heading" and o.reading == "paper" and o.progress == 0.0
     assert s.integrator == "exact" and s.prediction == "static"
-    assert make_config("edwa") == WindowSearchConfig(
+    assert make_config("edwa", PRESET) == WindowSearchConfig(
         objective=dataclasses.replace(o, heading_term="dh"), search=s)
 
 
 def test_every_option_is_overridable_by_keyword():
     p = make_planner("edwa", reading="error", n_v=5, n_omega=7, prediction="constant_velocity",
-                     integrator="euler", progress=0.2, horizon_steps=12)
+                     integrator="euler", progress=0.2, horizon_steps=12, preset=PRESET)
     w, s = p.config.objective, p.config.search
     assert w.reading == "error" and w.progress == 0.2 and w.heading_term == "dh"
     assert (s.n_v, s.n_omega, s.integrator, s.horizon_steps) == (5, 7, "euler", 12)
@@ -80,18 +83,18 @@ def test_every_option_is_overridable_by_keyword():
 ])
 def test_invalid_options_raise_at_construction(option, value, message):
     with pytest.raises(ConfigurationError, match=message):
-        make_planner("dwa", **{option: value})
+        make_planner("dwa", **{option: value}, preset=PRESET)
 
 
 def test_progress_mode_reaches_the_search_settings():
-    planner = make_planner("edwa", progress=1.0, progress_mode="mean")
+    planner = make_planner("edwa", progress=1.0, progress_mode="mean", preset=PRESET)
     assert planner.config.search.progress_mode == "mean"
     assert planner.config.objective.progress == 1.0
-    assert make_planner("edwa").config.search.progress_mode == "end"
+    assert make_planner("edwa", preset=PRESET).config.search.progress_mode == "end"
 
 
 def test_numpy_scalars_are_accepted_and_stored_as_python_numbers():
-    p = make_planner("dwa", horizon_steps=np.int64(20), alpha=np.float64(0.5))
+    p = make_planner("dwa", horizon_steps=np.int64(20), alpha=np.float64(0.5), preset=PRESET)
     assert p.config.search.horizon_steps == 20 and type(p.config.search.horizon_steps) is int
     assert type(p.config.objective.alpha) is float
     assert p.plan(_ring_observation(v=0.0)).trajectory.shape == (21, 3)
@@ -101,21 +104,22 @@ def test_unknown_option_names_the_nearest_and_lists_the_valid_ones():
     with pytest.raises(ConfigurationError, match=r"unknown option 'horizon_step' for planner "
                                                  r"'edwa'\. Did you mean 'horizon_steps'\?"
                                                  r".*Valid options: .*omega_rule"):
-        make_planner("edwa", horizon_step=3)
+        make_planner("edwa", horizon_step=3, preset=PRESET)
 
 
 @pytest.mark.parametrize("old, new", [("dynamics", "integrator"), ("horizon", "horizon_steps")])
 def test_old_option_names_say_what_they_were_renamed(old, new):
     with pytest.raises(ConfigurationError, match=f"'{old}' was renamed '{new}'"):
-        make_planner("edwa", **{old: 3})
+        make_planner("edwa", **{old: 3}, preset=PRESET)
 
 
 def test_a_whole_section_may_be_passed():
-    base = make_config("dwa").objective
-    p = make_planner("dwa", objective=dataclasses.replace(base, alpha=0.9))
-    assert p.config.objective.alpha == 0.9 and p.config.search == make_config("dwa").search
+    base = make_config("dwa", PRESET).objective
+    p = make_planner("dwa", objective=dataclasses.replace(base, alpha=0.9), preset=PRESET)
+    assert p.config.objective.alpha == 0.9 and p.config.search == make_config("dwa", PRESET).search
     # a flat option on top of the section wins
-    q = make_planner("edwa", objective=dataclasses.replace(base, alpha=0.9), beta=0.1)
+    q = make_planner("edwa", objective=dataclasses.replace(base, alpha=0.9), beta=0.1,
+                     preset=PRESET)
     assert (q.config.objective.alpha, q.config.objective.beta) == (0.9, 0.1)
 
 
@@ -125,7 +129,7 @@ def test_plan_result_carries_every_sample(name):
     obs = Observation(state=[4.0, 3.2, 0.8, 0.5, 0.1], goal=scene.goal, start=scene.start[:2],
                       obstacle_centers=scene.obstacles.positions([0.0])[0],
                       obstacle_radii=scene.obstacles.radii)
-    res = make_planner(name).plan(obs)
+    res = make_planner(name, preset=PRESET).plan(obs)
     assert set(res.info) == {"search"}   # the SearchResult once, no copies of its arrays
     search = res.info["search"]
     n = search.commands.shape[0]
@@ -145,7 +149,7 @@ def test_plan_result_carries_every_sample(name):
     assert tuple(res.terms) == TERM_KEYS
     for key in TERM_KEYS:
         assert res.terms[key] == search.terms[key][i]
-    v_lo, v_hi, w_lo, w_hi = dynamic_window(0.5, 0.1, make_planner(name).robot, 0.1)
+    v_lo, v_hi, w_lo, w_hi = dynamic_window(0.5, 0.1, make_planner(name, preset=PRESET).robot, 0.1)
     assert v_lo <= res.command[0] <= v_hi and w_lo <= res.command[1] <= w_hi
     np.testing.assert_allclose(res.trajectory[0], obs.pose)
     assert res.compute_time > 0
@@ -153,7 +157,7 @@ def test_plan_result_carries_every_sample(name):
 
 @pytest.mark.parametrize("name", PLANNERS)
 def test_boxed_in_robot_gets_the_braking_command(name):
-    p = make_planner(name)
+    p = make_planner(name, preset=PRESET)
     res = p.plan(_ring_observation())
     assert res.status is PlanStatus.INFEASIBLE and not res.success
     np.testing.assert_allclose(res.command, braking_command(1.0, 0.0, p.robot, 0.1))
@@ -169,7 +173,7 @@ def test_numerical_failure_becomes_a_braking_status(monkeypatch):
         raise FloatingPointError("overflow in the search")
 
     monkeypatch.setattr(window_planner, "window_search", broken)
-    res = make_planner("dwa").plan(_ring_observation(v=0.6))
+    res = make_planner("dwa", preset=PRESET).plan(_ring_observation(v=0.6))
     assert res.status is PlanStatus.SOLVER_FAILURE
     np.testing.assert_allclose(res.command, [0.3, 0.0])
     assert "overflow" in res.message and res.trajectory.shape == (31, 3)
@@ -183,7 +187,7 @@ def test_numerical_failure_becomes_a_braking_status(monkeypatch):
 
 def _no_collision(name, seed, max_steps):
     scene = random_scene(seed, n_static=15, n_moving=0)
-    log = simulate(make_planner(name), scene, max_steps=max_steps)
+    log = simulate(make_planner(name, preset=PRESET), scene, max_steps=max_steps)
     _assert_drove_safely(log, max_steps)
     return log
 
@@ -242,14 +246,14 @@ GOAL_CASES = [
 @pytest.mark.parametrize("name, options, fixture", GOAL_CASES)
 def test_reaches_the_goal_on_the_fixtures(name, options, fixture):
     scene = get_fixture(fixture)
-    log = simulate(make_planner(name, **options), scene)
+    log = simulate(make_planner(name, **options, preset=PRESET), scene)
     assert log.outcome == "goal", log.message
     assert log.n_steps < scene.max_steps and np.all(log.clearance > 0)
 
 
 def test_edwa_as_printed_parks_short_of_the_goal():
     # The failure above, measured: the robot comes to rest between 0.5 and 1 m from the goal.
-    log = simulate(make_planner("edwa"), get_fixture("paper_scene_2"), max_steps=600)
+    log = simulate(make_planner("edwa", preset=PRESET), get_fixture("paper_scene_2"), max_steps=600)
     d = np.hypot(*(log.states[-1, :2] - log.goal))
     assert log.outcome == "timeout" and 0.5 < d < 1.0
     np.testing.assert_allclose(log.commands[-50:], 0.0, atol=1e-12)
@@ -268,7 +272,7 @@ def test_invalid_observations_are_errors_never_searched(name, field, value, monk
     obs = Observation(state=[0, 0, 0, 0.6, 0.5], goal=[10, 10], start=[0, 0],
                       obstacle_centers=[[3.0, 3.0]], obstacle_radii=[0.5])
     object.__setattr__(obs, field, value)  # what a caller that skips validation can do
-    planner = make_planner(name)
+    planner = make_planner(name, preset=PRESET)
     monkeypatch.setattr(planner, "search", lambda o: pytest.fail("searched a bad observation"))
     with pytest.raises(InputError, match=f"observation.{field} must be finite with"):
         planner.plan(obs)  # never "ok" on a NaN obstacle
@@ -277,7 +281,7 @@ def test_invalid_observations_are_errors_never_searched(name, field, value, monk
 def test_all_nan_scores_are_named_in_the_braking_message(monkeypatch):
     import dataclasses
 
-    planner = make_planner("edwa")
+    planner = make_planner("edwa", preset=PRESET)
     obs = _ring_observation(v=0.2)
     real = WindowSearchPlanner.search(planner, Observation(state=[0, 0, 0, 0.2, 0],
                                                            goal=[10, 10], start=[0, 0]))
