@@ -31,6 +31,10 @@ import math
 import numpy as np
 
 from edwa_opt import PAPER_ROBOT, get_fixture, make_planner, observe, simulate
+
+# Section 4's numbers read as values, the planners as the paper defines them (the library's
+# default preset, "robust", adds recovery, obstacle prediction and a goal approach)
+PRESET = "printed-values"
 from edwa_opt import teaching_plots as tp
 from edwa_opt.plotting import plot_scene
 from formulations.window import braking_admissible, dynamic_window, velocity_box
@@ -59,7 +63,7 @@ that is $V_d$. `dynamic_window` returns $V_c \cap V_d$, the box the search sampl
 scene = get_fixture("paper_scene_1")
 state = np.array([3.0, 3.2, math.pi / 4, 0.7, 0.3])       # x, y, θ, v, ω
 obs = observe(scene, state, 0.0)
-planner = make_planner("dwa")                              # the paper preset
+planner = make_planner("dwa", preset=PRESET)
 search_settings = planner.config.search                    # formulations.search.SearchSettings
 print("dt =", search_settings.dt, "s, horizon =", search_settings.horizon_steps, "steps,",
       "grid spacing dv =", search_settings.dv, "m/s, dω =", round(search_settings.domega, 4), "rad/s")
@@ -121,7 +125,8 @@ the robot could not stop before the obstacle ahead (orange).
 """),
     ("code", r"""
 weak_brakes = PAPER_ROBOT.replace(linear_accel=1.0, angular_accel=2.0)
-short = make_planner("dwa", robot=weak_brakes, horizon_steps=4, dv=0.02, domega=0.04)
+short = make_planner("dwa", preset=PRESET, robot=weak_brakes, horizon_steps=4, dv=0.02,
+                     domega=0.04)
 obs_v = observe(scene, np.array([3.25, 1.75, math.pi / 4, 0.8, 0.0]), 0.0)
 result_v = short.plan(obs_v)
 search_v = result_v.info["search"]

@@ -27,6 +27,10 @@ import math
 import numpy as np
 
 from edwa_opt import episode_metrics, get_fixture, make_planner, observe, simulate
+
+# Section 4's numbers read as values, the planners as the paper defines them (the library's
+# default preset, "robust", adds recovery, obstacle prediction and a goal approach)
+PRESET = "printed-values"
 from edwa_opt import teaching_plots as tp
 from edwa_opt.plotting import plot_scene, plot_velocities
 from formulations.costs import distance_weighted_heading, normalise
@@ -43,7 +47,7 @@ EDWA's score after normalisation.
     ("code", r"""
 scene = get_fixture("paper_scene_1")
 obs = observe(scene, np.array([3.0, 3.2, math.pi / 4, 0.7, 0.3]), 0.0)
-dwa, edwa = make_planner("dwa"), make_planner("edwa")
+dwa, edwa = make_planner("dwa", preset=PRESET), make_planner("edwa", preset=PRESET)
 result = edwa.plan(obs)
 search = result.info["search"]
 weights = edwa.config.objective
@@ -158,7 +162,7 @@ differ most near it, so a closed-loop run shows the difference at the end of the
 choices for the near state, in the window and in the map:
 """),
     ("code", r"""
-edwa_error = make_planner("edwa", reading="error")
+edwa_error = make_planner("edwa", preset=PRESET, reading="error")
 choices = {"DWA": dwa.plan(near), "EDWA 'paper'": edwa.plan(near),
            "EDWA 'error'": edwa_error.plan(near)}
 tp.plot_choices(near, choices, dwa.robot, dwa.config, title="the same state, three objectives")

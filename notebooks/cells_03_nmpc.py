@@ -24,6 +24,10 @@ import collections
 import numpy as np
 
 from edwa_opt import PAPER_ROBOT, compute_time_stats, get_fixture, make_planner, observe, simulate
+
+# Section 4's numbers read as values, the planners as the paper defines them (the library's
+# default preset, "robust", adds recovery, obstacle prediction and a goal approach)
+PRESET = "printed-values"
 from edwa_opt import teaching_plots as tp
 from edwa_opt.plotting import plot_scene
 from formulations.dynamics import unicycle_step
@@ -65,7 +69,7 @@ Where each line lives in the code:
 The planner builds the program once; its sizes and constraint rows:
 """),
     ("code", r"""
-nmpc = make_planner("nmpc")
+nmpc = make_planner("nmpc", preset=PRESET)
 program = nmpc.program
 print(f"N = {nmpc.spec.n_steps} steps of dt = {nmpc.spec.dt} s (T = {nmpc.spec.horizon} s), "
       f"{nmpc.spec.max_obstacles} obstacle slots")
@@ -89,7 +93,7 @@ the paper; a continuous optimiser without it tends to park short of the goal, se
 `NMPC-NOTES.md`).
 """),
     ("code", r"""
-edwa = make_planner("edwa", objective=nmpc.config.objective)   # the NMPC's objective section
+edwa = make_planner("edwa", preset=PRESET, objective=nmpc.config.objective)  # its objective
 print("same robot limits:      ", nmpc.robot == edwa.robot == PAPER_ROBOT)
 print("same control period:    ", nmpc.dt == edwa.dt)
 print("same horizon (steps):   ", nmpc.config.program.horizon_steps == edwa.config.search.horizon_steps)
@@ -137,7 +141,7 @@ for increasing $n$, score each grid point by `sequence_cost`, and solve the $K =
 the finest grid's best point.
 """),
     ("code", r"""
-k1 = make_planner("nmpc", blocks=1)
+k1 = make_planner("nmpc", preset=PRESET, blocks=1)
 run = simulate(edwa, scene.replace(max_steps=120))
 steps = [5, 30, 60, 90]
 counts = [3, 5, 9, 17, 33]
@@ -215,7 +219,7 @@ configs = {
 brief = scene.replace(max_steps=30)
 timings = {}
 for label, options in configs.items():
-    log = simulate(make_planner("nmpc", **options), brief)
+    log = simulate(make_planner("nmpc", preset=PRESET, **options), brief)
     timings[label] = compute_time_stats(log.compute_times)
     print(f"{label:<16} {log.outcome:<8} statuses {dict(collections.Counter(log.statuses))}")
 tp.plot_solver_comparison(timings, title="NMPC time per step, 30 steps of Scene 1")

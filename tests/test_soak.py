@@ -5,7 +5,12 @@ planner (dwa, edwa-error) and ≥ 100 for the NMPC, and asserts that none collid
 obstacle; on moving scenes the contact rate is measured and reported (printed, and written to
 ``$EDWA_SOAK_REPORT`` when set), not asserted: the planners are not designed for obstacles
 whose motion they do not predict. ``EDWA_SOAK_SCALE`` (default 1) scales every count down for
-a quick check, e.g. ``EDWA_SOAK_SCALE=0.02``.
+a quick check, e.g. ``EDWA_SOAK_SCALE=0.02``. ``EDWA_SOAK_PRESET`` names the preset (default: the
+library's, ``robust``, which predicts the obstacles at constant velocity; ``printed-values`` or
+``paper`` score the paper's static snapshot); the episodes are simulated with its plant and
+stuck criterion. (Under ``paper`` the static assertion fails by design: the program keeps
+trajectories that pass through an obstacle as long as they end clear of it.) The contact rates per preset are in README's "Robustness" section
+(``python -m comparisons.moving_contact`` measures them on these moving scenes).
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import time
 
 import pytest
 
-from edwa_opt import make_planner, random_scene, simulate
+from edwa_opt import DEFAULT_PRESET, get_preset, make_planner, random_scene, simulate
 from edwa_opt.simulator import ERROR_OUTCOMES
 
 pytestmark = pytest.mark.slow
@@ -27,6 +32,7 @@ STATIC = {"dwa": 1000, "edwa-error": 1000, "nmpc": 100}
 MOVING = {"dwa": 200, "edwa-error": 200, "nmpc": 20}
 STATIC_OBSTACLES, MOVING_SPLIT = 15, (10, 5)
 BASE_SEED = 15_000  # scenes of this test are seeds BASE_SEED + k, k = 0 .. n-1
+PRESET = get_preset(os.environ.get("EDWA_SOAK_PRESET", DEFAULT_PRESET))
 
 
 def _count(n: int) -> int:
@@ -34,16 +40,17 @@ def _count(n: int) -> int:
 
 
 def _episodes(planner_name: str, n: int, n_static: int, n_moving: int) -> dict:
-    planner = make_planner(planner_name)
+    planner = make_planner(planner_name, preset=PRESET)
     outcomes: dict[str, int] = {}
     failures = []
     t0 = time.perf_counter()
     for k in range(n):
-        log = simulate(planner, random_scene(BASE_SEED + k, n_static, n_moving))
+        log = simulate(planner, random_scene(BASE_SEED + k, n_static, n_moving),
+                       plant=PRESET.simulation.plant, stuck=PRESET.simulation.stuck)
         outcomes[log.outcome] = outcomes.get(log.outcome, 0) + 1
         if log.outcome == "collision" or log.outcome in ERROR_OUTCOMES:
             failures.append((BASE_SEED + k, log.outcome, log.message.splitlines()[-1]))
-    return {"planner": planner_name, "scenes": n, "n_static": n_static, "n_moving": n_moving,
+    return {"planner": planner_name, "preset": PRESET.name, "scenes": n, "n_static": n_static, "n_moving": n_moving,
             "outcomes": outcomes, "contact_rate": outcomes.get("collision", 0) / n,
             "failures": failures, "seconds": round(time.perf_counter() - t0, 1)}
 
