@@ -8,11 +8,15 @@ reaches every planner: the window search (``dwa``, ``edwa``, ``edwa-error``), th
 
 Presets are named entries of a registry (:func:`register_preset`, :func:`get_preset`,
 :func:`available_presets`): a second setting of the experiments is one new entry, usually
-``dataclasses.replace`` of the ``paper`` preset. Two are built in: ``paper``, the classic DWA
+``dataclasses.replace`` of the ``paper`` preset. Three are built in: ``paper``, the classic DWA
 program the paper's simulation is built on (Section 4's "1.0, 2.0, 3.0, 4.0, 5, 6" are that
-program's parameter indices, DESIGN.md "Paper parameters"), and ``printed-values``, those
-numbers read as values (the project's first reading), for the sensitivity to the reading. :attr:`Preset.reasons` maps each field's path
-(``"search.dv"``) to why it has its value; :meth:`Preset.describe` prints the table.
+program's parameter indices, DESIGN.md "Paper parameters"); ``printed-values``, those numbers
+read as values (the project's first reading), for the sensitivity to the reading; and
+``robust``, the library's default (:data:`DEFAULT_PRESET`) for users: ``printed-values`` with
+the behaviours of issue 12 on (constant-velocity prediction, the forward velocity rule, the
+goal approach, recovery behaviours and a stuck outcome), each an option the two paper presets
+turn off. :attr:`Preset.reasons` maps each field's path (``"search.dv"``) to why it has its
+value; :meth:`Preset.describe` prints the table.
 
 The NMPC's reasons were measured in closed loop with Fatrop on ``classic``, ``paper_scene_1``,
 ``paper_scene_2`` and ``random_scene(seed, 15, 5)`` for seeds 1-8

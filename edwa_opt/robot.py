@@ -55,8 +55,8 @@ class RobotLimits:
 
     @classmethod
     def paper(cls) -> "RobotLimits":
-        """Section 4's printed limits read as values (the ``printed-values`` preset, the
-        library's default): v ∈ [0, 1.0] m/s, |ω| ≤ 2.0 rad/s, a = 3.0 m/s², b = 4.0 rad/s², a
+        """Section 4's printed limits read as values (the ``printed-values`` preset's robot,
+        and the library's default ``robust`` preset's): v ∈ [0, 1.0] m/s, |ω| ≤ 2.0 rad/s, a = 3.0 m/s², b = 4.0 rad/s², a
         point robot.
 
         The robot of the paper's simulation, the classic DWA program's (20 °/s, 0.2 m/s²,
