@@ -247,10 +247,10 @@ class RecoveryPlanner:
 
     # ------------------------------------------------------------------------ one step
     def plan(self, observation: Observation) -> PlanResult:
-        result = self._plan(observation)
+        result = self._decide(observation)
         return replace(result, config=self._view)
 
-    def _plan(self, observation: Observation) -> PlanResult:
+    def _decide(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
         obs = observation
         c = self.recovery
