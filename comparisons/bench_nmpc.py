@@ -1,6 +1,6 @@
 """Per-step solve time of the NMPC planners in closed loop, per solver, in one run.
 
-For every solver (``fatrop``, ``ipopt``, ``sqpmethod``) the ``nmpc`` planner (paper preset:
+For every solver (``fatrop``, ``ipopt``, ``sqpmethod``) the ``nmpc`` planner (``printed-values`` preset, :data:`BENCH_PRESET`:
 N = 30, dt = 0.1 s, 10 obstacle slots after exact culling) drives ``paper_scene_1`` and
 seeded random scenes with 20 obstacles (15 static, 5 moving), and every ``plan()`` call is timed. A row per (solver,
 scene) gives the wall-clock median / p95 / max of ``plan()``, the same for the process CPU
@@ -51,6 +51,9 @@ __all__ = ["SOLVERS", "COLUMNS", "VARIANTS", "OUTCOME_SCENES", "closed_loop", "p
            "outcomes", "run", "format_table", "main"]
 
 SOLVERS = ("fatrop", "ipopt", "sqpmethod")
+BENCH_PRESET = "printed-values"
+"""The preset every benchmarked planner is built with (the bare planner the timings were
+measured on: the library's default, ``robust``, adds a recovery wrapper and the goal approach)."""
 COLUMNS = ("case", "planner", "solver", "reading", "jit", "scene", "obstacles", "horizon_steps",
            "outcome", "steps", "min_clearance", "median_ms", "p95_ms", "max_ms",
            "cpu_median_ms", "cpu_p95_ms", "solve_median_ms", "iter_median", "iter_p95",
@@ -136,7 +139,7 @@ def _compile_time(planner) -> float:
 
 def _build(options: dict):
     t0 = time.perf_counter()
-    planner = make_planner("nmpc", **options)
+    planner = make_planner("nmpc", preset=BENCH_PRESET, **options)
     return planner, time.perf_counter() - t0
 
 
@@ -261,7 +264,7 @@ def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: in
     ``options`` go to :func:`edwa_opt.make_planner`.
     """
     t0 = time.perf_counter()
-    nmpc = make_planner(planner, solver=solver, **options)
+    nmpc = make_planner(planner, preset=BENCH_PRESET, solver=solver, **options)
     construction = time.perf_counter() - t0
     compile_time = float(getattr(nmpc.solver, "compile_time", 0.0))
     wall, cpu, solve, iters, statuses = [], [], [], [], []

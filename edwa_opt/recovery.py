@@ -36,9 +36,11 @@ move the robot. The trigger sees a standstill; a robot that keeps moving without
 window (the same displacement, the same rate of approach: half its progress), measured since
 the last behaviour ended. As a last resort the wrapper starts a recovery at the step after
 which the deadline's criterion could hold (:func:`edwa_opt.stuck.may_be_stuck_next`, with the
-distance of the command about to be sent as the bound). So with ground-truth observations no
-episode ends ``stuck`` before a recovery behaviour has been started (unless the
-``max_cycles`` are used up, i.e. every behaviour was tried).
+distance of the command about to be sent as the bound). So with ground-truth observations of
+the episode's own goal no episode ends ``stuck`` before a recovery behaviour has been started
+(unless the ``max_cycles`` are used up, i.e. every behaviour was tried). Inside a path
+follower, whose observations hold a waypoint as the goal, the progress is measured towards the
+waypoint: wrap the follower instead (as the cylinder-field sweep does) to keep the guarantee.
 
 The wrapper is transparent: ``config`` is the inner planner's configuration (the wrapper's own
 is :attr:`RecoveryPlanner.recovery`), other attributes are the inner planner's, and
