@@ -1,7 +1,8 @@
 """Per-step solve time of the NMPC planners in closed loop, per solver, in one run.
 
-For every solver (``fatrop``, ``ipopt``, ``sqpmethod``) the ``nmpc`` planner (``printed-values`` preset, :data:`BENCH_PRESET`:
-N = 30, dt = 0.1 s, 10 obstacle slots after exact culling) drives ``paper_scene_1`` and
+For every solver (``fatrop``, ``ipopt``, ``sqpmethod``) the ``nmpc`` planner
+(:data:`BENCH_PRESET`, ``printed-values``: N = 30, dt = 0.1 s, 10 obstacle slots after exact
+culling) drives ``paper_scene_1`` and
 seeded random scenes with 20 obstacles (15 static, 5 moving), and every ``plan()`` call is timed. A row per (solver,
 scene) gives the wall-clock median / p95 / max of ``plan()``, the same for the process CPU
 time (immune to being descheduled on a shared machine), the solver's own share, the solver
