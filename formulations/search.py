@@ -61,7 +61,7 @@ from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, b
 
 __all__ = ["TIE_TOLERANCE", "SCORED_TERMS", "BACKENDS", "CLEARANCE_RULES", "ADMISSIBILITY_RULES",
            "GRID_RULES", "HEADING_RULES", "check_rules", "SearchSettings", "SampleEvaluation",
-           "SearchResult", "evaluate_samples", "score_samples", "select_sample", "window_search",
+           "SearchResult", "default_gap_cap", "evaluate_samples", "score_samples", "select_sample", "window_search",
            "approach_window", "goal_closeness"]
 
 TIE_TOLERANCE = 1e-12
@@ -238,7 +238,8 @@ def check_rules(weights: ObjectiveWeights, settings: SearchSettings) -> None:
 
 
 def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Workspace):
-    """(S,) min gap (saturated at ``cap``) and contact length of arcs from static discs.
+    """(S,) min gap (saturated at ``cap``, a scalar or one value per sample) and contact
+    length of arcs from static discs.
 
     The exact :func:`~formulations.geometry.arc_gap` runs only on the (sample, obstacle)
     pairs where the obstacle's surface lies within ``max(length + cap, decide)`` of the robot,
@@ -246,11 +247,14 @@ def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Work
     ``cap`` nor touch the disc early enough to matter (their contact is reported as ``inf``).
     ``end_xy`` are the arcs' end points (already computed for the heading term).
     """
+    cap = np.array(np.broadcast_to(cap, v.shape), dtype=float)   # one cap per sample
     qx, qy = local_coordinates(pose, centers)
     surface = np.sqrt(qx * qx + qy * qy) - rho
-    reach = np.maximum(length + cap, decide)
+    # A cap at or below 0 (a wall already touched) skips by 0: a skipped pair then neither
+    # touches the disc nor comes nearer than 0, so its gap still saturates at the cap.
+    reach = np.maximum(length + np.maximum(cap, 0.0), decide)
     si, oi = np.divmod(np.flatnonzero(reach[:, None] > surface[None, :]), qx.size)
-    gap = np.full(v.size, cap)
+    gap = cap
     contact = np.full(v.size, np.inf)
     if si.size:
         ex, ey = local_coordinates(pose, end_xy)
@@ -272,21 +276,25 @@ def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Work
 
 
 def _sampled_gaps(positions, v, dt, centers, velocities, rho, cap):
-    """(S,) min gap (saturated at ``cap``) and contact length on the time grid (relative
-    motion linear between instants).
+    """(S,) min gap (saturated at ``cap``, a scalar or one value per sample) and contact
+    length on the time grid (relative motion linear between instants).
 
     An obstacle is skipped when ``|r₀| − ρ − T·(max|v| + |u|)``, a lower bound of its gap over
-    the horizon (the robot travels at most |v|·T, the disc |u|·T), stays above ``cap``: its
+    the horizon (the robot travels at most |v|·T, the disc |u|·T), stays above every
+    sample's ``cap`` (and above 0): its
     gap would saturate and, never reaching the disc within the horizon, it has no contact.
     """
+    cap = np.array(np.broadcast_to(cap, v.shape), dtype=float)   # one cap per sample
     steps = positions.shape[1] - 1
     r0 = np.hypot(positions[0, 0, 0] - centers[:, 0], positions[0, 0, 1] - centers[:, 1])
     reach = dt * steps * (np.max(np.abs(v), initial=0.0) + np.hypot(*velocities.T))
-    near = r0 - rho - reach <= cap + 1e-9 * (1.0 + r0 + reach)
+    # Skipped for every sample: beyond the largest cap, and beyond 0 (no contact either).
+    skip = max(float(np.max(cap, initial=0.0)), 0.0)
+    near = r0 - rho - reach <= skip + 1e-9 * (1.0 + r0 + reach)
     if not np.all(near):
         centers, velocities, rho = centers[near], velocities[near], rho[near]
         if not centers.shape[0]:
-            return np.full(v.size, cap), np.full(v.size, np.inf)
+            return cap, np.full(v.size, np.inf)
     t = dt * np.arange(steps + 1)
     ox = centers[:, 0:1] + velocities[:, 0:1] * t[None, :]      # (n, K+1)
     oy = centers[:, 1:2] + velocities[:, 1:2] * t[None, :]
@@ -342,6 +350,26 @@ def _near_goal(pose, goal, radius: float | None) -> bool:
                                              float(goal[1]) - float(pose[1])) < radius
 
 
+def default_gap_cap(weights: ObjectiveWeights, settings: SearchSettings) -> float:
+    """The cap of the margin-inflated gap, ``max(L − collision_margin, 1e-9)``, m: a gap at
+    or above it only ever scores dist = 1 (eq. 6), so the search saturates there (and skips
+    the pairs that cannot come nearer, exactly)."""
+    return max(weights.safe_distance - settings.collision_margin, 1e-9)
+
+
+def _sample_caps(gap_cap, n_samples: int) -> np.ndarray:
+    """``gap_cap`` as (S,) float64 (a scalar broadcast), checked where it enters."""
+    caps = np.asarray(gap_cap, dtype=float)
+    if caps.ndim == 0:
+        caps = np.full(n_samples, float(caps))
+    elif caps.shape != (n_samples,):
+        raise ValueError(f"gap_cap must be a scalar or one value per sample, shape "
+                         f"({n_samples},); got shape {caps.shape}")
+    if np.isnan(caps).any():
+        raise ValueError("gap_cap must not contain NaN")
+    return caps
+
+
 # --- compiled backend dispatch (formulations.search_kernel; numpy stays the reference) -----
 BACKENDS: tuple[str, ...] = ("auto", "numpy", "numba")
 """``backend=`` of :func:`evaluate_samples` / :func:`window_search`: ``"numba"`` the compiled
@@ -368,7 +396,7 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
                      weights: ObjectiveWeights, settings: SearchSettings, *,
                      velocities=None, robot_radius: float = 0.0,
                      workspace: Workspace | None = None,
-                     backend: str = "auto") -> SampleEvaluation:
+                     backend: str = "auto", gap_cap=None) -> SampleEvaluation:
     """Predict S constant commands, test their admissibility and compute their raw terms.
 
     Parameters
@@ -396,6 +424,14 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
         planner passes its own so that no step re-allocates the per-pair arrays.
     backend : {"auto", "numpy", "numba"}
         Who computes the per-pair gaps (:data:`BACKENDS`); every backend gives the same result.
+    gap_cap : float or array_like (S,), optional
+        A per-sample upper bound of the margin-inflated gap (distance − radii −
+        ``collision_margin``, m), for clearances computed outside the disc pipeline: each
+        sample's gap is ``min(disc gap, default_gap_cap(...), gap_cap[i])``, so a value at or
+        below 0 makes the sample a collision and the exact skip of the discs uses it (a
+        smaller cap skips more pairs). None: :func:`default_gap_cap` for every sample. Used by
+        the project's swept clearance and horizon check; the program's end clearance
+        (``clearance_rule="end"``, ``admissibility="end_braking"``) is not affected.
 
     Returns
     -------
@@ -408,15 +444,15 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
         return _evaluate_with_program_rules(commands, pose, goal, start, centers, radii,
                                             limits, weights, settings, velocities=velocities,
                                             robot_radius=robot_radius, workspace=workspace,
-                                            backend=backend)
+                                            backend=backend, gap_cap=gap_cap)
     return _evaluate_project(commands, pose, goal, start, centers, radii, limits, weights,
                              settings, velocities=velocities, robot_radius=robot_radius,
-                             workspace=workspace, backend=backend)
+                             workspace=workspace, backend=backend, gap_cap=gap_cap)
 
 
 def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, limits,
                                  weights, settings, *, velocities, robot_radius, workspace,
-                                 backend) -> SampleEvaluation:
+                                 backend, gap_cap=None) -> SampleEvaluation:
     """Steps 2-4 with the rules ``settings`` names: the program's from
     :func:`~formulations.program_rules.evaluate_program_samples`, the project's from
     :func:`_evaluate_project`, each quantity taken from the rule that owns it."""
@@ -438,7 +474,7 @@ def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, li
                                 terms=prog.terms)
     proj = _evaluate_project(commands, pose, goal, start, centers, radii, limits, weights,
                              settings, velocities=velocities, robot_radius=robot_radius,
-                             workspace=workspace, backend=backend)
+                             workspace=workspace, backend=backend, gap_cap=gap_cap)
     if settings.clearance_rule == "end":
         terms, min_gap = dict(prog.terms), prog.min_gap
     else:   # swept clearance; the heading (and Dh, aim) as heading_rule scores it
@@ -455,7 +491,7 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
                       weights: ObjectiveWeights, settings: SearchSettings, *,
                       velocities=None, robot_radius: float = 0.0,
                       workspace: Workspace | None = None,
-                      backend: str = "auto") -> SampleEvaluation:
+                      backend: str = "auto", gap_cap=None) -> SampleEvaluation:
     """Steps 2-4 by the project's rules (swept clearance, V_m and the horizon check, eq. 7)."""
     kernel = _kernel(backend)
     cmds = np.array(commands, dtype=float).reshape(-1, 2)   # a copy: it is frozen below
@@ -466,8 +502,9 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
     v, omega = cmds[:, 0], cmds[:, 1]
     T, dt, steps = settings.horizon, settings.dt, settings.horizon_steps
     n_samples = cmds.shape[0]
-    # Gaps (inflated by the margin) at or above this only ever score dist = 1 (eq. 6).
-    cap = max(weights.safe_distance - settings.collision_margin, 1e-9)
+    cap = default_gap_cap(weights, settings)
+    if gap_cap is not None:
+        cap = np.minimum(cap, _sample_caps(gap_cap, n_samples))
 
     positions = None
     if settings.integrator == "exact":
@@ -477,7 +514,7 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
         positions = rollout(pose, cmds, dt, steps, settings.integrator)
         end_poses = positions[:, -1]
 
-    gap = np.full(n_samples, np.inf)
+    gap = np.full(n_samples, cap)     # no disc: the cap (≤ 0 is a collision of its own)
     contact = np.full(n_samples, np.inf)
     n_obstacles = centers.shape[0]
     # Which obstacles go on the time grid: moving ones under constant-velocity prediction, and
@@ -678,7 +715,8 @@ class SearchResult:
 def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                   weights: ObjectiveWeights, settings: SearchSettings, *, velocities=None,
                   robot_radius: float = 0.0, commands=None,
-                  workspace: Workspace | None = None, backend: str = "auto") -> SearchResult:
+                  workspace: Workspace | None = None, backend: str = "auto",
+                  gap_cap=None) -> SearchResult:
     """One step of DWA / EDWA: the admissible maximiser of G over a grid of V_c ∩ V_d.
 
     Parameters
@@ -702,6 +740,9 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
         Scratch memory reused between calls (see :func:`evaluate_samples`).
     backend : {"auto", "numpy", "numba"}
         Who computes the gaps, the scores and the choice (:data:`BACKENDS`); the same result.
+    gap_cap : float or array_like (S,), optional
+        Per-sample cap of the gap (see :func:`evaluate_samples`); an array needs one value
+        per sample of the grid (or of ``commands``).
 
     Returns
     -------
@@ -738,7 +779,7 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                                   include=((v0, w0), tuple(brake)))
     ev = evaluate_samples(commands, pose, goal, start, centers, radii, limits, weights, settings,
                           velocities=velocities, robot_radius=robot_radius, workspace=workspace,
-                          backend=backend)
+                          backend=backend, gap_cap=gap_cap)
     kernel = _kernel(backend)
     if kernel is None:
         normalised, scores = score_samples(ev.terms, ev.admissible, weights,

@@ -6,7 +6,8 @@ a few hundred numpy dispatches. Every formula is the one of the numpy path, in t
 of floating-point operations:
 
 - :func:`static_gaps`: for each sample, the exact skip of the obstacles whose surface lies
-  farther than ``max(arc length + cap, braking length)`` (checked before any trigonometry), then
+  farther than ``max(arc length + max(cap, 0), braking length)``, with that sample's cap
+  (checked before any trigonometry), then
   the closed-form arc clearance and contact length of :func:`formulations.geometry.arc_gap`
   (``_arc_gap_kernel``, the module docstring of :mod:`formulations.geometry`) on the others,
   and the minimum over them (what ``formulations.search._static_gaps`` computes).
@@ -110,19 +111,23 @@ def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, cx, cy, rho, c
         qy[j] = c * dy - s * dx
         surface[j] = math.sqrt(qx[j] * qx[j] + qy[j] * qy[j]) - rho[j]
     for i in range(v.size):
-        reach = max(length[i] + cap, decide[i])
+        # This sample's cap; the skip uses it floored at 0 (a cap at or below 0, a wall
+        # already touched, must not drop a disc's contact).
+        cap_i = cap[i]
+        skip_i = max(cap_i, 0.0)
+        reach = max(length[i] + skip_i, decide[i])
         dx = ex_w[i] - px
         dy = ey_w[i] - py
         flip = -1.0 if v[i] < 0 else 1.0    # reversing: forwards with the heading turned
         ex = (c * dx + s * dy) * flip
         ey = (c * dy - s * dx) * flip
-        g_min = cap
+        g_min = cap_i
         c_min = np.inf
         for j in range(n):
             if not reach > surface[j]:     # the exact skip, before any trigonometry
                 continue
             g, t = arc_pair(k[i], length[i], qx[j] * flip, qy[j] * flip, rho[j], ex, ey,
-                            cap)
+                            skip_i)
             g_min = min(g_min, g)
             c_min = min(c_min, t)
         if abs(v[i]) <= _STILL and c_min > 0.0:   # standing still: only what it touches
@@ -185,7 +190,8 @@ def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
     T = dt * (pos.shape[1] - 1)
     for i in range(S):
         speed = abs(v[i])
-        g_min = cap
+        g_min = cap[i]
+        skip_i = max(cap[i], 0.0)     # floored at 0: no contact is dropped
         c_min = np.inf
         for j in range(n):
             dx = pos[i, 0, 0] - cx[j]
@@ -194,7 +200,7 @@ def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
             # Nothing on the relative path comes nearer than r0 - T·(|v| + |u|): skip the
             # pair when that stays above the cap (its gap would saturate, no contact).
             reach = T * (speed + math.sqrt(vx[j] * vx[j] + vy[j] * vy[j]))
-            if r0 - rho[j] - reach > cap + 1e-9 * (1.0 + r0 + reach):
+            if r0 - rho[j] - reach > skip_i + 1e-9 * (1.0 + r0 + reach):
                 continue
             g, f = polyline_pair(pos, i, cx[j], cy[j], vx[j], vy[j], dt, rho[j])
             g_min = min(g_min, g)
@@ -310,6 +316,12 @@ def _require():
                           "(pip install 'edwa-opt[fast]')")
 
 
+def _caps(cap, n: int) -> np.ndarray:
+    """The cap as one float64 per sample (a scalar broadcast): one compiled signature."""
+    c = np.asarray(cap, dtype=np.float64)
+    return np.full(n, float(c)) if c.ndim == 0 else _arr(c.reshape(n))
+
+
 def _arr(a, dtype=np.float64) -> np.ndarray:
     """A C-contiguous, writable array of ``dtype`` (one compiled specialisation per kernel:
     numba types read-only and strided arrays apart). Cheaper than ``np.require``."""
@@ -321,11 +333,12 @@ def _arr(a, dtype=np.float64) -> np.ndarray:
 
 
 def static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap):
-    """(S,) min gap (saturated at ``cap``) and contact length of arcs from static discs.
+    """(S,) min gap (saturated at ``cap``, a scalar or one value per sample) and contact
+    length of arcs from static discs.
 
     The compiled ``formulations.search._static_gaps`` (same arguments but the workspace, same
     results): per sample, the obstacles whose surface is farther than
-    ``max(length + cap, decide)`` are skipped before any trigonometry; the others get the closed
+    ``max(length + max(cap, 0), decide)`` are skipped before any trigonometry; the others get the closed
     form of :func:`formulations.geometry.arc_gap`.
     """
     _require()
@@ -336,17 +349,19 @@ def static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap):
     gap, contact = np.empty(v.size), np.empty(v.size)
     static_kernel(x, y, math.cos(th), math.sin(th), v, _arr(k), _arr(length), _arr(decide),
              _arr(end_xy[:, 0]), _arr(end_xy[:, 1]), _arr(centers[:, 0]), _arr(centers[:, 1]),
-             _arr(rho), float(cap), gap, contact)
+             _arr(rho), _caps(cap, v.size), gap, contact)
     return gap, contact
 
 
 def sampled_gaps(positions, v, dt, centers, velocities, rho, cap):
-    """(S,) min gap (saturated at ``cap``) and contact length on the time grid.
+    """(S,) min gap (saturated at ``cap``, a scalar or one per sample) and contact length on
+    the time grid.
 
     The compiled ``formulations.search._sampled_gaps``: :func:`formulations.geometry.polyline_gap`
     of the robot's positions (S, K+1, ≥2) relative to discs moving at constant ``velocities``,
     with each (sample, obstacle) pair skipped when ``|r₀| − ρ − T·(|v| + |u|)``, a lower bound of
-    its gap over the horizon, stays above ``cap`` (its gap would saturate and it has no contact).
+    its gap over the horizon, stays above that sample's ``cap`` floored at 0 (its gap would
+    saturate and it has no contact).
     """
     _require()
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
@@ -354,8 +369,8 @@ def sampled_gaps(positions, v, dt, centers, velocities, rho, cap):
     v = _arr(v)
     gap, contact = np.empty(v.size), np.empty(v.size)
     sampled_kernel(_arr(positions), v, float(dt), _arr(centers[:, 0]), _arr(centers[:, 1]),
-              _arr(velocities[:, 0]), _arr(velocities[:, 1]), _arr(rho), float(cap), gap,
-              contact)
+              _arr(velocities[:, 0]), _arr(velocities[:, 1]), _arr(rho), _caps(cap, v.size),
+              gap, contact)
     return gap, contact
 
 

@@ -238,3 +238,38 @@ def test_warmup_compiles_every_specialisation_a_search_uses():
         args, kwargs = _random_case(seed, *combo)
         window_search(*args, backend="numba", **kwargs)
     assert [len(k.signatures) for k in kernels] == before
+
+
+# -- per-sample caps of the gap (clearances computed outside the disc pipeline, e.g. walls) --
+
+@settings(max_examples=60)
+@given(seed=st.integers(0, 2**32 - 1), reverse=st.booleans(),
+       prediction=st.sampled_from(PREDICTIONS), dynamics=st.sampled_from(("exact", "euler")))
+def test_per_sample_caps_bound_the_gap_on_both_paths(seed, reverse, prediction, dynamics):
+    """A per-sample cap c_i gives min_gap = min(uncapped min_gap, c_i + margin), a collision
+    exactly where the uncapped search has one or c_i <= 0, the same V_m, and the compiled
+    path the numpy path's result with the same caps."""
+    args, kwargs = _random_case(seed, reverse, prediction, dynamics, "printed", "sum", True,
+                                bool(seed % 2))
+    base = window_search(*args, backend="numpy", **kwargs)
+    rng = np.random.default_rng(seed)
+    caps = rng.uniform(-0.3, 2.5, base.n_samples)
+    caps[rng.random(base.n_samples) < 0.1] = 0.0
+    a = window_search(*args, backend="numpy", gap_cap=caps, **kwargs)
+    margin = args[-1].collision_margin
+    np.testing.assert_array_equal(a.min_gap, np.minimum(base.min_gap, caps + margin))
+    np.testing.assert_array_equal(a.collision, base.collision | (caps <= 0.0))
+    np.testing.assert_array_equal(a.braking, base.braking)
+    if search_kernel.available():
+        _assert_same(a, window_search(*args, backend="numba", gap_cap=caps, **kwargs),
+                     f"seed {seed}")
+
+
+def test_a_scalar_cap_is_broadcast_and_a_wrong_shape_is_refused():
+    args, kwargs = _random_case(3, False, "static", "exact", "printed", "sum", False, False)
+    n = window_search(*args, backend="numpy", **kwargs).n_samples
+    one = window_search(*args, backend="numpy", gap_cap=0.2, **kwargs)
+    many = window_search(*args, backend="numpy", gap_cap=np.full(n, 0.2), **kwargs)
+    _assert_same(one, many)
+    with pytest.raises(ValueError, match="gap_cap must be a scalar or one value per sample"):
+        window_search(*args, backend="numpy", gap_cap=np.zeros(n + 1), **kwargs)
