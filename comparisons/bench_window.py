@@ -213,14 +213,14 @@ def compare_backends(quick: bool = False, planner: str = "dwa") -> list[dict]:
     # polyline (every obstacle on the time grid).
     n_v, n_w = _counts(REFERENCE["samples"])
     obs = _observation(REFERENCE["obstacles"])
-    for dynamics in ("exact", "euler"):
-        p = make_planner(planner, n_v=n_v, n_omega=n_w, dynamics=dynamics,
+    for integrator in ("exact", "euler"):
+        p = make_planner(planner, n_v=n_v, n_omega=n_w, integrator=integrator,
                          horizon_steps=REFERENCE["horizon_steps"])
         calls = {b: _search_call(p, obs, b) for b in backends}
         for fn in calls.values():
             fn()
         timed = _paired(calls, 30 if quick else 300)
-        emit(f"backends: search ({dynamics})", "random", calls["numpy"]().n_samples,
+        emit(f"backends: search ({integrator})", "random", calls["numpy"]().n_samples,
              REFERENCE["obstacles"], REFERENCE["horizon_steps"], None, None,
              {b: timed[b][0] for b in backends}, {b: timed[b][1] for b in backends})
 

@@ -44,13 +44,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import Mapping
 
 import numpy as np
 
 from .checks import (ConfigurationError, require_choice, require_int, require_number,
                      require_optional_int)
-from .costs import (NORMALISATIONS, PROGRESS_MODES, ObjectiveWeights, floored_progress,
+from .costs import (NORMALISATIONS, PROGRESS_MODES, TERM_KEYS, ObjectiveWeights, floored_progress,
                     normalise, objective, objective_terms, running_progress)
 from .dynamics import INTEGRATORS, PREDICTIONS, arc_pose, rollout
 from .evaluation import SampleEvaluation, frozen, frozen_terms
@@ -348,6 +349,29 @@ def goal_closeness(states, goal, radius: float) -> np.ndarray:
 def _near_goal(pose, goal, radius: float | None) -> bool:
     return radius is not None and math.hypot(float(goal[0]) - float(pose[0]),
                                              float(goal[1]) - float(pose[1])) < radius
+
+
+def _fused_result(kernel, cmds, end, blk, flags, traj, win, brake, chosen,
+                  program: bool) -> SearchResult:
+    """The SearchResult of :func:`formulations.search_kernel.fused_search`'s arrays: the
+    per-sample rows are read-only views of one block (no copies)."""
+    for a in (cmds, end, blk, flags, traj, brake):
+        a.setflags(write=False)
+    rows = kernel._ROWS
+    keys = _FUSED_KEYS_PROGRAM if program else _FUSED_KEYS
+    terms = MappingProxyType({key: blk[rows[key]] for key in keys})
+    normalised = MappingProxyType({key: blk[kernel._R_NORM + r]
+                                   for r, key in enumerate(SCORED_TERMS)})
+    return SearchResult(commands=cmds, window=tuple(win.tolist()), end_poses=end,
+                        min_gap=blk[kernel._R_GAP], contact_length=blk[kernel._R_CONTACT],
+                        terms=terms, normalised=normalised, scores=blk[kernel._R_SCORE],
+                        collision=flags[0], braking=flags[1], chosen=chosen,
+                        command=cmds[chosen] if chosen >= 0 else brake, trajectory=traj,
+                        braking_command=brake)
+
+
+_FUSED_KEYS = TERM_KEYS
+_FUSED_KEYS_PROGRAM = _FUSED_KEYS + ("heading_deg",)
 
 
 def default_gap_cap(weights: ObjectiveWeights, settings: SearchSettings) -> float:
@@ -767,6 +791,12 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     >>> np.round(r.command, 12).tolist(), r.feasible
     ([0.3, 0.0], True)
     """
+    kernel = _kernel(backend)
+    if kernel is not None and commands is None:   # the whole step in one compiled call
+        fused = kernel.fused_search(pose, velocity, goal, start, centers, radii, limits,
+                                    weights, settings, velocities, robot_radius, gap_cap)
+        if fused is not None:
+            return _fused_result(kernel, *fused)
     v0, w0 = (float(c) for c in np.asarray(velocity, dtype=float).reshape(2))
     window = approach_window(dynamic_window(v0, w0, limits, settings.dt), pose, goal,
                              limits.v_max, settings.approach_radius)
@@ -780,7 +810,6 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     ev = evaluate_samples(commands, pose, goal, start, centers, radii, limits, weights, settings,
                           velocities=velocities, robot_radius=robot_radius, workspace=workspace,
                           backend=backend, gap_cap=gap_cap)
-    kernel = _kernel(backend)
     if kernel is None:
         normalised, scores = score_samples(ev.terms, ev.admissible, weights,
                                            settings.normalisation)

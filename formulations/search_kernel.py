@@ -310,6 +310,453 @@ def score_kernel(raw, mask, v, omega, w, use_sum, normalised, scores):
     return chosen
 
 
+# --- the fused step: grid, prediction, gaps, terms, eq. 12-14, G and the choice in one call ---
+# Each function restates a formula of the numpy path (cited), with numpy's order of operations;
+# tests/formulations/test_search_kernel.py checks every one against that reference.
+
+_EPS = 2.220446049250313e-16    # np.finfo(float).eps: np.sinc's stand-in for 0
+_DEG = 180.0 / math.pi          # np.degrees multiplies by 180/π
+_GRID_TOL = 1e-9                # formulations.program_rules.GRID_TOLERANCE
+_MERGE = 1e-12                  # formulations.window._MERGE_TOL
+# Rows of the per-sample block the fused step fills: the four scored terms first (contiguous,
+# as score_kernel takes them), then the other terms, the gaps and G.
+_R_AIM, _R_CLEAR, _R_VEL, _R_PROG = 0, 1, 2, 3
+_R_HEAD, _R_DIST, _R_DH, _R_DEG = 4, 5, 6, 7
+_R_GAP, _R_CONTACT, _R_SCORE = 8, 9, 10
+_R_NORM = 11                    # 11 … 14: the normalised scored terms
+_N_ROWS = 15
+
+
+@_jit
+def _sinc(x):
+    # formulations.backend.sinc, numpy's np.sinc(x / π) = sin(y)/y with y = π·(x/π).
+    y = math.pi * (x / math.pi)
+    if y == 0.0:
+        y = _EPS
+    return math.sin(y) / y
+
+
+@_jit
+def _arc(x, y, th, v, w, t):
+    # formulations.dynamics.arc_pose: the exact arc of (v, ω) held for t (the module's
+    # closed form, half-angle chord).
+    half = w * t / 2
+    step = v * t * _sinc(half)
+    return x + step * math.cos(th + half), y + step * math.sin(th + half), th + w * t
+
+
+@_jit
+def _euler(x0, y0, th0, v, w, dt, K, pos, i):
+    # formulations.dynamics.rollout(integrator="euler"): θ_k = θ₀ + ω·(k·dt), the position
+    # summed in order (cumsum) from the headings of steps 0 … k−1.
+    ax = 0.0
+    ay = 0.0
+    pos[i, 0, 0] = x0
+    pos[i, 0, 1] = y0
+    pos[i, 0, 2] = th0
+    for kk in range(K):
+        th = th0 + w * (float(kk) * dt)
+        ax += v * dt * math.cos(th)
+        ay += v * dt * math.sin(th)
+        pos[i, kk + 1, 0] = x0 + ax
+        pos[i, kk + 1, 1] = y0 + ay
+        pos[i, kk + 1, 2] = th0 + w * (float(kk + 1) * dt)
+
+
+@_jit
+def _grid_axis(lo, hi, res, count, inc, n_inc):
+    # formulations.window.grid_axis: both ends, evenly spaced values (axis_count from the
+    # resolution, or ``count``), the included values merged within _MERGE_TOL.
+    if count < 0:
+        width = hi - lo
+        if width <= 0:
+            count = 1
+        else:
+            ratio = width / res
+            count = max(int(math.ceil(ratio - 1e-9 * max(1.0, ratio))), 1) + 1
+    if not hi > lo:
+        count = 1
+    m = float(max(count - 1, 1))
+    vals = np.empty(count + n_inc)
+    for i in range(count):
+        vals[i] = lo + (hi - lo) * (float(i) / m)
+    vals[count - 1] = hi
+    n = count
+    for q in range(n_inc):
+        c = inc[q]
+        if not (lo - _MERGE <= c <= hi + _MERGE):
+            continue
+        c = min(max(c, lo), hi)
+        i = 0
+        while i < n and vals[i] < c:      # np.searchsorted(values, c), side="left"
+            i += 1
+        above = i < n and vals[i] - c <= _MERGE
+        below = i > 0 and c - vals[i - 1] <= _MERGE
+        if not (above or below):
+            for r in range(n, i, -1):
+                vals[r] = vals[r - 1]
+            vals[i] = c
+            n += 1
+    return vals[:n]
+
+
+@_jit
+def _program_axis(lo, hi, step):
+    # formulations.program_rules.program_axis: lo + k·step up to hi, the last value set to hi
+    # when within the tolerance (or past it).
+    ratio = (hi - lo) / step
+    tol = _GRID_TOL * max(1.0, ratio)
+    n = int(math.floor(ratio + tol))
+    vals = np.empty(n + 1)
+    for k in range(n + 1):
+        vals[k] = lo + step * float(k)
+    last = vals[n]
+    if last > hi or last == hi or abs(hi - last) <= tol * step:
+        vals[n] = hi
+    return vals
+
+
+@_jit
+def _terms(blk, i, x, y, th, v, l, gx, gy, span, L, v_min, v_max, vel_rule, dh, error):
+    # formulations.costs.objective_terms at the end pose (x, y, θ): eq. 7's heading
+    # (heading_error: the bearing's angle to θ wrapped by atan2(sin, cos)), eq. 11's Dist,
+    # eq. 10's Dh (``reading``), eq. 6's dist = min(max(l/L, 0), 1), eq. 8's vel (``rule``),
+    # the progress 1 − Dist floored at 0 (floored_progress), and aim.
+    bearing = math.atan2(gy - y, gx - x)
+    a = bearing - th
+    err = abs(math.atan2(math.sin(a), math.cos(a)))
+    h = 1 - err / math.pi
+    d = (math.sqrt((gx - x) * (gx - x) + (gy - y) * (gy - y)) - 0.0) / span
+    blk[_R_HEAD, i] = h
+    blk[_R_DIST, i] = d
+    blk[_R_DH, i] = 1 - d * (1 - h) if error else d * h
+    blk[_R_CLEAR, i] = min(max(l / L, 0.0), 1.0)
+    if v_min == 0:
+        blk[_R_VEL, i] = v / v_max
+    elif vel_rule == 0:
+        blk[_R_VEL, i] = (v - v_min) / (v_max - v_min)
+    else:
+        blk[_R_VEL, i] = max(v, 0.0) / v_max
+    blk[_R_PROG, i] = max(1 - d, 0.0)
+    blk[_R_DEG, i] = 180.0 - err * _DEG       # program_heading(fold=True)
+    blk[_R_AIM, i] = blk[_R_DH, i] if dh else h
+    return err
+
+
+@_jit
+def fused_kernel(st, lim, ip, fp, w, cx, cy, rho, vx, vy, moving, gap_cap):
+    """One window search (no approach, the end progress): see :func:`fused_search`."""
+    x0, y0, th0, v0, w0 = st[0], st[1], st[2], st[3], st[4]
+    gx, gy, sx, sy, r_robot = st[5], st[6], st[7], st[8], st[9]
+    v_min, v_max, om_max, acc, alpha = lim[0], lim[1], lim[2], lim[3], lim[4]
+    grid, integ, rules, omega_rule, use_sum = ip[0], ip[1], ip[2], ip[3], ip[4]
+    dh, error, vel_rule, head_prog, K = ip[5], ip[6], ip[7], ip[8], ip[9]
+    n_v, n_w = ip[10], ip[11]
+    dt, T, dv, dw, margin, L, cap0, end_cap = (fp[0], fp[1], fp[2], fp[3], fp[4], fp[5],
+                                               fp[6], fp[7])
+    # V_c ∩ V_d (eq. 1-2, formulations.window.dynamic_window) and the braking command
+    # (braking_command: (0, 0) clipped to the window).
+    v_lo, v_hi = max(v_min, v0 - acc * dt), min(v_max, v0 + acc * dt)
+    w_lo, w_hi = max(-om_max, w0 - alpha * dt), min(om_max, w0 + alpha * dt)
+    if v_lo > v_hi:
+        v_lo = v_hi = v_min if v0 < v_min else v_max
+    if w_lo > w_hi:
+        w_lo = w_hi = -om_max if w0 < -om_max else om_max
+    bv = min(max(0.0, v_lo), v_hi)
+    bw = min(max(0.0, w_lo), w_hi)
+    win = np.array([v_lo, v_hi, w_lo, w_hi])
+    brake = np.array([bv, bw])
+    # The grid (step 1): window_samples with the current and the braking command included,
+    # or the program's program_samples.
+    if grid == 0:
+        iv = np.empty(2)
+        iw = np.empty(2)
+        n_inc = 0
+        for q in range(2):      # window_samples keeps the included commands inside the window
+            cv, cw = (v0, w0) if q == 0 else (bv, bw)
+            if (v_lo - _MERGE <= cv <= v_hi + _MERGE) and (w_lo - _MERGE <= cw <= w_hi + _MERGE):
+                iv[n_inc] = cv
+                iw[n_inc] = cw
+                n_inc += 1
+        vs = _grid_axis(v_lo, v_hi, dv, n_v, iv, n_inc)
+        ws = _grid_axis(w_lo, w_hi, dw, n_w, iw, n_inc)
+    else:
+        vs = _program_axis(v_lo, v_hi, dv)
+        ws = _program_axis(w_lo, w_hi, dw)
+    S = vs.size * ws.size
+    cmds = np.empty((S, 2))
+    v = np.empty(S)
+    om = np.empty(S)
+    for a in range(vs.size):
+        for b in range(ws.size):
+            cmds[a * ws.size + b, 0] = vs[a]
+            cmds[a * ws.size + b, 1] = ws[b]
+            v[a * ws.size + b] = vs[a]
+            om[a * ws.size + b] = ws[b]
+    n = cx.size
+    blk = np.empty((_N_ROWS, S))
+    end = np.empty((S, 3))
+    flags = np.zeros((2, S), np.bool_)      # collision, braking
+    span = max(math.hypot(gx - sx, gy - sy), 1e-9)
+    n_moving = 0
+    for j in range(n):
+        n_moving += moving[j]
+    need_pos = integ == 1 or (rules == 0 and n_moving > 0)
+    pos = np.empty((S if need_pos else 0, K + 1, 3))
+    for i in range(S):
+        if need_pos:
+            if integ == 1:
+                _euler(x0, y0, th0, v[i], om[i], dt, K, pos, i)
+            else:   # rollout(integrator="exact"): arc_pose at t = k·dt
+                for kk in range(K + 1):
+                    px, py, pt = _arc(x0, y0, th0, v[i], om[i], float(kk) * dt)
+                    pos[i, kk, 0] = px
+                    pos[i, kk, 1] = py
+                    pos[i, kk, 2] = pt
+        if integ == 1:
+            end[i, 0], end[i, 1], end[i, 2] = pos[i, K, 0], pos[i, K, 1], pos[i, K, 2]
+        elif rules == 0:   # the exact end pose at T, as _evaluate_project takes it
+            end[i, 0], end[i, 1], end[i, 2] = _arc(x0, y0, th0, v[i], om[i], T)
+        else:              # the program's rollout end (t = K·dt)
+            end[i, 0], end[i, 1], end[i, 2] = _arc(x0, y0, th0, v[i], om[i], float(K) * dt)
+    if rules == 0:
+        # Steps 2-3 by the project's rules (formulations.search._evaluate_project): the
+        # per-sample cap, the closed-form arcs for static discs, the time grid for the rest.
+        cap = np.empty(S)
+        m = gap_cap.size    # 0: none, 1: a scalar, S: one per sample (else refused outside)
+        for i in range(S):
+            cap[i] = cap0 if (m != 1 and m != S) else min(cap0, gap_cap[0 if m == 1 else i])
+        gap = np.empty(S)
+        contact = np.empty(S)
+        if n > n_moving and integ == 0:
+            kk_ = np.empty(S)
+            length = np.empty(S)
+            decide = np.empty(S)
+            ex = np.empty(S)
+            ey = np.empty(S)
+            for i in range(S):
+                speed = abs(v[i])
+                go = speed > _STILL
+                kk_[i] = om[i] / speed if go else 0.0
+                length[i] = speed * T if go else 0.0
+                wa = abs(om[i])
+                bl = speed * speed / (2.0 * acc)        # braking_length (eq. 3)
+                if omega_rule == 0:
+                    bl = max(bl, wa * wa / (2.0 * alpha))
+                elif omega_rule == 1:
+                    bl = max(bl, speed * wa / (2.0 * alpha))
+                decide[i] = bl
+                ex[i] = end[i, 0]
+                ey[i] = end[i, 1]
+            ns = n - n_moving
+            scx, scy, srho = np.empty(ns), np.empty(ns), np.empty(ns)
+            q = 0
+            for j in range(n):
+                if not moving[j]:
+                    scx[q], scy[q], srho[q] = cx[j], cy[j], rho[j]
+                    q += 1
+            static_kernel(x0, y0, math.cos(th0), math.sin(th0), v, kk_, length, decide, ex,
+                          ey, scx, scy, srho, cap, gap, contact)
+        else:
+            for i in range(S):
+                gap[i] = cap[i]
+                contact[i] = np.inf
+        n_sampled = n if integ == 1 else n_moving
+        if n_sampled > 0:
+            mcx, mcy, mrho = np.empty(n_sampled), np.empty(n_sampled), np.empty(n_sampled)
+            mvx, mvy = np.empty(n_sampled), np.empty(n_sampled)
+            q = 0
+            for j in range(n):
+                if integ == 1 or moving[j]:
+                    mcx[q], mcy[q], mrho[q], mvx[q], mvy[q] = cx[j], cy[j], rho[j], vx[j], vy[j]
+                    q += 1
+            g2 = np.empty(S)
+            c2 = np.empty(S)
+            sampled_kernel(pos, v, dt, mcx, mcy, mvx, mvy, mrho, cap, g2, c2)
+            for i in range(S):
+                gap[i] = min(gap[i], g2[i])
+                contact[i] = min(contact[i], c2[i])
+        for i in range(S):
+            flags[0, i] = gap[i] <= 0.0
+            # braking_admissible (eq. 3's V_m) on the contact length
+            speed = abs(v[i])
+            wa = abs(om[i])
+            dist = contact[i]
+            ok = speed * speed <= 2.0 * dist * acc
+            if omega_rule == 0:
+                ok = ok and wa * wa <= 2.0 * dist * alpha
+            elif omega_rule == 1:
+                if speed > 0:
+                    t_c = dist / speed
+                else:
+                    t_c = np.inf if dist > 0 else 0.0
+                ok = ok and wa <= 2.0 * alpha * t_c
+            flags[1, i] = not ok
+            l = min(gap[i], cap[i]) + margin      # l of eq. 6, saturated at L
+            blk[_R_GAP, i] = l
+            blk[_R_CONTACT, i] = contact[i]
+            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], v[i], l, gx, gy, span, L, v_min,
+                   v_max, vel_rule, dh, error)
+    else:
+        # The program's rules (formulations.program_rules.evaluate_program_samples): the end
+        # clearance capped (end_clearance), the discrete braking distance (braking_distance),
+        # "clearance > braking distance" (braking_admissible_end), and its heading in degrees.
+        stp = acc * dt
+        for i in range(S):
+            c = np.inf
+            for j in range(n):
+                ecx = cx[j] + T * vx[j]      # the obstacles at the horizon's end (static: +0)
+                ecy = cy[j] + T * vy[j]
+                c = min(c, math.hypot(end[i, 0] - ecx, end[i, 1] - ecy) - rho[j] - r_robot)
+            c = min(c, end_cap)
+            speed = abs(v[i])
+            nb = float(math.ceil(speed / stp))
+            bd = nb * speed * dt - stp * dt * nb * (nb - 1) / 2
+            flags[0, i] = c <= 0.0
+            flags[1, i] = (not flags[0, i]) and not (c > bd)
+            blk[_R_GAP, i] = c
+            blk[_R_CONTACT, i] = np.inf
+            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], v[i], c, gx, gy, span, L, v_min,
+                   v_max, vel_rule, dh, error)
+            if head_prog:   # heading := degrees; Dh and aim from it (eq. 10)
+                hd = blk[_R_DEG, i]
+                d = blk[_R_DIST, i]
+                blk[_R_HEAD, i] = hd
+                blk[_R_DH, i] = 1 - d * (1 - hd) if error else d * hd
+                blk[_R_AIM, i] = blk[_R_DH, i] if dh else hd
+    # Step 4-5: eq. 12-14 over the admissible samples, G and the choice (score_kernel).
+    mask = np.empty(S, np.bool_)
+    for i in range(S):
+        mask[i] = not (flags[0, i] or flags[1, i])
+    norm = np.empty((4, S))
+    scores = np.empty(S)
+    chosen = score_kernel(blk[0:4], mask, v, om, w, use_sum != 0, norm, scores)
+    for r in range(4):
+        for i in range(S):
+            blk[_R_NORM + r, i] = norm[r, i]
+    for i in range(S):
+        blk[_R_SCORE, i] = scores[i]
+    cv = cmds[chosen, 0] if chosen >= 0 else bv
+    cw = cmds[chosen, 1] if chosen >= 0 else bw
+    traj = np.empty((1, K + 1, 3))
+    if integ == 1:
+        _euler(x0, y0, th0, cv, cw, dt, K, traj, 0)
+    else:
+        for kk in range(K + 1):
+            px, py, pt = _arc(x0, y0, th0, cv, cw, float(kk) * dt)
+            traj[0, kk, 0] = px
+            traj[0, kk, 1] = py
+            traj[0, kk, 2] = pt
+    return cmds, end, blk, flags, traj[0], win, brake, chosen
+
+
+_CONFIGS: dict = {}
+
+
+def _config(weights, settings):
+    """The fused step's constants of one (weights, settings) pair, cached by identity (both are
+    frozen dataclasses, kept referenced so that the ids stay theirs); None when the fused step
+    does not cover the configuration."""
+    key = (id(weights), id(settings))
+    hit = _CONFIGS.get(key)
+    if hit is not None and hit[0] is weights and hit[1] is settings:
+        return hit[2]
+    from .search import check_rules, default_gap_cap
+    if not settings.program_rules:
+        rules = 0
+    elif settings.clearance_rule == "end" and settings.admissibility == "end_braking":
+        rules = 1
+        check_rules(weights, settings)
+    else:
+        rules = -1      # the mixed rules: numpy assembly (formulations.search)
+    supported = rules >= 0 and not (weights.progress > 0 and settings.progress_mode == "mean")
+    cfg = None
+    if supported:
+        ip = np.array([settings.grid_rule == "program", settings.integrator == "euler", rules,
+                       ("printed", "angle", "off").index(settings.omega_rule),
+                       settings.normalisation == "sum", weights.heading_term == "dh",
+                       weights.reading == "error", weights.velocity_rule == "forward",
+                       settings.heading_rule == "program", settings.horizon_steps,
+                       -1 if settings.n_v is None else settings.n_v,
+                       -1 if settings.n_omega is None else settings.n_omega], dtype=np.int64)
+        fp = np.array([settings.dt, settings.horizon, settings.dv, settings.domega,
+                       settings.collision_margin, weights.safe_distance,
+                       default_gap_cap(weights, settings), settings.clearance_cap])
+        w = np.array((weights.alpha, weights.beta, weights.gamma) + (
+            (weights.progress,) if weights.progress > 0 else ()), dtype=float)
+        cfg = (ip, fp, w, settings.prediction == "constant_velocity", rules == 1)
+    if len(_CONFIGS) > 64:
+        _CONFIGS.clear()
+    _CONFIGS[key] = (weights, settings, cfg)
+    return cfg
+
+
+_NO_CAP = np.empty(0)
+_NO_OBSTACLE = np.empty(0)
+_NO_MOVING = np.zeros(0, np.bool_)
+_ROWS = {"heading": _R_HEAD, "goal_distance_ratio": _R_DIST, "weighted_heading": _R_DH,
+         "clearance": _R_CLEAR, "velocity": _R_VEL, "progress": _R_PROG, "aim": _R_AIM,
+         "heading_deg": _R_DEG}
+
+
+def fused_search(pose, velocity, goal, start, centers, radii, limits, weights, settings,
+                 velocities, robot_radius, gap_cap):
+    """:func:`formulations.search.window_search` in one compiled call, or None when the
+    configuration is not covered (then the caller takes the numpy assembly).
+
+    Covered: both grids, both integrators, both predictions, every ω rule, normalisation,
+    heading term, reading and velocity rule, the per-sample cap, and the project's rules
+    (swept clearance, V_m) or the program's (end clearance and end braking, either heading).
+    Not covered: ``progress_mode="mean"`` with a progress weight, the goal approach once it
+    is active (within ``approach_radius``), and the mixed rules.
+    """
+    cfg = _config(weights, settings)
+    if cfg is None:
+        return None
+    ip, fp, w, predict, program = cfg
+    st = np.empty(10)
+    st[0:3] = pose
+    st[3:5] = velocity
+    st[5:7] = goal
+    st[7:9] = start
+    st[9] = robot_radius
+    R = settings.approach_radius
+    if R is not None and math.hypot(st[5] - st[0], st[6] - st[1]) < R:
+        return None
+    lim = np.array([limits.v_min, limits.v_max, limits.omega_max, limits.linear_accel,
+                    limits.angular_accel], dtype=float)
+    c = np.asarray(centers, dtype=float).reshape(-1, 2)
+    n = c.shape[0]
+    if n:
+        cx, cy = _arr(c[:, 0]), _arr(c[:, 1])
+        rho = np.asarray(radii, dtype=float).reshape(-1)
+        if not program:   # inflated by the robot and the margin (_evaluate_project)
+            rho = rho + (robot_radius + settings.collision_margin)
+        else:
+            rho = _arr(rho)
+        if predict and velocities is not None:
+            u = np.asarray(velocities, dtype=float).reshape(-1, 2)
+            vx, vy = _arr(u[:, 0]), _arr(u[:, 1])
+            moving = (vx != 0.0) | (vy != 0.0)
+        else:
+            vx = vy = np.zeros(n)
+            moving = np.zeros(n, np.bool_)
+    else:
+        cx = cy = rho = vx = vy = _NO_OBSTACLE
+        moving = _NO_MOVING
+    caps = _NO_CAP
+    if gap_cap is not None and not program:   # the program's end clearance takes no cap
+        caps = np.array(gap_cap, dtype=float, ndmin=1)
+        if np.isnan(caps).any():
+            raise ValueError("gap_cap must not contain NaN")
+    cmds, end, blk, flags, traj, win, brake, chosen = fused_kernel(
+        st, lim, ip, fp, w, cx, cy, rho, vx, vy, moving, caps)
+    if caps.size and np.ndim(gap_cap) and caps.shape != (cmds.shape[0],):
+        raise ValueError(f"gap_cap must be a scalar or one value per sample, shape "
+                         f"({cmds.shape[0]},); got shape {np.shape(gap_cap)}")
+    return cmds, end, blk, flags, traj, win, brake, int(chosen), program
+
+
 def _require():
     if not available():
         raise ImportError("the compiled window-search backend needs numba "
@@ -431,5 +878,22 @@ def warmup() -> bool:
     sampled_gaps(positions, v, 0.1, centers, np.array([[0.1, 0.0]]), rho, 0.9)
     score_select(np.ones((3, 2)), np.array([True, False]), np.array([[0.5, 0.0], [0.2, 0.1]]),
                  np.array([0.4, 0.3, 0.4]), True)
+    from types import SimpleNamespace
+
+    from .costs import ObjectiveWeights
+    from .search import SearchSettings
+    lim = SimpleNamespace(v_min=0.0, v_max=1.0, omega_max=1.0, linear_accel=1.0,
+                          angular_accel=1.0)
+    weights = ObjectiveWeights(alpha=0.4, beta=0.3, gamma=0.4, heading_term="heading",
+                               reading="paper", safe_distance=1.0, progress=0.0,
+                               velocity_rule="affine")
+    settings = SearchSettings(dt=0.1, horizon_steps=3, dv=0.5, domega=0.5, normalisation="sum",
+                              integrator="exact", prediction="constant_velocity",
+                              omega_rule="printed", collision_margin=0.0, progress_mode="end",
+                              clearance_rule="swept", clearance_cap=1.0,
+                              admissibility="window", grid_rule="window", heading_rule="eq7")
+    fused_search([0.0, 0.0, 0.0], [0.5, 0.0], [1.0, 1.0], [0.0, 0.0], centers, rho, lim,
+                 weights, settings, np.array([[0.1, 0.0]]), 0.1, None)
+    _CONFIGS.clear()
     _WARM = True
     return True

@@ -45,6 +45,18 @@ def _assert_same(a, b, where=""):
     for key in search.SCORED_TERMS:
         np.testing.assert_allclose(b.normalised[key], a.normalised[key], rtol=0, atol=1e-12,
                                    err_msg=f"{where} {key}")
+    assert tuple(a.terms) == tuple(b.terms), where
+    for key in a.terms:
+        np.testing.assert_allclose(b.terms[key], a.terms[key], rtol=0, atol=1e-12,
+                                   err_msg=f"{where} term {key}")
+    if a.feasible:
+        assert abs(a.objective - b.objective) <= 1e-12, where
+    assert a.window == b.window, where
+    np.testing.assert_array_equal(a.commands, b.commands, err_msg=where)
+    np.testing.assert_array_equal(a.braking_command, b.braking_command, err_msg=where)
+    for key in ("end_poses", "trajectory"):
+        np.testing.assert_allclose(getattr(b, key), getattr(a, key), rtol=0, atol=1e-12,
+                                   err_msg=f"{where} {key}")
 
 
 def _both(*args, **kwargs):
@@ -118,8 +130,17 @@ def test_fixture_episodes_choose_identical_commands(planner, preset, fixture, mo
 
 # -- random observations ------------------------------------------------------------------
 
+RULES = {"project": dict(clearance_rule="swept", admissibility="window", heading_rule="eq7"),
+         "program": dict(clearance_rule="end", admissibility="end_braking",
+                         heading_rule="program"),
+         "program-eq7": dict(clearance_rule="end", admissibility="end_braking",
+                             heading_rule="eq7"),
+         "mixed": dict(clearance_rule="swept", admissibility="end_braking",
+                       heading_rule="program")}
+
+
 def _random_case(seed, reverse, prediction, dynamics, omega_rule, normalisation, progress,
-                 edwa):
+                 edwa, rules="project", grid="window", velocity_rule="affine", approach=False):
     rng = np.random.default_rng(seed)
     v_min = -float(rng.uniform(0.1, 0.6)) if reverse else 0.0
     lim = SimpleNamespace(v_min=v_min, v_max=float(rng.uniform(0.5, 1.5)),
@@ -136,31 +157,47 @@ def _random_case(seed, reverse, prediction, dynamics, omega_rule, normalisation,
                        rng.uniform(-2, 12, (n, 2)))
     radii = rng.uniform(0.05, 0.8, n)
     velocities = rng.normal(0, 0.4, (n, 2)) * (rng.random(n) < 0.6)[:, None]
+    program = rules != "project"
+    reading = "paper" if program and RULES[rules]["heading_rule"] == "program" and edwa \
+        else ("paper", "error")[int(rng.integers(2))]
     weights = paper.weights(alpha=float(rng.uniform(0, 1)), beta=float(rng.uniform(0, 1)),
-                               gamma=float(rng.uniform(0, 1)),
-                               heading_term="dh" if edwa else "heading",
-                               reading=("paper", "error")[int(rng.integers(2))],
-                               safe_distance=float(rng.uniform(0.2, 2.0)),
-                               progress=float(rng.uniform(0, 1)) if progress else 0.0)
+                            gamma=float(rng.uniform(0, 1)),
+                            heading_term="dh" if edwa else "heading", reading=reading,
+                            safe_distance=float(rng.uniform(0.2, 2.0)),
+                            progress=float(rng.uniform(0, 1)) if progress else 0.0,
+                            velocity_rule=velocity_rule)
+    goal = rng.uniform(0, 10, 2)
+    if approach and rng.random() < 0.5:   # within the approach radius half of the time
+        goal = np.asarray(pose[:2]) + rng.normal(0, 0.3, 2)
+    grid_counts = {} if grid == "program" else dict(n_v=int(rng.integers(2, 30)),
+                                                    n_omega=int(rng.integers(2, 40)))
     s = paper.settings(dt=0.1, horizon_steps=int(rng.integers(1, 40)),
-                       n_v=int(rng.integers(2, 30)), n_omega=int(rng.integers(2, 40)),
                        normalisation=normalisation, integrator=dynamics, prediction=prediction,
                        omega_rule=omega_rule, collision_margin=float(rng.uniform(0, 0.1)),
-                       progress_mode=("end", "mean")[int(rng.integers(2))])
-    return (pose, velocity, rng.uniform(0, 10, 2), rng.uniform(0, 10, 2), centers, radii, lim,
+                       progress_mode=("end", "mean")[int(rng.integers(2))], grid_rule=grid,
+                       dv=float(rng.uniform(0.02, 0.3)), domega=float(rng.uniform(0.05, 0.6)),
+                       clearance_cap=float(rng.uniform(0.3, 2.0)),
+                       approach_radius=float(rng.uniform(0.2, 1.5)) if approach else None,
+                       **RULES[rules], **grid_counts)
+    return (pose, velocity, goal, rng.uniform(0, 10, 2), centers, radii, lim,
             weights, s), dict(velocities=velocities, robot_radius=float(rng.uniform(0, 0.4)))
 
 
 @needs_numba
-@settings(max_examples=150)
+@settings(max_examples=250)
 @given(seed=st.integers(0, 2**32 - 1), reverse=st.booleans(),
        prediction=st.sampled_from(PREDICTIONS), dynamics=st.sampled_from(("exact", "euler")),
        omega_rule=st.sampled_from(("printed", "angle", "off")),
-       normalisation=st.sampled_from(("sum", "none")), progress=st.booleans(), edwa=st.booleans())
+       normalisation=st.sampled_from(("sum", "none")), progress=st.booleans(), edwa=st.booleans(),
+       rules=st.sampled_from(tuple(RULES)), grid=st.sampled_from(("window", "program")),
+       velocity_rule=st.sampled_from(("affine", "forward")), approach=st.booleans())
 def test_random_observations_choose_identical_commands(seed, reverse, prediction, dynamics,
-                                                       omega_rule, normalisation, progress, edwa):
+                                                       omega_rule, normalisation, progress, edwa,
+                                                       rules, grid, velocity_rule, approach):
+    """Every option combination: the fused step where it covers it (the rest falls back to
+    the numpy assembly with compiled gaps), the numpy reference's result."""
     args, kwargs = _random_case(seed, reverse, prediction, dynamics, omega_rule, normalisation,
-                                progress, edwa)
+                                progress, edwa, rules, grid, velocity_rule, approach)
     a, b = _both(*args, **kwargs)
     _assert_same(a, b, f"seed {seed}")
 
@@ -228,9 +265,9 @@ def test_warmup_compiles_every_specialisation_a_search_uses():
     """No search compiles a new specialisation after warmup() (no compile in a timed step)."""
     search_kernel.warmup()
     kernels = (search_kernel.static_kernel, search_kernel.sampled_kernel,
-               search_kernel.score_kernel)
+               search_kernel.score_kernel, search_kernel.fused_kernel)
     before = [len(k.signatures) for k in kernels]
-    assert before == [1, 1, 1]
+    assert before[-1] == 1 and min(before) >= 1
     for seed, combo in enumerate([(False, "static", "exact", "printed", "sum", False, False),
                                   (True, "constant_velocity", "exact", "angle", "none", True,
                                    True),
@@ -273,3 +310,13 @@ def test_a_scalar_cap_is_broadcast_and_a_wrong_shape_is_refused():
     _assert_same(one, many)
     with pytest.raises(ValueError, match="gap_cap must be a scalar or one value per sample"):
         window_search(*args, backend="numpy", gap_cap=np.zeros(n + 1), **kwargs)
+
+
+@needs_numba
+@pytest.mark.parametrize("preset", ["paper", "printed-values"])
+@pytest.mark.parametrize("planner", ["dwa", "edwa", "edwa-error"])
+def test_the_fused_step_covers_the_presets(preset, planner):
+    """Both presets' planners take the one-call compiled step (not the numpy assembly)."""
+    from edwa_opt import make_planner
+    p = make_planner(planner, preset=preset)
+    assert search_kernel._config(p._weights, p._settings) is not None
