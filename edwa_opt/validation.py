@@ -54,6 +54,19 @@ def observation_fault(observation) -> str:
     :data:`WORKSPACE_LIMIT` (1e155 once made Fatrop loop forever), would otherwise become a NaN
     command, a silent ``ok`` or a solver that never returns.
     """
+    # The common case in one pass (a planner checks every step): float64 arrays, all within
+    # the limit, radii positive. Anything else takes the per-array checks that name the fault.
+    try:
+        parts = [getattr(observation, name, None) for name in _OBSERVATION_ARRAYS]
+        if all(type(a) is np.ndarray and a.dtype == np.float64 for a in parts
+               if a is not None):
+            flat = np.concatenate([a.ravel() for a in parts if a is not None])
+            radii = parts[4]
+            if (not flat.size or -WORKSPACE_LIMIT <= flat.min() <= flat.max() <= WORKSPACE_LIMIT) \
+                    and (radii is None or not radii.size or radii.min() > 0):
+                return ""
+    except (TypeError, ValueError):
+        pass
     for name in _OBSERVATION_ARRAYS:
         value = getattr(observation, name, None)
         if value is None:

@@ -43,6 +43,7 @@ when a project rule needs them, and the scores and the choice.
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Mapping
@@ -407,7 +408,9 @@ def _kernel(backend: str):
         return None
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-    from . import search_kernel
+    search_kernel = sys.modules.get("formulations.search_kernel")
+    if search_kernel is None:   # imported once (it imports numba); then a dict look-up
+        from . import search_kernel
     if search_kernel.available():
         return search_kernel
     if backend == "numba":

@@ -348,19 +348,55 @@ def _arc(x, y, th, v, w, t):
 @_jit
 def _euler(x0, y0, th0, v, w, dt, K, pos, i):
     # formulations.dynamics.rollout(integrator="euler"): θ_k = θ₀ + ω·(k·dt), the position
-    # summed in order (cumsum) from the headings of steps 0 … k−1.
+    # summed in order (cumsum) from the headings of steps 0 … k−1; cos/sin θ_k by rotating
+    # by ω·dt each step (two calls a sample instead of two a step; rounding grows ~k ulp).
     ax = 0.0
     ay = 0.0
     pos[i, 0, 0] = x0
     pos[i, 0, 1] = y0
     pos[i, 0, 2] = th0
+    c = math.cos(th0)
+    s = math.sin(th0)
+    cb = math.cos(w * dt)
+    sb = math.sin(w * dt)
+    vdt = v * dt
     for kk in range(K):
-        th = th0 + w * (float(kk) * dt)
-        ax += v * dt * math.cos(th)
-        ay += v * dt * math.sin(th)
+        ax += vdt * c
+        ay += vdt * s
+        c, s = c * cb - s * sb, s * cb + c * sb
         pos[i, kk + 1, 0] = x0 + ax
         pos[i, kk + 1, 1] = y0 + ay
         pos[i, kk + 1, 2] = th0 + w * (float(kk + 1) * dt)
+
+
+@_jit
+def _arc_column(c0, s0, w, t):
+    # arc_pose (formulations.dynamics) for one ω, whatever v: with the half angle ωt/2,
+    # sinc(ωt/2) (the chord's factor: the end position is p₀ + v·t·sinc·(cos, sin)(θ₀ + ωt/2)),
+    # and cos/sin of the chord direction θ₀ + ωt/2 and of the end heading θ₀ + ωt by the
+    # addition formulas from cos/sin θ₀: two trigonometric calls per grid column instead of
+    # five per sample; the same pose to a few ulp.
+    half = w * t / 2
+    sh = math.sin(half)
+    ch = math.cos(half)
+    sinc = sh / half if half != 0.0 else 1.0
+    c1 = c0 * ch - s0 * sh
+    s1 = s0 * ch + c0 * sh
+    return sinc, c1, s1, c1 * ch - s1 * sh, s1 * ch + c1 * sh
+
+
+@_jit
+def _euler_column(th0, w, dt, K):
+    # rollout(integrator="euler")'s end pose for one ω: x_K = x₀ + v·dt·Σ_{k<K} cos θ_k with
+    # θ_k = θ₀ + ω·(k·dt), the sum in closed form (Lagrange's identity
+    # Σ cos(a + k·b) = sin(K·b/2)/sin(b/2)·cos(a + (K−1)·b/2)), the cumulative sum's value to
+    # K ulp; returns the two sums and cos/sin of the end heading θ_K.
+    b2 = w * dt / 2
+    sb = math.sin(b2)
+    ratio = float(K) if sb == 0.0 else math.sin(K * b2) / sb
+    mid = th0 + (K - 1) * b2
+    th = th0 + w * (float(K) * dt)
+    return ratio * math.cos(mid), ratio * math.sin(mid), math.cos(th), math.sin(th)
 
 
 @_jit
@@ -417,16 +453,22 @@ def _program_axis(lo, hi, step):
 
 
 @_jit
-def _terms(blk, i, x, y, th, v, l, gx, gy, span, L, v_min, v_max, vel_rule, dh, error):
-    # formulations.costs.objective_terms at the end pose (x, y, θ): eq. 7's heading
-    # (heading_error: the bearing's angle to θ wrapped by atan2(sin, cos)), eq. 11's Dist,
-    # eq. 10's Dh (``reading``), eq. 6's dist = min(max(l/L, 0), 1), eq. 8's vel (``rule``),
-    # the progress 1 − Dist floored at 0 (floored_progress), and aim.
-    bearing = math.atan2(gy - y, gx - x)
-    a = bearing - th
-    err = abs(math.atan2(math.sin(a), math.cos(a)))
+def _terms(blk, i, x, y, th, ce, se, v, l, gx, gy, span, L, v_min, v_max, vel_rule, dh,
+           error):
+    # formulations.costs.objective_terms at the end pose (x, y, θ), cos θ = ce, sin θ = se:
+    # eq. 7's heading (heading_error, the angle between the heading and the goal's bearing in
+    # [0, π], here atan2(|h × g|, h · g) of the two directions: one call instead of three),
+    # eq. 11's Dist, eq. 10's Dh (``reading``), eq. 6's dist = min(max(l/L, 0), 1), eq. 8's
+    # vel (``rule``), the progress 1 − Dist floored at 0 (floored_progress), and aim.
+    dx = gx - x
+    dy = gy - y
+    if dx == 0.0 and dy == 0.0:   # on the goal: atan2(0, 0) = 0 is the bearing, as numpy's
+        a = -th
+        err = abs(math.atan2(math.sin(a), math.cos(a)))
+    else:
+        err = math.atan2(abs(ce * dy - se * dx), ce * dx + se * dy)
     h = 1 - err / math.pi
-    d = (math.sqrt((gx - x) * (gx - x) + (gy - y) * (gy - y)) - 0.0) / span
+    d = math.sqrt(dx * dx + dy * dy) / span
     blk[_R_HEAD, i] = h
     blk[_R_DIST, i] = d
     blk[_R_DH, i] = 1 - d * (1 - h) if error else d * h
@@ -444,11 +486,17 @@ def _terms(blk, i, x, y, th, v, l, gx, gy, span, L, v_min, v_max, vel_rule, dh, 
 
 
 @_jit
-def fused_kernel(st, lim, ip, fp, w, cx, cy, rho, vx, vy, moving, gap_cap):
-    """One window search (no approach, the end progress): see :func:`fused_search`."""
+def fused_kernel(st, ip, fp, w, obs, gap_cap):
+    """One window search (no approach, the end progress): see :func:`fused_search`.
+
+    ``st``: pose, velocity, goal, start, robot radius and the five limits; ``obs``: rows
+    x, y, ρ, u_x, u_y, moving (0/1) of the discs; ``ip``, ``fp``, ``w``: the configuration's
+    constants (:func:`_config`)."""
     x0, y0, th0, v0, w0 = st[0], st[1], st[2], st[3], st[4]
     gx, gy, sx, sy, r_robot = st[5], st[6], st[7], st[8], st[9]
-    v_min, v_max, om_max, acc, alpha = lim[0], lim[1], lim[2], lim[3], lim[4]
+    v_min, v_max, om_max, acc, alpha = st[10], st[11], st[12], st[13], st[14]
+    cx, cy, rho, vx, vy = obs[0], obs[1], obs[2], obs[3], obs[4]
+    moving = obs[5] != 0.0
     grid, integ, rules, omega_rule, use_sum = ip[0], ip[1], ip[2], ip[3], ip[4]
     dh, error, vel_rule, head_prog, K = ip[5], ip[6], ip[7], ip[8], ip[9]
     n_v, n_w = ip[10], ip[11]
@@ -501,9 +549,25 @@ def fused_kernel(st, lim, ip, fp, w, cx, cy, rho, vx, vy, moving, gap_cap):
     n_moving = 0
     for j in range(n):
         n_moving += moving[j]
-    need_pos = integ == 1 or (rules == 0 and n_moving > 0)
+    # The whole rollout only where the time grid needs it (the project's rules with the Euler
+    # polyline or moving discs); the program's rules need the end poses alone.
+    need_pos = rules == 0 and (integ == 1 or n_moving > 0)
     pos = np.empty((S if need_pos else 0, K + 1, 3))
+    c0 = math.cos(th0)
+    s0 = math.sin(th0)
+    ce = np.empty(S)     # cos / sin of the end headings
+    se = np.empty(S)
+    # What depends on ω alone, once per grid column (v-major grid: sample a·n_ω + b).
+    nw = ws.size
+    col = np.empty((5, nw))
+    for b in range(nw):
+        if integ == 1:
+            col[0, b], col[1, b], col[3, b], col[4, b] = _euler_column(th0, ws[b], dt, K)
+        else:
+            col[2, b], col[0, b], col[1, b], col[3, b], col[4, b] = _arc_column(c0, s0,
+                                                                             ws[b], T)
     for i in range(S):
+        b = i % nw
         if need_pos:
             if integ == 1:
                 _euler(x0, y0, th0, v[i], om[i], dt, K, pos, i)
@@ -513,12 +577,17 @@ def fused_kernel(st, lim, ip, fp, w, cx, cy, rho, vx, vy, moving, gap_cap):
                     pos[i, kk, 0] = px
                     pos[i, kk, 1] = py
                     pos[i, kk, 2] = pt
-        if integ == 1:
-            end[i, 0], end[i, 1], end[i, 2] = pos[i, K, 0], pos[i, K, 1], pos[i, K, 2]
-        elif rules == 0:   # the exact end pose at T, as _evaluate_project takes it
-            end[i, 0], end[i, 1], end[i, 2] = _arc(x0, y0, th0, v[i], om[i], T)
-        else:              # the program's rollout end (t = K·dt)
-            end[i, 0], end[i, 1], end[i, 2] = _arc(x0, y0, th0, v[i], om[i], float(K) * dt)
+        if integ == 1:      # x₀ + v·dt·Σ cos θ_k
+            end[i, 0] = x0 + v[i] * dt * col[0, b]
+            end[i, 1] = y0 + v[i] * dt * col[1, b]
+            end[i, 2] = th0 + om[i] * (float(K) * dt)
+        else:               # x₀ + (v·T)·sinc·cos(θ₀ + ωT/2), the end at T = K·dt
+            step = v[i] * T * col[2, b]
+            end[i, 0] = x0 + step * col[0, b]
+            end[i, 1] = y0 + step * col[1, b]
+            end[i, 2] = th0 + om[i] * T
+        ce[i] = col[3, b]
+        se[i] = col[4, b]
     if rules == 0:
         # Steps 2-3 by the project's rules (formulations.search._evaluate_project): the
         # per-sample cap, the closed-form arcs for static discs, the time grid for the rest.
@@ -595,19 +664,31 @@ def fused_kernel(st, lim, ip, fp, w, cx, cy, rho, vx, vy, moving, gap_cap):
             l = min(gap[i], cap[i]) + margin      # l of eq. 6, saturated at L
             blk[_R_GAP, i] = l
             blk[_R_CONTACT, i] = contact[i]
-            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], v[i], l, gx, gy, span, L, v_min,
-                   v_max, vel_rule, dh, error)
+            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], ce[i], se[i], v[i], l, gx, gy,
+                   span, L, v_min, v_max, vel_rule, dh, error)
     else:
         # The program's rules (formulations.program_rules.evaluate_program_samples): the end
         # clearance capped (end_clearance), the discrete braking distance (braking_distance),
         # "clearance > braking distance" (braking_admissible_end), and its heading in degrees.
         stp = acc * dt
+        ecx = np.empty(n)      # the discs at the horizon's end (static ones: + 0)
+        ecy = np.empty(n)
+        far = np.empty(n)      # squared centre distance beyond which a disc is past the cap
+        for j in range(n):
+            ecx[j] = cx[j] + T * vx[j]
+            ecy[j] = cy[j] + T * vy[j]
+            reach = end_cap + rho[j] + r_robot
+            far[j] = (reach + 1e-9 * (1.0 + reach)) ** 2
         for i in range(S):
             c = np.inf
             for j in range(n):
-                ecx = cx[j] + T * vx[j]      # the obstacles at the horizon's end (static: +0)
-                ecy = cy[j] + T * vy[j]
-                c = min(c, math.hypot(end[i, 0] - ecx, end[i, 1] - ecy) - rho[j] - r_robot)
+                dx = end[i, 0] - ecx[j]
+                dy = end[i, 1] - ecy[j]
+                d2 = dx * dx + dy * dy
+                if d2 > far[j]:     # its clearance exceeds the cap: min(…, cap) drops it
+                    continue
+                # ‖p − c‖ − r − r_robot (surface_distance; √ instead of hypot: ≤ 1 ulp)
+                c = min(c, math.sqrt(d2) - rho[j] - r_robot)
             c = min(c, end_cap)
             speed = abs(v[i])
             nb = float(math.ceil(speed / stp))
@@ -616,8 +697,8 @@ def fused_kernel(st, lim, ip, fp, w, cx, cy, rho, vx, vy, moving, gap_cap):
             flags[1, i] = (not flags[0, i]) and not (c > bd)
             blk[_R_GAP, i] = c
             blk[_R_CONTACT, i] = np.inf
-            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], v[i], c, gx, gy, span, L, v_min,
-                   v_max, vel_rule, dh, error)
+            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], ce[i], se[i], v[i], c, gx, gy,
+                   span, L, v_min, v_max, vel_rule, dh, error)
             if head_prog:   # heading := degrees; Dh and aim from it (eq. 10)
                 hd = blk[_R_DEG, i]
                 d = blk[_R_DIST, i]
@@ -692,8 +773,6 @@ def _config(weights, settings):
 
 
 _NO_CAP = np.empty(0)
-_NO_OBSTACLE = np.empty(0)
-_NO_MOVING = np.zeros(0, np.bool_)
 _ROWS = {"heading": _R_HEAD, "goal_distance_ratio": _R_DIST, "weighted_heading": _R_DH,
          "clearance": _R_CLEAR, "velocity": _R_VEL, "progress": _R_PROG, "aim": _R_AIM,
          "heading_deg": _R_DEG}
@@ -714,7 +793,7 @@ def fused_search(pose, velocity, goal, start, centers, radii, limits, weights, s
     if cfg is None:
         return None
     ip, fp, w, predict, program = cfg
-    st = np.empty(10)
+    st = np.empty(15)
     st[0:3] = pose
     st[3:5] = velocity
     st[5:7] = goal
@@ -723,34 +802,28 @@ def fused_search(pose, velocity, goal, start, centers, radii, limits, weights, s
     R = settings.approach_radius
     if R is not None and math.hypot(st[5] - st[0], st[6] - st[1]) < R:
         return None
-    lim = np.array([limits.v_min, limits.v_max, limits.omega_max, limits.linear_accel,
-                    limits.angular_accel], dtype=float)
+    st[10] = limits.v_min
+    st[11] = limits.v_max
+    st[12] = limits.omega_max
+    st[13] = limits.linear_accel
+    st[14] = limits.angular_accel
     c = np.asarray(centers, dtype=float).reshape(-1, 2)
     n = c.shape[0]
+    obs = np.zeros((6, n))
     if n:
-        cx, cy = _arr(c[:, 0]), _arr(c[:, 1])
-        rho = np.asarray(radii, dtype=float).reshape(-1)
+        obs[0:2] = c.T
+        obs[2] = radii
         if not program:   # inflated by the robot and the margin (_evaluate_project)
-            rho = rho + (robot_radius + settings.collision_margin)
-        else:
-            rho = _arr(rho)
+            obs[2] += robot_radius + settings.collision_margin
         if predict and velocities is not None:
-            u = np.asarray(velocities, dtype=float).reshape(-1, 2)
-            vx, vy = _arr(u[:, 0]), _arr(u[:, 1])
-            moving = (vx != 0.0) | (vy != 0.0)
-        else:
-            vx = vy = np.zeros(n)
-            moving = np.zeros(n, np.bool_)
-    else:
-        cx = cy = rho = vx = vy = _NO_OBSTACLE
-        moving = _NO_MOVING
+            obs[3:5] = np.asarray(velocities, dtype=float).reshape(-1, 2).T
+            obs[5] = (obs[3] != 0.0) | (obs[4] != 0.0)
     caps = _NO_CAP
     if gap_cap is not None and not program:   # the program's end clearance takes no cap
         caps = np.array(gap_cap, dtype=float, ndmin=1)
         if np.isnan(caps).any():
             raise ValueError("gap_cap must not contain NaN")
-    cmds, end, blk, flags, traj, win, brake, chosen = fused_kernel(
-        st, lim, ip, fp, w, cx, cy, rho, vx, vy, moving, caps)
+    cmds, end, blk, flags, traj, win, brake, chosen = fused_kernel(st, ip, fp, w, obs, caps)
     if caps.size and np.ndim(gap_cap) and caps.shape != (cmds.shape[0],):
         raise ValueError(f"gap_cap must be a scalar or one value per sample, shape "
                          f"({cmds.shape[0]},); got shape {np.shape(gap_cap)}")

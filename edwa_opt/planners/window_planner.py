@@ -14,6 +14,7 @@ formulations dataclasses the search takes, :class:`~formulations.costs.Objective
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -137,7 +138,7 @@ class WindowSearchPlanner:
         except ArithmeticError as exc:  # numerical failure: brake, never raise in the loop
             return self._brake(observation, PlanStatus.SOLVER_FAILURE,
                                f"window search failed ({exc!r}): braking", t0)
-        if not np.all(np.isfinite(res.command)):
+        if not (math.isfinite(res.command[0]) and math.isfinite(res.command[1])):
             return self._brake(observation, PlanStatus.SOLVER_FAILURE,
                                "window search gave a non-finite command: braking", t0)
         n = res.n_samples

@@ -46,8 +46,10 @@ def _assert_same(a, b, where=""):
         np.testing.assert_allclose(b.normalised[key], a.normalised[key], rtol=0, atol=1e-12,
                                    err_msg=f"{where} {key}")
     assert tuple(a.terms) == tuple(b.terms), where
+    # Raw terms and poses to 1e-12 relative to max(1, |value|): degrees (heading_deg, up to
+    # 180) and accumulated headings carry numpy's own rounding at their scale.
     for key in a.terms:
-        np.testing.assert_allclose(b.terms[key], a.terms[key], rtol=0, atol=1e-12,
+        np.testing.assert_allclose(b.terms[key], a.terms[key], rtol=1e-12, atol=1e-12,
                                    err_msg=f"{where} term {key}")
     if a.feasible:
         assert abs(a.objective - b.objective) <= 1e-12, where
@@ -55,7 +57,7 @@ def _assert_same(a, b, where=""):
     np.testing.assert_array_equal(a.commands, b.commands, err_msg=where)
     np.testing.assert_array_equal(a.braking_command, b.braking_command, err_msg=where)
     for key in ("end_poses", "trajectory"):
-        np.testing.assert_allclose(getattr(b, key), getattr(a, key), rtol=0, atol=1e-12,
+        np.testing.assert_allclose(getattr(b, key), getattr(a, key), rtol=1e-12, atol=1e-12,
                                    err_msg=f"{where} {key}")
 
 
