@@ -136,50 +136,68 @@ def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, cx, cy, rho, c
         contact[i] = c_min
 
 
+_CHUNK = 5     # segments per bounding disc of the time-grid culling
+
+
 @_jit
-def polyline_pair(pos, i, cx, cy, vx, vy, dt, rho):
-    # polyline_gap for one (sample, obstacle) pair, operation for operation.
+def polyline_pair(pos, i, cx, cy, vx, vy, dt, rho, use, nch):
+    # polyline_gap for one (sample, obstacle) pair, operation for operation, over the chunks
+    # of _CHUNK segments with use[q] (the others cannot come within the cap, see
+    # sampled_kernel: they change neither the saturated gap nor the first contact).
     K = pos.shape[1] - 1
-    ax = pos[i, 0, 0] - cx
-    ay = pos[i, 0, 1] - cy
     rr = rho * rho
     d2_min = np.inf
     first = np.inf
-    for kk in range(K):
-        t1 = dt * float(kk + 1)
-        bx = pos[i, kk + 1, 0] - (cx + vx * t1)
-        by = pos[i, kk + 1, 1] - (cy + vy * t1)
-        dx = bx - ax
-        dy = by - ay
-        dd = dx * dx + dy * dy
-        ad = ax * dx + ay * dy
-        aa = ax * ax + ay * ay
-        # t = clip(−ad/dd, 0, 1) (0 when the relative position does not move), with the
-        # division only where it is not clipped: the same t, hence the same d².
-        if ad >= 0.0:
-            d2 = aa
-        elif -ad >= dd:
-            d2 = max(aa + (2.0 * ad + dd), 0.0)
-        else:
-            t = min(max(-ad / dd, 0.0), 1.0)
-            d2 = max(aa + t * (2.0 * ad + t * dd), 0.0)
-        d2_min = min(d2_min, d2)
-        # The first contact: a later segment cannot start before this one's entry (≥ its k),
-        # so once found the root is no longer needed.
-        if first == np.inf:
-            cc = aa - rr
-            if cc <= 0.0:
-                first = float(kk)
-            elif dd > 0.0:
-                disc = ad * ad - dd * cc
-                if disc >= 0.0:
-                    root = (-ad - math.sqrt(disc)) / dd
-                    if root >= 0.0 and root <= 1.0:
-                        first = float(kk) + root
-        ax = bx
-        ay = by
-    if first == np.inf and ax * ax + ay * ay <= rr:
+    ax = pos[i, 0, 0] - cx
+    ay = pos[i, 0, 1] - cy
+    done_last = K == 0
+    for q in range(nch):
+        if not use[q]:
+            continue
+        k0 = q * _CHUNK
+        k1 = min(K, k0 + _CHUNK)
+        if k0 > 0:     # the chunk's first vertex, as the previous segment's end computes it
+            t0 = dt * float(k0)
+            ax = pos[i, k0, 0] - (cx + vx * t0)
+            ay = pos[i, k0, 1] - (cy + vy * t0)
+        for kk in range(k0, k1):
+            t1 = dt * float(kk + 1)
+            bx = pos[i, kk + 1, 0] - (cx + vx * t1)
+            by = pos[i, kk + 1, 1] - (cy + vy * t1)
+            dx = bx - ax
+            dy = by - ay
+            dd = dx * dx + dy * dy
+            ad = ax * dx + ay * dy
+            aa = ax * ax + ay * ay
+            # t = clip(−ad/dd, 0, 1) (0 when the relative position does not move), with the
+            # division only where it is not clipped: the same t, hence the same d².
+            if ad >= 0.0:
+                d2 = aa
+            elif -ad >= dd:
+                d2 = max(aa + (2.0 * ad + dd), 0.0)
+            else:
+                t = min(max(-ad / dd, 0.0), 1.0)
+                d2 = max(aa + t * (2.0 * ad + t * dd), 0.0)
+            d2_min = min(d2_min, d2)
+            # The first contact: a later segment cannot start before this one's entry (≥ its
+            # k), so once found the root is no longer needed.
+            if first == np.inf:
+                cc = aa - rr
+                if cc <= 0.0:
+                    first = float(kk)
+                elif dd > 0.0:
+                    disc = ad * ad - dd * cc
+                    if disc >= 0.0:
+                        root = (-ad - math.sqrt(disc)) / dd
+                        if root >= 0.0 and root <= 1.0:
+                            first = float(kk) + root
+            ax = bx
+            ay = by
+        done_last = k1 == K
+    if first == np.inf and done_last and ax * ax + ay * ay <= rr:
         first = float(K)
+    if d2_min == np.inf and K == 0:
+        d2_min = ax * ax + ay * ay
     return math.sqrt(d2_min) - rho, first
 
 
@@ -187,22 +205,58 @@ def polyline_pair(pos, i, cx, cy, vx, vy, dt, rho):
 def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
     S = pos.shape[0]
     n = cx.size
-    T = dt * (pos.shape[1] - 1)
+    K = pos.shape[1] - 1
+    T = dt * K
+    nch = (K + _CHUNK - 1) // _CHUNK
+    mx = np.empty(max(nch, 1))     # per chunk: a vertex near its middle, the largest
+    my = np.empty(max(nch, 1))     # distance from it to the chunk's vertices, its time and
+    mr = np.empty(max(nch, 1))     # the largest time from it to the chunk's instants
+    mt = np.empty(max(nch, 1))
+    mh = np.empty(max(nch, 1))
+    use = np.empty(max(nch, 1), np.bool_)
     for i in range(S):
         speed = abs(v[i])
         g_min = cap[i]
         skip_i = max(cap[i], 0.0)     # floored at 0: no contact is dropped
         c_min = np.inf
+        for q in range(nch):
+            k0 = q * _CHUNK
+            k1 = min(K, k0 + _CHUNK)
+            km = (k0 + k1) // 2
+            mx[q] = pos[i, km, 0]
+            my[q] = pos[i, km, 1]
+            r = 0.0
+            for kk in range(k0, k1 + 1):
+                ddx = pos[i, kk, 0] - mx[q]
+                ddy = pos[i, kk, 1] - my[q]
+                r = max(r, math.sqrt(ddx * ddx + ddy * ddy))
+            mr[q] = r
+            mt[q] = dt * km
+            mh[q] = dt * max(km - k0, k1 - km)
         for j in range(n):
             dx = pos[i, 0, 0] - cx[j]
             dy = pos[i, 0, 1] - cy[j]
             r0 = math.sqrt(dx * dx + dy * dy)
             # Nothing on the relative path comes nearer than r0 - T·(|v| + |u|): skip the
             # pair when that stays above the cap (its gap would saturate, no contact).
-            reach = T * (speed + math.sqrt(vx[j] * vx[j] + vy[j] * vy[j]))
+            u = math.sqrt(vx[j] * vx[j] + vy[j] * vy[j])
+            reach = T * (speed + u)
             if r0 - rho[j] - reach > skip_i + 1e-9 * (1.0 + r0 + reach):
                 continue
-            g, f = polyline_pair(pos, i, cx[j], cy[j], vx[j], vy[j], dt, rho[j])
+            # Per chunk: every relative position on it lies within mr + |u|·mh of the middle
+            # vertex's, so a chunk whose disc stays beyond ρ + cap neither comes nearer than
+            # the cap nor touches (the relative path is linear between instants: convex).
+            any_use = K == 0
+            for q in range(nch):
+                ox = mx[q] - (cx[j] + vx[j] * mt[q])
+                oy = my[q] - (cy[j] + vy[j] * mt[q])
+                dm = math.sqrt(ox * ox + oy * oy)
+                bound = mr[q] + u * mh[q]
+                use[q] = not (dm - bound - rho[j] > skip_i + 1e-9 * (1.0 + dm + bound))
+                any_use = any_use or use[q]
+            if not any_use:
+                continue
+            g, f = polyline_pair(pos, i, cx[j], cy[j], vx[j], vy[j], dt, rho[j], use, nch)
             g_min = min(g_min, g)
             c_min = min(c_min, f)
         gap[i] = g_min

@@ -46,10 +46,12 @@ def _assert_same(a, b, where=""):
         np.testing.assert_allclose(b.normalised[key], a.normalised[key], rtol=0, atol=1e-12,
                                    err_msg=f"{where} {key}")
     assert tuple(a.terms) == tuple(b.terms), where
-    # Raw terms and poses to 1e-12 relative to max(1, |value|): degrees (heading_deg, up to
-    # 180) and accumulated headings carry numpy's own rounding at their scale.
+    # Raw terms and poses to 1e-12 of their scale, max(1, max |value|): degrees (heading_deg
+    # and the program's heading, up to 180) and accumulated headings carry numpy's own
+    # rounding at that scale.
     for key in a.terms:
-        np.testing.assert_allclose(b.terms[key], a.terms[key], rtol=1e-12, atol=1e-12,
+        scale = max(1.0, float(np.max(np.abs(a.terms[key]), initial=0.0)))
+        np.testing.assert_allclose(b.terms[key], a.terms[key], rtol=0, atol=1e-12 * scale,
                                    err_msg=f"{where} term {key}")
     if a.feasible:
         assert abs(a.objective - b.objective) <= 1e-12, where
