@@ -30,6 +30,7 @@ Run ``python -m comparisons.bench_window [--quick] [--backends]`` or ``edwa-opt 
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from typing import Sequence
 
@@ -50,7 +51,7 @@ OBSTACLES = (10, 20, 50, 100, 200)
 REFERENCE = {"samples": 800, "obstacles": 20, "horizon_steps": 30}
 COLUMNS = ("case", "planner", "scene", "samples", "obstacles", "horizon_steps", "steps",
            "outcome", "backend", "median_ms", "p95_ms", "cpu_median_ms", "cpu_p95_ms",
-           "speedup", "us_per_sample", "ns_per_pair", "numpy_ref_us")
+           "speedup", "us_per_sample", "ns_per_pair", "target_ms", "target", "numpy_ref_us")
 
 
 def _numpy_reference(repeats: int = 2000) -> float:
@@ -183,70 +184,115 @@ def _paired(calls: dict, repeats: int) -> dict:
     return {b: (np.array(w), np.array(c)) for b, (w, c) in out.items()}
 
 
-def compare_backends(quick: bool = False, planner: str = "dwa") -> list[dict]:
-    """numpy vs compiled search time at the reference point and on the paper preset.
+TARGETS_MS = {"reference (exact)": 0.2, "paper preset": 0.05}
+"""Issue 13's targets for the compiled search, median CPU ms per step (``target`` column)."""
 
-    Returns no rows when numba is not installed.
+
+def _progress(enabled: bool):
+    """A one-line progress report on stderr (rewritten in place), or a no-op."""
+    if not enabled:
+        return lambda text: None
+    last = [0.0]
+
+    def say(text: str) -> None:
+        now = time.perf_counter()
+        if now - last[0] > 0.2:
+            last[0] = now
+            sys.stderr.write(f"\r\x1b[Kwindow bench: {text}")
+            sys.stderr.flush()
+    return say
+
+
+def _backend_configs(planner: str):
+    """(label, make_planner options, scene or None for the reference observation)."""
+    n_v, n_w = _counts(REFERENCE["samples"])
+    ref = dict(n_v=n_v, n_omega=n_w, horizon_steps=REFERENCE["horizon_steps"],
+               preset="printed-values")
+    return (("reference (exact)", dict(ref, integrator="exact"), None),
+            ("reference (euler)", dict(ref, integrator="euler"), None),
+            ("paper preset", dict(preset="paper"), "paper_scene_1"),
+            ("printed-values preset", dict(preset="printed-values"), "paper_scene_1"))
+
+
+def compare_backends(quick: bool = False, planner: str = "dwa",
+                     progress: bool = False) -> list[dict]:
+    """numpy vs compiled search time per configuration, the two interleaved call by call.
+
+    Configurations (:func:`_backend_configs`): the reference point (819 samples × 20
+    obstacles × 30 steps, one observation, repeated calls) with the exact arcs and with the
+    Euler polyline, and the closed loops of ``paper_scene_1`` under the ``paper`` and the
+    ``printed-values`` presets (each step searched by both backends; per-step medians over the
+    repeats, then median / p95 over the steps). ``speedup`` is the numpy CPU median over this
+    backend's; ``target_ms`` and ``target`` (met / not met) judge the compiled CPU median
+    against :data:`TARGETS_MS`. The kernels are compiled (or loaded) and every configuration
+    called once before any timing. Returns no rows when numba is not installed.
     """
     from formulations import search_kernel
     if not search_kernel.warmup():   # compiled (or loaded) here, outside the timed calls
         return []
+    say = _progress(progress)
     backends = ("numpy", "numba")
     rows = []
-
-    def emit(case, scene, samples, obstacles, horizon, steps, outcome, wall, cpu):
+    for label, options, scene in _backend_configs(planner):
+        say(f"{label}: episode")
+        if scene is None:
+            p = make_planner(planner, **options)
+            observations, steps, outcome, scene_name = [_observation(REFERENCE["obstacles"])], \
+                None, None, "random"
+            repeats = (30 if quick else 300) if options.get("integrator") != "euler" else \
+                (10 if quick else 60)
+        else:
+            rec = _Recorder(make_planner(planner, **options))
+            log = simulate(rec, get_fixture(scene))
+            p, observations, steps, outcome, scene_name = rec.planner, rec.observations, \
+                log.n_steps, log.outcome, scene
+            repeats = 1 if quick else 5
+        samples = np.array([_search_call(p, o, "numpy")().n_samples for o in observations])
+        n_obstacles = int(np.median([o.obstacle_centers.shape[0] for o in observations]))
+        wall = {b: np.empty(len(observations)) for b in backends}
+        cpu = {b: np.empty(len(observations)) for b in backends}
+        for k, o in enumerate(observations):
+            if k % 20 == 0:
+                say(f"{label}: step {k}/{len(observations)}")
+            calls = {b: _search_call(p, o, b) for b in backends}
+            for fn in calls.values():      # warm: caches, the configuration's constants
+                fn()
+            timed = _paired(calls, repeats)
+            for b in backends:
+                if scene is None:      # one observation: the statistics are over the calls
+                    wall[b], cpu[b] = timed[b]
+                else:
+                    wall[b][k], cpu[b][k] = np.median(timed[b][0]), np.median(timed[b][1])
         med = {b: float(np.median(cpu[b])) for b in backends}
+        n = float(np.median(samples))
         for b in backends:
-            rows.append(_row(case=case, planner=planner, scene=scene, samples=samples,
-                             obstacles=obstacles, horizon_steps=horizon, steps=steps,
+            target = TARGETS_MS.get(label) if b == "numba" else None
+            rows.append(_row(case=f"backends: {label}", planner=planner, scene=scene_name,
+                             samples=int(n), obstacles=n_obstacles,
+                             horizon_steps=p.config.search.horizon_steps, steps=steps,
                              outcome=outcome, backend=b,
                              median_ms=float(np.median(wall[b]) * 1e3),
                              p95_ms=float(np.percentile(wall[b], 95) * 1e3),
                              cpu_median_ms=med[b] * 1e3,
                              cpu_p95_ms=float(np.percentile(cpu[b], 95) * 1e3),
-                             speedup=med["numpy"] / med[b],
-                             us_per_sample=med[b] / samples * 1e6 if samples else None,
-                             ns_per_pair=med[b] / (samples * max(obstacles, 1)) * 1e9
-                             if samples else None))
-
-    # The reference point: one observation, repeated calls; exact arcs, then the Euler
-    # polyline (every obstacle on the time grid).
-    n_v, n_w = _counts(REFERENCE["samples"])
-    obs = _observation(REFERENCE["obstacles"])
-    for integrator in ("exact", "euler"):
-        p = make_planner(planner, n_v=n_v, n_omega=n_w, integrator=integrator,
-                         horizon_steps=REFERENCE["horizon_steps"])
-        calls = {b: _search_call(p, obs, b) for b in backends}
-        for fn in calls.values():
-            fn()
-        timed = _paired(calls, 30 if quick else 300)
-        emit(f"backends: search ({integrator})", "random", calls["numpy"]().n_samples,
-             REFERENCE["obstacles"], REFERENCE["horizon_steps"], None, None,
-             {b: timed[b][0] for b in backends}, {b: timed[b][1] for b in backends})
-
-    # The paper preset: the closed loop of paper_scene_1, every step searched by both.
-    scenario = get_fixture("paper_scene_1")
-    rec = _Recorder(make_planner(planner))
-    log = simulate(rec, scenario)
-    per_step = {b: ([], []) for b in backends}
-    for o in rec.observations:
-        timed = _paired({b: _search_call(rec.planner, o, b) for b in backends},
-                        1 if quick else 5)
-        for b in backends:
-            per_step[b][0].append(np.median(timed[b][0]))
-            per_step[b][1].append(np.median(timed[b][1]))
-    emit("backends: search (paper preset)", "paper_scene_1", None, len(scenario.obstacles),
-         rec.planner.config.search.horizon_steps, log.n_steps, log.outcome,
-         {b: np.array(per_step[b][0]) for b in backends},
-         {b: np.array(per_step[b][1]) for b in backends})
+                             speedup=med["numpy"] / med[b], us_per_sample=med[b] / n * 1e6,
+                             ns_per_pair=med[b] / (n * max(n_obstacles, 1)) * 1e9,
+                             target_ms=target,
+                             target=None if target is None else
+                             ("met" if med[b] * 1e3 <= target else "not met")))
+    say("done\n")
     return rows
 
 
-def run(quick: bool = False, planners: Sequence[str] = ("dwa", "edwa")) -> list[dict]:
-    """Every measurement of this module as table rows (``quick``: fewer repetitions)."""
+def run(quick: bool = False, planners: Sequence[str] = ("dwa", "edwa"),
+        progress: bool = False) -> list[dict]:
+    """Every measurement of this module as table rows (``quick``: fewer repetitions, under a
+    minute); ``progress``: a progress line on stderr."""
+    say = _progress(progress)
     ref = _numpy_reference(300 if quick else 2000)
     rows = []
     for planner in planners:
+        say(f"closed loop {planner}")
         rows.append(closed_loop(planner, "paper_scene_1", repeats=1 if quick else 5))
     repeats = 20 if quick else 200
     cases = {(REFERENCE["samples"], REFERENCE["obstacles"], REFERENCE["horizon_steps"])}
@@ -255,30 +301,43 @@ def run(quick: bool = False, planners: Sequence[str] = ("dwa", "edwa")) -> list[
     cases |= {(REFERENCE["samples"], n, REFERENCE["horizon_steps"]) for n in OBSTACLES}
     if quick:
         cases = {c for c in cases if c[0] <= 1600 and c[1] <= 50}
-    for s, n, h in sorted(cases, key=lambda c: (c[2], c[1], c[0])):
+    for k, (s, n, h) in enumerate(sorted(cases, key=lambda c: (c[2], c[1], c[0]))):
+        say(f"scaling {k + 1}/{len(cases)}: {s} samples x {n} obstacles x {h} steps")
         rows.append(scaling_case(s, n, h, repeats=max(5, repeats * 800 // max(s * n // 20, 1))
                                  if s * n > 16_000 else repeats))
     for row in rows:
         row["backend"] = _default_backend()
-    rows += compare_backends(quick)
+    rows += compare_backends(quick, progress=progress)
+    say("done\n")
     for row in rows:
         row["numpy_ref_us"] = ref
     return rows
 
 
 def format_table(rows: Sequence[dict]) -> str:
-    """A plain-text table of :func:`run`'s rows."""
-    return format_rows(rows, COLUMNS)
+    """A plain-text table of :func:`run`'s rows, then one line per target (met / not met)."""
+    lines = [format_rows(rows, COLUMNS)]
+    for row in rows:
+        if row.get("target") is not None:
+            lines.append(f"target {row['case'].removeprefix('backends: ')}: compiled search "
+                         f"{row['cpu_median_ms']:.4g} ms median CPU per step (p95 "
+                         f"{row['cpu_p95_ms']:.4g}), target <= {row['target_ms']:g} ms: "
+                         f"{row['target']}; {row['speedup']:.3g}x the numpy path")
+    return "\n".join(lines)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="fewer repetitions")
+    parser.add_argument("--quick", action="store_true", help="fewer repetitions (under a "
+                        "minute)")
     parser.add_argument("--backends", action="store_true",
                         help="only the numpy-vs-compiled comparison of the search")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress line (it is shown on stderr when that is a terminal)")
     args = parser.parse_args(argv)
+    progress = not args.no_progress and sys.stderr.isatty()
     if args.backends:
-        rows = compare_backends(args.quick)
+        rows = compare_backends(args.quick, progress=progress)
         if not rows:
             print("numba is not installed: no compiled backend to compare")
             return 0
@@ -287,7 +346,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             row["numpy_ref_us"] = ref
         print(format_table(rows))
         return 0
-    print(format_table(run(quick=args.quick)))
+    print(format_table(run(quick=args.quick, progress=progress)))
     return 0
 
 

@@ -48,8 +48,8 @@ class SampleEvaluation:
         m: ``min(l, L)``, all that eq. 6 uses (pairs that cannot come within L are skipped).
     contact_length : ndarray (S,)
         Arc length before the first contact (dist(v, ω) of eq. 3), m; ``inf`` when none.
-        Static obstacles farther than both L beyond the horizon's arc and the braking length
-        (:func:`~formulations.window.braking_length`) are skipped, so contacts that far, which
+        Static obstacles beyond the braking length (:func:`~formulations.window.braking_length`)
+        that stay farther than L from the whole arc are skipped, so contacts that far, which
         cannot change admissibility, may show as ``inf``.
     collision : ndarray (S,) of bool
         ``min_gap <= collision_margin``.

@@ -239,23 +239,36 @@ def check_rules(weights: ObjectiveWeights, settings: SearchSettings) -> None:
                                  "heading_rule='eq7' (it ranks alike after eq. 12)")
 
 
-def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Workspace):
+def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Workspace,
+                 mid_xy):
     """(S,) min gap (saturated at ``cap``, a scalar or one value per sample) and contact
     length of arcs from static discs.
 
     The exact :func:`~formulations.geometry.arc_gap` runs only on the (sample, obstacle)
     pairs where the obstacle's surface lies within ``max(length + cap, decide)`` of the robot,
-    with ``decide`` the braking length of eq. 3; the others can neither score a clearance below
-    ``cap`` nor touch the disc early enough to matter (their contact is reported as ``inf``).
-    ``end_xy`` are the arcs' end points (already computed for the heading term).
+    with ``decide`` the braking length of eq. 3, and, unless it lies within ``decide``, within
+    ``length/2 + cap`` of the arc's midpoint ``mid_xy``; the others can neither score a
+    clearance below ``cap`` nor touch the disc early enough to matter (their contact is
+    reported as ``inf``). ``end_xy`` are the arcs' end points (already computed for the
+    heading term).
     """
     cap = np.array(np.broadcast_to(cap, v.shape), dtype=float)   # one cap per sample
     qx, qy = local_coordinates(pose, centers)
     surface = np.sqrt(qx * qx + qy * qy) - rho
     # A cap at or below 0 (a wall already touched) skips by 0: a skipped pair then neither
     # touches the disc nor comes nearer than 0, so its gap still saturates at the cap.
-    reach = np.maximum(length + np.maximum(cap, 0.0), decide)
-    si, oi = np.divmod(np.flatnonzero(reach[:, None] > surface[None, :]), qx.size)
+    skip = np.maximum(cap, 0.0)
+    reach = np.maximum(length + skip, decide)
+    keep = reach[:, None] > surface[None, :]
+    # A disc that cannot cut the braking length (surface >= decide) is skipped too when it
+    # stays farther than the cap from the whole arc: every point of the arc lies within half
+    # its length of its midpoint ``mid_xy``.
+    thr = (0.5 * length + skip)[:, None] + rho[None, :]
+    thr = thr + 1e-9 * (1.0 + thr)
+    mdx = centers[None, :, 0] - mid_xy[:, 0:1]
+    mdy = centers[None, :, 1] - mid_xy[:, 1:2]
+    keep &= (surface[None, :] < decide[:, None]) | ~(mdx * mdx + mdy * mdy > thr * thr)
+    si, oi = np.divmod(np.flatnonzero(keep), qx.size)
     gap = cap
     contact = np.full(v.size, np.inf)
     if si.size:
@@ -561,13 +574,15 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
         k = np.where(go, omega / np.where(go, speed, 1.0), 0.0)
         decide = braking_length(v, omega, limits, settings.omega_rule)
         length = np.where(go, speed * T, 0.0)
+        mx, my, _ = arc_pose(pose[0], pose[1], pose[2], v, omega, 0.5 * T)   # midpoints
+        mid = np.stack((mx, my), axis=-1)
         if kernel is None:
             gap, contact = _static_gaps(pose, v, end_poses[:, :2], k, length, decide,
                                         centers[closed], rho[closed], cap,
-                                        Workspace() if workspace is None else workspace)
+                                        Workspace() if workspace is None else workspace, mid)
         else:
             gap, contact = kernel.static_gaps(pose, v, end_poses[:, :2], k, length, decide,
-                                              centers[closed], rho[closed], cap)
+                                              centers[closed], rho[closed], cap, mid)
     if n_sampled:
         if positions is None:
             positions = rollout(pose, cmds, dt, steps, settings.integrator)

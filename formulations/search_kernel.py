@@ -98,8 +98,8 @@ def arc_pair(k_in, S, qx, qy, rho, ex, ey, cap):
 
 
 @_jit
-def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, cx, cy, rho, cap,
-                  gap, contact):
+def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, mx_w, my_w, cx, cy, rho,
+                  cap, gap, contact):
     n = cx.size
     qx = np.empty(n)
     qy = np.empty(n)
@@ -110,6 +110,9 @@ def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, cx, cy, rho, c
         qx[j] = c * dx + s * dy
         qy[j] = c * dy - s * dx
         surface[j] = math.sqrt(qx[j] * qx[j] + qy[j] * qy[j]) - rho[j]
+    # Nearest surface first, so that each sample stops at the first disc beyond its reach
+    # (the minimum over the rest does not depend on the order).
+    order = np.argsort(surface)
     for i in range(v.size):
         # This sample's cap; the skip uses it floored at 0 (a cap at or below 0, a wall
         # already touched, must not drop a disc's contact).
@@ -123,9 +126,21 @@ def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, cx, cy, rho, c
         ey = (c * dy - s * dx) * flip
         g_min = cap_i
         c_min = np.inf
-        for j in range(n):
+        half = 0.5 * length[i]
+        for jj in range(n):
+            j = order[jj]
             if not reach > surface[j]:     # the exact skip, before any trigonometry
-                continue
+                break
+            if not surface[j] < decide[i]:
+                # The disc cannot cut the braking length; skip it too when it stays farther
+                # than the cap from the whole arc: every point of the arc lies within half
+                # its length of its midpoint (_static_gaps, the same test).
+                mdx = cx[j] - mx_w[i]
+                mdy = cy[j] - my_w[i]
+                thr = half + skip_i + rho[j]
+                thr = thr + 1e-9 * (1.0 + thr)
+                if mdx * mdx + mdy * mdy > thr * thr:
+                    continue
             g, t = arc_pair(k[i], length[i], qx[j] * flip, qy[j] * flip, rho[j], ex, ey,
                             skip_i)
             g_min = min(g_min, g)
@@ -671,6 +686,17 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
                 decide[i] = bl
                 ex[i] = end[i, 0]
                 ey[i] = end[i, 1]
+            # The arcs' midpoints (at T/2), per grid column as the end poses.
+            mxw = np.empty(S)
+            myw = np.empty(S)
+            for b in range(nw):
+                col[2, b], col[0, b], col[1, b], col[3, b], col[4, b] = _arc_column(
+                    c0, s0, ws[b], 0.5 * T)
+            for i in range(S):
+                b = i % nw
+                step = v[i] * (0.5 * T) * col[2, b]
+                mxw[i] = x0 + step * col[0, b]
+                myw[i] = y0 + step * col[1, b]
             ns = n - n_moving
             scx, scy, srho = np.empty(ns), np.empty(ns), np.empty(ns)
             q = 0
@@ -679,7 +705,7 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
                     scx[q], scy[q], srho[q] = cx[j], cy[j], rho[j]
                     q += 1
             static_kernel(x0, y0, math.cos(th0), math.sin(th0), v, kk_, length, decide, ex,
-                          ey, scx, scy, srho, cap, gap, contact)
+                          ey, mxw, myw, scx, scy, srho, cap, gap, contact)
         else:
             for i in range(S):
                 gap[i] = cap[i]
@@ -906,7 +932,7 @@ def _arr(a, dtype=np.float64) -> np.ndarray:
     return np.array(a, dtype=dtype, order="C")
 
 
-def static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap):
+def static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, mid_xy):
     """(S,) min gap (saturated at ``cap``, a scalar or one value per sample) and contact
     length of arcs from static discs.
 
@@ -918,12 +944,14 @@ def static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap):
     _require()
     x, y, th = (float(c) for c in np.asarray(pose, dtype=float).reshape(3))
     end_xy = np.asarray(end_xy, dtype=float)
+    mid_xy = np.asarray(mid_xy, dtype=float)
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
     v = _arr(v)
     gap, contact = np.empty(v.size), np.empty(v.size)
     static_kernel(x, y, math.cos(th), math.sin(th), v, _arr(k), _arr(length), _arr(decide),
-             _arr(end_xy[:, 0]), _arr(end_xy[:, 1]), _arr(centers[:, 0]), _arr(centers[:, 1]),
-             _arr(rho), _caps(cap, v.size), gap, contact)
+                  _arr(end_xy[:, 0]), _arr(end_xy[:, 1]), _arr(mid_xy[:, 0]),
+                  _arr(mid_xy[:, 1]), _arr(centers[:, 0]), _arr(centers[:, 1]), _arr(rho),
+                  _caps(cap, v.size), gap, contact)
     return gap, contact
 
 
@@ -999,7 +1027,7 @@ def warmup() -> bool:
     end = np.array([[1.0, 0.1], [-0.5, 0.0]])
     centers, rho = np.array([[1.0, 0.0]]), np.array([0.5])
     static_gaps(pose, v, end, np.array([0.2, 0.0]), np.array([1.5, 0.6]), np.array([0.1, 0.0]),
-                centers, rho, 0.9)
+                centers, rho, 0.9, end * 0.5)
     positions = np.zeros((2, 3, 3))
     positions[:, :, 0] = [[0.0, 0.05, 0.1], [0.0, -0.02, -0.04]]
     sampled_gaps(positions, v, 0.1, centers, np.array([[0.1, 0.0]]), rho, 0.9)
