@@ -131,18 +131,28 @@ def static_kernel(px, py, c, s, v, k, length, decide, ex_w, ey_w, mx_w, my_w, cx
             j = order[jj]
             if not reach > surface[j]:     # the exact skip, before any trigonometry
                 break
+            mdx = cx[j] - mx_w[i]
+            mdy = cy[j] - my_w[i]
+            dm2 = mdx * mdx + mdy * mdy
             if not surface[j] < decide[i]:
                 # The disc cannot cut the braking length; skip it too when it stays farther
                 # than the cap from the whole arc: every point of the arc lies within half
                 # its length of its midpoint (_static_gaps, the same test).
-                mdx = cx[j] - mx_w[i]
-                mdy = cy[j] - my_w[i]
-                thr = half + skip_i + rho[j]
-                thr = thr + 1e-9 * (1.0 + thr)
-                if mdx * mdx + mdy * mdy > thr * thr:
+                t_cap = half + skip_i + rho[j]
+                t_cap = t_cap + 1e-9 * (1.0 + t_cap)
+                if dm2 > t_cap * t_cap:
+                    continue
+            # Against the smallest gap so far (floored at 0: no contact is dropped): a disc
+            # whose contact (≥ its surface distance) cannot come before the first so far and
+            # which stays farther from the arc than that gap changes neither minimum.
+            thr = max(g_min, 0.0)
+            if surface[j] > c_min + 1e-9 * (1.0 + surface[j]):
+                t_run = half + thr + rho[j]
+                t_run = t_run + 1e-9 * (1.0 + t_run)
+                if dm2 > t_run * t_run:
                     continue
             g, t = arc_pair(k[i], length[i], qx[j] * flip, qy[j] * flip, rho[j], ex, ey,
-                            skip_i)
+                            thr)
             g_min = min(g_min, g)
             c_min = min(c_min, t)
         if abs(v[i]) <= _STILL and c_min > 0.0:   # standing still: only what it touches
