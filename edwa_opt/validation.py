@@ -57,13 +57,19 @@ def observation_fault(observation) -> str:
     # The common case in one pass (a planner checks every step): float64 arrays, all within
     # the limit, radii positive. Anything else takes the per-array checks that name the fault.
     try:
-        parts = [getattr(observation, name, None) for name in _OBSERVATION_ARRAYS]
-        if all(type(a) is np.ndarray and a.dtype == np.float64 for a in parts
-               if a is not None):
-            flat = np.concatenate([a.ravel() for a in parts if a is not None])
-            radii = parts[4]
-            if (not flat.size or -WORKSPACE_LIMIT <= flat.min() <= flat.max() <= WORKSPACE_LIMIT) \
-                    and (radii is None or not radii.size or radii.min() > 0):
+        parts = []
+        for name in _OBSERVATION_ARRAYS:
+            a = getattr(observation, name, None)
+            if a is not None:
+                if type(a) is not np.ndarray or a.dtype != np.float64:
+                    break
+                parts.append(a.ravel())
+        else:
+            flat = np.concatenate(parts)
+            radii = getattr(observation, "obstacle_radii", None)
+            inside = not flat.size or -WORKSPACE_LIMIT <= flat.min() <= flat.max() \
+                <= WORKSPACE_LIMIT    # False for NaN too
+            if inside and (radii is None or not radii.size or radii.min() > 0):
                 return ""
     except (TypeError, ValueError):
         pass
