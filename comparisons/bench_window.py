@@ -11,18 +11,25 @@ Two measurements:
   (~800 samples × 20 obstacles × 30 steps), with the time per sample and per sample·obstacle;
 - **backends**: the search alone (:func:`formulations.search.window_search`, as the planner
   calls it) with ``backend="numpy"`` and ``backend="numba"`` (:mod:`formulations.search_kernel`)
-  on the same observations, calls interleaved so that both see the same load: at the reference
-  point (819 samples; median / p95 over repeated calls; with the exact arcs and with the Euler
-  polyline, ``dynamics="euler"``) and on the paper preset's closed loop
-  of ``paper_scene_1`` (median / p95 over the steps), with ``speedup`` the ratio of the
-  numpy CPU median to the compiled one. Without numba these rows are left out.
+  on the same observations, calls interleaved so that both see the same load, for four
+  configurations: the reference point (819 samples × 20 obstacles × 30 steps, one
+  observation, median / p95 over repeated calls) with the exact arcs and with the Euler
+  polyline (``integrator="euler"``), and the closed loops of ``paper_scene_1`` under the
+  ``paper`` and ``printed-values`` presets (median / p95 over the steps), with ``speedup``
+  the numpy CPU median over this backend's, and ``target_ms`` / ``target`` (met / not met)
+  for issue 13's targets of the compiled search (:data:`TARGETS_MS`: ≤ 0.2 ms at the
+  reference point with the exact arcs, ≤ 0.05 ms per step of the paper preset), also
+  printed as one line each under the table. Without numba these rows are left out.
 
-The closed-loop and scaling rows time ``plan()`` with the default backend (``backend`` column:
-the compiled kernels when numba is installed). The targets of the issue are a median at most 0.5 ms at the reference point on a 2-core machine
-and a cost linear in samples × obstacles (a flat ``ns_per_pair`` column). The machine may be
-shared: every number is a median, the CPU (thread) time beside the wall-clock time is immune to
-being descheduled, the per-sample and per-pair columns use it, and ``numpy_ref_us`` (one
-16,000-element numpy addition, timed in the same run) tells how loaded the machine was.
+The closed-loop and scaling rows time ``plan()`` with the default backend (``backend``
+column: the compiled kernels when numba is installed); a flat ``ns_per_pair`` column means a
+cost linear in samples × obstacles. The machine may be shared: every number is a median, the
+CPU (thread) time beside the wall-clock time is immune to being descheduled (not to sharing
+the cores' caches), the per-sample and per-pair columns and the targets use it, and
+``numpy_ref_us`` (one 16,000-element numpy addition, timed in the same run; about 3 µs on an
+idle core of the development machine) tells how loaded the machine was. The kernels are
+compiled (or loaded from their cache) before any timing. A progress line goes to stderr when
+it is a terminal (``--no-progress`` hides it); ``--quick`` takes well under a minute.
 
 Run ``python -m comparisons.bench_window [--quick] [--backends]`` or ``edwa-opt bench``.
 """

@@ -38,6 +38,14 @@ of V_m and the horizon check); ``heading_rule="program"`` scores the heading in 
 by :func:`formulations.program_rules.evaluate_program_samples` (numpy: one end point per sample,
 no per-pair arc geometry), whatever the backend; the backend still computes the swept gaps
 when a project rule needs them, and the scores and the choice.
+
+**Backends**: with ``backend="auto"`` (the default) and numba installed, :func:`window_search`
+runs as one compiled call (:func:`formulations.search_kernel.fused_search`) whenever that
+covers the configuration (not: ``progress_mode="mean"`` with a progress weight, the goal
+approach once active, the program's rules mixed with the project's, or given ``commands``);
+otherwise this module's numpy assembly runs, with the compiled per-pair kernels. The numpy
+path is the reference, and the results agree (tests/formulations/test_search_kernel.py).
+``gap_cap`` caps each sample's gap (walls or any clearance computed outside the discs).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 The numpy path of :mod:`formulations.search` is the reference; this module computes the same
 numbers in compiled loops, fused per sample, so that a step pays a handful of calls instead of
 a few hundred numpy dispatches. Every formula is the one of the numpy path, in the same order
-of floating-point operations:
+of floating-point operations (except where noted for :func:`fused_search`):
 
 - :func:`static_gaps`: for each sample, the exact skip of the obstacles whose surface lies
   farther than ``max(arc length + max(cap, 0), braking length)``, with that sample's cap
@@ -17,6 +17,18 @@ of floating-point operations:
 - :func:`score_select`: eq. 12-14 over the admissible samples (the sums in numpy's pairwise
   order, so that the normalised terms are the same to the last bit), G of eq. 5 / 9 and the
   tie-break of :func:`formulations.search.select_sample`.
+- :func:`fused_search`: the whole of :func:`formulations.search.window_search` in one call
+  (``fused_kernel``), which the search takes whenever it covers the configuration (both
+  presets do): V_c ∩ V_d and the braking command (eq. 1-2), the grid (``window_samples`` or
+  the program's ``program_samples``), the end poses (what depends on ω alone once per grid
+  column: the exact arc's chord, the Euler sum in closed form), the gaps above (the project's
+  rules) or the program's end clearance and braking distance, eq. 3's V_m, the raw terms of
+  ``objective_terms`` (eq. 6-8, 10, 11; eq. 7 as one atan2 of the two directions), the
+  scoring and choice, and the chosen command's trajectory. The per-sample arrays are filled
+  as a by-product of the scoring (they cost a few stores) and handed out as read-only views
+  of one block, with no copy. Here the trigonometric identities change the rounding (a few
+  ulp, ~1e-15 of the poses): the tests compare with the numpy path to 1e-12, identical
+  commands and choices.
 
 numba is imported with this module, which :mod:`formulations.search` imports only when a
 backend other than ``"numpy"`` is asked for; :func:`available` tells whether it is installed. The kernels are
@@ -32,7 +44,8 @@ import math
 
 import numpy as np
 
-__all__ = ["available", "warmup", "static_gaps", "sampled_gaps", "score_select"]
+__all__ = ["available", "warmup", "static_gaps", "sampled_gaps", "score_select",
+           "fused_search"]
 
 # Constants of the numpy path, imported where they are defined (frozen into the kernels).
 from .geometry import _FLAT, _NEVER  # noqa: E402
@@ -239,10 +252,19 @@ def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
     mt = np.empty(max(nch, 1))
     mh = np.empty(max(nch, 1))
     use = np.empty(max(nch, 1), np.bool_)
+    # Nearest discs first (from the common start), so that the running minimum gap, against
+    # which the later pairs are culled, falls early; the minima do not depend on the order.
+    r_start = np.empty(n)
+    u_abs = np.empty(n)
+    for j in range(n):
+        dx = pos[0, 0, 0] - cx[j] if S else 0.0
+        dy = pos[0, 0, 1] - cy[j] if S else 0.0
+        r_start[j] = math.sqrt(dx * dx + dy * dy) - rho[j]
+        u_abs[j] = math.sqrt(vx[j] * vx[j] + vy[j] * vy[j])
+    order = np.argsort(r_start)
     for i in range(S):
         speed = abs(v[i])
         g_min = cap[i]
-        skip_i = max(cap[i], 0.0)     # floored at 0: no contact is dropped
         c_min = np.inf
         for q in range(nch):
             k0 = q * _CHUNK
@@ -258,26 +280,26 @@ def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
             mr[q] = r
             mt[q] = dt * km
             mh[q] = dt * max(km - k0, k1 - km)
-        for j in range(n):
-            dx = pos[i, 0, 0] - cx[j]
-            dy = pos[i, 0, 1] - cy[j]
-            r0 = math.sqrt(dx * dx + dy * dy)
-            # Nothing on the relative path comes nearer than r0 - T·(|v| + |u|): skip the
-            # pair when that stays above the cap (its gap would saturate, no contact).
-            u = math.sqrt(vx[j] * vx[j] + vy[j] * vy[j])
+        for jj in range(n):
+            j = order[jj]
+            # Against the smallest gap so far, floored at 0 (the cap at first): a part of
+            # the relative path that stays farther than ρ + that from the disc can neither
+            # lower the gap nor touch (no contact is dropped).
+            thr = max(g_min, 0.0)
+            # Nothing on the relative path comes nearer than r0 - T·(|v| + |u|).
+            u = u_abs[j]
             reach = T * (speed + u)
-            if r0 - rho[j] - reach > skip_i + 1e-9 * (1.0 + r0 + reach):
+            if r_start[j] - reach > thr + 1e-9 * (1.0 + r_start[j] + rho[j] + reach):
                 continue
             # Per chunk: every relative position on it lies within mr + |u|·mh of the middle
-            # vertex's, so a chunk whose disc stays beyond ρ + cap neither comes nearer than
-            # the cap nor touches (the relative path is linear between instants: convex).
+            # vertex's (the relative path is linear between instants: convex).
             any_use = K == 0
             for q in range(nch):
                 ox = mx[q] - (cx[j] + vx[j] * mt[q])
                 oy = my[q] - (cy[j] + vy[j] * mt[q])
-                dm = math.sqrt(ox * ox + oy * oy)
-                bound = mr[q] + u * mh[q]
-                use[q] = not (dm - bound - rho[j] > skip_i + 1e-9 * (1.0 + dm + bound))
+                t_q = mr[q] + u * mh[q] + rho[j] + thr
+                t_q = t_q + 1e-9 * (1.0 + t_q)
+                use[q] = not (ox * ox + oy * oy > t_q * t_q)
                 any_use = any_use or use[q]
             if not any_use:
                 continue
