@@ -240,7 +240,10 @@ def polyline_pair(pos, i, cx, cy, vx, vy, dt, rho, use, nch):
 
 
 @_jit
-def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
+def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact, lazy, x0, y0, th0, om,
+                   integ):
+    # ``lazy``: pos[i] is rolled out here (from x0, y0, th0, v, om: Euler for integ = 1, the
+    # exact arcs otherwise) the first time a pair of sample i passes the whole-pair test.
     S = pos.shape[0]
     n = cx.size
     K = pos.shape[1] - 1
@@ -256,9 +259,11 @@ def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
     # which the later pairs are culled, falls early; the minima do not depend on the order.
     r_start = np.empty(n)
     u_abs = np.empty(n)
+    sx0 = x0 if lazy else (pos[0, 0, 0] if S else 0.0)     # the common start
+    sy0 = y0 if lazy else (pos[0, 0, 1] if S else 0.0)
     for j in range(n):
-        dx = pos[0, 0, 0] - cx[j] if S else 0.0
-        dy = pos[0, 0, 1] - cy[j] if S else 0.0
+        dx = sx0 - cx[j]
+        dy = sy0 - cy[j]
         r_start[j] = math.sqrt(dx * dx + dy * dy) - rho[j]
         u_abs[j] = math.sqrt(vx[j] * vx[j] + vy[j] * vy[j])
     order = np.argsort(r_start)
@@ -266,20 +271,7 @@ def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
         speed = abs(v[i])
         g_min = cap[i]
         c_min = np.inf
-        for q in range(nch):
-            k0 = q * _CHUNK
-            k1 = min(K, k0 + _CHUNK)
-            km = (k0 + k1) // 2
-            mx[q] = pos[i, km, 0]
-            my[q] = pos[i, km, 1]
-            r = 0.0
-            for kk in range(k0, k1 + 1):
-                ddx = pos[i, kk, 0] - mx[q]
-                ddy = pos[i, kk, 1] - my[q]
-                r = max(r, math.sqrt(ddx * ddx + ddy * ddy))
-            mr[q] = r
-            mt[q] = dt * km
-            mh[q] = dt * max(km - k0, k1 - km)
+        ready = False       # the rollout (when lazy) and the chunks' discs, on first need
         for jj in range(n):
             j = order[jj]
             # Against the smallest gap so far, floored at 0 (the cap at first): a part of
@@ -291,6 +283,31 @@ def sampled_kernel(pos, v, dt, cx, cy, vx, vy, rho, cap, gap, contact):
             reach = T * (speed + u)
             if r_start[j] - reach > thr + 1e-9 * (1.0 + r_start[j] + rho[j] + reach):
                 continue
+            if not ready:
+                ready = True
+                if lazy:
+                    if integ == 1:
+                        _euler(x0, y0, th0, v[i], om[i], dt, K, pos, i)
+                    else:   # rollout(integrator="exact"): arc_pose at t = k·dt
+                        for kk in range(K + 1):
+                            px, py, pt = _arc(x0, y0, th0, v[i], om[i], float(kk) * dt)
+                            pos[i, kk, 0] = px
+                            pos[i, kk, 1] = py
+                            pos[i, kk, 2] = pt
+                for q in range(nch):
+                    k0 = q * _CHUNK
+                    k1 = min(K, k0 + _CHUNK)
+                    km = (k0 + k1) // 2
+                    mx[q] = pos[i, km, 0]
+                    my[q] = pos[i, km, 1]
+                    r = 0.0
+                    for kk in range(k0, k1 + 1):
+                        ddx = pos[i, kk, 0] - mx[q]
+                        ddy = pos[i, kk, 1] - my[q]
+                        r = max(r, math.sqrt(ddx * ddx + ddy * ddy))
+                    mr[q] = r
+                    mt[q] = dt * km
+                    mh[q] = dt * max(km - k0, k1 - km)
             # Per chunk: every relative position on it lies within mr + |u|·mh of the middle
             # vertex's (the relative path is linear between instants: convex).
             any_use = K == 0
@@ -650,9 +667,10 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
     n_moving = 0
     for j in range(n):
         n_moving += moving[j]
-    # The whole rollout only where the time grid needs it (the project's rules with the Euler
-    # polyline or moving discs); the program's rules need the end poses alone.
-    need_pos = rules == 0 and (integ == 1 or n_moving > 0)
+    # The rollout only where the time grid needs it (the project's rules with the Euler
+    # polyline or moving discs), and there per sample on first need (sampled_kernel's lazy
+    # rollout); the program's rules need the end poses alone.
+    need_pos = rules == 0 and ((integ == 1 and n > 0) or n_moving > 0)
     pos = np.empty((S if need_pos else 0, K + 1, 3))
     c0 = math.cos(th0)
     s0 = math.sin(th0)
@@ -669,15 +687,6 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
                                                                              ws[b], T)
     for i in range(S):
         b = i % nw
-        if need_pos:
-            if integ == 1:
-                _euler(x0, y0, th0, v[i], om[i], dt, K, pos, i)
-            else:   # rollout(integrator="exact"): arc_pose at t = k·dt
-                for kk in range(K + 1):
-                    px, py, pt = _arc(x0, y0, th0, v[i], om[i], float(kk) * dt)
-                    pos[i, kk, 0] = px
-                    pos[i, kk, 1] = py
-                    pos[i, kk, 2] = pt
         if integ == 1:      # x₀ + v·dt·Σ cos θ_k
             end[i, 0] = x0 + v[i] * dt * col[0, b]
             end[i, 1] = y0 + v[i] * dt * col[1, b]
@@ -753,7 +762,8 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
                     q += 1
             g2 = np.empty(S)
             c2 = np.empty(S)
-            sampled_kernel(pos, v, dt, mcx, mcy, mvx, mvy, mrho, cap, g2, c2)
+            sampled_kernel(pos, v, dt, mcx, mcy, mvx, mvy, mrho, cap, g2, c2, True, x0, y0,
+                           th0, om, integ)
             for i in range(S):
                 gap[i] = min(gap[i], g2[i])
                 contact[i] = min(contact[i], c2[i])
@@ -1004,7 +1014,7 @@ def sampled_gaps(positions, v, dt, centers, velocities, rho, cap):
     gap, contact = np.empty(v.size), np.empty(v.size)
     sampled_kernel(_arr(positions), v, float(dt), _arr(centers[:, 0]), _arr(centers[:, 1]),
               _arr(velocities[:, 0]), _arr(velocities[:, 1]), _arr(rho), _caps(cap, v.size),
-              gap, contact)
+              gap, contact, False, 0.0, 0.0, 0.0, v, 0)
     return gap, contact
 
 
