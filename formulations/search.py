@@ -53,8 +53,7 @@ from __future__ import annotations
 import math
 import sys
 from dataclasses import dataclass, field
-from types import MappingProxyType
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -379,11 +378,12 @@ def _fused_result(kernel, cmds, end, blk, flags, traj, win, brake, chosen,
     per-sample rows are read-only views of one block (no copies)."""
     for a in (cmds, end, blk, flags, traj, brake):
         a.setflags(write=False)
-    rows = kernel._ROWS
-    keys = _FUSED_KEYS_PROGRAM if program else _FUSED_KEYS
-    terms = MappingProxyType({key: blk[rows[key]] for key in keys})
-    normalised = MappingProxyType({key: blk[kernel._R_NORM + r]
-                                   for r, key in enumerate(SCORED_TERMS)})
+    if not _FUSED_ROWS:   # the kernel's row layout, once
+        _FUSED_ROWS.update({key: kernel._ROWS[key] for key in TERM_KEYS})
+        _FUSED_ROWS_PROGRAM.update(_FUSED_ROWS, heading_deg=kernel._ROWS["heading_deg"])
+        _FUSED_NORMALISED.update({key: kernel._R_NORM + r for r, key in enumerate(SCORED_TERMS)})
+    terms = _Rows(blk, _FUSED_ROWS_PROGRAM if program else _FUSED_ROWS)
+    normalised = _Rows(blk, _FUSED_NORMALISED)
     return SearchResult(commands=cmds, window=tuple(win.tolist()), end_poses=end,
                         min_gap=blk[kernel._R_GAP], contact_length=blk[kernel._R_CONTACT],
                         terms=terms, normalised=normalised, scores=blk[kernel._R_SCORE],
@@ -392,8 +392,31 @@ def _fused_result(kernel, cmds, end, blk, flags, traj, win, brake, chosen,
                         braking_command=brake)
 
 
-_FUSED_KEYS = TERM_KEYS
-_FUSED_KEYS_PROGRAM = _FUSED_KEYS + ("heading_deg",)
+class _Rows(Mapping):
+    """A read-only mapping of names to rows of a read-only block, each view made when it is
+    asked for (a step's result names a dozen rows; most callers read one or two)."""
+
+    __slots__ = ("_blk", "_rows")
+
+    def __init__(self, blk: np.ndarray, rows: dict):
+        self._blk, self._rows = blk, rows
+
+    def __getitem__(self, key):
+        return self._blk[self._rows[key]]
+
+    def __iter__(self):
+        return iter(self._rows)
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def __repr__(self) -> str:
+        return f"{{{', '.join(f'{k!r}: {self[k]!r}' for k in self._rows)}}}"
+
+
+_FUSED_ROWS: dict = {}
+_FUSED_ROWS_PROGRAM: dict = {}
+_FUSED_NORMALISED: dict = {}
 
 
 def default_gap_cap(weights: ObjectiveWeights, settings: SearchSettings) -> float:
