@@ -54,6 +54,25 @@ def observation_fault(observation) -> str:
     :data:`WORKSPACE_LIMIT` (1e155 once made Fatrop loop forever), would otherwise become a NaN
     command, a silent ``ok`` or a solver that never returns.
     """
+    # The common case in one pass (a planner checks every step): float64 arrays, all within
+    # the limit, radii positive. Anything else takes the per-array checks that name the fault.
+    try:
+        parts = []
+        for name in _OBSERVATION_ARRAYS:
+            a = getattr(observation, name, None)
+            if a is not None:
+                if type(a) is not np.ndarray or a.dtype != np.float64:
+                    break
+                parts.append(a.ravel())
+        else:
+            flat = np.concatenate(parts)
+            radii = getattr(observation, "obstacle_radii", None)
+            inside = not flat.size or -WORKSPACE_LIMIT <= flat.min() <= flat.max() \
+                <= WORKSPACE_LIMIT    # False for NaN too
+            if inside and (radii is None or not radii.size or radii.min() > 0):
+                return ""
+    except (TypeError, ValueError):
+        pass
     for name in _OBSERVATION_ARRAYS:
         value = getattr(observation, name, None)
         if value is None:

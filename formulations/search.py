@@ -38,19 +38,28 @@ of V_m and the horizon check); ``heading_rule="program"`` scores the heading in 
 by :func:`formulations.program_rules.evaluate_program_samples` (numpy: one end point per sample,
 no per-pair arc geometry), whatever the backend; the backend still computes the swept gaps
 when a project rule needs them, and the scores and the choice.
+
+**Backends**: with ``backend="auto"`` (the default) and numba installed, :func:`window_search`
+runs as one compiled call (:func:`formulations.search_kernel.fused_search`) whenever that
+covers the configuration (not: ``progress_mode="mean"`` with a progress weight, the goal
+approach once active, the program's rules mixed with the project's, or given ``commands``);
+otherwise this module's numpy assembly runs, with the compiled per-pair kernels. The numpy
+path is the reference, and the results agree (tests/formulations/test_search_kernel.py).
+``gap_cap`` caps each sample's gap (walls or any clearance computed outside the discs).
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import dataclass, field
-from typing import Mapping
+from collections.abc import Mapping
 
 import numpy as np
 
 from .checks import (ConfigurationError, require_choice, require_int, require_number,
                      require_optional_int)
-from .costs import (NORMALISATIONS, PROGRESS_MODES, ObjectiveWeights, floored_progress,
+from .costs import (NORMALISATIONS, PROGRESS_MODES, TERM_KEYS, ObjectiveWeights, floored_progress,
                     normalise, objective, objective_terms, running_progress)
 from .dynamics import INTEGRATORS, PREDICTIONS, arc_pose, rollout
 from .evaluation import SampleEvaluation, frozen, frozen_terms
@@ -61,7 +70,7 @@ from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, b
 
 __all__ = ["TIE_TOLERANCE", "SCORED_TERMS", "BACKENDS", "CLEARANCE_RULES", "ADMISSIBILITY_RULES",
            "GRID_RULES", "HEADING_RULES", "check_rules", "SearchSettings", "SampleEvaluation",
-           "SearchResult", "evaluate_samples", "score_samples", "select_sample", "window_search",
+           "SearchResult", "default_gap_cap", "evaluate_samples", "score_samples", "select_sample", "window_search",
            "approach_window", "goal_closeness"]
 
 TIE_TOLERANCE = 1e-12
@@ -237,20 +246,37 @@ def check_rules(weights: ObjectiveWeights, settings: SearchSettings) -> None:
                                  "heading_rule='eq7' (it ranks alike after eq. 12)")
 
 
-def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Workspace):
-    """(S,) min gap (saturated at ``cap``) and contact length of arcs from static discs.
+def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Workspace,
+                 mid_xy):
+    """(S,) min gap (saturated at ``cap``, a scalar or one value per sample) and contact
+    length of arcs from static discs.
 
     The exact :func:`~formulations.geometry.arc_gap` runs only on the (sample, obstacle)
     pairs where the obstacle's surface lies within ``max(length + cap, decide)`` of the robot,
-    with ``decide`` the braking length of eq. 3; the others can neither score a clearance below
-    ``cap`` nor touch the disc early enough to matter (their contact is reported as ``inf``).
-    ``end_xy`` are the arcs' end points (already computed for the heading term).
+    with ``decide`` the braking length of eq. 3, and, unless it lies within ``decide``, within
+    ``length/2 + cap`` of the arc's midpoint ``mid_xy``; the others can neither score a
+    clearance below ``cap`` nor touch the disc early enough to matter (their contact is
+    reported as ``inf``). ``end_xy`` are the arcs' end points (already computed for the
+    heading term).
     """
+    cap = np.array(np.broadcast_to(cap, v.shape), dtype=float)   # one cap per sample
     qx, qy = local_coordinates(pose, centers)
     surface = np.sqrt(qx * qx + qy * qy) - rho
-    reach = np.maximum(length + cap, decide)
-    si, oi = np.divmod(np.flatnonzero(reach[:, None] > surface[None, :]), qx.size)
-    gap = np.full(v.size, cap)
+    # A cap at or below 0 (a wall already touched) skips by 0: a skipped pair then neither
+    # touches the disc nor comes nearer than 0, so its gap still saturates at the cap.
+    skip = np.maximum(cap, 0.0)
+    reach = np.maximum(length + skip, decide)
+    keep = reach[:, None] > surface[None, :]
+    # A disc that cannot cut the braking length (surface >= decide) is skipped too when it
+    # stays farther than the cap from the whole arc: every point of the arc lies within half
+    # its length of its midpoint ``mid_xy``.
+    thr = (0.5 * length + skip)[:, None] + rho[None, :]
+    thr = thr + 1e-9 * (1.0 + thr)
+    mdx = centers[None, :, 0] - mid_xy[:, 0:1]
+    mdy = centers[None, :, 1] - mid_xy[:, 1:2]
+    keep &= (surface[None, :] < decide[:, None]) | ~(mdx * mdx + mdy * mdy > thr * thr)
+    si, oi = np.divmod(np.flatnonzero(keep), qx.size)
+    gap = cap
     contact = np.full(v.size, np.inf)
     if si.size:
         ex, ey = local_coordinates(pose, end_xy)
@@ -272,21 +298,25 @@ def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Work
 
 
 def _sampled_gaps(positions, v, dt, centers, velocities, rho, cap):
-    """(S,) min gap (saturated at ``cap``) and contact length on the time grid (relative
-    motion linear between instants).
+    """(S,) min gap (saturated at ``cap``, a scalar or one value per sample) and contact
+    length on the time grid (relative motion linear between instants).
 
     An obstacle is skipped when ``|r₀| − ρ − T·(max|v| + |u|)``, a lower bound of its gap over
-    the horizon (the robot travels at most |v|·T, the disc |u|·T), stays above ``cap``: its
+    the horizon (the robot travels at most |v|·T, the disc |u|·T), stays above every
+    sample's ``cap`` (and above 0): its
     gap would saturate and, never reaching the disc within the horizon, it has no contact.
     """
+    cap = np.array(np.broadcast_to(cap, v.shape), dtype=float)   # one cap per sample
     steps = positions.shape[1] - 1
     r0 = np.hypot(positions[0, 0, 0] - centers[:, 0], positions[0, 0, 1] - centers[:, 1])
     reach = dt * steps * (np.max(np.abs(v), initial=0.0) + np.hypot(*velocities.T))
-    near = r0 - rho - reach <= cap + 1e-9 * (1.0 + r0 + reach)
+    # Skipped for every sample: beyond the largest cap, and beyond 0 (no contact either).
+    skip = max(float(np.max(cap, initial=0.0)), 0.0)
+    near = r0 - rho - reach <= skip + 1e-9 * (1.0 + r0 + reach)
     if not np.all(near):
         centers, velocities, rho = centers[near], velocities[near], rho[near]
         if not centers.shape[0]:
-            return np.full(v.size, cap), np.full(v.size, np.inf)
+            return cap, np.full(v.size, np.inf)
     t = dt * np.arange(steps + 1)
     ox = centers[:, 0:1] + velocities[:, 0:1] * t[None, :]      # (n, K+1)
     oy = centers[:, 1:2] + velocities[:, 1:2] * t[None, :]
@@ -342,6 +372,73 @@ def _near_goal(pose, goal, radius: float | None) -> bool:
                                              float(goal[1]) - float(pose[1])) < radius
 
 
+def _fused_result(kernel, cmds, end, blk, flags, traj, win, brake, chosen,
+                  program: bool) -> SearchResult:
+    """The SearchResult of :func:`formulations.search_kernel.fused_search`'s arrays: the
+    per-sample rows are read-only views of one block (no copies)."""
+    for a in (cmds, end, blk, flags, traj, brake):
+        a.setflags(write=False)
+    if not _FUSED_ROWS:   # the kernel's row layout, once
+        _FUSED_ROWS.update({key: kernel._ROWS[key] for key in TERM_KEYS})
+        _FUSED_ROWS_PROGRAM.update(_FUSED_ROWS, heading_deg=kernel._ROWS["heading_deg"])
+        _FUSED_NORMALISED.update({key: kernel._R_NORM + r for r, key in enumerate(SCORED_TERMS)})
+    terms = _Rows(blk, _FUSED_ROWS_PROGRAM if program else _FUSED_ROWS)
+    normalised = _Rows(blk, _FUSED_NORMALISED)
+    return SearchResult(commands=cmds, window=tuple(win.tolist()), end_poses=end,
+                        min_gap=blk[kernel._R_GAP], contact_length=blk[kernel._R_CONTACT],
+                        terms=terms, normalised=normalised, scores=blk[kernel._R_SCORE],
+                        collision=flags[0], braking=flags[1], chosen=chosen,
+                        command=cmds[chosen] if chosen >= 0 else brake, trajectory=traj,
+                        braking_command=brake)
+
+
+class _Rows(Mapping):
+    """A read-only mapping of names to rows of a read-only block, each view made when it is
+    asked for (a step's result names a dozen rows; most callers read one or two)."""
+
+    __slots__ = ("_blk", "_rows")
+
+    def __init__(self, blk: np.ndarray, rows: dict):
+        self._blk, self._rows = blk, rows
+
+    def __getitem__(self, key):
+        return self._blk[self._rows[key]]
+
+    def __iter__(self):
+        return iter(self._rows)
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def __repr__(self) -> str:
+        return f"{{{', '.join(f'{k!r}: {self[k]!r}' for k in self._rows)}}}"
+
+
+_FUSED_ROWS: dict = {}
+_FUSED_ROWS_PROGRAM: dict = {}
+_FUSED_NORMALISED: dict = {}
+
+
+def default_gap_cap(weights: ObjectiveWeights, settings: SearchSettings) -> float:
+    """The cap of the margin-inflated gap, ``max(L − collision_margin, 1e-9)``, m: a gap at
+    or above it only ever scores dist = 1 (eq. 6), so the search saturates there (and skips
+    the pairs that cannot come nearer, exactly)."""
+    return max(weights.safe_distance - settings.collision_margin, 1e-9)
+
+
+def _sample_caps(gap_cap, n_samples: int) -> np.ndarray:
+    """``gap_cap`` as (S,) float64 (a scalar broadcast), checked where it enters."""
+    caps = np.asarray(gap_cap, dtype=float)
+    if caps.ndim == 0:
+        caps = np.full(n_samples, float(caps))
+    elif caps.shape != (n_samples,):
+        raise ValueError(f"gap_cap must be a scalar or one value per sample, shape "
+                         f"({n_samples},); got shape {caps.shape}")
+    if np.isnan(caps).any():
+        raise ValueError("gap_cap must not contain NaN")
+    return caps
+
+
 # --- compiled backend dispatch (formulations.search_kernel; numpy stays the reference) -----
 BACKENDS: tuple[str, ...] = ("auto", "numpy", "numba")
 """``backend=`` of :func:`evaluate_samples` / :func:`window_search`: ``"numba"`` the compiled
@@ -355,7 +452,9 @@ def _kernel(backend: str):
         return None
     if backend not in BACKENDS:
         raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
-    from . import search_kernel
+    search_kernel = sys.modules.get("formulations.search_kernel")
+    if search_kernel is None:   # imported once (it imports numba); then a dict look-up
+        from . import search_kernel
     if search_kernel.available():
         return search_kernel
     if backend == "numba":
@@ -368,7 +467,7 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
                      weights: ObjectiveWeights, settings: SearchSettings, *,
                      velocities=None, robot_radius: float = 0.0,
                      workspace: Workspace | None = None,
-                     backend: str = "auto") -> SampleEvaluation:
+                     backend: str = "auto", gap_cap=None) -> SampleEvaluation:
     """Predict S constant commands, test their admissibility and compute their raw terms.
 
     Parameters
@@ -396,6 +495,14 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
         planner passes its own so that no step re-allocates the per-pair arrays.
     backend : {"auto", "numpy", "numba"}
         Who computes the per-pair gaps (:data:`BACKENDS`); every backend gives the same result.
+    gap_cap : float or array_like (S,), optional
+        A per-sample upper bound of the margin-inflated gap (distance − radii −
+        ``collision_margin``, m), for clearances computed outside the disc pipeline: each
+        sample's gap is ``min(disc gap, default_gap_cap(...), gap_cap[i])``, so a value at or
+        below 0 makes the sample a collision and the exact skip of the discs uses it (a
+        smaller cap skips more pairs). None: :func:`default_gap_cap` for every sample. Used by
+        the project's swept clearance and horizon check; the program's end clearance
+        (``clearance_rule="end"``, ``admissibility="end_braking"``) is not affected.
 
     Returns
     -------
@@ -408,15 +515,15 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
         return _evaluate_with_program_rules(commands, pose, goal, start, centers, radii,
                                             limits, weights, settings, velocities=velocities,
                                             robot_radius=robot_radius, workspace=workspace,
-                                            backend=backend)
+                                            backend=backend, gap_cap=gap_cap)
     return _evaluate_project(commands, pose, goal, start, centers, radii, limits, weights,
                              settings, velocities=velocities, robot_radius=robot_radius,
-                             workspace=workspace, backend=backend)
+                             workspace=workspace, backend=backend, gap_cap=gap_cap)
 
 
 def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, limits,
                                  weights, settings, *, velocities, robot_radius, workspace,
-                                 backend) -> SampleEvaluation:
+                                 backend, gap_cap=None) -> SampleEvaluation:
     """Steps 2-4 with the rules ``settings`` names: the program's from
     :func:`~formulations.program_rules.evaluate_program_samples`, the project's from
     :func:`_evaluate_project`, each quantity taken from the rule that owns it."""
@@ -438,7 +545,7 @@ def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, li
                                 terms=prog.terms)
     proj = _evaluate_project(commands, pose, goal, start, centers, radii, limits, weights,
                              settings, velocities=velocities, robot_radius=robot_radius,
-                             workspace=workspace, backend=backend)
+                             workspace=workspace, backend=backend, gap_cap=gap_cap)
     if settings.clearance_rule == "end":
         terms, min_gap = dict(prog.terms), prog.min_gap
     else:   # swept clearance; the heading (and Dh, aim) as heading_rule scores it
@@ -455,7 +562,7 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
                       weights: ObjectiveWeights, settings: SearchSettings, *,
                       velocities=None, robot_radius: float = 0.0,
                       workspace: Workspace | None = None,
-                      backend: str = "auto") -> SampleEvaluation:
+                      backend: str = "auto", gap_cap=None) -> SampleEvaluation:
     """Steps 2-4 by the project's rules (swept clearance, V_m and the horizon check, eq. 7)."""
     kernel = _kernel(backend)
     cmds = np.array(commands, dtype=float).reshape(-1, 2)   # a copy: it is frozen below
@@ -466,8 +573,9 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
     v, omega = cmds[:, 0], cmds[:, 1]
     T, dt, steps = settings.horizon, settings.dt, settings.horizon_steps
     n_samples = cmds.shape[0]
-    # Gaps (inflated by the margin) at or above this only ever score dist = 1 (eq. 6).
-    cap = max(weights.safe_distance - settings.collision_margin, 1e-9)
+    cap = default_gap_cap(weights, settings)
+    if gap_cap is not None:
+        cap = np.minimum(cap, _sample_caps(gap_cap, n_samples))
 
     positions = None
     if settings.integrator == "exact":
@@ -477,7 +585,7 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
         positions = rollout(pose, cmds, dt, steps, settings.integrator)
         end_poses = positions[:, -1]
 
-    gap = np.full(n_samples, np.inf)
+    gap = np.full(n_samples, cap)     # no disc: the cap (≤ 0 is a collision of its own)
     contact = np.full(n_samples, np.inf)
     n_obstacles = centers.shape[0]
     # Which obstacles go on the time grid: moving ones under constant-velocity prediction, and
@@ -497,13 +605,15 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
         k = np.where(go, omega / np.where(go, speed, 1.0), 0.0)
         decide = braking_length(v, omega, limits, settings.omega_rule)
         length = np.where(go, speed * T, 0.0)
+        mx, my, _ = arc_pose(pose[0], pose[1], pose[2], v, omega, 0.5 * T)   # midpoints
+        mid = np.stack((mx, my), axis=-1)
         if kernel is None:
             gap, contact = _static_gaps(pose, v, end_poses[:, :2], k, length, decide,
                                         centers[closed], rho[closed], cap,
-                                        Workspace() if workspace is None else workspace)
+                                        Workspace() if workspace is None else workspace, mid)
         else:
             gap, contact = kernel.static_gaps(pose, v, end_poses[:, :2], k, length, decide,
-                                              centers[closed], rho[closed], cap)
+                                              centers[closed], rho[closed], cap, mid)
     if n_sampled:
         if positions is None:
             positions = rollout(pose, cmds, dt, steps, settings.integrator)
@@ -678,7 +788,8 @@ class SearchResult:
 def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                   weights: ObjectiveWeights, settings: SearchSettings, *, velocities=None,
                   robot_radius: float = 0.0, commands=None,
-                  workspace: Workspace | None = None, backend: str = "auto") -> SearchResult:
+                  workspace: Workspace | None = None, backend: str = "auto",
+                  gap_cap=None) -> SearchResult:
     """One step of DWA / EDWA: the admissible maximiser of G over a grid of V_c ∩ V_d.
 
     Parameters
@@ -702,6 +813,9 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
         Scratch memory reused between calls (see :func:`evaluate_samples`).
     backend : {"auto", "numpy", "numba"}
         Who computes the gaps, the scores and the choice (:data:`BACKENDS`); the same result.
+    gap_cap : float or array_like (S,), optional
+        Per-sample cap of the gap (see :func:`evaluate_samples`); an array needs one value
+        per sample of the grid (or of ``commands``).
 
     Returns
     -------
@@ -726,6 +840,12 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     >>> np.round(r.command, 12).tolist(), r.feasible
     ([0.3, 0.0], True)
     """
+    kernel = _kernel(backend)
+    if kernel is not None and commands is None:   # the whole step in one compiled call
+        fused = kernel.fused_search(pose, velocity, goal, start, centers, radii, limits,
+                                    weights, settings, velocities, robot_radius, gap_cap)
+        if fused is not None:
+            return _fused_result(kernel, *fused)
     v0, w0 = (float(c) for c in np.asarray(velocity, dtype=float).reshape(2))
     window = approach_window(dynamic_window(v0, w0, limits, settings.dt), pose, goal,
                              limits.v_max, settings.approach_radius)
@@ -738,8 +858,7 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                                   include=((v0, w0), tuple(brake)))
     ev = evaluate_samples(commands, pose, goal, start, centers, radii, limits, weights, settings,
                           velocities=velocities, robot_radius=robot_radius, workspace=workspace,
-                          backend=backend)
-    kernel = _kernel(backend)
+                          backend=backend, gap_cap=gap_cap)
     if kernel is None:
         normalised, scores = score_samples(ev.terms, ev.admissible, weights,
                                            settings.normalisation)
