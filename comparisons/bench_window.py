@@ -2,7 +2,8 @@
 
 Two measurements:
 
-- **closed loop**: every ``plan()`` call of a paper-preset planner driving ``paper_scene_1``
+- **closed loop**: every ``plan()`` call of a planner of :data:`BENCH_PRESET` (the bare
+  window search of ``printed-values``; ``preset=`` chooses another) driving ``paper_scene_1``
   (and the other fixtures), repeated and reduced to the per-step median, then summarised by
   the median and 95th percentile over the steps;
 - **scaling**: ``plan()`` on one fixed observation (robot mid-map at 0.5 m/s, obstacles drawn
@@ -49,8 +50,13 @@ from formulations.search import window_search
 
 from .tables import format_rows
 
-__all__ = ["SAMPLES", "HORIZONS", "OBSTACLES", "REFERENCE", "closed_loop", "scaling_case",
-           "compare_backends", "run", "format_table", "main"]
+#: The preset the closed-loop and scaling rows time: the bare window search (the library's
+#: default, ``robust``, wraps it in recovery and predicts obstacle motion, which is not what
+#: these rows measure).
+BENCH_PRESET = "printed-values"
+
+__all__ = ["BENCH_PRESET", "SAMPLES", "HORIZONS", "OBSTACLES", "REFERENCE", "closed_loop",
+           "scaling_case", "compare_backends", "run", "format_table", "main"]
 
 SAMPLES = (100, 200, 400, 800, 1600, 3200, 6400)
 HORIZONS = (10, 20, 30, 40, 60)
@@ -111,6 +117,7 @@ def closed_loop(planner: str = "dwa", scene: str = "paper_scene_1", repeats: int
     ``median_ms`` / ``p95_ms`` are wall-clock, ``cpu_median_ms`` / ``cpu_p95_ms`` thread CPU.
     """
     scenario = get_fixture(scene)
+    options.setdefault("preset", BENCH_PRESET)
     rec = _Recorder(make_planner(planner, **options))
     log = simulate(rec, scenario)
     wall, cpu = np.array([_time_calls(lambda o=o: rec.planner.plan(o), repeats)
@@ -148,7 +155,8 @@ def scaling_case(samples: int, obstacles: int, horizon_steps: int, *, planner: s
                  repeats: int = 200, seed: int = 0) -> dict:
     """Median ``plan()`` time on one observation with about ``samples`` grid samples."""
     n_v, n_w = _counts(samples)
-    p = make_planner(planner, n_v=n_v, n_omega=n_w, horizon_steps=horizon_steps)
+    p = make_planner(planner, preset=BENCH_PRESET, n_v=n_v, n_omega=n_w,
+                     horizon_steps=horizon_steps)
     obs = _observation(obstacles, seed)
     for _ in range(min(20, repeats)):  # warm up caches and the allocator
         res = p.plan(obs)
