@@ -58,9 +58,10 @@ from .costs import (NORMALISED_TERMS, heading_error, normalised_objective, objec
                     objective_terms, running_progress, smooth_clearance, trajectory_terms)
 from .dynamics import rollout_sequence, unicycle_step
 from .geometry import surface_distance
-from .nmpc_inputs import (PARAMETER_FIELDS, ParameterLayout, approach_parameters,
-                          obstacle_reach_gaps, obstacle_slots,
-                          predict_obstacles)
+from .nmpc_inputs import (PARAMETER_FIELDS, SLOT_ASSIGNMENTS, ParameterLayout,
+                          approach_parameters, obstacle_reach_gaps, obstacle_slots,
+                          predict_obstacles, predicted_path, stage_obstacle_slots,
+                          stage_wall_rows, wall_reach_gaps)
 from .nmpc_solvers import NmpcSolution, NmpcSolver
 from .nmpc_spec import (OBJECTIVE_FORMS, NmpcSettings, NmpcSpec, block_starts,
                         terminal_cost_matrix)
@@ -83,6 +84,11 @@ __all__ = [
     "predict_obstacles",
     "obstacle_slots",
     "obstacle_reach_gaps",
+    "SLOT_ASSIGNMENTS",
+    "stage_obstacle_slots",
+    "stage_wall_rows",
+    "wall_reach_gaps",
+    "predicted_path",
 ]
 
 
@@ -140,7 +146,10 @@ class NmpcProgram:
         nx, nu = len(self.state_names), 2
         self.nx, self.nu = nx, nu
         self.layout = ParameterLayout(
-            n, len(NORMALISED_TERMS) if s.objective_form == "window" else 0)
+            n, len(NORMALISED_TERMS) if s.objective_form == "window" else 0,
+            n_stages=N + 1, max_walls=s.max_walls, per_stage=s.per_stage)
+        # rows per stage against obstacles and walls (m ≤ gap, terminal braking)
+        self.n_gaps = n + s.max_walls
         # The window search's l is the minimum over the arc from t = 0: the window form
         # measures m from x_0 too (a constant row; the search has it in every sample).
         self._clears_start = s.objective_form == "window"
@@ -156,7 +165,9 @@ class NmpcProgram:
         X = [ca.SX.sym(f"x_{k}", nx) for k in range(N + 1)]
         U = [ca.SX.sym(f"u_{k}", nu) for k in range(N)]
         P = ca.SX.sym("p", self.n_p)
-        x0, goal, start, centers, velocities, radii, approach, sums = self._split_parameters(P)
+        fields = self._split_parameters(P)
+        x0, goal, start, approach, sums = (fields[k] for k in ("state", "goal", "start",
+                                                                "approach", "normalisers"))
 
         # ------------------------------------------------------------------ dynamics
         def transition(x, u):
@@ -216,8 +227,12 @@ class NmpcProgram:
             if n > 0 and (k >= 1 or self._clears_start):
                 # m ≤ d_kj: every predicted state against every predicted obstacle (and the
                 # current one in the window form, whose search starts its arcs there)
-                d = self._surface_distance(X[k][:2], k * s.dt, centers, velocities, radii)
+                d = self._obstacle_gaps(X[k][:2], k, fields)
                 add(d - X[k][5], 0.0, ca.inf, "obstacle", k)
+            if s.max_walls > 0 and (k >= 1 or self._clears_start):
+                # m ≤ n·p_k − b: the stage's wall rows, linear in the position
+                h = self._wall_gaps(X[k][:2], k, fields)
+                add(h - X[k][5], 0.0, ca.inf, "wall", k)
             if k == N and self._e is not None:
                 # e ≥ |θ_N|, θ_N the heading error of eq. 7 at the plan's end
                 theta = B.wrap_angle(B.atan2(goal[1] - X[N][1], goal[0] - X[N][0]) - X[N][2])
@@ -226,6 +241,9 @@ class NmpcProgram:
             if k == N and n > 0 and s.terminal_braking:
                 # d_Nj − v²/(2a) ≥ margin (− σ): able to stop after the horizon (cf. V_m, eq. 3)
                 add(d - self._braking_distance(X[N][3]) + slack, s.collision_margin, ca.inf, "braking", k)
+            if k == N and s.max_walls > 0 and s.terminal_braking:
+                add(h - self._braking_distance(X[N][3]) + slack, s.collision_margin, ca.inf,
+                    "wall_braking", k)
 
         self.nlp = {"x": ca.vertcat(*w), "p": P, "f": f, "g": ca.vertcat(*g)}
         self.n_w, self.n_g = self.nlp["x"].shape[0], self.nlp["g"].shape[0]
@@ -268,21 +286,45 @@ class NmpcProgram:
 
     # ---------------------------------------------------------------- building blocks
     def _split_parameters(self, p):
-        """The fields of the symbolic p, in :data:`PARAMETER_FIELDS` order, through the layout
-        (2-D fields are stored row by row; CasADi reshapes column by column, hence the .T)."""
-        out = []
+        """The fields of the symbolic p by :data:`PARAMETER_FIELDS` name, through the layout
+        (stored in C order; CasADi reshapes column by column, hence the .T). A per-stage
+        field of shape (S, a, b) (or (S, a)) becomes the list of its S stages' (a, b)
+        matrices (or (a, 1) columns)."""
+        out = {}
         for name, shape in self.layout.shapes.items():
             part = p[self.layout.slices[name]]
-            if len(shape) == 2:
+            per_stage = len(shape) == 3 or (len(shape) == 2 and self.layout.per_stage
+                                            and name == "radii")
+            if per_stage:
+                size = math.prod(shape[1:])
+                rows = shape[1]
+                cols = shape[2] if len(shape) == 3 else 1
+                part = [ca.reshape(part[k * size:(k + 1) * size], cols, rows).T if rows
+                        else ca.SX(0, cols) for k in range(shape[0])]
+            elif len(shape) == 2:
                 part = ca.reshape(part, shape[1], shape[0]).T if shape[0] else ca.SX(0, shape[1])
-            out.append(part)
-        return tuple(out)
+            out[name] = part
+        return out
 
-    def _surface_distance(self, position, t, centers, velocities, radii):
-        """d_j(t) = ‖p − c_j(t)‖ − r_j − r_robot with the spec's obstacle prediction."""
-        c = centers if self.spec.prediction == "static" else centers + t * velocities
+    def _obstacle_gaps(self, position, k, fields):
+        """d_kj = ‖p − c_j(t_k)‖ − r_j − r_robot against stage k's slots: the stage's own
+        (already predicted) obstacles per stage, else the common slots with the spec's
+        prediction."""
+        s = self.spec
+        if s.per_stage:
+            c, radii = fields["centers"][k], fields["radii"][k]
+        else:
+            c, radii = fields["centers"], fields["radii"]
+            if s.prediction != "static":
+                c = c + (k * s.dt) * fields["velocities"]
         dx, dy = position[0] - c[:, 0], position[1] - c[:, 1]
-        return B.sqrt(dx**2 + dy**2) - radii - self.spec.robot_radius
+        return B.sqrt(dx**2 + dy**2) - radii - s.robot_radius
+
+    def _wall_gaps(self, position, k, fields):
+        """n·p − b for stage k's wall rows (:func:`~formulations.nmpc_inputs.stage_wall_rows`):
+        a lower bound of the disc's surface distance to each wall, linear in p."""
+        rows = fields["walls"][k]
+        return rows[:, 0] * position[0] + rows[:, 1] * position[1] - rows[:, 2]
 
     def _braking_distance(self, v):
         """v²/(2a): the distance to stop from speed v at the linear acceleration limit, m."""
@@ -359,16 +401,24 @@ class NmpcProgram:
         N = s.n_steps
         U = ca.SX.sym("U", self.nu, N)
         P = ca.SX.sym("p", self.n_p)
-        x0, goal, start, centers, velocities, radii, approach, sums = self._split_parameters(P)
+        fields = self._split_parameters(P)
+        x0, goal, start, approach, sums = (fields[k] for k in ("state", "goal", "start",
+                                                                "approach", "normalisers"))
         pose, poses = x0[:3], []
         for k in range(N):
             pose = unicycle_step(pose, U[:, k], s.dt, s.integrator)
             poses.append(pose)
-        if s.max_obstacles:
-            gaps = [self._surface_distance(poses[k][:2], (k + 1) * s.dt, centers, velocities,
-                                           radii) for k in range(N)]
-            start_gap = [self._surface_distance(x0[:2], 0.0, centers, velocities, radii)] \
-                if self._clears_start else []
+        if self.n_gaps:
+            def stage_gaps(position, k):
+                parts = []
+                if s.max_obstacles:
+                    parts.append(self._obstacle_gaps(position, k, fields))
+                if s.max_walls:
+                    parts.append(self._wall_gaps(position, k, fields))
+                return ca.vertcat(*parts)
+
+            gaps = [stage_gaps(poses[k][:2], k + 1) for k in range(N)]
+            start_gap = [stage_gaps(x0[:2], 0)] if self._clears_start else []
             l_min = ca.mmin(ca.vertcat(*start_gap, *gaps))
             brake = ca.mmin(gaps[-1]) - self._braking_distance(U[0, N - 1]) \
                 if s.terminal_braking else ca.DM(np.inf)
@@ -387,18 +437,64 @@ class NmpcProgram:
 
     # ---------------------------------------------------------------- numeric interface
     def parameters(self, state, goal, start, centers=(), velocities=(), radii=(),
-                   approach=None, normalisers=()) -> np.ndarray:
+                   approach=None, normalisers=(), walls=()) -> np.ndarray:
         """Pack the per-step data into p (:meth:`ParameterLayout.pack`); obstacles must fill
-        exactly ``max_obstacles`` slots (see :func:`obstacle_slots`). ``approach`` (a, cap)
+        exactly ``max_obstacles`` slots (see :func:`obstacle_slots`, per stage
+        :func:`stage_obstacle_slots`), ``walls`` the wall slots' rows
+        (:func:`stage_wall_rows`). ``approach`` (a, cap)
         defaults to :func:`~formulations.nmpc_inputs.approach_parameters` of the state (off
         without ``approach_radius``); ``normalisers``, the step's window sums
         (:func:`formulations.costs.window_sums`), are required by the ``"window"`` form and
-        must be empty otherwise."""
+        must be empty otherwise. :meth:`scene_parameters` fills the slots from a scene."""
         s = self.spec
         if approach is None:
             approach = approach_parameters(state[:2], goal, s.v_max, s.approach_radius)
         return self.layout.pack(state, goal, start, centers, velocities, radii, approach,
-                                normalisers)
+                                normalisers, walls)
+
+    def scene_parameters(self, state, goal, start, centers, velocities, radii, walls=(),
+                         path_commands=None, normalisers=()) -> tuple[np.ndarray, dict]:
+        """p of one step from everything observed: the obstacles culled exactly
+        (:func:`obstacle_reach_gaps` below the influence distance) and put into the slots
+        as ``slot_assignment`` says, the walls (m, 2, 2) culled alike and turned into the
+        stages' half-plane rows.
+
+        Per stage, slots are chosen along the predicted path
+        (:func:`~formulations.nmpc_inputs.predicted_path`): the rollout of ``path_commands``
+        (N, 2), the warm start, from the current state, or the straight accelerating
+        rollout of the current command when None (a cold start). Returns (p, culling
+        counts: ``dropped_obstacles``, ``relevant_obstacles``, ``culling_exact``, and with
+        wall slots ``dropped_walls``, ``relevant_walls``)."""
+        s = self.spec
+        state = np.asarray(state, dtype=float)
+        reach = obstacle_reach_gaps(state[:3], centers, velocities, radii, s)
+        cutoff = s.influence_distance
+        relevant = reach < cutoff
+        path = None
+        if s.per_stage or s.max_walls:
+            path = predicted_path(state, s.n_steps, s.dt, s.integrator, s.v_min, s.v_max,
+                                  s.linear_accel, path_commands)
+        if s.per_stage:
+            slot_centers, slot_radii, _, dropped = stage_obstacle_slots(
+                path, centers, velocities, radii, s.max_obstacles, s.dt, s.robot_radius,
+                s.prediction, candidates=relevant)
+            slot_velocities = ()
+        else:
+            slot_centers, slot_velocities, slot_radii, dropped = obstacle_slots(
+                state[:3], centers, velocities, radii, s.max_obstacles, s.robot_radius,
+                key=reach, cutoff=cutoff)
+        culling = {"dropped_obstacles": dropped, "relevant_obstacles": int(relevant.sum()),
+                   "culling_exact": dropped == 0}
+        rows = ()
+        if s.max_walls:
+            walls = np.asarray(walls, dtype=float).reshape(-1, 2, 2)
+            near = wall_reach_gaps(state[:3], walls, s) < cutoff
+            rows, _, dropped_walls = stage_wall_rows(path, walls, s.max_walls, s.robot_radius,
+                                                     candidates=near)
+            culling.update(dropped_walls=dropped_walls, relevant_walls=int(near.sum()))
+        p = self.parameters(state, goal, start, slot_centers, slot_velocities, slot_radii,
+                            normalisers=normalisers, walls=rows)
+        return p, culling
 
     def unpack(self, w) -> dict:
         """Poses (N+1, 3), commands (N, 2), clearance m and slack σ from a decision vector."""
@@ -426,10 +522,38 @@ class NmpcProgram:
         return tuple(a[:1] if single else a for a in out)
 
     def predicted_obstacles(self, p) -> tuple[np.ndarray, np.ndarray]:
-        """Predicted centres (N+1, n, 2) and radii (n,) encoded in a parameter vector."""
+        """Predicted centres (N+1, n, 2) and radii encoded in a parameter vector: (n,) with
+        one set of slots, (N+1, n) per stage (the stage's own obstacles)."""
         q = self.layout.unpack(p)
+        if self.spec.per_stage:
+            return q["centers"], q["radii"]
         return (predict_obstacles(q["centers"], q["velocities"], self.spec.n_steps, self.spec.dt,
                                   self.spec.prediction), q["radii"])
+
+    def stage_gaps(self, poses, p, q=None) -> np.ndarray:
+        """Gap of each pose k = 0 … (poses (K, 3) or (K, 2), K ≤ N + 1) to stage k's obstacle
+        slots and wall rows, m, shape (K, n + w): what the program's rows m ≤ gap and
+        terminal braking see. ``q``, the unpacked p if already at hand."""
+        s = self.spec
+        poses = np.asarray(poses, dtype=float)
+        q = self.layout.unpack(p) if q is None else q
+        n_poses = poses.shape[0]
+        parts = []
+        if s.max_obstacles:
+            if s.per_stage:
+                centers, radii = q["centers"][:n_poses], q["radii"][:n_poses]
+            else:
+                centers = predict_obstacles(q["centers"], q["velocities"], n_poses - 1, s.dt,
+                                            s.prediction)
+                radii = q["radii"]
+            parts.append(surface_distance(poses[:, :2], centers, radii, s.robot_radius))
+        if s.max_walls:
+            rows = q["walls"][:n_poses]
+            parts.append(rows[..., 0] * poses[:, None, 0] + rows[..., 1] * poses[:, None, 1]
+                         - rows[..., 2])
+        if not parts:
+            return np.full((n_poses, 0), math.inf)
+        return np.concatenate(parts, axis=1)
 
     def node_clearance(self, poses, p) -> float:
         """Smallest surface distance of the predicted states k = 1 … N to the obstacles, m."""
@@ -437,23 +561,16 @@ class NmpcProgram:
 
     def stage_clearance(self, poses, p) -> np.ndarray:
         """Surface distance of each pose k = 0 … N (poses (N+1, 3)) to the nearest obstacle
-        predicted at stage k, m (inf without obstacle slots)."""
-        poses = np.asarray(poses, dtype=float)
-        if self.spec.max_obstacles == 0:
-            return np.full(poses.shape[0], math.inf)
-        centers, radii = self.predicted_obstacles(p)
-        gaps = surface_distance(poses[:, None, :2], centers[:poses.shape[0], None], radii,
-                                self.spec.robot_radius)
-        return gaps.reshape(poses.shape[0], -1).min(axis=1, initial=math.inf)
+        (or wall) the program sees at stage k, m (inf without slots)."""
+        return self.stage_gaps(poses, p).min(axis=1, initial=math.inf)
 
     def braking_gap(self, poses, commands, p) -> float:
         """min_j d_Nj − v²/(2a) at the last predicted state (v the last command), m: what the
         terminal braking constraint requires to be at least the margin (inf without it)."""
-        if self.spec.max_obstacles == 0 or not self.spec.terminal_braking:
+        if self.n_gaps == 0 or not self.spec.terminal_braking:
             return math.inf
-        centers, radii = self.predicted_obstacles(p)
-        last = np.asarray(poses, dtype=float)[-1, :2]
-        gap = surface_distance(last, centers[-1], radii, self.spec.robot_radius).min()
+        poses = np.asarray(poses, dtype=float)
+        gap = self.stage_gaps(poses, p)[-1].min()
         v = float(np.asarray(commands, dtype=float)[-1, 0])
         return float(gap) - v**2 / (2 * self.spec.linear_accel)
 
@@ -507,12 +624,9 @@ class NmpcProgram:
         rate = float(np.max(du - limit))
         if rate > tolerance:
             return False, poses, f"rate limit exceeded by {rate:.2e}"
-        if s.max_obstacles:
+        if self.n_gaps:
             # node_clearance and braking_gap, from one unpacking of p
-            centers = predict_obstacles(q["centers"], q["velocities"], s.n_steps, s.dt,
-                                        s.prediction)
-            gaps = surface_distance(poses[1:, None, :2], centers[1:], q["radii"],
-                                    s.robot_radius)
+            gaps = self.stage_gaps(poses, p, q)[1:]
             clearance = float(gaps.min())
             if clearance < s.collision_margin - tolerance:
                 return False, poses, f"clearance {clearance:.4f} m below the margin"
@@ -521,6 +635,22 @@ class NmpcProgram:
                 if brake < s.collision_margin - tolerance:
                     return False, poses, f"terminal braking gap {brake:.4f} m below the margin"
         return True, poses, ""
+
+    def _last_stage_gaps(self, position, q) -> np.ndarray:
+        """Gaps of one position to stage N's slots and wall rows (the shift's new last
+        state), from the unpacked p."""
+        s = self.spec
+        parts = []
+        if s.max_obstacles:
+            centers = q["centers"][-1] if s.per_stage else (
+                q["centers"] if s.prediction == "static"
+                else q["centers"] + s.horizon * q["velocities"])
+            radii = q["radii"][-1] if s.per_stage else q["radii"]
+            parts.append(surface_distance(position, centers, radii, s.robot_radius))
+        if s.max_walls:
+            rows = q["walls"][-1]
+            parts.append(rows[:, 0] * position[0] + rows[:, 1] * position[1] - rows[:, 2])
+        return np.concatenate(parts)
 
     def stationarity(self, w, p, lam_x, lam_g) -> float:
         """‖∇f + ∇g·λ_g + λ_x‖∞ at (w, λ): the KKT stationarity residual (CasADi's sign
@@ -581,10 +711,8 @@ class NmpcProgram:
         commands = np.broadcast_to(np.asarray(commands, dtype=float), (s.n_steps, 2))
         poses = rollout_sequence(state[:3], commands, s.dt, s.integrator)
         m = min(s.clearance_cap, self.node_clearance(poses, p))
-        if self._clears_start and s.max_obstacles:
-            centers, radii = self.predicted_obstacles(p)
-            m = min(m, float(surface_distance(state[:2], centers[0], radii,
-                                              s.robot_radius).min()))
+        if self._clears_start and self.n_gaps:
+            m = min(m, float(self.stage_gaps(poses[:1], p)[0].min()))
         w = np.zeros(self.n_w)
         xs = np.zeros((s.n_steps + 1, self.nx))
         xs[:, :3] = poses
@@ -651,12 +779,15 @@ class NmpcProgram:
         w[theta[1:]] += 2 * np.pi * np.round((w[theta[0]] - w[theta[1]]) / (2 * np.pi))
         # ... and keep m ≤ d at the new last state, so that the guess stays feasible
         s = self.spec
-        if s.max_obstacles:
-            # the obstacles at t_N only (what predicted_obstacles(p)[0][-1] is)
-            centers = q["centers"] if s.prediction == "static" else \
-                q["centers"] + s.horizon * q["velocities"]
-            d_last = float(surface_distance(w[self.x_index[-1, :2]], centers, q["radii"],
-                                            s.robot_radius).min())
+        if self.n_gaps:
+            if s.per_stage or s.max_walls:
+                d_last = float(self._last_stage_gaps(w[self.x_index[-1, :2]], q).min())
+            else:
+                # the obstacles at t_N only (what predicted_obstacles(p)[0][-1] is)
+                centers = q["centers"] if s.prediction == "static" else \
+                    q["centers"] + s.horizon * q["velocities"]
+                d_last = float(surface_distance(w[self.x_index[-1, :2]], centers, q["radii"],
+                                                s.robot_radius).min())
             m = min(float(w[self.x_index[0, 5]]), d_last)
             if not s.has_slack:
                 m = max(m, s.collision_margin)

@@ -19,6 +19,7 @@ from .checks import (ConfigurationError, require_bool, require_choice, require_i
                      require_number, require_optional_bool)
 from .costs import PROGRESS_MODES, ObjectiveWeights
 from .dynamics import INTEGRATORS, PREDICTIONS
+from .nmpc_inputs import SLOT_ASSIGNMENTS
 
 __all__ = ["SOLVERS", "SCHEMES", "OBJECTIVE_FORMS", "SolverSettings", "NmpcSettings", "NmpcSpec",
            "block_starts",
@@ -194,6 +195,19 @@ class NmpcSettings:
         w_Δ ≥ 0, the weight of the mean squared command change
         (1/N)·Σ_k (Δv_k/(a·dt))² + (Δω_k/(b·dt))² (Δ from the current command included) in
         the ``"smooth"`` form, where it replaces ``smoothness``; > 0 there, unused otherwise.
+    slot_assignment : {"nearest", "per_stage"}
+        How the ``max_obstacles`` slots are filled (issue 12 item 3,
+        :data:`formulations.nmpc_inputs.SLOT_ASSIGNMENTS`): ``"nearest"``, one set for the
+        whole horizon, nearest to the current position first; ``"per_stage"``, one set per
+        stage k = 0 … N, the obstacles nearest the warm-start path's pose at t_k (obstacles
+        predicted to t_k), so that n slots per stage cover up to (N + 1)·n obstacles along
+        the way.
+    max_walls : int
+        Wall slots per stage (≥ 0; issue 12 item 6): the walls nearest the warm-start path's
+        pose at each stage enter as half-plane rows
+        (:func:`formulations.nmpc_inputs.stage_wall_rows`) with the obstacles' clearance,
+        margin, slack and terminal braking. 0 leaves walls out; a planner builds its program
+        without wall slots for an observation without walls.
     """
 
     dt: float
@@ -214,10 +228,15 @@ class NmpcSettings:
     blocks: int | None = None
     terminal_speed: float | None = None
     approach_radius: float | None = None
+    slot_assignment: Literal["nearest", "per_stage"] = "nearest"
+    max_walls: int = 0
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
         put("dt", require_number("dt", self.dt, 0.0, 10.0, lo_open=True))
+        put("slot_assignment", require_choice("slot_assignment", self.slot_assignment,
+                                              SLOT_ASSIGNMENTS))
+        put("max_walls", require_int("max_walls", self.max_walls, 0))
         if self.approach_radius is not None:
             put("approach_radius", require_number("approach_radius", self.approach_radius,
                                                   0.0, 1e3, lo_open=True))
@@ -324,6 +343,11 @@ class NmpcSpec:
     @property
     def n_blocks(self) -> int:
         return self.n_steps if self.blocks is None else self.blocks
+
+    @property
+    def per_stage(self) -> bool:
+        """Whether the obstacle slots are assigned per stage."""
+        return self.slot_assignment == "per_stage"
 
     @property
     def has_slack(self) -> bool:

@@ -186,40 +186,16 @@ class NmpcPlanner:
 
     def __init__(self, robot: RobotLimits, config: NmpcConfig, name: str = "nmpc",
                  preset: str | None = None):
-        from formulations.nmpc import NmpcSpec, build_program
-        from formulations.nmpc_solvers import NmpcSolver
+        from formulations.nmpc import NmpcSpec
 
         t0 = time.perf_counter()
         self.robot, self.config, self.name, self.preset = robot, config, name, preset
         self._config_view = config_view(self)  # once per planner, shared by every result
-        self.spec = NmpcSpec.from_parts(robot, config.objective, config.program)
-        self.program = build_program(self.spec)
-        s = config.solver
-        jit = s.use_jit
-        try:
-            self.solver = NmpcSolver(self.program, s.name, s.options, jit=jit,
-                                     cache_dir=s.cache_dir)
-        except RuntimeError as exc:  # CasADi rejects an option: a configuration error
-            lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
-            # CasADi ends with "Use print_options() ..."; the line naming the option is earlier
-            named = [ln for ln in lines if "option" in ln.lower() and "print_options" not in ln]
-            raise ConfigurationError(f"solver {s.name!r} rejected its options: "
-                                     f"{(named or lines)[-1]}") from exc
-        self._rti = None
-        if s.scheme == "rti":
-            rti_options = _merge_options({"max_iter": s.rti_iterations, "qpsol": "hpipm"},
-                                         s.rti_options)
-            if rti_options["qpsol"] == "hpipm":
-                # HPIPM solves one stage at a time only when told the stage sizes
-                rti_options["qpsol_options"] = _merge_options(
-                    {**self.program.stage_structure(), "hpipm": {"mode": "speed_abs"}},
-                    rti_options.get("qpsol_options", {}))
-            try:
-                self._rti = NmpcSolver(self.program, "sqpmethod", rti_options, jit=jit,
-                                       cache_dir=s.cache_dir)
-            except RuntimeError as exc:
-                raise ConfigurationError(f"rti_options were rejected: "
-                                         f"{str(exc).strip().splitlines()[-1]}") from exc
+        # The program without wall slots (every observation without walls, and the only
+        # one when max_walls is 0); the one with them is built when walls are first seen.
+        self._full_spec = NmpcSpec.from_parts(robot, config.objective, config.program)
+        self._variants: dict[bool, tuple] = {}
+        self._use_variant(False)
         self._probe_options()
         # the window search of the same objective: the seed (seeding "grid") and the step's
         # eq. 12-14 sums (objective_form "window")
@@ -232,6 +208,48 @@ class NmpcPlanner:
     def dt(self) -> float:
         return self.config.program.dt
 
+    def _use_variant(self, walled: bool) -> None:
+        """Make the program with wall slots (``walled``) or without them the current one,
+        building it and its solvers on first use. A wall-less observation solves exactly the
+        program of ``max_walls`` = 0 (issue 12: no change to wall-less problems)."""
+        if walled not in self._variants:
+            spec = self._full_spec if walled else self._full_spec.replace_settings(max_walls=0)
+            self._variants[walled] = (spec,) + self._build_solvers(spec)
+        self.spec, self.program, self.solver, self._rti = self._variants[walled]
+
+    def _build_solvers(self, spec):
+        """The program of ``spec``, its solver and (scheme "rti") its real-time iteration."""
+        from formulations.nmpc import build_program
+        from formulations.nmpc_solvers import NmpcSolver
+
+        program = build_program(spec)
+        s = self.config.solver
+        jit = s.use_jit
+        try:
+            solver = NmpcSolver(program, s.name, s.options, jit=jit, cache_dir=s.cache_dir)
+        except RuntimeError as exc:  # CasADi rejects an option: a configuration error
+            lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
+            # CasADi ends with "Use print_options() ..."; the line naming the option is earlier
+            named = [ln for ln in lines if "option" in ln.lower() and "print_options" not in ln]
+            raise ConfigurationError(f"solver {s.name!r} rejected its options: "
+                                     f"{(named or lines)[-1]}") from exc
+        rti = None
+        if s.scheme == "rti":
+            rti_options = _merge_options({"max_iter": s.rti_iterations, "qpsol": "hpipm"},
+                                         s.rti_options)
+            if rti_options["qpsol"] == "hpipm":
+                # HPIPM solves one stage at a time only when told the stage sizes
+                rti_options["qpsol_options"] = _merge_options(
+                    {**program.stage_structure(), "hpipm": {"mode": "speed_abs"}},
+                    rti_options.get("qpsol_options", {}))
+            try:
+                rti = NmpcSolver(program, "sqpmethod", rti_options, jit=jit,
+                                 cache_dir=s.cache_dir)
+            except RuntimeError as exc:
+                raise ConfigurationError(f"rti_options were rejected: "
+                                         f"{str(exc).strip().splitlines()[-1]}") from exc
+        return program, solver, rti
+
     def _probe_options(self) -> None:
         """Solve once, warm and cold, on a trivial problem (robot at rest at the origin, goal
         1 m ahead, no obstacles): CasADi hands the plugin options to Fatrop (and some to
@@ -242,14 +260,9 @@ class NmpcPlanner:
         given; skipped for the defaults, which are known to be accepted."""
         if not self.config.solver.options:
             return
-        from formulations.nmpc import obstacle_slots
-
         zero = np.zeros((0, 2))
-        centers, velocities, radii, _ = obstacle_slots(
-            np.zeros(3), zero, zero, np.zeros(0), self.spec.max_obstacles,
-            self.spec.robot_radius)
-        p = self.program.parameters(np.zeros(5), np.array([1.0, 0.0]), np.zeros(2), centers,
-                                    velocities, radii)
+        p, _ = self.program.scene_parameters(np.zeros(5), np.array([1.0, 0.0]), np.zeros(2),
+                                             zero, zero, np.zeros(0))
         w0 = self.program.guess_from_commands(np.zeros(2), p)
         for cold in (False, True):
             sol = self.solver.solve(p, w0, cold=cold)
@@ -277,26 +290,26 @@ class NmpcPlanner:
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
         require_valid_observation(observation)  # NaN would never let the solver converge
-        from formulations.nmpc import obstacle_reach_gaps, obstacle_slots
-
         obs = observation
-        # Exact culling: an obstacle that no predicted state can come within the influence
-        # distance of cannot change the program; the slots go to the others, nearest first.
-        reach = obstacle_reach_gaps(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
-                                    obs.obstacle_radii, self.spec)
-        cutoff = self.spec.influence_distance
-        centers, velocities, radii, dropped = obstacle_slots(
-            obs.pose, obs.obstacle_centers, obs.obstacle_velocities, obs.obstacle_radii,
-            self.spec.max_obstacles, self.spec.robot_radius, key=reach, cutoff=cutoff)
-        relevant = int(np.count_nonzero(reach < cutoff))
+        walled = self._full_spec.max_walls > 0 and obs.n_walls > 0
+        if walled != (self.spec.max_walls > 0):
+            self._use_variant(walled)
+            self.reset()   # another program: its warm start does not carry over
         self._n_scored = 0   # window-search samples scored (grid seeds, window sums)
         self._search = None  # this step's window search, run at most once
         normalisers, window_info = self._normalisers(obs)
-        p = self.program.parameters(obs.state, obs.goal, obs.start, centers, velocities, radii,
-                                    normalisers=normalisers)
+        # Exact culling: an obstacle that no predicted state can come within the influence
+        # distance of cannot change the program; the slots go to the others, nearest first,
+        # or per stage nearest the warm-start path (slot_assignment), walls likewise.
+        path_commands = None
+        if self._warm is not None and self.config.warm_start \
+                and (self.spec.per_stage or self.spec.max_walls):
+            previous = self._warm[0][self.program.u_index]
+            path_commands = np.vstack((previous[1:], previous[-1:]))
+        p, culling = self.program.scene_parameters(
+            obs.state, obs.goal, obs.start, obs.obstacle_centers, obs.obstacle_velocities,
+            obs.obstacle_radii, obs.walls if walled else (), path_commands, normalisers)
 
-        culling = {"dropped_obstacles": dropped, "relevant_obstacles": relevant,
-                   "culling_exact": dropped == 0}
         attempts, shifted, guard = [], None, ""
         if self._rti is not None and self._warm is not None and self.config.warm_start \
                 and self.config.seeding != "grid":

@@ -228,7 +228,8 @@ def test_the_builder_reads_p_through_the_same_layout(program):
               "velocities": rng.normal(size=(n, 2)), "radii": rng.uniform(0.1, 1.0, n)}
     p = program.parameters(**fields)
     P = ca.SX.sym("p", program.n_p)
-    split = ca.Function("split", [P], list(program._split_parameters(P)))
+    parts = program._split_parameters(P)
+    split = ca.Function("split", [P], [parts[name] for name in fields])
     for name, value in zip(fields, split(p)):
         np.testing.assert_array_equal(np.asarray(value, dtype=float).reshape(
             np.shape(fields[name])), fields[name])

@@ -27,7 +27,7 @@ def _random_fields(rng, n, k=0):
     return {"state": rng.normal(size=5), "goal": rng.normal(size=2), "start": rng.normal(size=2),
             "centers": rng.normal(size=(n, 2)), "velocities": rng.normal(size=(n, 2)),
             "radii": rng.uniform(0.1, 2.0, n), "approach": rng.uniform(0.0, 1.0, 2),
-            "normalisers": rng.uniform(0.0, 50.0, k)}
+            "normalisers": rng.uniform(0.0, 50.0, k), "walls": np.zeros(0)}
 
 
 @settings(max_examples=40, deadline=None)
@@ -42,6 +42,33 @@ def test_pack_then_unpack_returns_the_inputs(n, k, seed):
     for name in PARAMETER_FIELDS:
         assert out[name].shape == layout.shapes[name]
         np.testing.assert_array_equal(out[name], fields[name])
+
+
+@settings(max_examples=30, deadline=None)
+@given(n=st.integers(0, 6), w=st.integers(0, 3), stages=st.integers(1, 6),
+       per_stage=st.booleans(), seed=st.integers(0, 2**32 - 1))
+def test_per_stage_and_wall_fields_pack_then_unpack(n, w, stages, per_stage, seed):
+    layout = ParameterLayout(n, 0, n_stages=stages, max_walls=w, per_stage=per_stage)
+    rng = np.random.default_rng(seed)
+    fields = _random_fields(rng, n)
+    if per_stage:
+        fields.update(centers=rng.normal(size=(stages, n, 2)), velocities=np.zeros(0),
+                      radii=rng.uniform(0.1, 2.0, (stages, n)))
+    fields["walls"] = rng.normal(size=(stages, w, 3)) if w else np.zeros(0)
+    p = layout.pack(**fields)
+    size = 11 + (3 * stages * n if per_stage else 5 * n) + 3 * stages * w
+    assert p.shape == (layout.size,) == (size,)
+    out = layout.unpack(p)
+    for name in PARAMETER_FIELDS:
+        assert out[name].shape == layout.shapes[name]
+        np.testing.assert_array_equal(out[name], np.reshape(fields[name], layout.shapes[name]))
+
+
+def test_per_stage_layout_needs_the_stage_count():
+    with pytest.raises(ValueError, match="n_stages"):
+        ParameterLayout(2, per_stage=True)
+    with pytest.raises(ValueError, match="n_stages"):
+        ParameterLayout(2, max_walls=1, n_stages=0)
 
 
 @pytest.mark.parametrize("n", [0, 1, 4])
