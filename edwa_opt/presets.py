@@ -148,9 +148,13 @@ class NmpcPreset:
     blocks: int | None = None
     terminal_speed: float | None = None
     approach_radius: float | None = None
+    slot_assignment: str = "nearest"
+    max_walls: int = 0
+    grid_check: bool = False
 
     def __post_init__(self) -> None:
         require_number("progress", self.progress, 0.0)
+        require_bool("grid_check", self.grid_check)
         require_choice("seeding", self.seeding, SEEDINGS)
         require_bool("warm_start", self.warm_start)
         require_bool("retry", self.retry)
@@ -242,7 +246,8 @@ class Preset:
             kink_smoothing=n.kink_smoothing, terminal_braking=n.terminal_braking,
             terminal_weight=n.terminal_weight, blocks=n.blocks, terminal_speed=n.terminal_speed,
             approach_radius=n.approach_radius, objective_form=n.objective_form,
-            change_weight=n.change_weight)
+            change_weight=n.change_weight, slot_assignment=n.slot_assignment,
+            max_walls=n.max_walls)
 
     # ------------------------------------------------------------ reporting
     def to_dict(self) -> dict:
@@ -398,6 +403,20 @@ _PRINTED_REASONS = {
                            "\"window\" (nmpc-window) is EDWA's G with the step's window sums "
                            "as constants, the same objective as edwa; \"smooth\" "
                            "(nmpc-smooth) adds change_weight's penalty on command changes.",
+    "nmpc.slot_assignment": "\"nearest\": one set of slots for the horizon, nearest first, as "
+                            "the NMPC was measured (with 10 slots every relevant obstacle of the "
+                            "fixtures fits, so \"per_stage\" solves the same program there). "
+                            "\"per_stage\" (issue 12 item 3) fills each stage's slots nearest "
+                            "the warm-start path's pose at that stage, for dense fields where "
+                            "40-80 obstacles are relevant.",
+    "nmpc.max_walls": "0: the paper's map has no walls. With walls (cylinder fields, map "
+                      "bounds) 4 half-plane rows per stage cover a corridor's two sides and a "
+                      "corner; a planner solves the wall-less program whenever an "
+                      "observation has no walls.",
+    "nmpc.grid_check": "Off: the NMPC as measured. On, a converged warm-started plan is "
+                       "compared with the best constant command of the cold-start grid by "
+                       "the program's objective and re-solved from it when the grid wins "
+                       "(an escape from local optima of the receding horizon).",
     "nmpc.change_weight": "w_Δ of the \"smooth\" form (unused by the others) on the mean "
                           "squared normalised command change. Measured on paper_scene_1/2 and "
                           "classic: 0.01 and 0.03 reach all three (0.03: σ(ω) 0.67/0.37/0.54 "

@@ -107,7 +107,7 @@ class NmpcProgram:
     ...                         progress_mode="mean", slack_weight=1000.0, smoothness=1e-3,
     ...                         sharpness=20.0, kink_smoothing=0.05, terminal_braking=True,
     ...                         terminal_weight=0.0, objective_form="progress",
-    ...                         change_weight=0.0)
+    ...                         change_weight=0.0, slot_assignment="nearest", max_walls=0)
     >>> program = build_program(NmpcSpec(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0,
     ...                                  angular_accel=4.0, robot_radius=0.0, weights=weights,
     ...                                  settings=settings))
@@ -147,7 +147,7 @@ class NmpcProgram:
         self.nx, self.nu = nx, nu
         self.layout = ParameterLayout(
             n, len(NORMALISED_TERMS) if s.objective_form == "window" else 0,
-            n_stages=N + 1, max_walls=s.max_walls, per_stage=s.per_stage)
+            n_stages=N + 1, n_walls=s.max_walls, per_stage=s.per_stage)
         # rows per stage against obstacles and walls (m ≤ gap, terminal braking)
         self.n_gaps = n + s.max_walls
         # The window search's l is the minimum over the arc from t = 0: the window form

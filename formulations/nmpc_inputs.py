@@ -70,11 +70,11 @@ class ParameterLayout:
         k (0 or 4), the length of the ``normalisers`` field; None means 0.
     n_stages : int or None
         S = N + 1, the number of stages of the per-stage fields; needed (≥ 1) with
-        ``per_stage`` or ``max_walls`` > 0.
-    max_walls : int
-        Wall slots w per stage (≥ 0).
-    per_stage : bool
-        Obstacle slots per stage (True) or one set for the whole horizon.
+        ``per_stage`` or ``n_walls`` > 0.
+    n_walls : int or None
+        Wall slots w per stage (≥ 0); None means 0.
+    per_stage : bool or None
+        Obstacle slots per stage (True) or one set for the whole horizon (False, None).
 
     Examples
     --------
@@ -89,13 +89,14 @@ class ParameterLayout:
     max_obstacles: int
     n_normalisers: int | None = None
     n_stages: int | None = None
-    max_walls: int = 0
-    per_stage: bool = False
+    n_walls: int | None = None
+    per_stage: bool | None = None
 
     def __post_init__(self) -> None:
-        if self.n_normalisers is None:
-            object.__setattr__(self, "n_normalisers", 0)
-        for name in ("max_obstacles", "n_normalisers", "max_walls"):
+        for name, value in (("n_normalisers", 0), ("n_walls", 0), ("per_stage", False)):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value)
+        for name in ("max_obstacles", "n_normalisers", "n_walls"):
             n = getattr(self, name)
             if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {n!r}")
@@ -103,7 +104,7 @@ class ParameterLayout:
         if not isinstance(self.per_stage, (bool, np.bool_)):
             raise ValueError(f"per_stage must be a bool, got {self.per_stage!r}")
         object.__setattr__(self, "per_stage", bool(self.per_stage))
-        if self.per_stage or self.max_walls:
+        if self.per_stage or self.n_walls:
             n = self.n_stages
             if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
                 raise ValueError(f"n_stages must be an integer >= 1 with per-stage slots or "
@@ -119,7 +120,7 @@ class ParameterLayout:
                          "radii": (self.n_stages, n)}
         else:
             obstacles = {"centers": (n, 2), "velocities": (n, 2), "radii": (n,)}
-        walls = (self.n_stages, self.max_walls, 3) if self.max_walls else (0,)
+        walls = (self.n_stages, self.n_walls, 3) if self.n_walls else (0,)
         return {"state": (5,), "goal": (2,), "start": (2,), **obstacles, "approach": (2,),
                 "normalisers": (self.n_normalisers,), "walls": walls}
 

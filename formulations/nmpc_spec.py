@@ -225,11 +225,11 @@ class NmpcSettings:
     terminal_weight: float
     objective_form: Literal["progress", "window", "smooth"]
     change_weight: float
+    slot_assignment: Literal["nearest", "per_stage"]
+    max_walls: int
     blocks: int | None = None
     terminal_speed: float | None = None
     approach_radius: float | None = None
-    slot_assignment: Literal["nearest", "per_stage"] = "nearest"
-    max_walls: int = 0
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731

@@ -88,6 +88,12 @@ class NmpcConfig:
     seed_grid : SearchGrid
         The seeding search's grid (flat options ``seed_dv``, ``seed_domega``, ...); the
         preset's window-search grid.
+    grid_check : bool
+        After a converged warm-started solve, compare its plan with the best constant
+        command of the small cold-start grid by the program's objective and, when the grid
+        command is better, solve again from it and keep the better plan (the receding
+        horizon's escape from a local optimum such as standing still in a pocket of
+        obstacles; issue 12 item 3).
     """
 
     objective: ObjectiveWeights
@@ -97,6 +103,7 @@ class NmpcConfig:
     warm_start: bool
     retry: bool
     seed_grid: SearchGrid = field(metadata={"flat_prefix": "seed_"})
+    grid_check: bool
 
     def __post_init__(self) -> None:
         for name, cls in (("objective", ObjectiveWeights), ("program", NmpcSettings),
@@ -107,6 +114,7 @@ class NmpcConfig:
         require_choice("seeding", self.seeding, SEEDINGS)
         object.__setattr__(self, "warm_start", require_bool("warm_start", self.warm_start))
         object.__setattr__(self, "retry", require_bool("retry", self.retry))
+        object.__setattr__(self, "grid_check", require_bool("grid_check", self.grid_check))
         if self.program.objective_form == "window" and self.objective.progress > 0 \
                 and self.program.progress_mode != self.seed_grid.progress_mode:
             # the window form scores progress as its window search does
@@ -127,7 +135,7 @@ class NmpcConfig:
         n = preset.nmpc
         return cls(objective=preset.nmpc_objective(), program=preset.nmpc_settings(),
                    solver=n.solver, seeding=n.seeding, warm_start=n.warm_start,
-                   retry=n.retry, seed_grid=preset.search)
+                   retry=n.retry, seed_grid=preset.search, grid_check=n.grid_check)
 
     @property
     def dt(self) -> float:
@@ -328,6 +336,8 @@ class NmpcPlanner:
             if sol.converged:
                 break
         label, sol = attempts[-1]
+        if self.config.grid_check and label == "shifted" and sol.converged:
+            label, sol = self._grid_check(p, attempts)
         counts = {"n_samples": self._n_scored,
                   "n_iterations": sum(a.iterations for _, a in attempts)}
         info = {"solver": self.config.solver.name,
@@ -378,6 +388,24 @@ class NmpcPlanner:
                       "cost_parts": LazyMapping(lambda: program.cost_parts(w, p, terms))},
                 config=self._config_view)
         return self._fallback(obs, p, attempts, counts, info, t0)
+
+    def _grid_check(self, p, attempts):
+        """The warm-started solution against the best constant command of a small grid, by
+        the program's own objective (``grid_check``): a local optimum of the receding horizon
+        (standing still facing away from the goal in a pocket of obstacles) is kept only
+        while no grid command beats it; otherwise the program is solved again from that
+        command and the better of the two converged plans is used. Costs one evaluation of
+        the grid's sequences (≈ 50) per step, and a solve only when the grid wins."""
+        label, sol = attempts[-1]
+        w0, _, _ = self._cold_guess(p)
+        if not float(self.program.cost(w0, p)) < sol.cost - 1e-6:
+            return label, sol
+        alt = self.solver.solve(p, w0, cold=True)
+        if alt.converged and alt.cost < sol.cost:
+            attempts.append(("grid_check", alt))
+            return "grid_check", alt
+        attempts.insert(len(attempts) - 1, ("grid_check", alt))
+        return label, sol
 
     def _restores_margin(self, poses, p) -> bool:
         """Whether a plan that violates the margin gets out of the violation: it never comes

@@ -31,7 +31,7 @@ BUILTINS = ("dwa", "edwa", "edwa-error", "goal-seeking", "nmpc", "nmpc-dwa", "nm
 # no goal approach, no normalisers in the NMPC parameter vector). (jit None: decided at run
 # time from $EDWA_OPT_JIT; a default so that TOML, which drops None, round-trips it.)
 STRUCTURAL_NONE = {"n_v", "n_omega", "blocks", "terminal_speed", "cache_dir", "approach_radius",
-                   "n_normalisers", "jit"}
+                   "n_normalisers", "jit", "n_stages", "n_walls", "per_stage"}
 
 
 # ------------------------------------------------------------------ the paper preset

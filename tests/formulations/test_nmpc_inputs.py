@@ -5,6 +5,8 @@ obstacle)."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -48,7 +50,7 @@ def test_pack_then_unpack_returns_the_inputs(n, k, seed):
 @given(n=st.integers(0, 6), w=st.integers(0, 3), stages=st.integers(1, 6),
        per_stage=st.booleans(), seed=st.integers(0, 2**32 - 1))
 def test_per_stage_and_wall_fields_pack_then_unpack(n, w, stages, per_stage, seed):
-    layout = ParameterLayout(n, 0, n_stages=stages, max_walls=w, per_stage=per_stage)
+    layout = ParameterLayout(n, 0, n_stages=stages, n_walls=w, per_stage=per_stage)
     rng = np.random.default_rng(seed)
     fields = _random_fields(rng, n)
     if per_stage:
@@ -68,7 +70,7 @@ def test_per_stage_layout_needs_the_stage_count():
     with pytest.raises(ValueError, match="n_stages"):
         ParameterLayout(2, per_stage=True)
     with pytest.raises(ValueError, match="n_stages"):
-        ParameterLayout(2, max_walls=1, n_stages=0)
+        ParameterLayout(2, n_walls=1, n_stages=0)
 
 
 @pytest.mark.parametrize("n", [0, 1, 4])
@@ -240,3 +242,105 @@ def test_culled_program_has_the_same_optimum(prediction):
         # than the 1e-3 smoothness term near the optimum)
         assert np.max(np.abs(a.commands[0] - b.commands[0])) < 5e-3
         assert full.node_clearance(b.poses, p_full) >= spec.collision_margin - 1e-6
+
+
+# ---------------------------------------------------------------- per-stage slots
+from formulations.nmpc_inputs import stage_obstacle_slots, stage_wall_rows  # noqa: E402
+from formulations.walls import point_segment_distance  # noqa: E402
+
+
+def _brute_stage_slots(path, centers, velocities, radii, n_slots, dt, robot_radius, prediction,
+                       candidates):
+    """Stage by stage and obstacle by obstacle (a test may loop): the chosen sets."""
+    out = []
+    for k, point in enumerate(path):
+        ranked = []
+        for j in range(len(radii)):
+            if not candidates[j]:
+                continue
+            c = centers[j] + (k * dt * velocities[j] if prediction == "constant_velocity" else 0)
+            gap = math.hypot(*(point - c)) - radii[j] - robot_radius
+            ranked.append((gap, j))
+        ranked.sort()
+        out.append({j for _, j in ranked[:n_slots]})
+    return out
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_stage_slots_match_a_brute_force_selection(seed):
+    rng = np.random.default_rng(seed)
+    n_obs, n_slots, stages = int(rng.integers(0, 40)), int(rng.integers(0, 9)), 7
+    dt = 0.3
+    prediction = ("static", "constant_velocity")[seed % 2]
+    centers = rng.uniform(-5, 5, (n_obs, 2))
+    velocities = rng.uniform(-0.5, 0.5, (n_obs, 2))
+    radii = rng.uniform(0.05, 0.4, n_obs)
+    candidates = rng.uniform(size=n_obs) < 0.8
+    path = np.cumsum(rng.uniform(-0.6, 0.8, (stages, 2)), axis=0)
+    got_c, got_r, chosen, dropped = stage_obstacle_slots(
+        path, centers, velocities, radii, n_slots, dt, 0.2, prediction, candidates=candidates)
+    assert got_c.shape == (stages, n_slots, 2) and got_r.shape == (stages, n_slots)
+    expected = _brute_stage_slots(path, centers, velocities, radii, n_slots, dt, 0.2,
+                                  prediction, candidates)
+    for k in range(stages):
+        real = chosen[k] >= 0
+        assert set(chosen[k][real].tolist()) == expected[k]
+        moved = centers + (k * dt * velocities if prediction == "constant_velocity" else 0)
+        np.testing.assert_allclose(got_c[k][real], moved[chosen[k][real]])
+        np.testing.assert_array_equal(got_r[k][real], radii[chosen[k][real]])
+        # parked slots are far beyond any reach
+        assert np.all(np.hypot(*(got_c[k][~real] - path[k]).T) > 500)
+    union = set().union(*expected)
+    assert dropped == int(candidates.sum()) - len(union)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_wall_rows_match_a_brute_force_selection_and_bound_the_distance(seed):
+    rng = np.random.default_rng(100 + seed)
+    n_walls, n_slots, stages = int(rng.integers(0, 12)), int(rng.integers(0, 5)), 6
+    a = rng.uniform(-4, 4, (n_walls, 2))
+    walls = np.stack((a, a + rng.uniform(-2, 2, (n_walls, 2))), axis=1)
+    candidates = rng.uniform(size=n_walls) < 0.8
+    path = np.cumsum(rng.uniform(-0.4, 0.4, (stages, 2)), axis=0)
+    rows, chosen, dropped = stage_wall_rows(path, walls, n_slots, 0.2, candidates=candidates)
+    assert rows.shape == (stages, n_slots, 3)
+    dist = point_segment_distance(path, walls) if n_walls else np.zeros((stages, 0))
+    points = rng.uniform(-6, 6, (200, 2))
+    seen = set()
+    for k in range(stages):
+        ranked = sorted((dist[k, j], j) for j in range(n_walls) if candidates[j])
+        real = chosen[k] >= 0
+        assert set(chosen[k][real].tolist()) == {j for _, j in ranked[:n_slots]}
+        seen |= set(chosen[k][real].tolist())
+        for slot in np.flatnonzero(real):
+            j = chosen[k][slot]
+            nx, ny, b = rows[k, slot]
+            # a lower bound of the disc's distance to the wall everywhere ...
+            truth = point_segment_distance(points, walls[j:j + 1])[:, 0] - 0.2
+            assert np.all(points @ [nx, ny] - b <= truth + 1e-9)
+            crossed = any(_crosses(path[i], path[i + 1], walls[j]) for i in range(k))
+            if not crossed:
+                # ... exact at the stage's predicted position when the path did not cross it
+                assert nx * path[k, 0] + ny * path[k, 1] - b == pytest.approx(
+                    dist[k, j] - 0.2, abs=1e-9)
+        assert np.all(rows[k][~real] == [0.0, 0.0, -1000.0])
+    assert dropped == int(candidates.sum()) - len(seen)
+
+
+def _crosses(p, q, wall):
+    def orient(u, v, w):
+        return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
+    a, b = wall
+    return orient(a, b, p) * orient(a, b, q) <= 0 and orient(p, q, a) * orient(p, q, b) <= 0
+
+
+def test_a_path_through_a_wall_gets_the_wall_line_facing_the_robot():
+    wall = np.array([[[1.0, -1.0], [1.0, 1.0]]])
+    path = np.array([[0.0, 0.0], [0.6, 0.0], [1.4, 0.0], [1.8, 0.1]])  # through the wall
+    rows, chosen, _ = stage_wall_rows(path, wall, 1, 0.25)
+    # before the crossing: the projection's normal (−x); after: the wall's line, facing
+    # the current position (gap = 1 − x − r, negative beyond the wall)
+    for k in range(4):
+        nx, ny, b = rows[k, 0]
+        assert (nx, ny) == pytest.approx((-1.0, 0.0))
+        assert -b == pytest.approx(1.0 - 0.25)
