@@ -16,8 +16,17 @@ Layout (``n`` obstacle slots, N steps)::
     input  u_k = [v, ω]                                      k = 0 … N-1
     w      = [x_0, u_0, x_1, u_1, …, x_{N-1}, u_{N-1}, x_N]  (the order Fatrop requires)
     p      = [x, y, θ, v, ω | goal (2) | start (2) | centres (n·2) | velocities (n·2) | radii (n)
-              | normalisers (4, the "window" form only)]
+              | approach (2) | normalisers (4, the "window" form only) | walls (S·w·3)]
+             per stage (``slot_assignment="per_stage"``, S = N + 1 stages):
+             centres (S·n·2, each stage's obstacles at t_k) | velocities (0) | radii (S·n)
              (written down once, as :class:`~formulations.nmpc_inputs.ParameterLayout`)
+
+Obstacle slots hold, for the whole horizon, the n obstacles nearest the current position
+(``"nearest"``), or for each stage k the n nearest the warm-start path's pose at t_k
+(``"per_stage"``, :func:`~formulations.nmpc_inputs.stage_obstacle_slots`); ``max_walls`` = w
+wall slots per stage hold half-plane rows n·p − b ≥ m chosen along the same path
+(:func:`~formulations.nmpc_inputs.stage_wall_rows`), which enter like the obstacles' distances
+(clearance, margin, slack, terminal braking).
 
 The previous command rides in the state so that every constraint couples one stage only (the
 rate limit |u_k − u_{k−1}| ≤ (a·dt, b·dt) is ``u_k − x_k[3:5]``), which is what the

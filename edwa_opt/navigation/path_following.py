@@ -231,6 +231,7 @@ class PathFollowingPlanner:
 
     # -- planner protocol --------------------------------------------------------------------
     def reset(self, observation: Observation | None = None) -> None:
+        previous_events = self.events
         self.events, self.subgoals, self._infeasible = [], [], 0
         if observation is None:
             if self._initial_path is None:
@@ -238,8 +239,17 @@ class PathFollowingPlanner:
             self._set_path(0.0, self._initial_path[0], "initial", self._initial_path)
             self.local.reset(None)
             return
-        path = self._initial_path if self._initial_path is not None else \
-            self.global_planner.plan(observation.state[:2], observation.goal)
+        previous = previous_events[-1].path if previous_events else None
+        try:
+            path = self._initial_path if self._initial_path is not None else \
+                self.global_planner.plan(observation.state[:2], observation.goal)
+        except PathPlanningError:
+            # A reset in the middle of an episode (a recovery behaviour's) with the robot
+            # inside the planning grid's inflation: keep the path followed so far instead of
+            # ending the episode; the next re-plan tries again. At the start there is none.
+            if previous is None or not np.allclose(previous[-1], observation.goal):
+                raise
+            path = previous
         self._set_path(observation.time, observation.state[:2], "initial", path)
         self.local.reset(self.local_observation(observation))
 

@@ -73,3 +73,28 @@ def test_map_mode_gives_map_cells_near_the_robot(scripted_planner):
     for obs in planner.observations:
         d = np.hypot(*(obs.obstacle_centers - obs.state[:2]).T)
         assert obs.n_obstacles > 0 and d.max() <= 0.8
+
+
+def test_a_reset_inside_the_inflation_keeps_the_path_followed_so_far():
+    """A recovery behaviour resets the follower mid-episode; with the robot inside the
+    planning grid's inflation the global planner refuses the start, and the follower keeps
+    its path instead of raising (which would end the episode as a planner error)."""
+    from edwa_opt.errors import PathPlanningError
+    from edwa_opt.navigation import GlobalPlanner, OccupancyGrid, PathFollowingPlanner
+    from edwa_opt.obstacles import StaticObstacle
+    from edwa_opt.registry import make_planner
+    from edwa_opt.scenario import Scenario
+    from edwa_opt.simulator import observe
+
+    scene = Scenario(name="pocket", bounds=(-1, 6, -2, 2), start=(0.0, 0.0, 0.0),
+                     goal=(5.0, 0.0), obstacles=[StaticObstacle((2.5, 0.6), 0.3)])
+    grid = OccupancyGrid.from_scenario(scene, 0.05, inflation=0.3)
+    follower = PathFollowingPlanner(make_planner("dwa"), GlobalPlanner(grid, 0.0, margin=0.0),
+                                    NavigationConfig(lookahead=1.5))
+    follower.reset(observe(scene, np.zeros(5), 0.0))
+    path = follower.path.copy()
+    inside = np.array([2.5, 0.25, 0.0, 0.0, 0.0])   # within 0.3 m of the disc's edge
+    with pytest.raises(PathPlanningError):
+        follower.global_planner.plan(inside[:2], scene.goal)
+    follower.reset(observe(scene, inside, 1.0))
+    np.testing.assert_array_equal(follower.path, path)
