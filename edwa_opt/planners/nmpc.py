@@ -44,6 +44,7 @@ __all__ = ["NmpcConfig", "NmpcPlanner", "LazyMapping"]
 
 _RATE_TOL = 1e-6  # rad/s, m/s: what the fallback plan's first command may exceed V_d by
 _SLACK_TOL = 1e-4  # m: a slack above this means the plan violates the margin
+_STALL_SPEED = 1e-3  # m/s: below this the robot and a plan's first command stand still
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,11 +90,11 @@ class NmpcConfig:
         The seeding search's grid (flat options ``seed_dv``, ``seed_domega``, ...); the
         preset's window-search grid.
     grid_check : bool
-        After a converged warm-started solve, compare its plan with the best constant
-        command of the small cold-start grid by the program's objective and, when the grid
-        command is better, solve again from it and keep the better plan (the receding
-        horizon's escape from a local optimum such as standing still in a pocket of
-        obstacles; issue 12 item 3).
+        After a converged warm-started solve, solve again from the best constant command
+        of the small cold-start grid when that command beats the plan by the program's
+        objective or when the robot stands still and the plan keeps it there, and keep the
+        better plan (the receding horizon's escape from a local optimum such as waiting for
+        ever squeezed between obstacles; issue 12 item 3).
     """
 
     objective: ObjectiveWeights
@@ -337,7 +338,7 @@ class NmpcPlanner:
                 break
         label, sol = attempts[-1]
         if self.config.grid_check and label == "shifted" and sol.converged:
-            label, sol = self._grid_check(p, attempts)
+            label, sol = self._grid_check(obs, p, attempts)
         counts = {"n_samples": self._n_scored,
                   "n_iterations": sum(a.iterations for _, a in attempts)}
         info = {"solver": self.config.solver.name,
@@ -389,16 +390,21 @@ class NmpcPlanner:
                 config=self._config_view)
         return self._fallback(obs, p, attempts, counts, info, t0)
 
-    def _grid_check(self, p, attempts):
-        """The warm-started solution against the best constant command of a small grid, by
-        the program's own objective (``grid_check``): a local optimum of the receding horizon
-        (standing still facing away from the goal in a pocket of obstacles) is kept only
-        while no grid command beats it; otherwise the program is solved again from that
-        command and the better of the two converged plans is used. Costs one evaluation of
-        the grid's sequences (≈ 50) per step, and a solve only when the grid wins."""
+    def _grid_check(self, obs, p, attempts):
+        """The warm-started solution against a cold solve (``grid_check``). The receding
+        horizon can settle in a local optimum that it re-optimises every step: a plan that
+        waits a step and then moves, re-planned from a standstill as "wait a step" again
+        (seen squeezed between two cylinders at the margin). When the best constant command
+        of the small cold-start grid beats the warm plan by the program's own objective, or
+        when the robot stands still and the warm plan's first command keeps it there, the
+        program is solved again from that grid command and the better of the two converged
+        plans is used. Costs one evaluation of the grid's sequences (≈ 50) per step, and a
+        solve only when a trigger fires."""
         label, sol = attempts[-1]
         w0, _, _ = self._cold_guess(p)
-        if not float(self.program.cost(w0, p)) < sol.cost - 1e-6:
+        stalled = abs(float(obs.state[3])) < _STALL_SPEED \
+            and abs(float(sol.commands[0, 0])) < _STALL_SPEED
+        if not (stalled or float(self.program.cost(w0, p)) < sol.cost - 1e-6):
             return label, sol
         alt = self.solver.solve(p, w0, cold=True)
         if alt.converged and alt.cost < sol.cost:
