@@ -250,18 +250,35 @@ def _progress_line(enabled: bool):
 def _scene(name: str):
     if name.startswith("random_"):
         return random_scene(int(name.removeprefix("random_")), n_static=15, n_moving=5)
+    if name.startswith("cylinder_"):
+        from edwa_opt.cylinder_fields import cylinder_field
+
+        return cylinder_field(int(name.removeprefix("cylinder_")))
     return get_fixture(name)
+
+
+def _robot(name: str):
+    """The robot of a scene: the cylinder fields' own (radius, v_max, reversing), else None
+    (the preset's)."""
+    if name.startswith("cylinder_"):
+        from .sweep import CylinderSweepConfig
+
+        return CylinderSweepConfig().robot()
+    return None
 
 
 def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: int | None = None,
                 **options) -> dict:
     """One closed-loop episode of ``planner`` with ``solver``, every step timed.
 
-    ``scene`` is a fixture name or ``random_<seed>`` (15 static and 5 moving obstacles).
-    ``options`` go to :func:`edwa_opt.make_planner`.
+    ``scene`` is a fixture name, ``random_<seed>`` (15 static and 5 moving obstacles) or
+    ``cylinder_<seed>`` (a cylinder field, :func:`edwa_opt.cylinder_fields.cylinder_field`,
+    with its robot; the planner on its own, no global path). ``options`` go to
+    :func:`edwa_opt.make_planner`.
     """
     t0 = time.perf_counter()
-    nmpc = make_planner(planner, solver=solver, **options)
+    robot = _robot(scene)
+    nmpc = make_planner(planner, solver=solver, robot=robot, **options)
     construction = time.perf_counter() - t0
     compile_time = float(getattr(nmpc.solver, "compile_time", 0.0))
     wall, cpu, solve, iters, statuses = [], [], [], [], []
@@ -279,7 +296,7 @@ def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: in
 
     nmpc.plan = timed
     sc = _scene(scene)
-    log = simulate(nmpc, sc, max_steps=max_steps)
+    log = simulate(nmpc, sc, robot, max_steps=max_steps)
     wall_ms, cpu_ms = np.array(wall) * 1e3, np.array(cpu) * 1e3
     count = collections.Counter(statuses)
     return {
@@ -381,11 +398,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--no-paired", action="store_true",
                         help="leave out the paired before/after and outcome rows")
     parser.add_argument("--no-progress", action="store_true", help="no progress line")
+    parser.add_argument("--slot-assignment", choices=("nearest", "per_stage"), default=None,
+                        help="the NMPC's obstacle slots (issue 12 item 3)")
+    parser.add_argument("--max-walls", type=int, default=None,
+                        help="wall slots per stage (issue 12 item 6)")
     args = parser.parse_args(argv)
     # the per-solver rows keep their historical setting (no compiled code) unless --jit
     options = {"jit": args.jit}
     if args.reading:
         options["reading"] = args.reading
+    if args.slot_assignment:
+        options["slot_assignment"] = args.slot_assignment
+    if args.max_walls is not None:
+        options["max_walls"] = args.max_walls
     rows = run(quick=args.quick, solvers=args.solvers, scenes=args.scenes, planner=args.planner,
                max_steps=args.max_steps, progress=not args.no_progress,
                variants=() if args.no_paired else VARIANTS, **options)

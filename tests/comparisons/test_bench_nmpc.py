@@ -25,6 +25,18 @@ def test_run_and_table(capsys):
     assert "classic" in capsys.readouterr().out
 
 
+
+def test_a_cylinder_field_with_per_stage_slots_and_walls(capsys):
+    assert main(["--solvers", "fatrop", "--scenes", "cylinder_0", "--max-steps", "3",
+                 "--no-paired", "--no-progress", "--slot-assignment", "per_stage",
+                 "--max-walls", "4"]) == 0
+    out = capsys.readouterr().out
+    assert "cylinder_0" in out
+    row = closed_loop("fatrop", "cylinder_0", max_steps=2, slot_assignment="per_stage",
+                      max_walls=4, jit=False)
+    assert row["obstacles"] > 100 and row["not_converged"] == 0
+
+
 # uncompiled variants: the suite must not compile (the benchmark's own VARIANTS do)
 VARIANTS = (("before", {"jit": False}, True), ("converged", {"jit": False}, False),
             ("rti", {"jit": False, "scheme": "rti"}, False))
