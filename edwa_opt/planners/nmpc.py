@@ -44,6 +44,7 @@ __all__ = ["NmpcConfig", "NmpcPlanner", "LazyMapping"]
 
 _RATE_TOL = 1e-6  # rad/s, m/s: what the fallback plan's first command may exceed V_d by
 _SLACK_TOL = 1e-4  # m: a slack above this means the plan violates the margin
+_STALL_SPEED = 1e-3  # m/s: below this the robot and a plan's first command stand still
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,6 +89,12 @@ class NmpcConfig:
     seed_grid : SearchGrid
         The seeding search's grid (flat options ``seed_dv``, ``seed_domega``, ...); the
         preset's window-search grid.
+    grid_check : bool
+        After a converged warm-started solve, solve again from the best constant command
+        of the small cold-start grid when that command beats the plan by the program's
+        objective or when the robot stands still and the plan keeps it there, and keep the
+        better plan (the receding horizon's escape from a local optimum such as waiting for
+        ever squeezed between obstacles; issue 12 item 3).
     """
 
     objective: ObjectiveWeights
@@ -97,6 +104,7 @@ class NmpcConfig:
     warm_start: bool
     retry: bool
     seed_grid: SearchGrid = field(metadata={"flat_prefix": "seed_"})
+    grid_check: bool
 
     def __post_init__(self) -> None:
         for name, cls in (("objective", ObjectiveWeights), ("program", NmpcSettings),
@@ -107,6 +115,7 @@ class NmpcConfig:
         require_choice("seeding", self.seeding, SEEDINGS)
         object.__setattr__(self, "warm_start", require_bool("warm_start", self.warm_start))
         object.__setattr__(self, "retry", require_bool("retry", self.retry))
+        object.__setattr__(self, "grid_check", require_bool("grid_check", self.grid_check))
         if self.program.objective_form == "window" and self.objective.progress > 0 \
                 and self.program.progress_mode != self.seed_grid.progress_mode:
             # the window form scores progress as its window search does
@@ -127,7 +136,7 @@ class NmpcConfig:
         n = preset.nmpc
         return cls(objective=preset.nmpc_objective(), program=preset.nmpc_settings(),
                    solver=n.solver, seeding=n.seeding, warm_start=n.warm_start,
-                   retry=n.retry, seed_grid=preset.search)
+                   retry=n.retry, seed_grid=preset.search, grid_check=n.grid_check)
 
     @property
     def dt(self) -> float:
@@ -186,40 +195,16 @@ class NmpcPlanner:
 
     def __init__(self, robot: RobotLimits, config: NmpcConfig, name: str = "nmpc",
                  preset: str | None = None):
-        from formulations.nmpc import NmpcSpec, build_program
-        from formulations.nmpc_solvers import NmpcSolver
+        from formulations.nmpc import NmpcSpec
 
         t0 = time.perf_counter()
         self.robot, self.config, self.name, self.preset = robot, config, name, preset
         self._config_view = config_view(self)  # once per planner, shared by every result
-        self.spec = NmpcSpec.from_parts(robot, config.objective, config.program)
-        self.program = build_program(self.spec)
-        s = config.solver
-        jit = s.use_jit
-        try:
-            self.solver = NmpcSolver(self.program, s.name, s.options, jit=jit,
-                                     cache_dir=s.cache_dir)
-        except RuntimeError as exc:  # CasADi rejects an option: a configuration error
-            lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
-            # CasADi ends with "Use print_options() ..."; the line naming the option is earlier
-            named = [ln for ln in lines if "option" in ln.lower() and "print_options" not in ln]
-            raise ConfigurationError(f"solver {s.name!r} rejected its options: "
-                                     f"{(named or lines)[-1]}") from exc
-        self._rti = None
-        if s.scheme == "rti":
-            rti_options = _merge_options({"max_iter": s.rti_iterations, "qpsol": "hpipm"},
-                                         s.rti_options)
-            if rti_options["qpsol"] == "hpipm":
-                # HPIPM solves one stage at a time only when told the stage sizes
-                rti_options["qpsol_options"] = _merge_options(
-                    {**self.program.stage_structure(), "hpipm": {"mode": "speed_abs"}},
-                    rti_options.get("qpsol_options", {}))
-            try:
-                self._rti = NmpcSolver(self.program, "sqpmethod", rti_options, jit=jit,
-                                       cache_dir=s.cache_dir)
-            except RuntimeError as exc:
-                raise ConfigurationError(f"rti_options were rejected: "
-                                         f"{str(exc).strip().splitlines()[-1]}") from exc
+        # The program without wall slots (every observation without walls, and the only
+        # one when max_walls is 0); the one with them is built when walls are first seen.
+        self._full_spec = NmpcSpec.from_parts(robot, config.objective, config.program)
+        self._variants: dict[bool, tuple] = {}
+        self._use_variant(False)
         self._probe_options()
         # the window search of the same objective: the seed (seeding "grid") and the step's
         # eq. 12-14 sums (objective_form "window")
@@ -232,6 +217,48 @@ class NmpcPlanner:
     def dt(self) -> float:
         return self.config.program.dt
 
+    def _use_variant(self, walled: bool) -> None:
+        """Make the program with wall slots (``walled``) or without them the current one,
+        building it and its solvers on first use. A wall-less observation solves exactly the
+        program of ``max_walls`` = 0 (issue 12: no change to wall-less problems)."""
+        if walled not in self._variants:
+            spec = self._full_spec if walled else self._full_spec.replace_settings(max_walls=0)
+            self._variants[walled] = (spec,) + self._build_solvers(spec)
+        self.spec, self.program, self.solver, self._rti = self._variants[walled]
+
+    def _build_solvers(self, spec):
+        """The program of ``spec``, its solver and (scheme "rti") its real-time iteration."""
+        from formulations.nmpc import build_program
+        from formulations.nmpc_solvers import NmpcSolver
+
+        program = build_program(spec)
+        s = self.config.solver
+        jit = s.use_jit
+        try:
+            solver = NmpcSolver(program, s.name, s.options, jit=jit, cache_dir=s.cache_dir)
+        except RuntimeError as exc:  # CasADi rejects an option: a configuration error
+            lines = [ln.strip() for ln in str(exc).strip().splitlines() if ln.strip()]
+            # CasADi ends with "Use print_options() ..."; the line naming the option is earlier
+            named = [ln for ln in lines if "option" in ln.lower() and "print_options" not in ln]
+            raise ConfigurationError(f"solver {s.name!r} rejected its options: "
+                                     f"{(named or lines)[-1]}") from exc
+        rti = None
+        if s.scheme == "rti":
+            rti_options = _merge_options({"max_iter": s.rti_iterations, "qpsol": "hpipm"},
+                                         s.rti_options)
+            if rti_options["qpsol"] == "hpipm":
+                # HPIPM solves one stage at a time only when told the stage sizes
+                rti_options["qpsol_options"] = _merge_options(
+                    {**program.stage_structure(), "hpipm": {"mode": "speed_abs"}},
+                    rti_options.get("qpsol_options", {}))
+            try:
+                rti = NmpcSolver(program, "sqpmethod", rti_options, jit=jit,
+                                 cache_dir=s.cache_dir)
+            except RuntimeError as exc:
+                raise ConfigurationError(f"rti_options were rejected: "
+                                         f"{str(exc).strip().splitlines()[-1]}") from exc
+        return program, solver, rti
+
     def _probe_options(self) -> None:
         """Solve once, warm and cold, on a trivial problem (robot at rest at the origin, goal
         1 m ahead, no obstacles): CasADi hands the plugin options to Fatrop (and some to
@@ -242,14 +269,9 @@ class NmpcPlanner:
         given; skipped for the defaults, which are known to be accepted."""
         if not self.config.solver.options:
             return
-        from formulations.nmpc import obstacle_slots
-
         zero = np.zeros((0, 2))
-        centers, velocities, radii, _ = obstacle_slots(
-            np.zeros(3), zero, zero, np.zeros(0), self.spec.max_obstacles,
-            self.spec.robot_radius)
-        p = self.program.parameters(np.zeros(5), np.array([1.0, 0.0]), np.zeros(2), centers,
-                                    velocities, radii)
+        p, _ = self.program.scene_parameters(np.zeros(5), np.array([1.0, 0.0]), np.zeros(2),
+                                             zero, zero, np.zeros(0))
         w0 = self.program.guess_from_commands(np.zeros(2), p)
         for cold in (False, True):
             sol = self.solver.solve(p, w0, cold=cold)
@@ -277,26 +299,26 @@ class NmpcPlanner:
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
         require_valid_observation(observation)  # NaN would never let the solver converge
-        from formulations.nmpc import obstacle_reach_gaps, obstacle_slots
-
         obs = observation
-        # Exact culling: an obstacle that no predicted state can come within the influence
-        # distance of cannot change the program; the slots go to the others, nearest first.
-        reach = obstacle_reach_gaps(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
-                                    obs.obstacle_radii, self.spec)
-        cutoff = self.spec.influence_distance
-        centers, velocities, radii, dropped = obstacle_slots(
-            obs.pose, obs.obstacle_centers, obs.obstacle_velocities, obs.obstacle_radii,
-            self.spec.max_obstacles, self.spec.robot_radius, key=reach, cutoff=cutoff)
-        relevant = int(np.count_nonzero(reach < cutoff))
+        walled = self._full_spec.max_walls > 0 and obs.n_walls > 0
+        if walled != (self.spec.max_walls > 0):
+            self._use_variant(walled)
+            self.reset()   # another program: its warm start does not carry over
         self._n_scored = 0   # window-search samples scored (grid seeds, window sums)
         self._search = None  # this step's window search, run at most once
         normalisers, window_info = self._normalisers(obs)
-        p = self.program.parameters(obs.state, obs.goal, obs.start, centers, velocities, radii,
-                                    normalisers=normalisers)
+        # Exact culling: an obstacle that no predicted state can come within the influence
+        # distance of cannot change the program; the slots go to the others, nearest first,
+        # or per stage nearest the warm-start path (slot_assignment), walls likewise.
+        path_commands = None
+        if self._warm is not None and self.config.warm_start \
+                and (self.spec.per_stage or self.spec.max_walls):
+            previous = self._warm[0][self.program.u_index]
+            path_commands = np.vstack((previous[1:], previous[-1:]))
+        p, culling = self.program.scene_parameters(
+            obs.state, obs.goal, obs.start, obs.obstacle_centers, obs.obstacle_velocities,
+            obs.obstacle_radii, obs.walls if walled else (), path_commands, normalisers)
 
-        culling = {"dropped_obstacles": dropped, "relevant_obstacles": relevant,
-                   "culling_exact": dropped == 0}
         attempts, shifted, guard = [], None, ""
         if self._rti is not None and self._warm is not None and self.config.warm_start \
                 and self.config.seeding != "grid":
@@ -315,6 +337,8 @@ class NmpcPlanner:
             if sol.converged:
                 break
         label, sol = attempts[-1]
+        if self.config.grid_check and label == "shifted" and sol.converged:
+            label, sol = self._grid_check(obs, p, attempts)
         counts = {"n_samples": self._n_scored,
                   "n_iterations": sum(a.iterations for _, a in attempts)}
         info = {"solver": self.config.solver.name,
@@ -365,6 +389,29 @@ class NmpcPlanner:
                       "cost_parts": LazyMapping(lambda: program.cost_parts(w, p, terms))},
                 config=self._config_view)
         return self._fallback(obs, p, attempts, counts, info, t0)
+
+    def _grid_check(self, obs, p, attempts):
+        """The warm-started solution against a cold solve (``grid_check``). The receding
+        horizon can settle in a local optimum that it re-optimises every step: a plan that
+        waits a step and then moves, re-planned from a standstill as "wait a step" again
+        (seen squeezed between two cylinders at the margin). When the best constant command
+        of the small cold-start grid beats the warm plan by the program's own objective, or
+        when the robot stands still and the warm plan's first command keeps it there, the
+        program is solved again from that grid command and the better of the two converged
+        plans is used. Costs one evaluation of the grid's sequences (≈ 50) per step, and a
+        solve only when a trigger fires."""
+        label, sol = attempts[-1]
+        w0, _, _ = self._cold_guess(p)
+        stalled = abs(float(obs.state[3])) < _STALL_SPEED \
+            and abs(float(sol.commands[0, 0])) < _STALL_SPEED
+        if not (stalled or float(self.program.cost(w0, p)) < sol.cost - 1e-6):
+            return label, sol
+        alt = self.solver.solve(p, w0, cold=True)
+        if alt.converged and alt.cost < sol.cost:
+            attempts.append(("grid_check", alt))
+            return "grid_check", alt
+        attempts.insert(len(attempts) - 1, ("grid_check", alt))
+        return label, sol
 
     def _restores_margin(self, poses, p) -> bool:
         """Whether a plan that violates the margin gets out of the violation: it never comes
