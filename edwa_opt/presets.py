@@ -586,6 +586,20 @@ _ROBUST_REASONS = {
     "nmpc.approach_radius": _ISSUE + "without it the NMPC circles 0.13-0.6 m from a 0.1 m goal "
                             "on classic and paper_scene_2; 1.0 m (speed cap v_max·d/R, "
                             "clearance and progress only near the goal) reaches it.",
+    "nmpc.slot_assignment": _ISSUE + "\"per_stage\": in cylinder fields 40-80 obstacles are "
+                            "relevant and one nearest-first set of 10 slots misses those the "
+                            "plan reaches later; each stage's slots follow the warm-start path "
+                            "(the same program wherever every relevant obstacle fits).",
+    "nmpc.max_walls": _ISSUE + "4 half-plane rows per stage (a corridor's two sides and a "
+                      "corner) so that the NMPC sees walls; none are built for an observation "
+                      "without walls.",
+    "nmpc.grid_check": _ISSUE + "on: the warm-started plan is compared with the best constant "
+                       "command of the cold-start grid and re-solved from it when that wins. "
+                       "Measured: with the goal approach's (inactive) speed-cap rows the "
+                       "warm-started NMPC parked 1 m before a disc in a walled corridor (test "
+                       "in tests/edwa_opt/planners/test_nmpc_walls.py); with the check it "
+                       "passes. With the three NMPC options on, 90 % of 50 cylinder fields "
+                       "were traversed with the global path, 0 collisions.",
     "simulation.stuck.window": _ISSUE + "a standstill is reported as \"stuck\" instead of running "
                         "1,500 steps into a timeout. 20 s holds the recovery's 3 s trigger "
                         "and a whole cycle of its four behaviours (about 19 s for a "
@@ -632,7 +646,8 @@ ROBUST = Preset(
     timing=dataclasses.replace(PRINTED_VALUES.timing, prediction="constant_velocity"),
     objective=dataclasses.replace(PRINTED_VALUES.objective, velocity_rule="forward"),
     search=dataclasses.replace(PRINTED_VALUES.search, approach_radius=1.0),
-    nmpc=dataclasses.replace(PRINTED_VALUES.nmpc, approach_radius=1.0),
+    nmpc=dataclasses.replace(PRINTED_VALUES.nmpc, approach_radius=1.0, slot_assignment="per_stage",
+                             max_walls=4, grid_check=True),
     goal_seeking=PRINTED_VALUES.goal_seeking,
     simulation=Simulation(plant="exact", stuck=_STUCK),
     recovery=RecoveryConfig(),

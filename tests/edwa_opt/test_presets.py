@@ -88,7 +88,9 @@ def test_every_value_of_every_preset_has_its_reason():
 
 # ------------------------------------------------------------------ the users' default
 ROBUST_CHANGES = {"timing.prediction": "constant_velocity", "objective.velocity_rule": "forward",
-                  "search.approach_radius": 1.0, "nmpc.approach_radius": 1.0}
+                  "search.approach_radius": 1.0, "nmpc.approach_radius": 1.0,
+                  "nmpc.slot_assignment": "per_stage", "nmpc.max_walls": 4,
+                  "nmpc.grid_check": True}
 
 
 def test_the_robust_preset_is_printed_values_with_the_behaviours_on():

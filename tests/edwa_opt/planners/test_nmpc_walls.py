@@ -5,6 +5,7 @@ per-stage slots along the warm-start path in a field with more obstacles than sl
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from edwa_opt import get_fixture, make_planner, simulate
 from edwa_opt.fixtures import _static
@@ -25,8 +26,14 @@ def _corridor(**changes):
                     walls=CORRIDOR, max_steps=400, **changes)
 
 
-def test_nmpc_drives_a_walled_corridor_without_wall_contact():
-    planner = make_planner("nmpc", robot=ROBOT, max_walls=2, slot_assignment="per_stage")
+@pytest.mark.parametrize("preset, options", [
+    ("printed-values", dict(max_walls=2, slot_assignment="per_stage")),
+    # the library default: walls, per-stage slots and the grid check are on; without the
+    # check its (inactive) goal-approach rows let the warm start park before the disc
+    ("robust", dict(recovery=False)),
+])
+def test_nmpc_drives_a_walled_corridor_without_wall_contact(preset, options):
+    planner = make_planner("nmpc", robot=ROBOT, preset=preset, **options)
     log = simulate(planner, _corridor(), ROBOT)
     assert log.success, log.message
     # the simulator's clearance is the exact swept gap to the discs and the walls
@@ -38,8 +45,8 @@ def test_nmpc_drives_a_walled_corridor_without_wall_contact():
 
 def test_wall_slots_change_nothing_without_walls():
     scene = get_fixture("classic")
-    a = simulate(make_planner("nmpc"), scene, max_steps=40)
-    b = simulate(make_planner("nmpc", max_walls=4), scene, max_steps=40)
+    a = simulate(make_planner("nmpc", preset="printed-values"), scene, max_steps=40)
+    b = simulate(make_planner("nmpc", preset="printed-values", max_walls=4), scene, max_steps=40)
     np.testing.assert_array_equal(a.states, b.states)
 
 
@@ -51,13 +58,15 @@ def test_per_stage_slots_see_obstacles_along_the_path_in_a_dense_row():
     centres = [(x, y) for x in xs for y in (-0.6, 0.6)]
     scene = Scenario(name="row", bounds=(-1, 10, -3, 3), start=(0.0, 0.0, 0.0),
                      goal=(9.0, 0.0), obstacles=_static(centres, radius=0.1), max_steps=400)
-    planner = make_planner("nmpc", robot=ROBOT, max_obstacles=3, slot_assignment="per_stage")
+    planner = make_planner("nmpc", robot=ROBOT, preset="printed-values", max_obstacles=3,
+                           slot_assignment="per_stage")
     log = simulate(planner, scene, ROBOT)
     assert log.success, log.message
     assert log.clearance.min() > 0
     obs = observe(scene, np.zeros(5), 0.0)
-    staged = make_planner("nmpc", robot=ROBOT, max_obstacles=3, slot_assignment="per_stage")
-    nearest = make_planner("nmpc", robot=ROBOT, max_obstacles=3)
+    staged = make_planner("nmpc", robot=ROBOT, preset="printed-values", max_obstacles=3,
+                          slot_assignment="per_stage")
+    nearest = make_planner("nmpc", robot=ROBOT, preset="printed-values", max_obstacles=3)
     a, b = staged.plan(obs).info, nearest.plan(obs).info
     assert a["relevant_obstacles"] == b["relevant_obstacles"] > 3
     assert a["dropped_obstacles"] < b["dropped_obstacles"]
