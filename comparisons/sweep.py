@@ -520,7 +520,8 @@ def run_cylinder_episode(task) -> dict:
                                        NavigationConfig(lookahead=1.5))
     if c.recovery:
         trigger = StuckCriterion(window=4.0, displacement=0.15, progress=0.1)
-        planner = RecoveryPlanner(planner, RecoveryConfig(trigger=trigger), walls=scene.walls,
+        planner = RecoveryPlanner(planner, RecoveryConfig(trigger=trigger),
+                                  walls=scene.wall_array,
                                   robot=robot)
     log = simulate(planner, scene, robot,
                    stuck=StuckCriterion(window=c.stuck_window, displacement=0.25, progress=0.1))

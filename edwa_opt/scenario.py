@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from formulations.walls import as_walls
+from formulations.walls import as_walls, map_bounds_walls
 
 from .errors import ConfigurationError, ScenarioFileError
 from .obstacles import ObstacleField, obstacle_from_dict
@@ -41,7 +41,7 @@ class Scenario:
         Identifier (fixture name or file stem).
     bounds : (xmin, xmax, ymin, ymax)
         Map extent, m. Bouncing obstacles stay inside it (straight-line ones may leave it); the
-        robot is not confined to it.
+        robot is not confined to it unless ``bounds_as_walls``.
     start : (x, y, θ)
         Initial pose, m, m, rad.
     goal : (x, y)
@@ -60,8 +60,14 @@ class Scenario:
     walls : sequence of ((ax, ay), (bx, by))
         Static line-segment walls, m (see :mod:`formulations.walls`); stored as a tuple of
         pairs of points. The simulator counts a robot disc touching or crossing one as a
-        collision. No walls by default (the paper's map has none); the map's bounds become
-        walls with ``walls=map_bounds_walls(*bounds)``.
+        collision. No walls by default (the paper's map has none).
+    bounds_as_walls : bool
+        True: the map's four edges are walls too (:func:`formulations.walls.map_bounds_walls`),
+        appended to ``walls`` in :attr:`wall_array`, so that the planners see them (the
+        observation's walls), the simulator counts touching them as a collision and the
+        occupancy grid of :meth:`~edwa_opt.navigation.OccupancyGrid.from_scenario` marks them.
+        False by default (the paper's robot is not confined to the map). Stored in files as
+        the flag, not as four extra walls.
     allow_blocked : bool
         False (the default): a start inside an obstacle's disc at t = 0, or a goal inside a
         static obstacle's disc, is a :class:`ConfigurationError` (the episode would collide at
@@ -88,6 +94,7 @@ class Scenario:
     description: str = ""
     walls: tuple = ()
     allow_blocked: bool = False
+    bounds_as_walls: bool = False
     goal_heading: float | None = None
     goal_heading_tolerance: float = 0.1
 
@@ -119,6 +126,9 @@ class Scenario:
         require_in_workspace("walls", walls)
         object.__setattr__(self, "walls", tuple(tuple(tuple(float(c) for c in p) for p in w)
                                                 for w in walls))
+        if not isinstance(self.bounds_as_walls, bool):
+            raise ConfigurationError(f"bounds_as_walls must be True or False, got "
+                                     f"{self.bounds_as_walls!r}")
         if not isinstance(self.allow_blocked, bool):
             raise ConfigurationError(f"allow_blocked must be True or False, got "
                                      f"{self.allow_blocked!r}")
@@ -150,8 +160,17 @@ class Scenario:
 
     @property
     def wall_array(self) -> np.ndarray:
-        """The walls as an array of shape (N, 2, 2), m."""
-        return as_walls(self.walls)
+        """Every wall as an array of shape (N, 2, 2), m: ``walls``, then the map's four edges
+        when ``bounds_as_walls``."""
+        walls = as_walls(self.walls)
+        if self.bounds_as_walls:
+            walls = np.concatenate((walls, map_bounds_walls(*self.bounds)))
+        return walls
+
+    @property
+    def has_walls(self) -> bool:
+        """True when :attr:`wall_array` is not empty."""
+        return bool(self.walls) or self.bounds_as_walls
 
     def at_goal(self, pose) -> bool:
         """Whether ``pose`` (x, y[, θ]) reaches the goal: within ``goal_tolerance`` and, with a
@@ -197,6 +216,7 @@ class Scenario:
             # only when there are walls: files of wall-less scenes stay as they were
             **({"walls": [[list(p) for p in w] for w in self.walls]} if self.walls else {}),
             **({"allow_blocked": True} if self.allow_blocked else {}),
+            **({"bounds_as_walls": True} if self.bounds_as_walls else {}),
             **({"goal_heading": self.goal_heading,
                 "goal_heading_tolerance": self.goal_heading_tolerance}
                if self.goal_heading is not None else {}),

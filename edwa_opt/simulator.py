@@ -213,8 +213,8 @@ def wall_clearance(pose, command, dt: float, scenario: Scenario, robot_radius: f
     :func:`formulations.walls.arc_segment_clearance` (the plant moves on that arc). A robot whose
     path crosses a wall gets ``-robot_radius`` (distance 0), and a point robot crossing one
     ``-0.0``: :func:`simulate` counts a gap ≤ 0 to a wall as contact (walls have no thickness).
-    ``inf`` without walls."""
-    if not scenario.walls:
+    ``inf`` without walls (the map's edges count with ``scenario.bounds_as_walls``)."""
+    if not scenario.has_walls:
         return math.inf
     gap, _ = arc_segment_clearance(pose, np.asarray(command, dtype=float)[None], dt,
                                    scenario.wall_array, robot_radius)

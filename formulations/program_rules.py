@@ -49,6 +49,7 @@ from .costs import (ObjectiveWeights, floored_progress, heading_error, objective
 from .dynamics import INTEGRATORS, rollout
 from .evaluation import SampleEvaluation, frozen, frozen_terms
 from .geometry import surface_distance
+from .walls import as_walls, end_wall_clearance
 
 __all__ = ["HEADING_RULES", "PROGRAM_CLEARANCE_CAP", "GRID_TOLERANCE", "end_clearance",
            "braking_distance", "braking_admissible_end", "program_axis", "program_samples",
@@ -73,7 +74,7 @@ def _positive(name: str, value) -> float:
 
 
 def end_clearance(end_xy, centers, radii, cap: float = PROGRAM_CLEARANCE_CAP,
-                  robot_radius: float = 0.0) -> np.ndarray:
+                  robot_radius: float = 0.0, walls=None) -> np.ndarray:
     """The program's clearance: distance from each trajectory's END position to the nearest
     obstacle surface, capped at ``cap``.
 
@@ -95,6 +96,10 @@ def end_clearance(end_xy, centers, radii, cap: float = PROGRAM_CLEARANCE_CAP,
         (:data:`PROGRAM_CLEARANCE_CAP`).
     robot_radius : float
         Robot radius, m (≥ 0; the program's robot is a point).
+    walls : array_like, shape (m, 2, 2), optional
+        Line-segment walls (:mod:`formulations.walls`, not in the program): the end position's
+        distance to the nearest wall minus ``robot_radius`` enters the minimum like an
+        obstacle's surface, under the same cap. None or empty: no extra work.
 
     Returns
     -------
@@ -116,10 +121,13 @@ def end_clearance(end_xy, centers, radii, cap: float = PROGRAM_CLEARANCE_CAP,
     if radii.shape[0] != centers.shape[0]:
         raise ValueError(f"radii must have one entry per centre ({centers.shape[0]}), "
                          f"got {radii.shape[0]}")
-    if centers.shape[0] == 0:
-        return np.full(end_xy.shape[0], cap)
-    gaps = surface_distance(end_xy, centers, radii, robot_radius)      # (S, n)
-    return np.minimum(gaps.min(axis=1), cap)
+    out = np.full(end_xy.shape[0], cap)
+    if centers.shape[0]:
+        gaps = surface_distance(end_xy, centers, radii, robot_radius)      # (S, n)
+        out = np.minimum(gaps.min(axis=1), cap)
+    if walls is not None and len(walls):
+        out = np.minimum(out, end_wall_clearance(end_xy, as_walls(walls), robot_radius))
+    return out
 
 
 def braking_distance(v, decel: float, dt: float) -> np.ndarray:
@@ -356,7 +364,7 @@ def evaluate_program_samples(commands, pose, goal, start, centers, radii, limits
                              clearance_cap: float = PROGRAM_CLEARANCE_CAP,
                              heading_rule: str = "program", fold: bool = True,
                              integrator: str = "euler", progress_mode: str = "end",
-                             robot_radius: float = 0.0) -> ProgramEvaluation:
+                             robot_radius: float = 0.0, walls=None) -> ProgramEvaluation:
     """Predict S constant commands, test their admissibility and compute their raw terms, all
     by the program's rules (one planning step before eq. 12-14's normalisation).
 
@@ -405,6 +413,8 @@ def evaluate_program_samples(commands, pose, goal, start, centers, radii, limits
         :class:`formulations.search.SearchSettings`.
     robot_radius : float
         Robot radius, m.
+    walls : array_like, shape (m, 2, 2), optional
+        Line-segment walls; the end clearance counts them (:func:`end_clearance`).
 
     Returns
     -------
@@ -434,7 +444,7 @@ def evaluate_program_samples(commands, pose, goal, start, centers, radii, limits
     v = cmds[:, 0]
     positions = rollout(pose, cmds, dt, int(horizon_steps), integrator)      # (S, K + 1, 3)
     end_poses = positions[:, -1]
-    clear = end_clearance(end_poses[:, :2], centers, radii, clearance_cap, robot_radius)
+    clear = end_clearance(end_poses[:, :2], centers, radii, clearance_cap, robot_radius, walls)
     brake = braking_distance(v, limits.linear_accel, dt)
     collision = clear <= 0.0
     braking = ~collision & ~braking_admissible_end(clear, v, limits.linear_accel, dt)

@@ -17,6 +17,15 @@ One step of the search, for the robot at pose (x, y, θ) moving at (v₀, ω₀)
    ``collision_margin`` of an obstacle within the horizon (reason *collision*), or when it could
    not brake before its first contact (V_m, eq. 3, reason *braking*;
    :func:`~formulations.window.braking_admissible`).
+
+   **Walls** (``walls=``, line segments, :mod:`formulations.walls`; not in the paper) count
+   like obstacles: each sample's clearance (eq. 6's l, the horizon check) and its arc length to
+   first contact (eq. 3's dist) are the smaller of the obstacles' and the walls'. The walls'
+   are the closed-form arc-to-segment clearance over the continuous arc with the ``exact``
+   integrator (:func:`~formulations.walls.arc_segment_clearance`), the exact polyline-to-segment
+   distance of the Euler rollout otherwise (:func:`~formulations.walls.polyline_segment_gap`),
+   and under the program's end-pose rule the end position's distance, capped like the
+   obstacles'. With no walls nothing extra is computed.
 4. **Scoring** (eq. 5-14): the raw terms of :func:`formulations.costs.objective_terms` at the
    trajectory end (the optional progress reward at the end or averaged over the predicted
    states, ``progress_mode``, floored at 0; eq. 8's vel over the robot's [v_min, v_max]),
@@ -56,6 +65,7 @@ from .dynamics import INTEGRATORS, PREDICTIONS, arc_pose, rollout
 from .evaluation import SampleEvaluation, frozen, frozen_terms
 from .geometry import Workspace, arc_gap, local_coordinates, polyline_gap
 from .program_rules import HEADING_RULES, evaluate_program_samples, program_samples
+from .walls import arc_segment_clearance, as_walls, polyline_segment_gap
 from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, braking_length,
                      dynamic_window, window_samples)
 
@@ -238,7 +248,8 @@ def check_rules(weights: ObjectiveWeights, settings: SearchSettings) -> None:
 
 
 def _static_gaps(pose, v, end_xy, k, length, decide, centers, rho, cap, ws: Workspace):
-    """(S,) min gap (saturated at ``cap``) and contact length of arcs from static discs.
+    """(S,) min gap (saturated at ``cap``, a number or one per sample) and contact length of
+    arcs from static discs.
 
     The exact :func:`~formulations.geometry.arc_gap` runs only on the (sample, obstacle)
     pairs where the obstacle's surface lies within ``max(length + cap, decide)`` of the robot,
@@ -368,7 +379,7 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
                      weights: ObjectiveWeights, settings: SearchSettings, *,
                      velocities=None, robot_radius: float = 0.0,
                      workspace: Workspace | None = None,
-                     backend: str = "auto") -> SampleEvaluation:
+                     backend: str = "auto", walls=None) -> SampleEvaluation:
     """Predict S constant commands, test their admissibility and compute their raw terms.
 
     Parameters
@@ -396,6 +407,10 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
         planner passes its own so that no step re-allocates the per-pair arrays.
     backend : {"auto", "numpy", "numba"}
         Who computes the per-pair gaps (:data:`BACKENDS`); every backend gives the same result.
+    walls : array_like, shape (m, 2, 2), optional
+        Static line-segment walls, m (see the module docstring); None or empty for none. The
+        walls' per-sample clearance is computed in numpy; with walls the obstacles' gaps are
+        computed by the numpy path too (the compiled kernel takes a scalar cap).
 
     Returns
     -------
@@ -404,19 +419,40 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
         ``heading_deg``, the program's heading, and ``contact_length`` is ``inf`` when only
         the program's admissibility is asked for.
     """
+    walls = _walls(walls)
     if settings.program_rules:
         return _evaluate_with_program_rules(commands, pose, goal, start, centers, radii,
                                             limits, weights, settings, velocities=velocities,
                                             robot_radius=robot_radius, workspace=workspace,
-                                            backend=backend)
+                                            backend=backend, walls=walls)
     return _evaluate_project(commands, pose, goal, start, centers, radii, limits, weights,
                              settings, velocities=velocities, robot_radius=robot_radius,
-                             workspace=workspace, backend=backend)
+                             workspace=workspace, backend=backend, walls=walls)
+
+
+def _walls(walls):
+    """The walls as a validated (m, 2, 2) array, or None when there are none (no extra work)."""
+    if walls is None or len(walls) == 0:
+        return None
+    return as_walls(walls)
+
+
+def _wall_gaps(pose, cmds, positions, walls, rho, settings: SearchSettings):
+    """(S,) smallest gap to the walls (minus ``rho``) over the horizon and arc length to the
+    first contact within ``rho`` (``inf`` when none): closed form on the exact arcs, exact on
+    the Euler polyline ``positions`` (contacts beyond the horizon unknown there)."""
+    if positions is None:
+        g, c = arc_segment_clearance(pose, cmds, settings.horizon, walls, rho)
+        return g.min(axis=1), c.min(axis=1)
+    g, steps = polyline_segment_gap(positions[..., :2], walls, rho)
+    with np.errstate(invalid="ignore"):   # 0 m/s times inf steps: never reached
+        contact = np.where(np.isinf(steps), np.inf, np.abs(cmds[:, 0]) * settings.dt * steps)
+    return g, contact
 
 
 def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, limits,
                                  weights, settings, *, velocities, robot_radius, workspace,
-                                 backend) -> SampleEvaluation:
+                                 backend, walls=None) -> SampleEvaluation:
     """Steps 2-4 with the rules ``settings`` names: the program's from
     :func:`~formulations.program_rules.evaluate_program_samples`, the project's from
     :func:`_evaluate_project`, each quantity taken from the rule that owns it."""
@@ -429,7 +465,7 @@ def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, li
         commands, pose, goal, start, end_centers, radii, limits, weights, dt=settings.dt,
         horizon_steps=settings.horizon_steps, clearance_cap=settings.clearance_cap,
         heading_rule=settings.heading_rule, integrator=settings.integrator,
-        progress_mode=settings.progress_mode, robot_radius=robot_radius)
+        progress_mode=settings.progress_mode, robot_radius=robot_radius, walls=walls)
     need_project = settings.clearance_rule == "swept" or settings.admissibility == "window"
     if not need_project:
         return SampleEvaluation(commands=prog.commands, end_poses=prog.end_poses,
@@ -438,7 +474,7 @@ def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, li
                                 terms=prog.terms)
     proj = _evaluate_project(commands, pose, goal, start, centers, radii, limits, weights,
                              settings, velocities=velocities, robot_radius=robot_radius,
-                             workspace=workspace, backend=backend)
+                             workspace=workspace, backend=backend, walls=walls)
     if settings.clearance_rule == "end":
         terms, min_gap = dict(prog.terms), prog.min_gap
     else:   # swept clearance; the heading (and Dh, aim) as heading_rule scores it
@@ -455,9 +491,13 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
                       weights: ObjectiveWeights, settings: SearchSettings, *,
                       velocities=None, robot_radius: float = 0.0,
                       workspace: Workspace | None = None,
-                      backend: str = "auto") -> SampleEvaluation:
+                      backend: str = "auto", walls=None) -> SampleEvaluation:
     """Steps 2-4 by the project's rules (swept clearance, V_m and the horizon check, eq. 7)."""
     kernel = _kernel(backend)
+    if walls is not None:
+        # The walls' clearance lowers each sample's cap, which the compiled kernel takes as a
+        # scalar: walled searches compute the obstacles' gaps on the numpy path.
+        kernel = None
     cmds = np.array(commands, dtype=float).reshape(-1, 2)   # a copy: it is frozen below
     pose = np.asarray(pose, dtype=float).reshape(3)
     centers = np.asarray(centers, dtype=float).reshape(-1, 2)
@@ -479,6 +519,13 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
 
     gap = np.full(n_samples, np.inf)
     contact = np.full(n_samples, np.inf)
+    sample_cap = cap
+    if walls is not None:
+        # Walls are inflated by the same margin as the discs; their gap caps each sample's
+        # obstacle search (a pair that cannot go below it changes nothing).
+        gap, contact = _wall_gaps(pose, cmds, positions, walls,
+                                  robot_radius + settings.collision_margin, settings)
+        sample_cap = np.minimum(cap, gap)
     n_obstacles = centers.shape[0]
     # Which obstacles go on the time grid: moving ones under constant-velocity prediction, and
     # every one when the prediction is the Euler polyline; the rest get the closed form.
@@ -498,9 +545,10 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
         decide = braking_length(v, omega, limits, settings.omega_rule)
         length = np.where(go, speed * T, 0.0)
         if kernel is None:
-            gap, contact = _static_gaps(pose, v, end_poses[:, :2], k, length, decide,
-                                        centers[closed], rho[closed], cap,
-                                        Workspace() if workspace is None else workspace)
+            g, c = _static_gaps(pose, v, end_poses[:, :2], k, length, decide,
+                                centers[closed], rho[closed], sample_cap,
+                                Workspace() if workspace is None else workspace)
+            gap, contact = np.minimum(gap, g), np.minimum(contact, c)
         else:
             gap, contact = kernel.static_gaps(pose, v, end_poses[:, :2], k, length, decide,
                                               centers[closed], rho[closed], cap)
@@ -678,7 +726,8 @@ class SearchResult:
 def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                   weights: ObjectiveWeights, settings: SearchSettings, *, velocities=None,
                   robot_radius: float = 0.0, commands=None,
-                  workspace: Workspace | None = None, backend: str = "auto") -> SearchResult:
+                  workspace: Workspace | None = None, backend: str = "auto",
+                  walls=None) -> SearchResult:
     """One step of DWA / EDWA: the admissible maximiser of G over a grid of V_c ∩ V_d.
 
     Parameters
@@ -702,6 +751,8 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
         Scratch memory reused between calls (see :func:`evaluate_samples`).
     backend : {"auto", "numpy", "numba"}
         Who computes the gaps, the scores and the choice (:data:`BACKENDS`); the same result.
+    walls : array_like, shape (m, 2, 2), optional
+        Static line-segment walls (see :func:`evaluate_samples`).
 
     Returns
     -------
@@ -738,7 +789,7 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                                   include=((v0, w0), tuple(brake)))
     ev = evaluate_samples(commands, pose, goal, start, centers, radii, limits, weights, settings,
                           velocities=velocities, robot_radius=robot_radius, workspace=workspace,
-                          backend=backend)
+                          backend=backend, walls=walls)
     kernel = _kernel(backend)
     if kernel is None:
         normalised, scores = score_samples(ev.terms, ev.admissible, weights,

@@ -11,6 +11,8 @@ Three levels, as for obstacle discs in :mod:`formulations.geometry`:
   :mod:`formulations.backend` so that it also builds CasADi expressions for the NMPC (distance
   to the supporting line with the foot clamped to the endpoints), and the signed distance to
   a wall's supporting line (linear in the position: a map bound as a half-plane constraint).
+- :func:`polyline_segment_gap`: the same two quantities for a piecewise-linear path (the Euler
+  rollout), segment against segment, exact; :func:`end_wall_clearance`, the end pose's gap.
 - :func:`arc_segment_gap` / :func:`arc_segment_clearance`: a constant command (v, ω) moves
   the robot on a circular arc of curvature κ = ω/v (a segment when ω = 0, backwards when
   v < 0), the window search's prediction (eq. 4's trajectories). Its minimum distance to a
@@ -52,7 +54,8 @@ from . import backend as B
 from .geometry import _FLAT, _NEVER, arc_gap, arc_point, local_coordinates
 
 __all__ = ["as_walls", "map_bounds_walls", "point_segment_distance", "segment_distance",
-           "half_plane_gap", "arc_segment_gap", "arc_segment_clearance"]
+           "half_plane_gap", "arc_segment_gap", "arc_segment_clearance", "polyline_segment_gap",
+           "end_wall_clearance"]
 
 
 def as_walls(walls) -> np.ndarray:
@@ -298,3 +301,127 @@ def arc_segment_clearance(pose, commands, horizon: float, walls, robot_radius: f
                                    ahead * by[None], float(robot_radius))
     contact = np.where(moving[:, None] | (contact == 0.0), contact, np.inf)
     return gap, contact
+
+
+def end_wall_clearance(points, walls, robot_radius: float = 0.0) -> np.ndarray:
+    """Gap from each point to the nearest wall minus ``robot_radius``, m, shape (...).
+
+    The wall counterpart of the program's end clearance
+    (:func:`formulations.program_rules.end_clearance`, before its cap); ``inf`` without walls.
+    """
+    p = np.asarray(points, dtype=float)
+    w = as_walls(walls)
+    if not w.shape[0]:
+        return np.full(p.shape[:-1], np.inf)
+    return point_segment_distance(p, w).min(axis=-1) - float(robot_radius)
+
+
+def polyline_segment_gap(points, walls, rho: float = 0.0):
+    """Clearance of piecewise-linear paths from walls, and the first contact within ``rho``.
+
+    The path between consecutive points is straight (exact for the Euler rollout of
+    :func:`formulations.dynamics.rollout`, which moves along the current heading within a
+    period). Segment against segment, exactly: the distance of two segments is 0 where they
+    cross, otherwise the smallest of the four end-point-to-segment distances; the robot first
+    comes within ρ of a wall (a capsule of radius ρ around it) where its path segment enters
+    one of the capsule's end discs (a quadratic in the segment's parameter τ, as in
+    :func:`formulations.geometry.polyline_gap`) or one of its two side lines ``n·(p − a) = ±ρ``
+    (linear in τ) at a foot on the wall, or at τ = 0 when it starts inside. Vectorised over
+    paths × segments × walls.
+
+    Parameters
+    ----------
+    points : array_like, shape (S, K + 1, 2)
+        S paths of K + 1 positions (K ≥ 0), m.
+    walls : array_like, shape (N, 2, 2)
+    rho : float
+        Contact margin (robot radius plus any margin), m (≥ 0).
+
+    Returns
+    -------
+    min_gap : numpy.ndarray, shape (S,)
+        Smallest distance from each path to any wall minus ``rho``, m (``inf`` without walls).
+    contact_steps : numpy.ndarray, shape (S,)
+        Fractional number of segments k + τ before the first contact within ``rho``, ``inf``
+        when none; multiply by |v|·dt for the arc length of a constant-speed path.
+
+    Examples
+    --------
+    A path of two 1 m steps along +x towards a wall at x = 1.5, margin 0.25 m:
+
+    >>> g, c = polyline_segment_gap([[[0, 0], [1, 0], [2, 0]]], [[[1.5, -1], [1.5, 1]]], 0.25)
+    >>> float(g[0]), float(c[0])
+    (-0.25, 1.25)
+    """
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 3 or p.shape[-1] != 2:
+        raise ValueError(f"points must have shape (S, K + 1, 2), got {p.shape}")
+    w = as_walls(walls)
+    n_paths = p.shape[0]
+    if not w.shape[0]:
+        return np.full(n_paths, np.inf), np.full(n_paths, np.inf)
+    rho = float(rho)
+    a, b = w[:, 0], w[:, 1]                                     # (N, 2)
+    d = b - a
+    L = np.hypot(d[:, 0], d[:, 1])
+    u = d / L[:, None]
+    n = np.stack((-u[:, 1], u[:, 0]), axis=-1)
+    if p.shape[1] == 1:   # a single position: its distance, and contact only if inside
+        dist = point_segment_distance(p[:, 0], w).min(axis=-1)
+        return dist - rho, np.where(dist <= rho, 0.0, np.inf)
+    A = p[:, :-1, None, :]                                      # (S, K, 1, 2)
+    D = p[:, 1:, None, :] - A
+    rel = A - a                                                 # (S, K, N, 2)
+    f0 = (rel * n).sum(-1)                                      # signed offsets from the line
+    t0 = (rel * u).sum(-1)                                      # feet along the wall
+    fd = (D * n).sum(-1)
+    td = (D * u).sum(-1)
+    f1, t1 = f0 + fd, t0 + td
+
+    def to_wall(f, t):   # exact point-to-segment distance from (offset, foot)
+        over = np.clip(t, 0.0, L) - t
+        return np.hypot(f, over)
+
+    d0, d1 = to_wall(f0, t0), to_wall(f1, t1)
+    # The wall's end points against the path segment.
+    DD = (D * D).sum(-1)
+    moves = DD > 0.0
+    DD_safe = np.where(moves, DD, 1.0)
+
+    def point_to_path(q):   # q: (N, 2) -> distance from q to each path segment, (S, K, N)
+        r = q - A
+        tau = np.where(moves, np.clip((r * D).sum(-1) / DD_safe, 0.0, 1.0), 0.0)
+        e = r - tau[..., None] * D
+        return np.hypot(e[..., 0], e[..., 1])
+
+    dist = np.minimum(np.minimum(d0, d1), np.minimum(point_to_path(a), point_to_path(b)))
+    # A proper crossing: the path's ends on opposite sides of the line, the wall's on opposite
+    # sides of the path (touching cases are covered by the end-point distances above).
+    cross_a = D[..., 0] * (a[:, 1] - A[..., 1]) - D[..., 1] * (a[:, 0] - A[..., 0])
+    cross_b = D[..., 0] * (b[:, 1] - A[..., 1]) - D[..., 1] * (b[:, 0] - A[..., 0])
+    crosses = (f0 * f1 < 0.0) & (cross_a * cross_b < 0.0)
+    dist = np.where(crosses, 0.0, dist)
+    min_gap = dist.min(axis=(1, 2)) - rho
+
+    # First entry into the capsule of radius rho, as a fraction tau of each path segment.
+    tau = np.where(d0 <= rho, 0.0, np.inf)
+    for q in (a, b):   # the end discs: |A + tau D - q|^2 = rho^2, the smaller root
+        r = A - q
+        rd = (r * D).sum(-1)
+        c = (r * r).sum(-1) - rho * rho
+        disc = rd * rd - DD * c
+        root = (-rd - np.sqrt(np.maximum(disc, 0.0))) / DD_safe
+        hit = moves & (disc >= 0.0) & (root >= 0.0) & (root <= 1.0)
+        tau = np.minimum(tau, np.where(hit, root, np.inf))
+    tol = 1e-12 * (1.0 + L)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for side in (rho, -rho):   # the side lines n·(p - a) = ±rho, feet on the wall
+            root = (side - f0) / fd
+            foot = t0 + root * td
+            hit = (fd != 0.0) & (root >= 0.0) & (root <= 1.0) & (foot >= -tol) \
+                & (foot <= L + tol)
+            tau = np.minimum(tau, np.where(hit, root, np.inf))
+    first = tau.min(axis=-1)                                    # (S, K): over the walls
+    k = np.arange(first.shape[1], dtype=float)
+    steps = np.where(np.isfinite(first), k + first, np.inf).min(axis=-1)
+    return min_gap, steps

@@ -23,6 +23,7 @@ from formulations.costs import TERM_KEYS, ObjectiveWeights, floored_progress, tr
 from formulations.dynamics import rollout
 from formulations.geometry import Workspace, surface_distance
 from formulations.search import SearchResult, SearchSettings, check_rules, window_search
+from formulations.walls import end_wall_clearance
 
 from ..config_io import config_view
 from ..errors import ConfigurationError
@@ -97,6 +98,10 @@ class WindowSearchPlanner:
     ``reason_codes`` (0 admissible, 1 collision, 2 braking, 3 both), ``min_gap``,
     ``contact_length``, and ``chosen``, ``window``, ``n_admissible``; nothing is copied beside it.
 
+    The observation's walls (``observation.walls``) count like obstacles in every sample's
+    clearance and contact (:mod:`formulations.search`); a scene without walls costs nothing
+    extra.
+
     Examples
     --------
     >>> from edwa_opt import make_planner, simulate, get_fixture
@@ -127,7 +132,8 @@ class WindowSearchPlanner:
                              observation.start, observation.obstacle_centers,
                              observation.obstacle_radii, self.robot, self._weights,
                              self._settings, velocities=observation.obstacle_velocities,
-                             robot_radius=self.robot.radius, workspace=self._workspace)
+                             robot_radius=self.robot.radius, workspace=self._workspace,
+                             walls=observation.walls)
 
     def plan(self, observation: Observation) -> PlanResult:
         t0 = time.perf_counter()
@@ -171,7 +177,11 @@ class WindowSearchPlanner:
         try:  # the braking plan's terms, as the search would score them (progress floored)
             gaps = surface_distance(traj[1:, :2], observation.obstacle_centers,
                                     observation.obstacle_radii, self.robot.radius)
-            terms = trajectory_terms(traj, cmd, float(gaps.min(initial=np.inf)),
+            gap = float(gaps.min(initial=np.inf))
+            if observation.n_walls:
+                gap = min(gap, float(end_wall_clearance(traj[1:, :2], observation.walls,
+                                                        self.robot.radius).min()))
+            terms = trajectory_terms(traj, cmd, gap,
                                      observation.goal, observation.start, self.robot.v_max,
                                      self._weights, v_min=self.robot.v_min,
                                      progress_mode=s.progress_mode)
