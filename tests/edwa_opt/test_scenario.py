@@ -202,6 +202,40 @@ def test_bad_walls_are_rejected_naming_the_field(make_scenario, walls, match):
         make_scenario(walls=walls)
 
 
+def test_bounds_as_walls_adds_the_map_edges_and_round_trips(make_scenario, tmp_path):
+    from formulations.walls import map_bounds_walls
+
+    inner = [[[2.0, 1.0], [2.0, 4.5]]]
+    s = make_scenario(walls=inner, bounds_as_walls=True)
+    assert len(s.walls) == 1 and s.has_walls                       # stored as the flag
+    np.testing.assert_array_equal(s.wall_array,
+                                  np.concatenate((inner, map_bounds_walls(*s.bounds))))
+    assert s.to_dict()["bounds_as_walls"] is True and len(s.to_dict()["walls"]) == 1
+    for suffix in (".toml", ".json"):
+        back = load_scenario(save_scenario(s, tmp_path / f"b{suffix}"))
+        assert back == s
+    plain = make_scenario()
+    assert not plain.has_walls and "bounds_as_walls" not in plain.to_dict()
+    with pytest.raises(ConfigurationError, match="bounds_as_walls must be True or False"):
+        make_scenario(bounds_as_walls="yes")
+
+
+def test_bounds_as_walls_reach_the_planner_and_the_collision_check(make_scenario):
+    from edwa_opt.simulator import observe, simulate
+    from tests.conftest import ScriptedPlanner
+
+    s = make_scenario(bounds_as_walls=True, start=(5.0, 5.0, math.pi), goal=(9.0, 9.0))
+    assert observe(s, s.start_state, 0.0).n_walls == 4
+    assert observe(s.replace(bounds_as_walls=False), s.start_state, 0.0).n_walls == 0
+    # driving straight out of the map (-x): a wall contact with the flag, free without it
+    log = simulate(ScriptedPlanner([[0.5, 0.0]], dt=s.dt), s, max_steps=400)
+    assert log.outcome == "collision" and "wall" in log.message
+    assert log.states[-1][0] < 1.0
+    free = simulate(ScriptedPlanner([[0.5, 0.0]], dt=s.dt), s.replace(bounds_as_walls=False),
+                    max_steps=400)
+    assert free.outcome != "collision"
+
+
 def test_bad_walls_in_a_file_name_the_file(make_scenario, tmp_path):
     path = tmp_path / "bad.json"
     data = make_scenario().to_dict()

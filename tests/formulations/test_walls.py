@@ -158,3 +158,25 @@ def test_as_walls_validates():
         as_walls([[[1, 1], [1, 1]]])
     with pytest.raises(ValueError, match="finite"):
         as_walls([[[0, 0], [np.nan, 1]]])
+
+
+def test_polyline_segment_gap_hand_cases():
+    from formulations.walls import polyline_segment_gap
+    wall = [[[1.5, -1.0], [1.5, 1.0]]]
+    # crossing between two poses (neither pose is near the wall): distance 0
+    g, c = polyline_segment_gap([[[0.0, 0.0], [3.0, 0.0]]], wall, 0.0)
+    assert g[0] == 0.0 and c[0] == pytest.approx(0.5)
+    # passing the wall's end point 0.3 m away: gap from the end point, contact through its disc
+    g, c = polyline_segment_gap([[[0.0, 1.3], [3.0, 1.3]]], wall, 0.5)
+    assert g[0] == pytest.approx(-0.2)
+    assert c[0] == pytest.approx((1.5 - math.sqrt(0.5**2 - 0.3**2)) / 3.0)
+    # parallel to the wall, 0.4 m beside it: never within 0.3
+    g, c = polyline_segment_gap([[[1.9, -2.0], [1.9, 0.0], [1.9, 2.0]]], wall, 0.3)
+    assert g[0] == pytest.approx(0.1) and math.isinf(c[0])
+    # standing still inside the margin: contact at once; a single pose
+    g, c = polyline_segment_gap([[[1.6, 0.0], [1.6, 0.0]]], wall, 0.2)
+    assert c[0] == 0.0 and g[0] == pytest.approx(-0.1)
+    g, c = polyline_segment_gap([[[1.6, 0.0]]], wall, 0.05)
+    assert math.isinf(c[0]) and g[0] == pytest.approx(0.05)
+    g, c = polyline_segment_gap([[[0.0, 0.0], [1.0, 0.0]]], np.zeros((0, 2, 2)), 0.1)
+    assert math.isinf(g[0]) and math.isinf(c[0])
