@@ -53,8 +53,7 @@ from .results import (EpisodeStore, first_differences, run_configuration, write_
                       write_parquet, write_rows_csv)
 from .tables import Column, Table, markdown_document
 
-__all__ = ["CYLINDER_MODES", "CYLINDER_COLUMNS", "CylinderSweepConfig", "cylinder_path_grid",
-           "run_cylinder_episode",
+__all__ = ["CYLINDER_MODES", "CYLINDER_COLUMNS", "CylinderSweepConfig", "run_cylinder_episode",
            "summarise_cylinder_rows", "run_cylinder_sweep",
            "MOTIONS", "SweepConfig", "SweepResult", "scene_seed", "sweep_tasks", "run_sweep",
            "summarise", "summary_tables"]
@@ -438,13 +437,6 @@ class CylinderSweepConfig:
         Planner options; every planner that has the option gets ``velocity_rule="forward"``
         unless set here
         (the reversing robot's velocity term, see :func:`formulations.costs.velocity`).
-    path_margin : float
-        Clearance beyond the robot's radius for the global path in ``"global_path"`` mode, m
-        (≥ 0): the path is planned on the field's grid inflated by radius + margin when that
-        grid has a path, on the radius-inflated grid (the one that proved the field solvable)
-        otherwise. 0 (the default) plans on the latter always. A margin at least the local
-        planner's ``collision_margin`` keeps the path out of gaps the local planner counts as
-        blocked.
     """
 
     planners: tuple[str, ...] = ("dwa", "edwa-error", "nmpc")
@@ -456,13 +448,10 @@ class CylinderSweepConfig:
     stuck_window: float = 20.0
     cylinders: Any = None
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
-    path_margin: float = 0.0
 
     def __post_init__(self) -> None:
         from edwa_opt.cylinder_fields import CylinderFieldConfig
 
-        object.__setattr__(self, "path_margin",
-                           require_number("path_margin", self.path_margin, lo=0.0, hi=10.0))
         object.__setattr__(self, "planners", _tuple("planners", self.planners))
         require_int("n_fields", self.n_fields, lo=1)
         modes = _tuple("modes", self.modes)
@@ -506,31 +495,11 @@ class CylinderSweepConfig:
                 for p in self.planners for m in self.modes]
 
 
-def cylinder_path_grid(scene, config: CylinderSweepConfig):
-    """The occupancy grid the global path of ``"global_path"`` mode is planned on: the field's
-    grid inflated by the robot's radius plus ``config.path_margin`` when it has a path from
-    the start to the goal, inflated by the radius alone otherwise."""
-    from edwa_opt.errors import PathPlanningError
-    from edwa_opt.navigation import GlobalPlanner, OccupancyGrid
-
-    f = config.cylinders
-    grid = OccupancyGrid.from_scenario(scene, f.resolution, inflation=f.robot_radius)
-    if config.path_margin > 0:
-        wide = OccupancyGrid.from_scenario(scene, f.resolution,
-                                           inflation=f.robot_radius + config.path_margin)
-        try:
-            GlobalPlanner(wide, 0.0, margin=0.0).plan(scene.start[:2], scene.goal)
-            return wide
-        except PathPlanningError:   # no path with the margin: the grid that proved it solvable
-            pass
-    return grid
-
-
 def run_cylinder_episode(task) -> dict:
     """One cylinder-field episode (spawn-safe, top-level): the row of
     :data:`CYLINDER_COLUMNS`."""
     from edwa_opt.cylinder_fields import cylinder_field, optimal_time, traversal_score
-    from edwa_opt.navigation import GlobalPlanner, NavigationConfig
+    from edwa_opt.navigation import GlobalPlanner, NavigationConfig, OccupancyGrid
     from edwa_opt.navigation import PathFollowingPlanner
     from edwa_opt.recovery import RecoveryConfig, RecoveryPlanner
     from edwa_opt.registry import make_planner
@@ -546,7 +515,7 @@ def run_cylinder_episode(task) -> dict:
     if mode == "global_path":
         # the grid inflated by the robot's radius (cell centres clear of the discs), the one
         # that proved the field solvable; the path follower plans on it as it is
-        grid = cylinder_path_grid(scene, c)
+        grid = OccupancyGrid.from_scenario(scene, f.resolution, inflation=f.robot_radius)
         planner = PathFollowingPlanner(planner, GlobalPlanner(grid, 0.0, margin=0.0),
                                        NavigationConfig(lookahead=1.5))
     if c.recovery:

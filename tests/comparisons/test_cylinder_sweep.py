@@ -49,25 +49,3 @@ def test_summary_rates():
     assert (s["success"], s["collision"], s["stuck"]) == (0.5, 0.25, 0.25)
     assert s["time_success"] == 50.0 and s["score"] == pytest.approx(0.225)
     assert s["stuck_with_recovery"] == 1
-
-
-@pytest.mark.parametrize("seed, widened", [(0, True), (4, False)])
-def test_path_margin_widens_the_global_path_grid_where_a_path_remains(seed, widened):
-    import numpy as np
-
-    from comparisons.sweep import cylinder_path_grid
-    from edwa_opt.cylinder_fields import cylinder_field
-    from edwa_opt.navigation import OccupancyGrid
-
-    c = CylinderSweepConfig(planners=("dwa",), n_fields=1, path_margin=0.01)
-    f = c.cylinders
-    scene = cylinder_field(seed, f)
-    tight = OccupancyGrid.from_scenario(scene, f.resolution, inflation=f.robot_radius)
-    wide = OccupancyGrid.from_scenario(scene, f.resolution, inflation=f.robot_radius + 0.01)
-    grid = cylinder_path_grid(scene, c)
-    # seed 0 has a path on the widened grid, seed 4 only on the radius-inflated one
-    np.testing.assert_array_equal(grid.occupied, (wide if widened else tight).occupied)
-    np.testing.assert_array_equal(cylinder_path_grid(scene, CylinderSweepConfig(
-        planners=("dwa",), n_fields=1)).occupied, tight.occupied)
-    with pytest.raises(ConfigurationError, match="path_margin"):
-        CylinderSweepConfig(path_margin=-0.1)
