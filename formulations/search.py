@@ -17,6 +17,15 @@ One step of the search, for the robot at pose (x, y, θ) moving at (v₀, ω₀)
    ``collision_margin`` of an obstacle within the horizon (reason *collision*), or when it could
    not brake before its first contact (V_m, eq. 3, reason *braking*;
    :func:`~formulations.window.braking_admissible`).
+
+   **Walls** (``walls=``, line segments, :mod:`formulations.walls`; not in the paper) count
+   like obstacles: each sample's clearance (eq. 6's l, the horizon check) and its arc length to
+   first contact (eq. 3's dist) are the smaller of the obstacles' and the walls'. The walls'
+   are the closed-form arc-to-segment clearance over the continuous arc with the ``exact``
+   integrator (:func:`~formulations.walls.arc_segment_clearance`), the exact polyline-to-segment
+   distance of the Euler rollout otherwise (:func:`~formulations.walls.polyline_segment_gap`),
+   and under the program's end-pose rule the end position's distance, capped like the
+   obstacles'. With no walls nothing extra is computed.
 4. **Scoring** (eq. 5-14): the raw terms of :func:`formulations.costs.objective_terms` at the
    trajectory end (the optional progress reward at the end or averaged over the predicted
    states, ``progress_mode``, floored at 0; eq. 8's vel over the robot's [v_min, v_max]),
@@ -45,7 +54,10 @@ covers the configuration (not: ``progress_mode="mean"`` with a progress weight, 
 approach once active, the program's rules mixed with the project's, or given ``commands``);
 otherwise this module's numpy assembly runs, with the compiled per-pair kernels. The numpy
 path is the reference, and the results agree (tests/formulations/test_search_kernel.py).
-``gap_cap`` caps each sample's gap (walls or any clearance computed outside the discs).
+``gap_cap`` caps each sample's gap (any clearance computed outside the discs); the walls'
+clearance enters the same way: it lowers each sample's cap before the discs are searched, so
+the exact skip of the disc pairs gets stronger (a walled search takes the numpy assembly with
+the compiled per-pair kernels).
 """
 
 from __future__ import annotations
@@ -65,6 +77,7 @@ from .dynamics import INTEGRATORS, PREDICTIONS, arc_pose, rollout
 from .evaluation import SampleEvaluation, frozen, frozen_terms
 from .geometry import Workspace, arc_gap, local_coordinates, polyline_gap
 from .program_rules import HEADING_RULES, evaluate_program_samples, program_samples
+from .walls import arc_segment_clearance, as_walls, polyline_segment_gap
 from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, braking_length,
                      dynamic_window, window_samples)
 
@@ -467,7 +480,7 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
                      weights: ObjectiveWeights, settings: SearchSettings, *,
                      velocities=None, robot_radius: float = 0.0,
                      workspace: Workspace | None = None,
-                     backend: str = "auto", gap_cap=None) -> SampleEvaluation:
+                     backend: str = "auto", gap_cap=None, walls=None) -> SampleEvaluation:
     """Predict S constant commands, test their admissibility and compute their raw terms.
 
     Parameters
@@ -503,6 +516,9 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
         smaller cap skips more pairs). None: :func:`default_gap_cap` for every sample. Used by
         the project's swept clearance and horizon check; the program's end clearance
         (``clearance_rule="end"``, ``admissibility="end_braking"``) is not affected.
+    walls : array_like, shape (m, 2, 2), optional
+        Static line-segment walls, m (see the module docstring); None or empty for none. Their
+        per-sample clearance (numpy, closed form) lowers each sample's cap like ``gap_cap``.
 
     Returns
     -------
@@ -511,19 +527,40 @@ def evaluate_samples(commands, pose, goal, start, centers, radii, limits: Limits
         ``heading_deg``, the program's heading, and ``contact_length`` is ``inf`` when only
         the program's admissibility is asked for.
     """
+    walls = _walls(walls)
     if settings.program_rules:
         return _evaluate_with_program_rules(commands, pose, goal, start, centers, radii,
                                             limits, weights, settings, velocities=velocities,
                                             robot_radius=robot_radius, workspace=workspace,
-                                            backend=backend, gap_cap=gap_cap)
+                                            backend=backend, gap_cap=gap_cap, walls=walls)
     return _evaluate_project(commands, pose, goal, start, centers, radii, limits, weights,
                              settings, velocities=velocities, robot_radius=robot_radius,
-                             workspace=workspace, backend=backend, gap_cap=gap_cap)
+                             workspace=workspace, backend=backend, gap_cap=gap_cap, walls=walls)
+
+
+def _walls(walls):
+    """The walls as a validated (m, 2, 2) array, or None when there are none (no extra work)."""
+    if walls is None or len(walls) == 0:
+        return None
+    return as_walls(walls)
+
+
+def _wall_gaps(pose, cmds, positions, walls, rho, settings: SearchSettings):
+    """(S,) smallest gap to the walls (minus ``rho``) over the horizon and arc length to the
+    first contact within ``rho`` (``inf`` when none): closed form on the exact arcs, exact on
+    the Euler polyline ``positions`` (contacts beyond the horizon unknown there)."""
+    if positions is None:
+        g, c = arc_segment_clearance(pose, cmds, settings.horizon, walls, rho)
+        return g.min(axis=1), c.min(axis=1)
+    g, steps = polyline_segment_gap(positions[..., :2], walls, rho)
+    with np.errstate(invalid="ignore"):   # 0 m/s times inf steps: never reached
+        contact = np.where(np.isinf(steps), np.inf, np.abs(cmds[:, 0]) * settings.dt * steps)
+    return g, contact
 
 
 def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, limits,
                                  weights, settings, *, velocities, robot_radius, workspace,
-                                 backend, gap_cap=None) -> SampleEvaluation:
+                                 backend, gap_cap=None, walls=None) -> SampleEvaluation:
     """Steps 2-4 with the rules ``settings`` names: the program's from
     :func:`~formulations.program_rules.evaluate_program_samples`, the project's from
     :func:`_evaluate_project`, each quantity taken from the rule that owns it."""
@@ -536,7 +573,7 @@ def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, li
         commands, pose, goal, start, end_centers, radii, limits, weights, dt=settings.dt,
         horizon_steps=settings.horizon_steps, clearance_cap=settings.clearance_cap,
         heading_rule=settings.heading_rule, integrator=settings.integrator,
-        progress_mode=settings.progress_mode, robot_radius=robot_radius)
+        progress_mode=settings.progress_mode, robot_radius=robot_radius, walls=walls)
     need_project = settings.clearance_rule == "swept" or settings.admissibility == "window"
     if not need_project:
         return SampleEvaluation(commands=prog.commands, end_poses=prog.end_poses,
@@ -545,7 +582,7 @@ def _evaluate_with_program_rules(commands, pose, goal, start, centers, radii, li
                                 terms=prog.terms)
     proj = _evaluate_project(commands, pose, goal, start, centers, radii, limits, weights,
                              settings, velocities=velocities, robot_radius=robot_radius,
-                             workspace=workspace, backend=backend, gap_cap=gap_cap)
+                             workspace=workspace, backend=backend, gap_cap=gap_cap, walls=walls)
     if settings.clearance_rule == "end":
         terms, min_gap = dict(prog.terms), prog.min_gap
     else:   # swept clearance; the heading (and Dh, aim) as heading_rule scores it
@@ -562,7 +599,7 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
                       weights: ObjectiveWeights, settings: SearchSettings, *,
                       velocities=None, robot_radius: float = 0.0,
                       workspace: Workspace | None = None,
-                      backend: str = "auto", gap_cap=None) -> SampleEvaluation:
+                      backend: str = "auto", gap_cap=None, walls=None) -> SampleEvaluation:
     """Steps 2-4 by the project's rules (swept clearance, V_m and the horizon check, eq. 7)."""
     kernel = _kernel(backend)
     cmds = np.array(commands, dtype=float).reshape(-1, 2)   # a copy: it is frozen below
@@ -585,6 +622,13 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
         positions = rollout(pose, cmds, dt, steps, settings.integrator)
         end_poses = positions[:, -1]
 
+    wall_contact = None
+    if walls is not None:
+        # Walls are inflated by the same margin as the discs; their gap lowers each sample's
+        # cap, so the disc search (numpy or compiled) skips every pair that cannot go below it.
+        wall_gap, wall_contact = _wall_gaps(pose, cmds, positions, walls,
+                                            robot_radius + settings.collision_margin, settings)
+        cap = np.minimum(cap, wall_gap)
     gap = np.full(n_samples, cap)     # no disc: the cap (≤ 0 is a collision of its own)
     contact = np.full(n_samples, np.inf)
     n_obstacles = centers.shape[0]
@@ -621,6 +665,8 @@ def _evaluate_project(commands, pose, goal, start, centers, radii, limits: Limit
         g, c = (_sampled_gaps if kernel is None else kernel.sampled_gaps)(
             positions, v, dt, centers[sampled], vel[sampled], rho[sampled], cap)
         gap, contact = np.minimum(gap, g), np.minimum(contact, c)
+    if wall_contact is not None:
+        contact = np.minimum(contact, wall_contact)
 
     collision = gap <= 0.0
     braking = ~braking_admissible(v, omega, contact, limits, settings.omega_rule)
@@ -789,7 +835,7 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                   weights: ObjectiveWeights, settings: SearchSettings, *, velocities=None,
                   robot_radius: float = 0.0, commands=None,
                   workspace: Workspace | None = None, backend: str = "auto",
-                  gap_cap=None) -> SearchResult:
+                  gap_cap=None, walls=None) -> SearchResult:
     """One step of DWA / EDWA: the admissible maximiser of G over a grid of V_c ∩ V_d.
 
     Parameters
@@ -816,6 +862,8 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     gap_cap : float or array_like (S,), optional
         Per-sample cap of the gap (see :func:`evaluate_samples`); an array needs one value
         per sample of the grid (or of ``commands``).
+    walls : array_like, shape (m, 2, 2), optional
+        Static line-segment walls (see :func:`evaluate_samples`).
 
     Returns
     -------
@@ -841,7 +889,9 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     ([0.3, 0.0], True)
     """
     kernel = _kernel(backend)
-    if kernel is not None and commands is None:   # the whole step in one compiled call
+    walls = _walls(walls)
+    # The whole step in one compiled call; walls need the grid's per-sample caps first.
+    if kernel is not None and commands is None and walls is None:
         fused = kernel.fused_search(pose, velocity, goal, start, centers, radii, limits,
                                     weights, settings, velocities, robot_radius, gap_cap)
         if fused is not None:
@@ -858,7 +908,7 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
                                   include=((v0, w0), tuple(brake)))
     ev = evaluate_samples(commands, pose, goal, start, centers, radii, limits, weights, settings,
                           velocities=velocities, robot_radius=robot_radius, workspace=workspace,
-                          backend=backend, gap_cap=gap_cap)
+                          backend=backend, gap_cap=gap_cap, walls=walls)
     if kernel is None:
         normalised, scores = score_samples(ev.terms, ev.admissible, weights,
                                            settings.normalisation)
