@@ -178,7 +178,7 @@ def load_scene(text: str):
 def _executor(args):
     from .executors import make_executor
 
-    return make_executor(args.workers, args.scheduler)
+    return make_executor(args.workers, args.scheduler, args.start_method)
 
 
 def _add_execution(p: argparse.ArgumentParser, default_workers: int = 1) -> None:
@@ -188,6 +188,9 @@ def _add_execution(p: argparse.ArgumentParser, default_workers: int = 1) -> None
     g.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on the Dask distributed scheduler at ADDRESS, e.g. "
                         "tcp://host:8786 (needs the [dask] extra); overrides --workers")
+    g.add_argument("--start-method", choices=("spawn", "forkserver"), default="spawn",
+                   help="how local workers start: spawn (each imports the numerical stack, "
+                        "~1.5 CPU s) or forkserver (POSIX: imported once, workers forked)")
     g.add_argument("--no-progress", action="store_true", help="hide the progress bar (it is "
                    "shown on stderr only when stderr is a terminal)")
 

@@ -7,7 +7,10 @@ order of completion, so a sweep's results are the same whatever the number of wo
 
 - :class:`SerialExecutor`: ``workers = 1``, runs in the calling process (easy to debug).
 - :class:`ProcessPoolExecutor`: ``workers = N > 1``, :mod:`concurrent.futures` with the
-  ``spawn`` start method (no state inherited by fork, the same behaviour on every OS).
+  ``spawn`` start method (no state inherited by fork, the same behaviour on every OS). The pool
+  is created once per executor and reused by every ``map_unordered`` call; each worker runs
+  :func:`warm_worker` once when it starts (imports, the compiled window-search kernel loaded
+  from numba's on-disk cache), so no episode pays the start-up.
 - :class:`DaskExecutor`: a Dask distributed scheduler at ``ADDRESS`` (extra ``[dask]``,
   imported only when used).
 
@@ -20,6 +23,7 @@ import concurrent.futures as cf
 import contextlib
 import multiprocessing
 import os
+import sys
 from typing import Any, Callable, Iterator, Protocol, Sequence
 
 from edwa_opt.errors import ConfigurationError, OptionalDependencyError
@@ -31,6 +35,8 @@ __all__ = [
     "DaskExecutor",
     "make_executor",
     "run_tasks",
+    "warm_worker",
+    "worker_info",
 ]
 
 
@@ -66,18 +72,51 @@ class SerialExecutor:
         self.close()
 
 
+#: Start methods of :class:`ProcessPoolExecutor`.
+START_METHODS = ("spawn", "forkserver")
+#: Modules the fork server imports once before forking workers (``start_method="forkserver"``).
+FORKSERVER_PRELOAD = ("numpy", "scipy.stats", "casadi", "edwa_opt", "edwa_opt.planners",
+                      "comparisons.episodes", "formulations.search_kernel")
+_DEFAULT = object()   # ProcessPoolExecutor's initializer: warm_worker unless given
+
+
 class ProcessPoolExecutor:
     """A pool of ``workers`` spawned processes (:class:`concurrent.futures.ProcessPoolExecutor`).
 
     ``fn`` must be a module-level function and every item picklable. On an interrupt
     (Ctrl-C) or an error the pending items are cancelled; results already yielded stay with
-    the caller.
+    the caller. Items are sent one per message, in the order given (episodes take 0.1-10 s,
+    so a message's ~1 ms costs nothing, and one item at a time balances the load: give the
+    longest first).
+
+    Parameters
+    ----------
+    workers : int
+        Worker processes (≥ 1; one is a pool too, e.g. to measure the start-up).
+    initializer : callable, optional
+        Module-level function each worker runs once when it starts (:func:`warm_worker` by
+        default; None runs nothing).
+    start_method : {"spawn", "forkserver"}
+        ``"spawn"`` (default): every worker is a fresh interpreter that imports everything
+        itself. ``"forkserver"`` (POSIX only): one server process imports
+        :data:`FORKSERVER_PRELOAD` once and every worker is forked from it, so a worker's
+        start-up is a fork, not a second import of the numerical stack (it saves CPU, and
+        wall time when there are more workers than idle cores). The server is started once
+        per calling process and keeps the environment it started with (the thread limits of
+        :data:`WORKER_THREAD_ENV` included): a later change of those variables in the caller
+        does not reach its workers.
     """
 
-    def __init__(self, workers: int):
+    def __init__(self, workers: int, initializer: Callable[[], Any] | None = _DEFAULT,
+                 start_method: str = "spawn"):
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ConfigurationError(f"workers must be an integer >= 1, got {workers!r}")
+        if start_method not in START_METHODS:
+            raise ConfigurationError(f"start_method must be one of {START_METHODS}, got "
+                                     f"{start_method!r}")
+        self.start_method = start_method
         self.workers = workers
+        self.initializer = warm_worker if initializer is _DEFAULT else initializer
         self.description = f"local process pool ({workers} workers)"
         self._pool: cf.ProcessPoolExecutor | None = None
 
@@ -86,9 +125,18 @@ class ProcessPoolExecutor:
             return
         with _one_thread_per_worker():   # the workers are spawned by these submits
             if self._pool is None:
+                if self.initializer is not None:
+                    # compile the kernel here, once, if numba's on-disk cache is cold: else
+                    # every worker would compile it at the same time
+                    from formulations import search_kernel
+
+                    search_kernel.warmup()
+                context = multiprocessing.get_context(self.start_method)
+                if self.start_method == "forkserver":
+                    context.set_forkserver_preload(list(FORKSERVER_PRELOAD))
                 self._pool = cf.ProcessPoolExecutor(
-                    max_workers=min(self.workers, len(items)),
-                    mp_context=multiprocessing.get_context("spawn"))
+                    max_workers=self.workers, mp_context=context,
+                    initializer=self.initializer)
             futures = {self._pool.submit(fn, item): i for i, item in enumerate(items)}
         try:
             for fut in cf.as_completed(futures):
@@ -127,6 +175,58 @@ def _one_thread_per_worker():
     finally:
         for k in added:
             os.environ.pop(k, None)
+
+
+#: What :func:`warm_worker` did in this process (empty until it runs): ``calls`` (how many
+#: times it ran), ``pid``, ``cpu_start`` (CPU seconds of the process when it began: the
+#: interpreter and the spawn bootstrap), ``cpu_ready`` (CPU seconds when it ended),
+#: ``wall_ready`` (:func:`time.time` then), ``preloaded`` (the modules already imported when it
+#: began: by the spawn bootstrap or the fork server), ``import_cpu`` (CPU seconds of each import and of
+#: the kernel warm-up), ``threads`` (the thread variables seen) and ``kernel`` (whether the
+#: compiled kernel is available).
+_WORKER_INFO: dict[str, Any] = {}
+
+
+def warm_worker() -> None:
+    """Prepare a worker once, when it starts: import the numerical stack and the planners, and
+    load the compiled window-search kernel (numba's ``cache=True`` on-disk cache; compiled
+    once per machine, never per episode), timing each part in CPU seconds
+    (:func:`worker_info`). Runs again only in a new process."""
+    import importlib
+    import time
+
+    info = _WORKER_INFO
+    info["calls"] = info.get("calls", 0) + 1
+    if info["calls"] > 1:
+        return
+    info["pid"] = os.getpid()
+    info["cpu_start"] = time.process_time()
+    info["threads"] = {k: os.environ.get(k) for k in WORKER_THREAD_ENV}
+    names = ("numpy", "scipy.stats", "casadi", "numba", "edwa_opt", "edwa_opt.planners",
+             "comparisons.episodes")
+    info["preloaded"] = [name for name in names if name in sys.modules]
+    parts = {}
+    for name in names:
+        t = time.process_time()
+        try:
+            importlib.import_module(name)
+        except ImportError:   # numba is optional; anything else fails in the episode
+            pass
+        parts[name] = time.process_time() - t
+    t = time.process_time()
+    from formulations import search_kernel
+
+    info["kernel"] = search_kernel.warmup()
+    parts["kernel warm-up"] = time.process_time() - t
+    info["import_cpu"] = parts
+    info["cpu_ready"] = time.process_time()
+    info["wall_ready"] = time.time()
+
+
+def worker_info(_=None) -> dict[str, Any]:
+    """A copy of what :func:`warm_worker` recorded in this process (module-level, so it can be
+    mapped over a pool to ask each worker)."""
+    return dict(_WORKER_INFO, pid=os.getpid())
 
 
 def _import_distributed():
@@ -192,13 +292,16 @@ class DaskExecutor:
         self.close()
 
 
-def make_executor(workers: int = 1, scheduler: str | None = None) -> Executor:
-    """The executor for ``--workers N`` / ``--scheduler ADDRESS`` (the scheduler wins)."""
+def make_executor(workers: int = 1, scheduler: str | None = None,
+                  start_method: str = "spawn") -> Executor:
+    """The executor for ``--workers N`` / ``--scheduler ADDRESS`` (the scheduler wins) /
+    ``--start-method`` (of a local pool, see :class:`ProcessPoolExecutor`)."""
     if scheduler:
         return DaskExecutor(scheduler)
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigurationError(f"workers must be an integer >= 1, got {workers!r}")
-    return SerialExecutor() if workers == 1 else ProcessPoolExecutor(workers)
+    return SerialExecutor() if workers == 1 else ProcessPoolExecutor(
+        workers, start_method=start_method)
 
 
 def run_tasks(executor: Executor, fn: Callable[[Any], Any], items: Sequence[Any],

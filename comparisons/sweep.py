@@ -55,7 +55,8 @@ from .tables import Column, Table, markdown_document
 
 __all__ = ["CYLINDER_MODES", "CYLINDER_COLUMNS", "CylinderSweepConfig", "run_cylinder_episode",
            "summarise_cylinder_rows", "run_cylinder_sweep",
-           "MOTIONS", "SweepConfig", "SweepResult", "scene_seed", "sweep_tasks", "run_sweep",
+           "MOTIONS", "SweepConfig", "SweepResult", "scene_seed", "sweep_tasks", "task_order",
+           "run_sweep",
            "summarise", "summary_tables"]
 
 MOTIONS = ("static", "moving")
@@ -200,6 +201,21 @@ def sweep_tasks(config: SweepConfig) -> list[EpisodeTask]:
                     options=tuple(sorted(config.options.get(planner, {}).items())),
                     max_steps=config.max_steps, columns=columns, preset=config.preset))
     return tasks
+
+
+def task_order(task: EpisodeTask) -> tuple:
+    """Sort key of the order episodes are handed to the workers: the longest expected first
+    (the NMPC's solver-based planners, then denser and more dynamic scenes), so no worker is
+    left alone with a long episode at the end of a sweep while the others idle. Only the
+    order of execution changes; the files are sorted by task afterwards."""
+    from edwa_opt.registry import planner_spec
+
+    entry = planner_spec(task.planner).entry_point
+    solver = isinstance(entry, str) and entry.endswith(":NmpcPlanner")
+    scene = task.scene
+    n_static, n_moving = ((scene.n_static, scene.n_moving) if isinstance(scene, RandomSceneSpec)
+                          else (0, 0))
+    return (not solver, -(n_static + n_moving), -n_moving)
 
 
 def _check_manifest(path: Path, config: SweepConfig) -> None:
@@ -361,6 +377,7 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
         timings.append(timed)
         store.append({k: v for k, v in res.row.items() if k not in WALL_CLOCK_COLUMNS})
 
+    pending.sort(key=task_order)   # stable: within a class, the order of sweep_tasks
     run_tasks(executor, run_episode, pending, save, progress=progress, desc="sweep")
 
     order = {store.key_of({"scene_id": t.scene_id, "planner": t.planner}): i

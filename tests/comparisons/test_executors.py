@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import os
 
+import pytest
+
 from comparisons.executors import WORKER_THREAD_ENV, ProcessPoolExecutor, SerialExecutor
 
 
@@ -25,3 +27,48 @@ def test_spawned_workers_get_one_thread_each_and_the_caller_keeps_its_environmen
     # in-process execution changes nothing
     assert [env for _, env in SerialExecutor().map_unordered(_thread_env, [0])][0][
         "OPENBLAS_NUM_THREADS"] is None
+
+
+def test_each_worker_runs_the_initialiser_once_single_threaded_with_the_kernel_loaded():
+    from comparisons.executors import worker_info
+    from formulations import search_kernel
+
+    with ProcessPoolExecutor(2) as pool:
+        infos = [info for _, info in pool.map_unordered(worker_info, range(6))]
+        again = [info for _, info in pool.map_unordered(worker_info, range(2))]
+    pids = {info["pid"] for info in infos + again}
+    assert 1 <= len(pids) <= 2 and os.getpid() not in pids      # the pool is reused
+    for info in infos + again:
+        assert info["calls"] == 1                                # once per process
+        assert info["cpu_ready"] >= info["cpu_start"] >= 0
+        assert info["kernel"] is search_kernel.available()
+        assert set(info["import_cpu"]) >= {"numpy", "casadi", "kernel warm-up"}
+    # the caller itself never ran the initialiser
+    assert worker_info()["pid"] == os.getpid() and "calls" not in worker_info()
+
+
+def test_no_initialiser_and_bad_start_method():
+    from comparisons.executors import make_executor, worker_info
+    from edwa_opt.errors import ConfigurationError
+
+    with ProcessPoolExecutor(1, initializer=None) as pool:
+        (_, info), = pool.map_unordered(worker_info, [0])
+    assert "calls" not in info
+    with pytest.raises(ConfigurationError, match="start_method"):
+        ProcessPoolExecutor(2, start_method="fork")
+    assert make_executor(2, start_method="forkserver").start_method == "forkserver"
+
+
+@pytest.mark.skipif("forkserver" not in __import__("multiprocessing").get_all_start_methods(),
+                    reason="no fork server on this platform")
+def test_forkserver_workers_are_forked_single_threaded_and_warmed_once():
+    from comparisons.executors import worker_info
+
+    with ProcessPoolExecutor(2, start_method="forkserver") as pool:
+        infos = [info for _, info in pool.map_unordered(worker_info, range(4))]
+    for info in infos:
+        assert info["calls"] == 1
+        assert all(v is not None for v in info["threads"].values())
+        # the numerical stack came from the server: imported before the initialiser ran
+        assert {"numpy", "scipy.stats", "casadi", "comparisons.episodes"} <= set(
+            info["preloaded"])

@@ -257,3 +257,19 @@ def test_a_sweep_under_a_named_preset_runs_every_task_under_it():
                                                       densities=(3,)))} == {None}
     with pytest.raises(UnknownNameError, match="preset"):
         SweepConfig(planners=("dwa",), preset="nope")
+
+
+def test_task_order_puts_solver_planners_and_dense_scenes_first_and_keeps_the_rest():
+    from comparisons.sweep import task_order
+
+    config = SweepConfig(planners=("dwa", "nmpc", "edwa"), n_scenes=2, densities=(4, 8))
+    tasks = sweep_tasks(config)
+    ordered = sorted(tasks, key=task_order)
+    assert sorted(map(id, ordered)) == sorted(map(id, tasks))          # a permutation
+    n_nmpc = sum(t.planner == "nmpc" for t in tasks)
+    assert {t.planner for t in ordered[:n_nmpc]} == {"nmpc"}
+    sizes = [t.scene.n_static + t.scene.n_moving for t in ordered[n_nmpc:]]
+    assert sizes == sorted(sizes, reverse=True)
+    # within one class the order of sweep_tasks is kept (stable sort)
+    same = [t for t in ordered if t.planner != "nmpc" and t.scene.n_moving == 2]
+    assert same == [t for t in tasks if t.planner != "nmpc" and t.scene.n_moving == 2]
