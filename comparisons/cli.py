@@ -188,9 +188,10 @@ def _add_execution(p: argparse.ArgumentParser, default_workers: int = 1) -> None
     g.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on the Dask distributed scheduler at ADDRESS, e.g. "
                         "tcp://host:8786 (needs the [dask] extra); overrides --workers")
-    g.add_argument("--start-method", choices=("spawn", "forkserver"), default="spawn",
-                   help="how local workers start: spawn (each imports the numerical stack, "
-                        "~1.5 CPU s) or forkserver (POSIX: imported once, workers forked)")
+    g.add_argument("--start-method", choices=("spawn", "forkserver"), default=None,
+                   help="how local workers start: forkserver (default on Linux: the numerical "
+                        "stack imported once, workers forked) or spawn (each worker imports it, "
+                        "~1.7 CPU s; the default elsewhere)")
     g.add_argument("--no-progress", action="store_true", help="hide the progress bar (it is "
                    "shown on stderr only when stderr is a terminal)")
 

@@ -7,7 +7,9 @@ order of completion, so a sweep's results are the same whatever the number of wo
 
 - :class:`SerialExecutor`: ``workers = 1``, runs in the calling process (easy to debug).
 - :class:`ProcessPoolExecutor`: ``workers = N > 1``, :mod:`concurrent.futures` with the
-  ``spawn`` start method (no state inherited by fork, the same behaviour on every OS). The pool
+  ``forkserver`` start method on Linux (workers forked from a clean server process that
+  imported the numerical stack once: no state inherited from the caller) and ``spawn``
+  elsewhere. The pool
   is created once per executor and reused by every ``map_unordered`` call; each worker runs
   :func:`warm_worker` once when it starts (imports, the compiled window-search kernel loaded
   from numba's on-disk cache), so no episode pays the start-up.
@@ -37,6 +39,8 @@ __all__ = [
     "run_tasks",
     "warm_worker",
     "worker_info",
+    "DEFAULT_START_METHOD",
+    "START_METHODS",
 ]
 
 
@@ -76,7 +80,13 @@ class SerialExecutor:
 START_METHODS = ("spawn", "forkserver")
 #: Modules the fork server imports once before forking workers (``start_method="forkserver"``).
 FORKSERVER_PRELOAD = ("numpy", "scipy.stats", "casadi", "edwa_opt", "edwa_opt.planners",
-                      "comparisons.episodes", "formulations.search_kernel")
+                      "comparisons.episodes", "comparisons._warm_kernel")
+#: The start method of a local pool: ``"forkserver"`` on Linux (measured with
+#: ``python -m comparisons.sweep_scaling``: a worker starts in ~0.03 CPU s instead of ~1.7 and
+#: exits without the interpreter's ~0.5 s teardown), ``"spawn"`` elsewhere.
+DEFAULT_START_METHOD = "forkserver" if sys.platform.startswith("linux") else "spawn"
+#: The environment the fork server was started with (None until it is).
+_SERVER_ENV: dict[str, str] | None = None
 _DEFAULT = object()   # ProcessPoolExecutor's initializer: warm_worker unless given
 
 
@@ -96,25 +106,27 @@ class ProcessPoolExecutor:
     initializer : callable, optional
         Module-level function each worker runs once when it starts (:func:`warm_worker` by
         default; None runs nothing).
-    start_method : {"spawn", "forkserver"}
-        ``"spawn"`` (default): every worker is a fresh interpreter that imports everything
+    start_method : {"spawn", "forkserver"}, optional
+        :data:`DEFAULT_START_METHOD` when None. ``"spawn"``: every worker is a fresh interpreter that imports everything
         itself. ``"forkserver"`` (POSIX only): one server process imports
         :data:`FORKSERVER_PRELOAD` once and every worker is forked from it, so a worker's
-        start-up is a fork, not a second import of the numerical stack (it saves CPU, and
-        wall time when there are more workers than idle cores). The server is started once
-        per calling process and keeps the environment it started with (the thread limits of
-        :data:`WORKER_THREAD_ENV` included): a later change of those variables in the caller
-        does not reach its workers.
+        start-up is a fork, not a second import of the numerical stack, and a worker exits
+        without the interpreter's teardown. The server is started once per calling process
+        and keeps the environment it started with; a pool created when the caller's
+        environment differs from that one is spawned instead (``used_start_method`` says
+        which was used), so a worker always sees the caller's environment.
     """
 
     def __init__(self, workers: int, initializer: Callable[[], Any] | None = _DEFAULT,
-                 start_method: str = "spawn"):
+                 start_method: str | None = None):
+        start_method = DEFAULT_START_METHOD if start_method is None else start_method
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ConfigurationError(f"workers must be an integer >= 1, got {workers!r}")
         if start_method not in START_METHODS:
             raise ConfigurationError(f"start_method must be one of {START_METHODS}, got "
                                      f"{start_method!r}")
         self.start_method = start_method
+        self.used_start_method: str | None = None   # set when the pool is created
         self.workers = workers
         self.initializer = warm_worker if initializer is _DEFAULT else initializer
         self.description = f"local process pool ({workers} workers)"
@@ -131,9 +143,8 @@ class ProcessPoolExecutor:
                     from formulations import search_kernel
 
                     search_kernel.warmup()
-                context = multiprocessing.get_context(self.start_method)
-                if self.start_method == "forkserver":
-                    context.set_forkserver_preload(list(FORKSERVER_PRELOAD))
+                context = multiprocessing.get_context(_start_method(self.start_method))
+                self.used_start_method = context.get_start_method()
                 self._pool = cf.ProcessPoolExecutor(
                     max_workers=self.workers, mp_context=context,
                     initializer=self.initializer)
@@ -155,6 +166,19 @@ class ProcessPoolExecutor:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _start_method(wanted: str) -> str:
+    """``wanted``, or ``"spawn"`` when the fork server already runs with another environment
+    than the caller's now (its workers would inherit the old one)."""
+    global _SERVER_ENV
+    if wanted != "forkserver":
+        return wanted
+    if _SERVER_ENV is None:
+        multiprocessing.get_context("forkserver").set_forkserver_preload(list(FORKSERVER_PRELOAD))
+        _SERVER_ENV = dict(os.environ)   # the server starts with the pool's first worker
+        return wanted
+    return wanted if _SERVER_ENV == dict(os.environ) else "spawn"
 
 
 #: Thread-pool sizes a spawned worker starts with, unless the user set them: the workers
@@ -293,7 +317,7 @@ class DaskExecutor:
 
 
 def make_executor(workers: int = 1, scheduler: str | None = None,
-                  start_method: str = "spawn") -> Executor:
+                  start_method: str | None = None) -> Executor:
     """The executor for ``--workers N`` / ``--scheduler ADDRESS`` (the scheduler wins) /
     ``--start-method`` (of a local pool, see :class:`ProcessPoolExecutor`)."""
     if scheduler:

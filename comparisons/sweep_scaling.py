@@ -40,7 +40,7 @@ from dataclasses import replace
 from typing import Any, Sequence
 
 from .episodes import run_episode
-from .executors import START_METHODS, ProcessPoolExecutor, warm_worker
+from .executors import DEFAULT_START_METHOD, START_METHODS, ProcessPoolExecutor, warm_worker
 from .sweep import SweepConfig, sweep_tasks, task_order
 
 __all__ = ["profiling_worker_init", "profiled_episode", "profile_workers", "scaling_table",
@@ -114,7 +114,8 @@ for name in sys.argv[1:]:
         search_kernel.warmup()
     else:
         __import__(name)
-    parts[name] = time.process_time() - t
+    parts["kernel warm-up" if name.endswith("_warm_kernel") else name] = \
+        time.process_time() - t
 parts["total before exit"] = time.process_time()
 print(json.dumps(parts))
 """
@@ -130,9 +131,8 @@ def import_costs() -> dict[str, float]:
 
     with _one_thread_per_worker():
         cpu0 = _children_cpu()
-        out = subprocess.run([sys.executable, "-c", _IMPORT_PROBE, *FORKSERVER_PRELOAD,
-                              "kernel warm-up"], capture_output=True, text=True, check=True,
-                             env=dict(os.environ))
+        out = subprocess.run([sys.executable, "-c", _IMPORT_PROBE, *FORKSERVER_PRELOAD],
+                             capture_output=True, text=True, check=True, env=dict(os.environ))
         total = _children_cpu() - cpu0
     parts = json.loads(out.stdout)
     parts["exit"] = total - parts["total before exit"]
@@ -145,11 +145,12 @@ def _children_cpu() -> float:
 
 
 def profile_workers(config: SweepConfig, workers: Sequence[int] = (1, 2),
-                    start_method: str = "spawn") -> list[dict]:
+                    start_method: str | None = None) -> list[dict]:
     """Run the sweep's episodes on a process pool of each size in ``workers`` and measure.
 
     One worker is a pool too (not the in-process executor), so every size pays the same
     start-up and messages. Returns one record per size (see :func:`scaling_table`)."""
+    start_method = start_method or DEFAULT_START_METHOD
     tasks = sorted(sweep_tasks(config), key=task_order)
     t = time.process_time()
     task_bytes = [len(pickle.dumps(task, protocol=pickle.HIGHEST_PROTOCOL)) for task in tasks]
@@ -162,9 +163,10 @@ def profile_workers(config: SweepConfig, workers: Sequence[int] = (1, 2),
                                  start_method=start_method) as pool:
             for _, rec in pool.map_unordered(profiled_episode, tasks):
                 records.append(rec)
+            pool_method = pool.used_start_method
         wall = time.time() - t0
         worker_cpu = _children_cpu() - cpu0   # the pool is shut down: its workers are reaped
-        if start_method == "forkserver":
+        if pool_method == "forkserver":
             # the workers are the fork server's children, not ours: their own count (without
             # their exit; the server's imports are paid once, outside the workers)
             worker_cpu = sum(r["process_cpu"] for r in {r["pid"]: r for r in records}.values())
@@ -183,7 +185,7 @@ def profile_workers(config: SweepConfig, workers: Sequence[int] = (1, 2),
         for rec in records:
             per_planner.setdefault(rec["planner"], []).append(rec)
         out.append({
-            "workers": n, "start_method": start_method, "episodes": len(records), "wall_s": wall,
+            "workers": n, "start_method": pool_method, "episodes": len(records), "wall_s": wall,
             "episodes_per_s": len(records) / wall, "worker_cpu_s": worker_cpu,
             "cpu_per_episode_s": worker_cpu / len(records),
             "episode_cpu_s": episodes_cpu,
@@ -280,8 +282,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--nmpc-scenes", type=int, default=1, help="scenes of the NMPC (0: none)")
     p.add_argument("--density", type=int, default=10, help="obstacles per scene")
     p.add_argument("--max-steps", type=int, default=300, help="step cap per episode")
-    p.add_argument("--start-method", choices=START_METHODS, default="spawn",
-                   help="how workers start (default spawn, as the sweep does)")
+    p.add_argument("--start-method", choices=START_METHODS, default=DEFAULT_START_METHOD,
+                   help=f"how workers start (default {DEFAULT_START_METHOD}, as the sweep's)")
     p.add_argument("--json", help="also write the records to this file")
     args = p.parse_args(argv)
     imports = import_costs()

@@ -59,16 +59,43 @@ def test_no_initialiser_and_bad_start_method():
     assert make_executor(2, start_method="forkserver").start_method == "forkserver"
 
 
+_FORKSERVER_SCRIPT = """
+import json, os
+from comparisons.executors import ProcessPoolExecutor, worker_info
+out = []
+for marker in (None, "1", None):
+    if marker is None:
+        os.environ.pop("EDWA_TEST_MARKER", None)
+    else:
+        os.environ["EDWA_TEST_MARKER"] = marker
+    with ProcessPoolExecutor(2, start_method="forkserver") as pool:
+        infos = [i for _, i in pool.map_unordered(worker_info, range(3))]
+        seen = [v for _, v in pool.map_unordered(os.getenv, ["EDWA_TEST_MARKER"] * 2)]
+        out.append({"used": pool.used_start_method, "infos": infos, "seen": seen})
+print(json.dumps(out))
+"""
+
+
 @pytest.mark.skipif("forkserver" not in __import__("multiprocessing").get_all_start_methods(),
                     reason="no fork server on this platform")
-def test_forkserver_workers_are_forked_single_threaded_and_warmed_once():
-    from comparisons.executors import worker_info
+def test_forkserver_workers_are_warm_forks_and_a_changed_environment_falls_back_to_spawn():
+    import json
+    import subprocess
+    import sys
 
-    with ProcessPoolExecutor(2, start_method="forkserver") as pool:
-        infos = [info for _, info in pool.map_unordered(worker_info, range(4))]
-    for info in infos:
-        assert info["calls"] == 1
-        assert all(v is not None for v in info["threads"].values())
-        # the numerical stack came from the server: imported before the initialiser ran
-        assert {"numpy", "scipy.stats", "casadi", "comparisons.episodes"} <= set(
-            info["preloaded"])
+    from formulations import search_kernel
+
+    done = subprocess.run([sys.executable, "-c", _FORKSERVER_SCRIPT], capture_output=True,
+                          text=True, check=True, env=dict(os.environ))
+    first, changed, again = json.loads(done.stdout.strip().splitlines()[-1])
+    assert [first["used"], changed["used"], again["used"]] == ["forkserver", "spawn",
+                                                               "forkserver"]
+    for run in (first, again):
+        for info in run["infos"]:
+            assert info["calls"] == 1 and info["kernel"] is search_kernel.available()
+            assert set(info["threads"].values()) == {"1"}
+            # the numerical stack came from the server: imported before the initialiser ran
+            assert {"numpy", "scipy.stats", "casadi", "comparisons.episodes"} <= set(
+                info["preloaded"])
+        assert run["seen"] == [None, None]
+    assert changed["seen"] == ["1", "1"]      # the spawned pool sees the caller's environment
