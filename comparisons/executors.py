@@ -135,14 +135,15 @@ class ProcessPoolExecutor:
     def map_unordered(self, fn, items):
         if not items:
             return
-        with _one_thread_per_worker():   # the workers are spawned by these submits
-            if self._pool is None:
-                if self.initializer is not None:
-                    # compile the kernel here, once, if numba's on-disk cache is cold: else
-                    # every worker would compile it at the same time
-                    from formulations import search_kernel
+        if self._pool is None and self.initializer is not None:
+            # compile the kernel here, once, if numba's on-disk cache is cold (else every
+            # worker would compile it at the same time); outside the one-thread environment,
+            # which is the workers' and not the caller's
+            from formulations import search_kernel
 
-                    search_kernel.warmup()
+            search_kernel.warmup()
+        with _one_thread_per_worker():   # the workers are started by these submits
+            if self._pool is None:
                 context = multiprocessing.get_context(_start_method(self.start_method))
                 self.used_start_method = context.get_start_method()
                 self._pool = cf.ProcessPoolExecutor(
