@@ -46,6 +46,7 @@ import numpy as np
 
 from edwa_opt import get_fixture, make_planner, random_scene, simulate
 
+from .progress import progress_line
 from .tables import format_rows
 
 __all__ = ["SOLVERS", "COLUMNS", "VARIANTS", "OUTCOME_SCENES", "closed_loop", "paired",
@@ -236,21 +237,6 @@ def outcomes(scenes=OUTCOME_SCENES, variants=VARIANTS, max_steps: int | None = N
     return rows
 
 
-def _progress_line(enabled: bool):
-    """A one-line progress report on stderr (rewritten in place), or None."""
-    if not enabled:
-        return None
-    last = [0.0]
-
-    def say(text: str) -> None:
-        now = time.perf_counter()
-        if now - last[0] > 0.2:
-            last[0] = now
-            sys.stderr.write(f"\r\x1b[Knmpc bench: {text}")
-            sys.stderr.flush()
-    return say
-
-
 def _scene(name: str):
     if name.startswith("random_"):
         return random_scene(int(name.removeprefix("random_")), n_static=15, n_moving=5)
@@ -342,7 +328,7 @@ def run(quick: bool = False, solvers: Sequence[str] = SOLVERS,
     and the outcome rows, and pairs the variants on 100 steps of paper_scene_1.
     ``progress``: a progress line on stderr.
     """
-    say = _progress_line(progress)
+    say = progress_line("nmpc bench", progress)
     # the per-solver rows run uncompiled unless asked (a cold cache would compile each
     # solver's functions first, 15-20 s each); the paired rows measure what jit does
     options.setdefault("jit", False)

@@ -48,6 +48,7 @@ from edwa_opt import Observation, get_fixture, make_planner, simulate
 from formulations import search
 from formulations.search import window_search
 
+from .progress import progress_line
 from .tables import format_rows
 
 #: The preset the closed-loop and scaling rows time: the bare window search (the library's
@@ -203,21 +204,6 @@ TARGETS_MS = {"reference (exact)": 0.2, "paper preset": 0.05}
 """Issue 13's targets for the compiled search, median CPU ms per step (``target`` column)."""
 
 
-def _progress(enabled: bool):
-    """A one-line progress report on stderr (rewritten in place), or a no-op."""
-    if not enabled:
-        return lambda text: None
-    last = [0.0]
-
-    def say(text: str) -> None:
-        now = time.perf_counter()
-        if now - last[0] > 0.2:
-            last[0] = now
-            sys.stderr.write(f"\r\x1b[Kwindow bench: {text}")
-            sys.stderr.flush()
-    return say
-
-
 def _backend_configs(planner: str):
     """(label, make_planner options, scene or None for the reference observation)."""
     n_v, n_w = _counts(REFERENCE["samples"])
@@ -245,7 +231,7 @@ def compare_backends(quick: bool = False, planner: str = "dwa",
     from formulations import search_kernel
     if not search_kernel.warmup():   # compiled (or loaded) here, outside the timed calls
         return []
-    say = _progress(progress)
+    say = progress_line("window bench", progress) or (lambda text: None)
     backends = ("numpy", "numba")
     rows = []
     for label, options, scene in _backend_configs(planner):
@@ -303,7 +289,7 @@ def run(quick: bool = False, planners: Sequence[str] = ("dwa", "edwa"),
         progress: bool = False) -> list[dict]:
     """Every measurement of this module as table rows (``quick``: fewer repetitions, under a
     minute); ``progress``: a progress line on stderr."""
-    say = _progress(progress)
+    say = progress_line("window bench", progress) or (lambda text: None)
     ref = _numpy_reference(300 if quick else 2000)
     rows = []
     for planner in planners:
