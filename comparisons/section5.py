@@ -22,7 +22,6 @@ planner's velocity term ``velocity_rule="forward"``) and sets each planner's bac
 from __future__ import annotations
 
 import argparse
-import csv
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -38,6 +37,7 @@ from edwa_opt.plotting import (draw_start_goal, fit_limits, place_legend, plot_v
 from edwa_opt.registry import available_planners, planner_spec
 
 from .figures import comparable_duration
+from .results import write_rows_csv
 
 __all__ = ["map_background", "SECTION5_PLANNERS", "SECTION5_COLUMNS", "Section5Result", "run_section5",
            "section5_figure", "BACK_OFF_PLANNERS", "BACK_OFF_COLUMNS", "REVERSE_SPEED",
@@ -114,12 +114,8 @@ def run_section5(planners: Sequence[str] | None = None, experiment: str = "corri
     files: dict[str, Path] = {}
     if out is not None:
         out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        files["csv"] = out / "section5.csv"
-        with open(files["csv"], "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=list(rows[0]) if rows else SECTION5_COLUMNS)
-            writer.writeheader()
-            writer.writerows(rows)
+        files["csv"] = write_rows_csv(out / "section5.csv", rows,
+                                      list(rows[0]) if rows else SECTION5_COLUMNS)
         files["figure"] = save_figure(section5_figure(experiment, runs), out / "section5.png")
     return Section5Result(experiment, runs, rows, files)
 
@@ -250,12 +246,8 @@ def run_back_off(planners: Sequence[str] | None = None,
     files: dict[str, Path] = {}
     if out is not None:
         out = Path(out)
-        out.mkdir(parents=True, exist_ok=True)
-        files["csv"] = out / "back_off.csv"
-        with open(files["csv"], "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=[*BACK_OFF_COLUMNS, "paper_statement"])
-            writer.writeheader()
-            writer.writerows(rows)
+        files["csv"] = write_rows_csv(out / "back_off.csv", rows,
+                                      [*BACK_OFF_COLUMNS, "paper_statement"])
         reversing = runs[next(reversed(robots))]
         files["figure"] = save_figure(section5_figure(experiment, reversing),
                                       out / "back_off.png")
