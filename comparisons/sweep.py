@@ -33,6 +33,7 @@ Outputs in ``out``:
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import asdict, dataclass, field
 
@@ -402,9 +403,14 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
 CYLINDER_MODES: tuple[str, ...] = ("bare", "global_path")
 """How a planner drives a cylinder field: on its own towards the goal, or following the
 global path (:class:`edwa_opt.navigation.PathFollowingPlanner`) of the field's occupancy grid."""
-CYLINDER_PRESET = "printed-values"
-"""The preset the cylinder-field family builds its planners with (its behaviour options,
-``velocity_rule`` and recovery, are the family's own: :class:`CylinderSweepConfig`)."""
+CYLINDER_PRESET = DEFAULT_PRESET
+"""The preset the cylinder-field family builds its planners with by default: the library's
+:data:`~edwa_opt.presets.DEFAULT_PRESET`, what a user gets from ``make_planner(name)``
+(constant-velocity prediction, ``velocity_rule="forward"``, goal approach, the NMPC's
+per-stage slots, walls and grid check, recovery and the stuck outcome). The family wraps the
+*outermost* planner (the path follower in ``global_path`` mode) in the preset's recovery,
+once, so that re-planning re-plans the global path; the preset's stuck criterion ends the
+episode. The first version used ``printed-values`` with recovery and stuck rules of its own."""
 CYLINDER_COLUMNS: tuple[str, ...] = (
     "seed", "planner", "mode", "outcome", "success", "collision", "stuck", "steps", "time",
     "optimal_time", "score", "recoveries", "min_clearance")
@@ -426,32 +432,45 @@ class CylinderSweepConfig:
         From :data:`CYLINDER_MODES`.
     base_seed : int
         ≥ 0.
+    preset : str
+        The preset the planners are built with (:data:`CYLINDER_PRESET`, the library's
+        default); its ``simulation.stuck`` ends an episode as stuck (the default preset's for a
+        preset without one, e.g. ``printed-values``) and its plant moves the robot.
     recovery : bool
-        Wrap every planner in :class:`edwa_opt.recovery.RecoveryPlanner` (with the field's
-        walls and a trigger shorter than the episode's stuck window, so a stuck episode has
-        had its recovery tried).
+        Wrap every planner (the outermost: the path follower in ``global_path`` mode) in
+        :class:`edwa_opt.recovery.RecoveryPlanner` with the field's walls and the preset's
+        :class:`~edwa_opt.recovery.RecoveryConfig` (or the default one, its deadline the
+        stuck criterion, for a preset without recovery): its trigger is at most half the
+        stuck window and it starts a recovery before the deadline, so a stuck episode has
+        had its recovery tried. The planner inside is built bare (no double wrapping).
     reverse_speed : float
         The robot's |v_min|, m/s (≥ 0): 0 is forward-only; a reversing robot lets recovery back
         up.
-    stuck_window : float
-        The simulator's stuck window, s (> 0; :class:`edwa_opt.stuck.StuckCriterion`).
     cylinders : CylinderFieldConfig
         How the fields are drawn (robot radius, v_max, step cap).
     options : mapping of planner name to mapping of options
-        Planner options; every planner that has the option gets ``velocity_rule="forward"``
-        unless set here
-        (the reversing robot's velocity term, see :func:`formulations.costs.velocity`).
+        Planner options over the preset's (flat names, as :func:`edwa_opt.make_planner`);
+        every planner that has the option gets ``velocity_rule="forward"`` unless set here
+        (the reversing robot's velocity term, see :func:`formulations.costs.velocity`; the
+        robust preset's value already).
+    lookahead : float
+        The path follower's carrot distance in ``global_path`` mode, m (> 0).
+    line_of_sight : bool
+        The path follower's line-of-sight carrot
+        (:attr:`edwa_opt.navigation.NavigationConfig.line_of_sight`) in ``global_path`` mode.
     """
 
     planners: tuple[str, ...] = ("dwa", "edwa-error", "nmpc")
     n_fields: int = 50
     modes: tuple[str, ...] = CYLINDER_MODES
     base_seed: int = 0
+    preset: str = CYLINDER_PRESET
     recovery: bool = True
     reverse_speed: float = 0.2
-    stuck_window: float = 20.0
     cylinders: Any = None
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    lookahead: float = 1.5
+    line_of_sight: bool = False
 
     def __post_init__(self) -> None:
         from edwa_opt.cylinder_fields import CylinderFieldConfig
@@ -465,7 +484,8 @@ class CylinderSweepConfig:
         object.__setattr__(self, "modes", modes)
         require_int("base_seed", self.base_seed, lo=0)
         require_number("reverse_speed", self.reverse_speed, lo=0.0, hi=1e3)
-        require_number("stuck_window", self.stuck_window, lo=0.0, lo_open=True, hi=1e4)
+        require_number("lookahead", self.lookahead, lo=0.0, lo_open=True, hi=1e3)
+        get_preset(self.preset)                                 # unknown preset: fails here
         if self.cylinders is None:
             object.__setattr__(self, "cylinders", CylinderFieldConfig())
         elif not isinstance(self.cylinders, CylinderFieldConfig):
@@ -482,14 +502,15 @@ class CylinderSweepConfig:
             rule = {"velocity_rule": "forward"} \
                 if "velocity_rule" in planner_spec(name).option_names() else {}
             opts[name] = {**rule, **given.get(name, {})}
-            make_config(name, CYLINDER_PRESET, **opts[name])   # unknown name/option: fail now
+            make_config(name, self.preset, **opts[name])   # unknown name/option: fail now
         object.__setattr__(self, "options", opts)
 
     def robot(self):
-        """The field's robot: :data:`CYLINDER_PRESET`'s turn rate and accelerations, the
-        field's radius and v_max, reversing at ``reverse_speed``."""
-        return get_preset(CYLINDER_PRESET).robot.replace(v_min=-self.reverse_speed, v_max=self.cylinders.v_max,
-                                   radius=self.cylinders.robot_radius)
+        """The field's robot: the preset's turn rate and accelerations, the field's radius and
+        v_max, reversing at ``reverse_speed``."""
+        return get_preset(self.preset).robot.replace(
+            v_min=-self.reverse_speed, v_max=self.cylinders.v_max,
+            radius=self.cylinders.robot_radius)
 
     def tasks(self) -> list[tuple]:
         """(seed, planner, mode, config) of every episode, field by field."""
@@ -497,38 +518,43 @@ class CylinderSweepConfig:
                 for p in self.planners for m in self.modes]
 
 
+@functools.lru_cache(maxsize=4)
+def _cylinder_field(seed: int, config):
+    # the tasks run field by field: each process draws a field once for all its episodes
+    from edwa_opt.cylinder_fields import cylinder_field, field_optimal_time, passage_grid
+
+    scene = cylinder_field(seed, config)
+    return scene, field_optimal_time(scene, config), passage_grid(scene, config)
+
+
 def run_cylinder_episode(task) -> dict:
     """One cylinder-field episode (spawn-safe, top-level): the row of
     :data:`CYLINDER_COLUMNS`."""
-    from edwa_opt.cylinder_fields import cylinder_field, optimal_time, traversal_score
-    from edwa_opt.navigation import GlobalPlanner, NavigationConfig, OccupancyGrid
+    from edwa_opt.cylinder_fields import traversal_score
+    from edwa_opt.navigation import GlobalPlanner, NavigationConfig
     from edwa_opt.navigation import PathFollowingPlanner
     from edwa_opt.recovery import RecoveryConfig, RecoveryPlanner
     from edwa_opt.registry import make_planner
     from edwa_opt.simulator import simulate
-    from edwa_opt.stuck import StuckCriterion
 
     seed, name, mode, c = task
-    f = c.cylinders
-    scene = cylinder_field(seed, f)
-    ot = optimal_time(scene, f.robot_radius, f.v_max, f.resolution)
+    scene, ot, grid = _cylinder_field(seed, c.cylinders)
     robot = c.robot()
-    # the family's own recovery (below, around the path follower) replaces the preset's
-    planner = make_planner(name, robot=robot, preset=CYLINDER_PRESET, recovery=False,
+    preset = get_preset(c.preset)
+    # bare here: the recovery wraps the outermost planner below, once
+    planner = make_planner(name, robot=robot, preset=preset, recovery=False,
                            **c.options.get(name, {}))
     if mode == "global_path":
-        # the grid inflated by the robot's radius (cell centres clear of the discs), the one
-        # that proved the field solvable; the path follower plans on it as it is
-        grid = OccupancyGrid.from_scenario(scene, f.resolution, inflation=f.robot_radius)
+        # the grid that accepted the field (every point of a free cell keeps the robot's
+        # radius + the passage margin), so the global path keeps the planners' margin
         planner = PathFollowingPlanner(planner, GlobalPlanner(grid, 0.0, margin=0.0),
-                                       NavigationConfig(lookahead=1.5))
+                                       NavigationConfig(lookahead=c.lookahead,
+                                                        line_of_sight=c.line_of_sight))
+    stuck = preset.simulation.stuck or get_preset(DEFAULT_PRESET).simulation.stuck
     if c.recovery:
-        trigger = StuckCriterion(window=4.0, displacement=0.15, progress=0.1)
-        planner = RecoveryPlanner(planner, RecoveryConfig(trigger=trigger),
-                                  walls=scene.wall_array,
-                                  robot=robot)
-    log = simulate(planner, scene, robot,
-                   stuck=StuckCriterion(window=c.stuck_window, displacement=0.25, progress=0.1))
+        planner = RecoveryPlanner(planner, preset.recovery or RecoveryConfig(deadline=stuck),
+                                  walls=scene.wall_array, robot=robot)
+    log = simulate(planner, scene, robot, plant=preset.simulation.plant, stuck=stuck)
     t = float(log.times[-1])
     return {"seed": seed, "planner": name, "mode": mode, "outcome": log.outcome,
             "success": int(log.success), "collision": int(log.outcome == "collision"),

@@ -5,9 +5,19 @@ cylinders (discs of radius 0.05-0.1 m) on a jittered square lattice with some si
 empty, walled on three sides (both long sides and behind the start; the goal side is open),
 for a disc robot of about 0.25 m radius at 0.5 m/s -- the kind of scene where a local
 planner has 150-200 relevant obstacles at once. Every field is drawn from its seed alone and
-is accepted only when a collision-free path exists on the occupancy grid inflated by the
-robot's radius (otherwise the next draw of the same seed's stream is taken), so every field
-is solvable.
+is accepted only when a planner that keeps its collision margin can traverse it: a path must
+exist along which the robot's disc stays ``passage_margin`` (default 0.01 m, the planners'
+``timing.collision_margin``) clear of every cylinder and wall (otherwise the next draw of the
+same seed's stream is taken). The check is exact to that margin: a grid cell counts as free
+only when its whole square is that clear (its centre by ``robot_radius + passage_margin +
+resolution/√2``, :func:`passage_grid`), so a path through free cells is a continuous
+collision-free path with the margin, not a sampled one.
+
+This changed the benchmark (issue 12 item 7). Fields were first accepted when a path existed
+through cell centres clear by exactly the robot's radius on a 0.05 m grid: on seeds 0-49 the
+widest route's spare room per side had median 0.021 m and minimum 0.004 m, 6 of the 50 fields
+had less room than the 0.01 m margin (no planner that keeps it could pass them), and only 23
+kept a path on the 0.05 m grid inflated by radius + 0.01 m. Such a field measures nothing.
 
 Traversal score (as in navigation benchmarks of this kind)::
 
@@ -15,9 +25,10 @@ Traversal score (as in navigation benchmarks of this kind)::
 
 with T the episode's time to the goal and OT the *optimal time*: the shortest collision-free
 path length divided by v_max, the path from the grid search of
-:mod:`formulations.grid_paths` (Dijkstra on the 8-connected grid of cells whose centres are
-clear of every cylinder and wall by the robot's radius, then line-of-sight shortcutting
-pulled taut).
+:mod:`formulations.grid_paths` on the same grid that accepted the field
+(:func:`field_optimal_time`: Dijkstra on the 8-connected free cells of :func:`passage_grid`,
+then line-of-sight shortcutting pulled taut, every segment through free cells only), i.e. the
+shortest path a robot keeping the margin can take, to within the grid's resolution.
 Reaching the goal within 2·OT scores 0.5, within 8·OT or later 0.125; a failure scores 0.
 """
 
@@ -38,8 +49,8 @@ from .navigation.occupancy import OccupancyGrid
 from .scenario import Scenario
 from .validation import require_int, require_number
 
-__all__ = ["CylinderFieldConfig", "cylinder_field", "shortest_path_length", "optimal_time",
-           "traversal_score", "episode_traversal_score"]
+__all__ = ["CylinderFieldConfig", "cylinder_field", "passage_grid", "field_optimal_time",
+           "shortest_path_length", "optimal_time", "traversal_score", "episode_traversal_score"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,10 +78,18 @@ class CylinderFieldConfig:
         No cylinder within this distance of the start or the goal, m (≥ 0).
     robot_radius : float
         The robot the field is made solvable for, m (≥ 0).
+    passage_margin : float
+        Clearance the robot's disc must be able to keep along the whole path, m (≥ 0). The
+        default 0.01 m is the planners' collision margin (``timing.collision_margin`` of every
+        preset): a planner that keeps its margin can pass every accepted field, and a field it
+        cannot pass by construction is not drawn.
     v_max : float
         Its top speed, m/s (> 0): the optimal time and the step cap use it.
     resolution : float
-        Cell side of the occupancy grid used to prove a path exists, m (> 0).
+        Cell side of the occupancy grid that proves a path exists and gives OT, m (> 0). A
+        cell is free when its whole square keeps ``robot_radius + passage_margin``, so the
+        check is conservative by at most half a cell's diagonal (0.018 m at the default
+        0.025 m; the first version used 0.05 m cells tested at their centres).
     time_factor : float
         Step cap as a multiple of the optimal time (≥ 1): 8 = the score's floor.
     dt : float
@@ -88,8 +107,9 @@ class CylinderFieldConfig:
     empty_fraction: float = 0.3
     clear_radius: float = 0.6
     robot_radius: float = 0.25
+    passage_margin: float = 0.01
     v_max: float = 0.5
-    resolution: float = 0.05
+    resolution: float = 0.025
     time_factor: float = 8.0
     dt: float = 0.1
     goal_tolerance: float = 0.3
@@ -98,7 +118,7 @@ class CylinderFieldConfig:
         for name in ("length", "width", "spacing", "v_max", "resolution", "dt",
                      "goal_tolerance"):
             require_number(name, getattr(self, name), lo=0.0, lo_open=True, hi=1e4)
-        for name in ("jitter", "clear_radius", "robot_radius"):
+        for name in ("jitter", "clear_radius", "robot_radius", "passage_margin"):
             require_number(name, getattr(self, name), lo=0.0, hi=1e4)
         require_number("radius_min", self.radius_min, lo=0.0, lo_open=True, hi=1e4)
         require_number("radius_max", self.radius_max, lo=self.radius_min, hi=1e4)
@@ -113,6 +133,14 @@ class CylinderFieldConfig:
     def bounds(self) -> tuple[float, float, float, float]:
         """Map extent: 1 m behind the start to 1 m past the goal, between the side walls."""
         return (-1.0, self.length + 1.0, -self.width / 2, self.width / 2)
+
+    @property
+    def passage_inflation(self) -> float:
+        """Inflation of :func:`passage_grid`, m: ``robot_radius + passage_margin`` plus half a
+        cell's diagonal, so that a cell whose centre is clear is clear all over (the
+        clearance is 1-Lipschitz and no point of a square is farther than that from its
+        centre)."""
+        return self.robot_radius + self.passage_margin + self.resolution / math.sqrt(2.0)
 
     @property
     def walls(self) -> np.ndarray:
@@ -171,13 +199,51 @@ def optimal_time(scenario: Scenario, robot_radius: float, v_max: float,
     return shortest_path_length(scenario, robot_radius, resolution) / v_max
 
 
+def passage_grid(scenario: Scenario, config: CylinderFieldConfig | None = None
+                 ) -> OccupancyGrid:
+    """The occupancy grid a field is accepted on: ``config.resolution`` cells, discs and walls
+    inflated by :attr:`CylinderFieldConfig.passage_inflation`.
+
+    Every point of a free cell keeps the robot's disc ``passage_margin`` clear of every disc
+    and wall, so a chain of free cells (8-connected: diagonal neighbours share a corner, which
+    belongs to both squares) holds a continuous path with that clearance, and so does every
+    line-of-sight segment through free cells only. Use it with ``GlobalPlanner(grid,
+    robot_radius=0)``: the inflation is in the map.
+    """
+    c = CylinderFieldConfig() if config is None else config
+    return OccupancyGrid.from_scenario(scenario, c.resolution, inflation=c.passage_inflation)
+
+
+def _passable(grid: OccupancyGrid, start, goal) -> bool:
+    """Start and goal in free cells of one 8-connected component (cheaper than a path)."""
+    from scipy.ndimage import label
+
+    h, w = grid.shape
+    cells = [tuple(int(v) for v in grid.cell_of(np.asarray(p, float))) for p in (start, goal)]
+    if any(not (0 <= r < h and 0 <= col < w) or grid.occupied[r, col] for r, col in cells):
+        return False
+    labels, _ = label(grid.free, structure=np.ones((3, 3), bool))
+    return bool(labels[cells[0]] == labels[cells[1]])
+
+
+def field_optimal_time(scenario: Scenario, config: CylinderFieldConfig | None = None
+                       ) -> float:
+    """OT of a cylinder field, s: the shortest path on :func:`passage_grid` (the grid that
+    accepted it) divided by ``v_max`` -- the fastest a robot keeping ``passage_margin`` can
+    go, to within the grid's resolution. ``inf`` when there is no such path."""
+    c = CylinderFieldConfig() if config is None else config
+    return optimal_time(scenario, c.passage_inflation, c.v_max, c.resolution)
+
+
 def cylinder_field(seed: int, config: CylinderFieldConfig | None = None, *,
-                   max_draws: int = 50) -> Scenario:
+                   max_draws: int = 200) -> Scenario:
     """The cylinder field of ``seed`` (deterministic: the same seed gives the same scene).
 
-    Draws from ``numpy.random.default_rng(seed)`` until a field has a collision-free path for
-    the configured robot (at most ``max_draws`` draws). The step cap is
-    ``time_factor · OT / dt``; the description records OT.
+    Draws from ``numpy.random.default_rng(seed)`` until a field is passable on
+    :func:`passage_grid`, i.e. has a continuous path keeping ``robot_radius +
+    passage_margin`` from every cylinder and wall (at most ``max_draws`` draws; with the
+    defaults about one draw in five is). The step cap is ``time_factor · OT / dt`` with OT
+    from :func:`field_optimal_time`; the description records OT.
 
     Raises
     ------
@@ -195,14 +261,16 @@ def cylinder_field(seed: int, config: CylinderFieldConfig | None = None, *,
             name=f"cylinder_field_{seed}", bounds=c.bounds, start=(0.0, 0.0, 0.0),
             goal=(c.length, 0.0), obstacles=_draw(rng, c), walls=c.walls,
             goal_tolerance=c.goal_tolerance, dt=c.dt, max_steps=1)
-        ot = optimal_time(scene, c.robot_radius, c.v_max, c.resolution)
+        if not _passable(passage_grid(scene, c), scene.start[:2], scene.goal):
+            continue
+        ot = field_optimal_time(scene, c)
         if math.isfinite(ot):
             return scene.replace(
                 max_steps=max(1, int(math.ceil(c.time_factor * ot / c.dt))),
                 description=(f"cylinder field, seed {seed} (draw {draw}): "
                              f"{len(scene.obstacles)} cylinders, walled on three sides; "
                              f"OT = {ot:.3f} s for a robot of radius {c.robot_radius:g} m "
-                             f"at {c.v_max:g} m/s"))
+                             f"keeping {c.passage_margin:g} m at {c.v_max:g} m/s"))
     raise PathPlanningError(f"no cylinder field with a path for seed {seed} in {max_draws} "
                             "draws: the configuration is too dense for the robot")
 

@@ -9,7 +9,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from formulations.grid_paths import cumulative_length, point_at_length, project_onto_polyline
+from formulations.grid_paths import (cumulative_length, point_at_length, project_onto_polyline,
+                                     segments_free)
 
 from ..errors import ConfigurationError, PathPlanningError
 from ..protocol import Observation, PlanResult, PlanStatus
@@ -72,6 +73,15 @@ class NavigationConfig:
         circumscribing the cells). Always on without a sensor.
     map_range : float
         Radius of the map obstacles given to the local planner, m (> 0).
+    line_of_sight : bool
+        Keep the carrot in line of sight: it is the farthest of the path points up to
+        ``lookahead`` ahead whose straight segment from the robot, like every nearer one's,
+        crosses free cells of the global planner's grid only (the ``lookahead`` carrot when
+        the robot's own cell is occupied, so that none is visible). Where the path turns a
+        sharp corner the carrot waits at the corner instead of lying behind it, so the local
+        planner does not cut the corner into the next gap or pocket, and a planner with a goal
+        approach (``approach_radius``) slows down there as it does near a goal. Off by default
+        (the carrot at ``lookahead``, as before). Issue 12 item 7.
     """
 
     lookahead: float = 3.0
@@ -89,6 +99,7 @@ class NavigationConfig:
     track_velocities: bool = False
     map_obstacles: bool = False
     map_range: float = 3.0
+    line_of_sight: bool = False
 
     def __post_init__(self) -> None:
         require_number("lookahead", self.lookahead, lo=0.0, lo_open=True)
@@ -201,6 +212,29 @@ class PathFollowingPlanner:
         u = (b - a) / max(float(np.hypot(*(b - a))), 1e-12)
         return end + (s if s < 0 else s - total) * u
 
+    def _visible_arc_length(self, pos: np.ndarray, s: float, s_far: float) -> float:
+        """Arc length of the line-of-sight carrot (``NavigationConfig.line_of_sight``): the
+        farthest of the samples between ``s`` and ``s_far`` (one per grid cell) that is, with
+        every nearer sample, visible from ``pos`` on the global planner's grid; ``s_far``
+        when not even the nearest is (the robot's cell occupied) or there is no grid."""
+        grid = getattr(self.global_planner, "grid", None)
+        if grid is None or s_far <= s:
+            return s_far
+        n = max(2, int(math.ceil((s_far - s) / grid.resolution)))
+        ss = np.linspace(s, s_far, n + 1)[1:]
+        path, total = self.path, float(self._cum[-1])
+        pts = point_at_length(path, np.minimum(ss, total))
+        if len(path) >= 2 and ss[-1] > total:       # continued straight past the goal
+            u = path[-1] - path[-2]
+            u = u / max(float(np.hypot(*u)), 1e-12)
+            pts = pts + np.maximum(ss - total, 0.0)[:, None] * u
+        a = np.broadcast_to(grid.to_grid(pos), pts.shape)
+        seen = segments_free(grid.free, a, grid.to_grid(pts))
+        if not seen[0]:          # the robot's cell occupied (inside the inflation): no sight
+            return s_far
+        blocked = np.flatnonzero(~seen)
+        return float(ss[-1] if len(blocked) == 0 else ss[blocked[0] - 1])
+
     def local_observation(self, obs: Observation, s: float | None = None) -> Observation:
         """The observation the local planner is given: the local goal and start (see
         :class:`NavigationConfig`), the same obstacles (plus the map's, if configured).
@@ -211,6 +245,8 @@ class PathFollowingPlanner:
             s, _ = project_onto_polyline(self.path, pos)
         total = float(self._cum[-1])
         s_sub = s + cfg.lookahead if cfg.extend_past_goal else min(s + cfg.lookahead, total)
+        if cfg.line_of_sight:
+            s_sub = self._visible_arc_length(pos, s, s_sub)
         goal = self._point_at(s_sub)                        # the carrot
         start = self._point_at(s_sub - cfg.lookahead)
         if cfg.goal_distance == "remaining":

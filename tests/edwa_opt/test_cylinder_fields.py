@@ -10,8 +10,9 @@ import pytest
 
 from edwa_opt import ConfigurationError, Scenario, StaticObstacle
 from edwa_opt.cylinder_fields import (CylinderFieldConfig, cylinder_field,
-                                      episode_traversal_score, optimal_time,
-                                      shortest_path_length, traversal_score)
+                                      episode_traversal_score, field_optimal_time,
+                                      optimal_time, passage_grid, shortest_path_length,
+                                      traversal_score)
 from edwa_opt.navigation import GlobalPlanner
 from edwa_opt.navigation.occupancy import OccupancyGrid
 from formulations.geometry import surface_distance
@@ -46,23 +47,47 @@ def test_fields_are_as_configured(fields):
         assert len(scene.walls) == 3 and not any(o.is_moving for o in scene.obstacles)
 
 
-def test_every_field_has_a_collision_free_path(fields):
-    """The path the generator proved exists is checked against the exact geometry, sampled
-    every centimetre: it keeps the robot's radius from every cylinder and wall to within
-    a cell of the grid it was found on."""
+def test_every_field_has_a_path_keeping_radius_plus_margin(fields):
+    """Independent check of the generator's promise: the global path on the passage grid,
+    sampled every 5 mm against the exact discs and walls, keeps the robot's radius plus the
+    passage margin everywhere (no tolerance of a cell: the grid is conservative)."""
     c = CylinderFieldConfig()
+    assert c.passage_margin == 0.01
     for scene in fields.values():
-        grid = OccupancyGrid.from_scenario(scene, c.resolution, inflation=c.robot_radius)
-        path = GlobalPlanner(grid, robot_radius=0.0).plan(scene.start[:2], scene.goal)
-        s = np.arange(0.0, cumulative_length(path)[-1], 0.01)
+        path = GlobalPlanner(passage_grid(scene), robot_radius=0.0).plan(scene.start[:2],
+                                                                         scene.goal)
+        s = np.linspace(0.0, cumulative_length(path)[-1], 4000)
         pts = point_at_length(path, s)
         centres = np.array([o.center for o in scene.obstacles])
-        gaps = surface_distance(pts, centres, scene.obstacles.radii, c.robot_radius)
-        assert gaps.min() > -c.resolution
-        assert point_segment_distance(pts, scene.wall_array).min() > c.robot_radius - c.resolution
-        ot = optimal_time(scene, c.robot_radius, c.v_max)
-        assert 20.0 <= ot < 40.0
+        gaps = np.min(np.hypot(*(pts[:, None, :] - centres[None]).transpose(2, 0, 1))
+                      - scene.obstacles.radii[None], axis=1)
+        walls = point_segment_distance(pts, scene.wall_array).min(axis=1)
+        assert np.minimum(gaps, walls).min() >= c.robot_radius + c.passage_margin - 1e-9
+        assert np.allclose(path[0], scene.start[:2]) and np.allclose(path[-1], scene.goal)
+        ot = field_optimal_time(scene)
+        # OT: no longer than this margin-keeping path, no shorter than the straight line
+        assert 20.0 <= ot <= cumulative_length(path)[-1] / c.v_max * (1 + 1e-9)
+        assert ot < 40.0
         assert scene.max_steps == math.ceil(8 * ot / scene.dt)
+
+
+def test_the_margin_rejects_a_gap_the_robot_alone_fits_through():
+    """A single gap 2·(0.25 + 0.005) m wide between two walls: passable for the bare radius,
+    not with the 0.01 m margin; 2·(0.25 + 0.02) m passes with it."""
+    c = CylinderFieldConfig()
+
+    def gap_scene(half):
+        walls = [[[5.0, -3.0], [5.0, -half]], [[5.0, half], [5.0, 3.0]]]
+        return Scenario("g", c.bounds, (0, 0, 0), (10, 0), walls=walls)
+
+    assert shortest_path_length(gap_scene(0.255), c.robot_radius, 0.005) < math.inf
+    assert field_optimal_time(gap_scene(0.255)) == math.inf
+    assert field_optimal_time(gap_scene(0.25 + 0.01 + 0.025 / math.sqrt(2) + 0.02)) < math.inf
+    # 0.285 m per side: closed with the 0.01 m margin (plus half a cell's diagonal), open
+    # without it
+    assert field_optimal_time(gap_scene(0.285)) == math.inf
+    assert field_optimal_time(gap_scene(0.285), CylinderFieldConfig(passage_margin=0.0)) \
+        < math.inf
 
 
 def test_shortest_path_of_hand_scenes():
@@ -117,3 +142,5 @@ def test_bad_configs_name_the_field():
         CylinderFieldConfig(width=1.0)
     with pytest.raises(ConfigurationError, match="seed"):
         cylinder_field(-1)
+    with pytest.raises(ConfigurationError, match="passage_margin"):
+        CylinderFieldConfig(passage_margin=-0.01)

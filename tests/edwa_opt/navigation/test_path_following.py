@@ -98,3 +98,49 @@ def test_a_reset_inside_the_inflation_keeps_the_path_followed_so_far():
         follower.global_planner.plan(inside[:2], scene.goal)
     follower.reset(observe(scene, inside, 1.0))
     np.testing.assert_array_equal(follower.path, path)
+
+
+def test_line_of_sight_carrot_waits_at_a_corner():
+    """A path turning 90° round a wall's end: the plain carrot lies 1.5 m along the path,
+    behind the corner; with ``line_of_sight`` it is the farthest path point visible from the
+    robot (every point of the robot-to-carrot segment in free cells), so it stops before the
+    corner's hidden leg, and on a straight open path both carrots agree."""
+    from edwa_opt.navigation import GlobalPlanner, OccupancyGrid, PathFollowingPlanner
+    from edwa_opt.registry import make_planner
+    from edwa_opt.scenario import Scenario
+    from edwa_opt.simulator import observe
+    from formulations.grid_paths import point_at_length, project_onto_polyline, segments_free
+
+    # a wall along x = 2 from y = -2 up to y = 0.5: the path from (0, 0) to (3, 0) goes up
+    # round its top end and down again
+    scene = Scenario(name="corner", bounds=(-1, 4, -2, 3), start=(0.0, 0.0, 0.0),
+                     goal=(3.0, 0.0), walls=[[[2.0, -2.0], [2.0, 0.5]]])
+    grid = OccupancyGrid.from_scenario(scene, 0.05, inflation=0.2)
+    path = [[0.0, 0.0], [2.0, 0.8], [3.0, 0.0]]
+
+    def followers(lookahead):
+        return [PathFollowingPlanner(make_planner("dwa"), GlobalPlanner(grid, 0.0, margin=0.0),
+                                     NavigationConfig(lookahead=lookahead, line_of_sight=los),
+                                     path=path) for los in (False, True)]
+
+    plain, sight = followers(3.0)
+    state = np.array([1.0, 0.4, 0.38, 0.0, 0.0])
+    obs = observe(scene, state, 0.0)
+    for f in (plain, sight):
+        f.reset(None)
+    far, near = (f.local_observation(obs).goal for f in (plain, sight))
+    s_far, _ = project_onto_polyline(np.array(path, float), far)
+    s_near, _ = project_onto_polyline(np.array(path, float), near)
+    assert s_near < s_far
+    to_grid = grid.to_grid
+    assert segments_free(grid.free, to_grid(state[:2]), to_grid(near))[0]
+    assert not segments_free(grid.free, to_grid(state[:2]), to_grid(far))[0]
+    # the visible carrot is within a grid cell of the last visible path point
+    beyond = point_at_length(np.array(path, float), s_near + 2 * grid.resolution)
+    assert not segments_free(grid.free, to_grid(state[:2]), to_grid(beyond))[0]
+    # where the carrot is in sight anyway the two agree
+    plain, sight = followers(0.5)
+    for f in (plain, sight):
+        f.reset(None)
+    np.testing.assert_allclose(plain.local_observation(obs).goal,
+                               sight.local_observation(obs).goal)
