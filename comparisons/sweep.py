@@ -54,7 +54,8 @@ from .results import (EpisodeStore, first_differences, run_configuration, write_
                       write_parquet, write_rows_csv)
 from .tables import Column, Table, markdown_document
 
-__all__ = ["CYLINDER_MODES", "CYLINDER_COLUMNS", "CylinderSweepConfig", "run_cylinder_episode",
+__all__ = ["CYLINDER_MODES", "CYLINDER_COLUMNS", "CylinderSweepConfig", "cylinder_planner",
+           "run_cylinder_episode",
            "summarise_cylinder_rows", "run_cylinder_sweep",
            "MOTIONS", "SweepConfig", "SweepResult", "scene_seed", "sweep_tasks", "run_sweep",
            "summarise", "summary_tables"]
@@ -527,34 +528,45 @@ def _cylinder_field(seed: int, config):
     return scene, field_optimal_time(scene, config), passage_grid(scene, config)
 
 
-def run_cylinder_episode(task) -> dict:
-    """One cylinder-field episode (spawn-safe, top-level): the row of
-    :data:`CYLINDER_COLUMNS`."""
-    from edwa_opt.cylinder_fields import traversal_score
+def cylinder_planner(name: str, mode: str, config: "CylinderSweepConfig", scene, grid):
+    """The planner one cylinder-field episode runs: ``name`` built bare under
+    ``config.preset``, in ``global_path`` mode inside a path follower on ``grid`` (the
+    field's :func:`~edwa_opt.cylinder_fields.passage_grid`), and with ``config.recovery``
+    wrapped once, outermost, in the preset's recovery (the default one, its deadline the
+    stuck criterion, for a preset without recovery). Returns (planner, stuck criterion)."""
     from edwa_opt.navigation import GlobalPlanner, NavigationConfig
     from edwa_opt.navigation import PathFollowingPlanner
     from edwa_opt.recovery import RecoveryConfig, RecoveryPlanner
-    from edwa_opt.registry import make_planner
-    from edwa_opt.simulator import simulate
 
-    seed, name, mode, c = task
-    scene, ot, grid = _cylinder_field(seed, c.cylinders)
-    robot = c.robot()
-    preset = get_preset(c.preset)
+    robot = config.robot()
+    preset = get_preset(config.preset)
     # bare here: the recovery wraps the outermost planner below, once
     planner = make_planner(name, robot=robot, preset=preset, recovery=False,
-                           **c.options.get(name, {}))
+                           **config.options.get(name, {}))
     if mode == "global_path":
         # the grid that accepted the field (every point of a free cell keeps the robot's
         # radius + the passage margin), so the global path keeps the planners' margin
         planner = PathFollowingPlanner(planner, GlobalPlanner(grid, 0.0, margin=0.0),
-                                       NavigationConfig(lookahead=c.lookahead,
-                                                        line_of_sight=c.line_of_sight))
+                                       NavigationConfig(lookahead=config.lookahead,
+                                                        line_of_sight=config.line_of_sight))
     stuck = preset.simulation.stuck or get_preset(DEFAULT_PRESET).simulation.stuck
-    if c.recovery:
+    if config.recovery:
         planner = RecoveryPlanner(planner, preset.recovery or RecoveryConfig(deadline=stuck),
                                   walls=scene.wall_array, robot=robot)
-    log = simulate(planner, scene, robot, plant=preset.simulation.plant, stuck=stuck)
+    return planner, stuck
+
+
+def run_cylinder_episode(task) -> dict:
+    """One cylinder-field episode (spawn-safe, top-level): the row of
+    :data:`CYLINDER_COLUMNS`."""
+    from edwa_opt.cylinder_fields import traversal_score
+    from edwa_opt.simulator import simulate
+
+    seed, name, mode, c = task
+    scene, ot, grid = _cylinder_field(seed, c.cylinders)
+    planner, stuck = cylinder_planner(name, mode, c, scene, grid)
+    log = simulate(planner, scene, c.robot(), plant=get_preset(c.preset).simulation.plant,
+                   stuck=stuck)
     t = float(log.times[-1])
     return {"seed": seed, "planner": name, "mode": mode, "outcome": log.outcome,
             "success": int(log.success), "collision": int(log.outcome == "collision"),

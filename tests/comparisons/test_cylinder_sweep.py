@@ -23,6 +23,44 @@ def test_config_validates_and_gives_every_planner_the_forward_velocity_rule():
         CylinderSweepConfig(modes=("teleport",))
     with pytest.raises(ConfigurationError, match="unknown option"):
         CylinderSweepConfig(planners=("dwa",), options={"dwa": {"alhpa": 1}})
+    from edwa_opt.errors import UnknownNameError
+
+    with pytest.raises(UnknownNameError, match="robust"):
+        CylinderSweepConfig(preset="robustt")
+    with pytest.raises(ConfigurationError, match="lookahead"):
+        CylinderSweepConfig(lookahead=0.0)
+
+
+def test_the_family_runs_the_default_preset_with_one_recovery_wrapper():
+    """What a user runs: the library's default preset; the recovery wraps the path follower
+    (so re-planning re-plans the global path) and nothing inside it is wrapped again."""
+    from comparisons.sweep import CYLINDER_PRESET, cylinder_planner
+    from edwa_opt.cylinder_fields import passage_grid
+    from edwa_opt.navigation import PathFollowingPlanner
+    from edwa_opt.presets import DEFAULT_PRESET, get_preset
+    from edwa_opt.recovery import RecoveryPlanner
+    from edwa_opt.scenario import Scenario
+
+    assert CYLINDER_PRESET == DEFAULT_PRESET == CylinderSweepConfig().preset
+    c = CylinderSweepConfig(planners=("dwa",), line_of_sight=True)
+    scene = Scenario("open", c.cylinders.bounds, (0, 0, 0), (10, 0), walls=c.cylinders.walls)
+    grid = passage_grid(scene, c.cylinders)
+    planner, stuck = cylinder_planner("dwa", "global_path", c, scene, grid)
+    assert isinstance(planner, RecoveryPlanner)
+    assert planner.recovery == get_preset(DEFAULT_PRESET).recovery
+    assert stuck == get_preset(DEFAULT_PRESET).simulation.stuck
+    follower = planner.inner
+    assert isinstance(follower, PathFollowingPlanner) and follower.config.line_of_sight
+    assert not isinstance(follower.local, RecoveryPlanner)
+    assert follower.global_planner.grid is grid
+    bare, _ = cylinder_planner("dwa", "bare", CylinderSweepConfig(planners=("dwa",),
+                                                                   recovery=False), scene, grid)
+    assert not isinstance(bare, (RecoveryPlanner, PathFollowingPlanner))
+    # a preset without recovery or stuck criterion: the default's stuck, a default recovery
+    pv = CylinderSweepConfig(planners=("dwa",), preset="printed-values")
+    planner, stuck = cylinder_planner("dwa", "bare", pv, scene, grid)
+    assert stuck == get_preset(DEFAULT_PRESET).simulation.stuck
+    assert planner.recovery.deadline == stuck
 
 
 def test_one_field_with_the_global_path(tmp_path):
