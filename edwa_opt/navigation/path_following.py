@@ -81,7 +81,11 @@ class NavigationConfig:
         sharp corner the carrot waits at the corner instead of lying behind it, so the local
         planner does not cut the corner into the next gap or pocket, and a planner with a goal
         approach (``approach_radius``) slows down there as it does near a goal. Off by default
-        (the carrot at ``lookahead``, as before). Issue 12 item 7.
+        (the carrot at ``lookahead``, as before). Issue 12 item 7; measured on 20 cylinder
+        fields under the ``robust`` preset it does not help yet: dwa and edwa-error stop
+        next to a carrot 0.3 m ahead that stays put while the robot, off the path in a
+        gap, sees no farther (the goal approach then treats the carrot as the goal), so
+        every episode ended stuck (README, "Dense cylinder fields").
     """
 
     lookahead: float = 3.0
