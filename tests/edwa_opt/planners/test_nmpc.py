@@ -144,7 +144,7 @@ def test_registered_variants_share_the_window_search_preset():
 
 # ------------------------------------------------------------------ one step
 def test_plan_returns_u0_of_a_converged_plan(first_observation):
-    planner = make_planner("nmpc")
+    planner = make_planner("nmpc", preset="printed-values")
     result = planner.plan(first_observation)
     assert result.status is PlanStatus.OK and result.success
     assert np.allclose(result.command, result.info["commands"][0], atol=1e-7)
@@ -166,6 +166,7 @@ def test_plan_returns_u0_of_a_converged_plan(first_observation):
 
 
 def _slots(planner, obs):
+    """The nearest-first common slots (``slot_assignment="nearest"``, printed-values')."""
     from formulations.nmpc import obstacle_reach_gaps, obstacle_slots
     key = obstacle_reach_gaps(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
                               obs.obstacle_radii, planner.spec)
@@ -182,7 +183,7 @@ def test_culling_reports_the_obstacles_that_matter(first_observation):
     from formulations.nmpc import obstacle_reach_gaps
 
     obs = first_observation
-    planner = make_planner("nmpc")
+    planner = make_planner("nmpc", preset="printed-values")
     gaps = obstacle_reach_gaps(obs.pose, obs.obstacle_centers, obs.obstacle_velocities,
                                obs.obstacle_radii, planner.spec)
     relevant = int(np.sum(gaps < planner.spec.influence_distance))
@@ -190,7 +191,7 @@ def test_culling_reports_the_obstacles_that_matter(first_observation):
     result = planner.plan(obs)
     assert result.info["relevant_obstacles"] == relevant
     assert result.info["culling_exact"] and result.info["dropped_obstacles"] == 0
-    few = make_planner("nmpc", max_obstacles=2).plan(obs)
+    few = make_planner("nmpc", preset="printed-values", max_obstacles=2).plan(obs)
     assert few.status is PlanStatus.OK
     assert not few.info["culling_exact"] and few.info["dropped_obstacles"] == relevant - 2
 
@@ -469,7 +470,7 @@ def _recording(planner):
 def test_rti_steps_are_guarded_iterates_whose_rollout_meets_every_constraint(scene):
     from formulations.dynamics import rollout_sequence
 
-    planner = make_planner("nmpc", scheme="rti")
+    planner = make_planner("nmpc", preset="printed-values", scheme="rti")
     results = _recording(planner)
     log = simulate(planner, scene, max_steps=25)
     assert log.n_steps == 25 and log.clearance.min() > 0

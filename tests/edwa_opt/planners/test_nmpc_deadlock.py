@@ -26,7 +26,7 @@ def test_a_robot_inside_the_margin_moves_out_instead_of_braking():
 
 
 def test_restoring_plan_is_preferred_on_the_first_step():
-    p = make_planner("nmpc")
+    p = make_planner("nmpc", preset="printed-values")   # the nearest-first slots of _slots
     obs = Observation(state=list(START) + [0.0, 0.0], goal=[6, 0.3], start=START[:2],
                       obstacle_centers=[[1.0, 0.3]], obstacle_radii=[0.5])
     r = p.plan(obs)
@@ -46,7 +46,7 @@ def _slots(p, obs):
 
 
 def test_stage_clearance_matches_the_node_clearance():
-    p = make_planner("nmpc")
+    p = make_planner("nmpc", preset="printed-values")   # the nearest-first slots of _slots
     obs = Observation(state=[0, 0, 0, 0.5, 0], goal=[6, 0], start=[0, 0],
                       obstacle_centers=[[2.0, 0.6], [4.0, -1.0]], obstacle_radii=[0.5, 0.4])
     r = p.plan(obs)
