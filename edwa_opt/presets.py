@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any, Mapping
 
-from formulations.costs import ObjectiveWeights
+from formulations.costs import READINGS, ObjectiveWeights
 from formulations.nmpc_spec import NmpcSettings, SolverSettings
 from formulations.search import SearchSettings
 
@@ -166,10 +166,13 @@ class NmpcPreset:
     slot_assignment: str = "nearest"
     max_walls: int = 0
     grid_check: bool = False
+    reading: str | None = None
 
     def __post_init__(self) -> None:
         require_number("progress", self.progress, 0.0)
         require_bool("grid_check", self.grid_check)
+        if self.reading is not None:
+            require_choice("nmpc.reading", self.reading, READINGS)
         require_choice("seeding", self.seeding, SEEDINGS)
         require_bool("warm_start", self.warm_start)
         require_bool("retry", self.retry)
@@ -266,8 +269,10 @@ class Preset:
         return self.search.settings(self.timing)
 
     def nmpc_objective(self) -> ObjectiveWeights:
-        """The NMPC's objective: the shared one with the NMPC's progress weight."""
-        return dataclasses.replace(self.objective, progress=self.nmpc.progress)
+        """The NMPC's objective: the shared one with the NMPC's progress weight (and the
+        NMPC's own reading of eq. 10 when ``nmpc.reading`` is set)."""
+        reading = self.objective.reading if self.nmpc.reading is None else self.nmpc.reading
+        return dataclasses.replace(self.objective, progress=self.nmpc.progress, reading=reading)
 
     def nmpc_settings(self) -> NmpcSettings:
         """The NMPC program's :class:`~formulations.nmpc_spec.NmpcSettings`."""
@@ -451,6 +456,8 @@ _PRINTED_REASONS = {
                       "bounds) 4 half-plane rows per stage cover a corridor's two sides and a "
                       "corner; a planner solves the wall-less program whenever an "
                       "observation has no walls.",
+    "nmpc.reading": "None: the shared objective.reading, so that the NMPC optimises the same "
+                    "eq. 10 as edwa (equal footing).",
     "nmpc.grid_check": "Off: the NMPC as measured. On, a converged warm-started plan is "
                        "compared with the best constant command of the cold-start grid by "
                        "the program's objective and re-solved from it when the grid wins "
@@ -593,6 +600,11 @@ _ROBUST_REASONS = {
     "nmpc.max_walls": _ISSUE + "4 half-plane rows per stage (a corridor's two sides and a "
                       "corner) so that the NMPC sees walls; none are built for an observation "
                       "without walls.",
+    "nmpc.reading": _ISSUE + "\"error\" for the NMPC only (edwa keeps eq. 10 as printed): with "
+                    "the printed reading the continuous optimiser parks where its plan ends "
+                    "far from the sub-goal; measured on cylinder fields with the global path "
+                    "(README, 'Dense cylinder fields'): 60 % of 20 fields with the printed "
+                    "reading, 98 % of 50 with \"error\".",
     "nmpc.grid_check": _ISSUE + "on: the warm-started plan is compared with the best constant "
                        "command of the cold-start grid and re-solved from it when that wins. "
                        "Measured: with the goal approach's (inactive) speed-cap rows the "
@@ -647,7 +659,7 @@ ROBUST = Preset(
     objective=dataclasses.replace(PRINTED_VALUES.objective, velocity_rule="forward"),
     search=dataclasses.replace(PRINTED_VALUES.search, approach_radius=1.0),
     nmpc=dataclasses.replace(PRINTED_VALUES.nmpc, approach_radius=1.0, slot_assignment="per_stage",
-                             max_walls=4, grid_check=True),
+                             max_walls=4, grid_check=True, reading="error"),
     goal_seeking=PRINTED_VALUES.goal_seeking,
     simulation=Simulation(plant="exact", stuck=_STUCK),
     recovery=RecoveryConfig(),

@@ -90,7 +90,7 @@ def test_every_value_of_every_preset_has_its_reason():
 ROBUST_CHANGES = {"timing.prediction": "constant_velocity", "objective.velocity_rule": "forward",
                   "search.approach_radius": 1.0, "nmpc.approach_radius": 1.0,
                   "nmpc.slot_assignment": "per_stage", "nmpc.max_walls": 4,
-                  "nmpc.grid_check": True}
+                  "nmpc.grid_check": True, "nmpc.reading": "error"}
 
 
 def test_the_robust_preset_is_printed_values_with_the_behaviours_on():
@@ -118,6 +118,11 @@ def test_the_robust_preset_is_printed_values_with_the_behaviours_on():
     assert p.preset == "robust" and p.recovery == r.recovery
     assert p.config.search.prediction == "constant_velocity"
     assert make_planner("nmpc").config.program.approach_radius == 1.0
+    # the NMPC's own reading of eq. 10; edwa keeps the printed one, a flat option overrides
+    assert make_planner("nmpc").config.objective.reading == "error"
+    assert make_config("edwa").objective.reading == "paper"
+    assert make_planner("nmpc", reading="paper").config.objective.reading == "paper"
+    assert make_planner("nmpc", preset="printed-values").config.objective.reading == "paper"
 
 
 def test_the_papers_presets_keep_every_behaviour_off():
