@@ -604,7 +604,9 @@ _ROBUST_REASONS = {
                     "the printed reading the continuous optimiser parks where its plan ends "
                     "far from the sub-goal; measured on cylinder fields with the global path "
                     "(README, 'Dense cylinder fields'): 60 % of 20 fields with the printed "
-                    "reading, 98 % of 50 with \"error\".",
+                    "reading, 98 % of 50 with \"error\". So under this preset every NMPC "
+                    "variant scores eq. 10 as edwa-error does (nmpc-window's equal footing "
+                    "is with edwa-error here, with edwa under the paper presets).",
     "nmpc.grid_check": _ISSUE + "on: the warm-started plan is compared with the best constant "
                        "command of the cold-start grid and re-solved from it when that wins. "
                        "Measured: with the goal approach's (inactive) speed-cap rows the "

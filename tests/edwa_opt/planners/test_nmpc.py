@@ -129,8 +129,9 @@ def test_importing_edwa_opt_does_not_import_casadi():
 
 
 def test_registered_variants_share_the_window_search_preset():
-    nmpc, dwa, seeded, edwa = (make_config(n) for n in ("nmpc", "nmpc-dwa", "nmpc-seeded",
-                                                         "edwa"))
+    # equal footing is the paper presets' (robust gives the NMPC its own reading of eq. 10)
+    nmpc, dwa, seeded, edwa = (make_config(n, "printed-values")
+                               for n in ("nmpc", "nmpc-dwa", "nmpc-seeded", "edwa"))
     assert (nmpc.objective.heading_term, dwa.objective.heading_term, seeded.seeding) == \
         ("dh", "heading", "grid")
     p, s = nmpc.program, edwa.search
@@ -398,9 +399,9 @@ def test_nmpc_window_passes_the_window_sums_of_edwa_search(first_observation):
     from formulations.costs import normalised_objective, window_sums
 
     obs = first_observation
-    edwa = make_planner("edwa")
+    edwa = make_planner("edwa", preset="printed-values")
     search = edwa.search(obs)
-    planner = make_planner("nmpc-window", blocks=1)
+    planner = make_planner("nmpc-window", preset="printed-values", blocks=1)
     result = planner.plan(obs)
     assert result.status is PlanStatus.OK
     assert result.info["normalisers"] == window_sums(search.terms, search.admissible)
