@@ -889,9 +889,9 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     ([0.3, 0.0], True)
     """
     kernel = _kernel(backend)
-    walls = _walls(walls)
-    # The whole step in one compiled call; walls need the grid's per-sample caps first.
-    if kernel is not None and commands is None and walls is None:
+    # The whole step in one compiled call; walls need the grid's per-sample caps first
+    # (evaluate_samples validates them, once).
+    if kernel is not None and commands is None and (walls is None or np.size(walls) == 0):
         fused = kernel.fused_search(pose, velocity, goal, start, centers, radii, limits,
                                     weights, settings, velocities, robot_radius, gap_cap)
         if fused is not None:

@@ -64,13 +64,19 @@ def _random_walls(rng, n):
     return np.stack((a, b), axis=1)
 
 
-@settings(max_examples=40)
-@given(seed=st.integers(0, 2**32 - 1))
-def test_wall_clearance_matches_dense_sampling_of_the_arc(seed):
+def _random_case(seed):
+    """(walls, pose, commands) of one seeded case: 1-4 walls, a random heading, 12 commands."""
     rng = np.random.default_rng(seed)
     walls = _random_walls(rng, int(rng.integers(1, 5)))
     pose = np.array([0.0, 0.0, rng.uniform(-math.pi, math.pi)])
     cmds = np.column_stack((rng.uniform(-0.5, 1.0, 12), rng.uniform(-2, 2, 12)))
+    return walls, pose, cmds
+
+
+@settings(max_examples=40)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_wall_clearance_matches_dense_sampling_of_the_arc(seed):
+    walls, pose, cmds = _random_case(seed)
     ev = _eval(cmds, walls, pose=pose, safe=100.0)            # L = 100: nothing saturates
     t = np.linspace(0.0, 3.0, 6001)
     x, y, _ = arc_pose(0.0, 0.0, pose[2], cmds[:, :1], cmds[:, 1:], t[None])
@@ -85,10 +91,7 @@ def test_wall_clearance_matches_dense_sampling_of_the_arc(seed):
 @settings(max_examples=40)
 @given(seed=st.integers(0, 2**32 - 1))
 def test_euler_wall_clearance_matches_dense_sampling_of_the_polyline(seed):
-    rng = np.random.default_rng(seed)
-    walls = _random_walls(rng, int(rng.integers(1, 5)))
-    pose = np.array([0.0, 0.0, rng.uniform(-math.pi, math.pi)])
-    cmds = np.column_stack((rng.uniform(-0.5, 1.0, 12), rng.uniform(-2, 2, 12)))
+    walls, pose, cmds = _random_case(seed)
     ev = _eval(cmds, walls, pose=pose, safe=100.0, integrator="euler")
     pos = rollout(pose, cmds, 0.1, 30, "euler")[..., :2]      # (S, 31, 2)
     tau = np.linspace(0.0, 1.0, 201)[:-1]
