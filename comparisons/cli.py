@@ -1,4 +1,5 @@
-"""The ``edwa-opt`` command line: ``paper``, ``run``, ``sweep``, ``bench`` and ``list``.
+"""The ``edwa-opt`` command line: ``paper``, ``run``, ``sweep``, ``cylinders``, ``bench`` and
+``list``.
 
 Every subcommand has ``--help`` and defaults that work with no arguments. Invalid input (an
 unknown planner or fixture, a malformed scenario file, a negative count, an option outside its
@@ -17,6 +18,7 @@ Examples
     edwa-opt run --planner dwa --scenario my_scene.toml --set dv=0.02
     edwa-opt sweep -K 30 --densities 10,20,30 --workers 2
     edwa-opt sweep --scheduler tcp://10.0.0.5:8786   # on a Dask cluster
+    edwa-opt cylinders -K 20 --modes global_path --workers 2
     edwa-opt bench --quick
 """
 
@@ -403,6 +405,39 @@ def _comparisons(items, planners) -> tuple[tuple[str, str], ...]:
     return tuple(pairs)
 
 
+# -- cylinders ------------------------------------------------------------------------------
+def _cmd_cylinders(args) -> int:
+    from .sweep import CylinderSweepConfig, run_cylinder_sweep
+    from .tables import Column, Table
+
+    config = CylinderSweepConfig(planners=args.planners, n_fields=args.n_fields,
+                                 modes=args.modes, base_seed=args.seed, preset=args.preset,
+                                 recovery=not args.no_recovery,
+                                 reverse_speed=args.reverse_speed,
+                                 options=parse_options(args.set, args.planners),
+                                 lookahead=args.lookahead)
+    t0 = time.perf_counter()
+    with _executor(args) as ex:
+        _say(f"cylinders: {config.n_fields} fields × {len(config.planners)} planners × "
+             f"{len(config.modes)} modes under {config.preset} on {ex.description}")
+        _, summary = run_cylinder_sweep(config, args.out, ex, progress=not args.no_progress)
+    table = Table(
+        f"Cylinder fields, seeds {config.base_seed}-{config.base_seed + config.n_fields - 1} "
+        f"({config.preset})",
+        (Column("planner", "planner"), Column("mode", "mode"), Column("fields", "fields", "d"),
+         Column("success", "success", ".0%"), Column("collision", "collision", ".0%"),
+         Column("stuck", "stuck", ".0%"), Column("time_success", "time (s)", ".1f"),
+         Column("score", "score", ".3f"),
+         Column("stuck_with_recovery", "stuck, recovery tried", "d", detail=True)),
+        tuple(summary), note="time: mean over the successes; score: success · OT / "
+        "clip(T, 2·OT, 8·OT), OT the shortest path's length over v_max")
+    _say(table.to_text(_width(args)))
+    _say_wrapped(f"ran {len(config.tasks())} episodes in {time.perf_counter() - t0:.1f} s; "
+                 f"results in {Path(args.out)}/ (cylinder_episodes.csv, cylinder_summary.md)",
+                 args)
+    return 0
+
+
 # -- bench ----------------------------------------------------------------------------------
 BENCH_MODULES = ("comparisons.bench_window", "comparisons.bench_nmpc")
 BENCH_LEADING_COLUMNS = ("benchmark", "case", "planner", "solver", "scene", "obstacles",
@@ -594,6 +629,41 @@ def build_parser() -> argparse.ArgumentParser:
     _add_wide(p)
     _add_execution(p, default_workers=1)
     p.set_defaults(func=_cmd_sweep)
+
+    from .sweep import CYLINDER_MODES, CylinderSweepConfig
+
+    d = CylinderSweepConfig.__dataclass_fields__
+    p = sub.add_parser("cylinders", formatter_class=fmt, help="the dense cylinder-field "
+                       "benchmark: success, collision, stuck, time and traversal score",
+                       description="Seeded cylinder fields (edwa_opt.cylinder_fields: small "
+                       "cylinders on a jittered lattice, walled on three sides, start and goal "
+                       "about 10 m apart), every planner bare and following the global path, "
+                       "under a preset with its recovery and stuck criterion. Writes "
+                       "cylinder_episodes.csv and cylinder_summary.md.")
+    p.add_argument("--planners", type=_names, default=",".join(d["planners"].default),
+                   help="comma-separated planner names")
+    p.add_argument("-K", "--n-fields", type=_positive_int, default=d["n_fields"].default,
+                   help="fields (seeds SEED … SEED + K − 1)")
+    p.add_argument("--modes", type=_names, default=",".join(CYLINDER_MODES),
+                   help=f"comma-separated modes among {', '.join(CYLINDER_MODES)}")
+    p.add_argument("--seed", type=_nonnegative_int, default=d["base_seed"].default,
+                   help="first field's seed")
+    p.add_argument("--preset", default=d["preset"].default, help="preset of the planners, "
+                   "their recovery, the plant and the stuck criterion (default: the library's, "
+                   "robust)")
+    p.add_argument("--reverse-speed", type=float, default=d["reverse_speed"].default,
+                   help="the robot's |v_min|, m/s (0: forward-only)")
+    p.add_argument("--lookahead", type=float, default=d["lookahead"].default,
+                   help="the path follower's carrot distance in global_path mode, m")
+    p.add_argument("--no-recovery", action="store_true",
+                   help="no recovery wrapper (the stuck criterion still ends episodes)")
+    p.add_argument("--set", action="append", default=[], metavar="PLANNER.OPTION=VALUE",
+                   help="planner option (repeatable)")
+    p.add_argument("--out", type=_out_dir, default="results/cylinders",
+                   help="output directory")
+    _add_wide(p)
+    _add_execution(p, default_workers=1)
+    p.set_defaults(func=_cmd_cylinders)
 
     p = sub.add_parser("bench", formatter_class=fmt, help="per-step compute time of the window "
                        "search and the NMPC, in one table",

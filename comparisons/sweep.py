@@ -614,15 +614,19 @@ def summarise_cylinder_rows(rows: Sequence[Mapping]) -> list[dict]:
 
 
 def run_cylinder_sweep(config: CylinderSweepConfig, out=None,
-                       executor: Executor | None = None) -> tuple[list[dict], list[dict]]:
+                       executor: Executor | None = None, *,
+                       progress: bool = False) -> tuple[list[dict], list[dict]]:
     """Run the cylinder-field family; returns (rows, summary) and, with ``out``, writes
-    ``cylinder_episodes.csv`` and ``cylinder_summary.md`` there."""
+    ``cylinder_episodes.csv`` and ``cylinder_summary.md`` there.
+
+    ``progress`` shows a progress bar with rate and ETA on stderr (only on a terminal)."""
     import csv
 
     executor = SerialExecutor() if executor is None else executor
-    rows = sorted((row for _, row in executor.map_unordered(run_cylinder_episode,
-                                                             config.tasks())),
-                  key=lambda r: (r["seed"], r["planner"], r["mode"]))
+    found: list[dict] = []
+    run_tasks(executor, run_cylinder_episode, config.tasks(),
+              lambda _, row: found.append(row), progress=progress, desc="cylinders")
+    rows = sorted(found, key=lambda r: (r["seed"], r["planner"], r["mode"]))
     summary = summarise_cylinder_rows(rows)
     if out is not None:
         out = Path(out)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import re
 import shutil
@@ -26,7 +27,7 @@ def run_cli(args, capsys):
     return code, out, err
 
 
-@pytest.mark.parametrize("command", ["paper", "run", "sweep", "bench", "list"])
+@pytest.mark.parametrize("command", ["paper", "run", "sweep", "cylinders", "bench", "list"])
 def test_every_subcommand_has_help(command, capsys):
     code, out, _ = run_cli([command, "--help"], capsys)
     assert code == 0 and f"usage: edwa-opt {command}" in out
@@ -67,6 +68,10 @@ BAD_ARGUMENTS = [
     (["sweep", "--planners", "goal-seeking", "--compare", "goal-seeking"], "PLANNER:BASELINE"),
     (["paper", "--planners", "goal-seeking", "--scenes", "nowhere"], "unknown fixture 'nowhere'"),
     (["paper", "--planners", "goal-seeking", "--set", "nmpc.dv=0.1"], "is not being run"),
+    (["cylinders", "--modes", "flying"], "modes must be among"),
+    (["cylinders", "-K", "0"], "-K/--n-fields: expected an integer >= 1, got 0"),
+    (["cylinders", "--reverse-speed", "-1"], "reverse_speed must be"),
+    (["cylinders", "--planners", "dwa", "--set", "nmpc.dv=0.1"], "is not being run"),
     (["frobnicate"], "invalid choice"),
 ]
 
@@ -124,6 +129,17 @@ def test_sweep_command_prints_the_summary(tmp_path, capsys):
     assert "ran 0 episodes, skipped 2" in out
     recorded = json.loads((tmp_path / "config.json").read_text())
     assert recorded["planners"]["goal-seeking"] == resolve_config("goal-seeking")
+
+
+def test_cylinders_command_prints_the_summary_and_writes_the_rows(tmp_path, capsys):
+    code, out, _ = run_cli(["cylinders", "--planners", "goal-seeking", "-K", "1", "--modes",
+                            "bare", "--no-progress", "--out", str(tmp_path)], capsys)
+    assert code == 0
+    assert "Cylinder fields, seeds 0-0 (robust)" in out and "ran 1 episodes" in out
+    with open(tmp_path / "cylinder_episodes.csv") as fh:
+        (row,) = list(csv.DictReader(fh))
+    assert (row["planner"], row["mode"], row["seed"]) == ("goal-seeking", "bare", "0")
+    assert "goal-seeking" in (tmp_path / "cylinder_summary.md").read_text()
 
 
 def test_interrupt_exits_130_with_a_resume_hint(tmp_path, capsys, monkeypatch):
