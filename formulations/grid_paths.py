@@ -131,8 +131,9 @@ def traverse_cells(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
     A segment changes cell each time it crosses a grid line ``u = k`` or ``v = k``; the crossing
     parameters are computed in closed form for all segments at once and merged by sorting, so
-    the sequence is exact (no sampling). At a crossing exactly through a grid vertex, one of the
-    two cells that touch the segment only at that vertex is listed.
+    the sequence is exact (no sampling). A crossing exactly through a grid vertex goes
+    straight to the diagonal cell: the cells that touch the segment only at that vertex hold
+    none of its length and are not listed (the start cell, ``floor(a)``, always is).
 
     Parameters
     ----------
@@ -175,6 +176,9 @@ def traverse_cells(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray
                                           np.cumsum(moves, axis=1)), axis=1)
     t_enter = np.concatenate((np.zeros((len(a), 1)), t_sorted), axis=1)
     valid = np.isfinite(t_enter)
+    # A cell entered and left at the same parameter (two crossings through one vertex) is
+    # touched at that vertex only: drop it, as _entered_cells never lists it.
+    valid[:, 1:-1] &= t_enter[:, 1:-1] != t_enter[:, 2:]
     cells = uv[..., ::-1]                                                  # (u, v) -> (row, col)
     return cells, np.where(valid, t_enter, np.inf), valid
 
@@ -199,11 +203,15 @@ def _entered_cells(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray
     valid = j < n_cross[:, None]
     t = np.where(valid, t, np.inf)
     entered = line - ~up                                    # the cell past the line crossed
-    # Crossing a u-line enters column `entered[..., 0]` at the row under the crossing point,
-    # and a v-line row `entered[..., 1]` at the column under it.
+    # Crossing a u-line enters column `entered[..., 0]` at the row the segment is in just
+    # after the crossing point, and a v-line row `entered[..., 1]` at that column: through a
+    # vertex (the point on both lines) that is the diagonal cell, never one touched at the
+    # vertex only, so both crossings name the same cell.
     with np.errstate(invalid="ignore"):
-        row_u = np.floor(a[:, None, 1] + np.where(valid[..., 0], t[..., 0], 0) * d[:, None, 1])
-        col_v = np.floor(a[:, None, 0] + np.where(valid[..., 1], t[..., 1], 0) * d[:, None, 0])
+        v_u = a[:, None, 1] + np.where(valid[..., 0], t[..., 0], 0) * d[:, None, 1]
+        u_v = a[:, None, 0] + np.where(valid[..., 1], t[..., 1], 0) * d[:, None, 0]
+        row_u = np.where(d[:, None, 1] < 0, np.ceil(v_u) - 1, np.floor(v_u))
+        col_v = np.where(d[:, None, 0] < 0, np.ceil(u_v) - 1, np.floor(u_v))
     rows = np.concatenate((row_u.astype(int), entered[..., 1]), axis=1)
     cols = np.concatenate((entered[..., 0], col_v.astype(int)), axis=1)
     t_all = np.concatenate((t[..., 0], t[..., 1]), axis=1)

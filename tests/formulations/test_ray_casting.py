@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from formulations.grid_paths import segments_free, traverse_cells
@@ -26,6 +26,7 @@ def test_ray_cast_grid_hand_checked():
 
 @settings(max_examples=40)
 @given(seed=st.integers(0, 10_000), origin=st.tuples(st.floats(0.0, 11.99), st.floats(0.0, 9.99)))
+@example(seed=10, origin=(6.0, 2.0))        # an origin on a grid vertex (found by hypothesis)
 def test_ray_cast_and_line_of_sight_agree_with_the_ordered_traversal(seed, origin):
     """First hits and free segments from the fast crossing lookup equal those read off the
     ordered traversal (two independent constructions of the crossed cells)."""
@@ -49,6 +50,21 @@ def test_ray_cast_and_line_of_sight_agree_with_the_ordered_traversal(seed, origi
     free_expected = ~np.any(valid & ~(inside & ~occ[np.clip(cells[..., 0], 0, h - 1),
                                                       np.clip(cells[..., 1], 0, w - 1)]), axis=1)
     assert segments_free(~occ, a, a + 6.0 * d).tolist() == free_expected.tolist()
+
+
+def test_a_ray_through_a_grid_vertex_skips_the_cells_touching_it_only_there():
+    # From the vertex (6, 2) down-left into cell (row 1, col 5): cells (1, 6) and (2, 5)
+    # touch the ray only at the vertex, so neither blocks it; nor do they mid-ray.
+    occ = np.zeros((10, 12), bool)
+    occ[1, 6] = occ[2, 5] = True
+    d = np.array([[-math.sqrt(0.5), -math.sqrt(0.5)], [-0.6, -0.8]])
+    assert np.isinf(ray_cast_grid(occ, (6.0, 2.0), d, 1.0)).all()
+    assert segments_free(~occ, np.array([[6.0, 2.0], [4.5, 0.5]]),
+                         np.array([[5.5, 1.5], [7.5, 3.5]])).tolist() == [True, True]
+    cells, _, valid = traverse_cells(np.array([[4.5, 0.5]]), np.array([[7.5, 3.5]]))
+    assert cells[0][valid[0]].tolist() == [[0, 4], [1, 5], [2, 6], [3, 7]]
+    occ[1, 5] = True                            # the diagonal cell itself does block
+    assert ray_cast_grid(occ, (6.0, 2.0), d[:1], 1.0)[0] == pytest.approx(0.0)
 
 
 def test_ray_cast_circles_closed_form():
