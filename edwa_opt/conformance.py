@@ -37,6 +37,11 @@ The rules, in the order they are checked:
 ``reset``
     ``reset()`` forgets everything and is idempotent: after other plans, ``reset()`` twice
     gives the same next plan as one ``reset()`` did on a fresh start.
+``standstill``
+    Status ``standstill`` is optional (a planner may report its resting optimum as ``ok``), but
+    a planner that reports it does so only when :func:`edwa_opt.protocol.is_standstill` holds
+    for the observation and the command, checked on every plan of the check and on a robot at
+    rest on its goal (the goal is reached: not a standstill).
 
 A planner that hangs on an input cannot be interrupted from here; the check then hangs too.
 
@@ -63,13 +68,13 @@ import numpy as np
 from formulations.window import braking_command, dynamic_window
 
 from .errors import InputError
-from .protocol import Observation, PlanResult, PlanStatus
+from .protocol import Observation, PlanResult, PlanStatus, is_standstill
 from .robot import RobotLimits
 
 __all__ = ["PlannerConformanceError", "ConformanceReport", "RULES", "check_planner"]
 
 RULES: tuple[str, ...] = ("attributes", "result_types", "trajectory", "open_field", "boxed_in",
-                          "nan_input", "determinism", "reset")
+                          "nan_input", "determinism", "reset", "standstill")
 
 _WINDOW_TOL = 1e-6   # a solver's constraint tolerance (m/s, rad/s, m), far below any grid spacing
 _EQUAL_TOL = 1e-9    # equal results: identical up to the last few bits
@@ -150,6 +155,7 @@ class _Checker:
         self.planner = planner
         self.name = str(getattr(planner, "name", type(planner).__name__))
         self.robot = robot
+        self._standstill_claims = []   # (observation, result) of every plan, for the rule
 
     def fail(self, rule: str, detail: str):
         raise PlannerConformanceError(rule, self.name, detail)
@@ -191,7 +197,23 @@ class _Checker:
             self.fail(rule, f"plan() raised {type(exc).__name__}: {exc}")
         if not isinstance(result, PlanResult):
             self.fail("result_types", f"plan() returned {type(result).__name__}, not PlanResult")
+        self._standstill_claims.append((observation, result))
         return result
+
+    def standstill_rule(self) -> None:
+        # a robot at rest on its goal (reached, by the tolerance): no standstill to report
+        self.reset("standstill")
+        self.plan("standstill", Observation(state=[6.0, 0.0, 0.0, 0.0, 0.0], goal=[6.0, 0.0],
+                                            start=[1.0, -0.5], goal_tolerance=0.5))
+        for obs, result in self._standstill_claims:
+            if result.status is PlanStatus.STANDSTILL and not is_standstill(obs,
+                                                                             result.command):
+                self.fail("standstill", f"status 'standstill' with the command "
+                                        f"{np.asarray(result.command).tolist()} at the velocity "
+                                        f"{obs.velocity.tolist()}, "
+                                        f"{float(np.hypot(*(obs.pose[:2] - obs.goal))):.3g} m "
+                                        f"from the goal (tolerance {obs.goal_tolerance}): "
+                                        f"edwa_opt.protocol.is_standstill does not hold")
 
     def reset(self, rule: str) -> None:
         # ``rule`` is the rule being checked; a reset() that raises breaks the reset rule.
@@ -298,8 +320,9 @@ class _Checker:
             if not np.all(np.isfinite(cmd)):
                 self.fail("nan_input", f"plan() on NaN in {name} returned the command "
                                        f"{cmd.tolist()}; raise InputError or brake")
-            if getattr(result, "status", None) is PlanStatus.OK:
-                self.fail("nan_input", f"plan() on NaN in {name} returned status 'ok'; raise "
+            if getattr(result, "status", None) in (PlanStatus.OK, PlanStatus.STANDSTILL):
+                self.fail("nan_input", f"plan() on NaN in {name} returned status "
+                                       f"{result.status.value!r} (the planner's optimum); raise "
                                        f"InputError or return a non-ok status")
             v, w = base.velocity
             if not _in_window(cmd, dynamic_window(v, w, self.robot, self.planner.dt)):
@@ -381,6 +404,8 @@ def check_planner(planner, *, robot: RobotLimits | None = None) -> ConformanceRe
     passed.append("determinism")
     check.reset_rule(first)
     passed.append("reset")
+    check.standstill_rule()
+    passed.append("standstill")
     check.reset("reset")
     return ConformanceReport(planner=check.name, passed=tuple(passed), skipped=skipped,
                              horizon_steps=steps)

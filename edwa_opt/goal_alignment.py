@@ -24,7 +24,7 @@ from formulations.dynamics import rollout
 from formulations.window import clip_to_window
 
 from .errors import ConfigurationError
-from .protocol import Observation, PlanResult, PlanStatus
+from .protocol import Observation, PlanResult, PlanStatus, mark_standstill
 from .validation import require_number
 
 __all__ = ["GoalAlignmentConfig", "GoalAlignment"]
@@ -110,8 +110,8 @@ class GoalAlignment:
             omega = math.copysign(speed, err)
         cmd = clip_to_window((0.0, omega), obs.state[3], obs.state[4], self.robot, self.dt)
         traj = rollout(obs.pose, cmd[None], self.dt, 1)[0]
-        return PlanResult(command=cmd, status=PlanStatus.OK,
-                          message=f"at the goal: turning to its heading ({err:+.3f} rad left)",
-                          trajectory=traj, objective=math.nan,
-                          compute_time=time.perf_counter() - t0,
-                          info={"goal_alignment": True, "heading_error": err})
+        result = PlanResult(command=cmd, status=PlanStatus.OK,
+                            message=f"at the goal: turning to its heading ({err:+.3f} rad left)",
+                            trajectory=traj, objective=math.nan,
+                            info={"goal_alignment": True, "heading_error": err})
+        return mark_standstill(result, obs).with_compute_time(time.perf_counter() - t0)

@@ -44,6 +44,7 @@ __all__ = [
     "EYE_WINDOW",
     "EYE_PROMINENCE",
     "METRICS",
+    "longest_run",
     "EnergyModel",
     "omega_std",
     "xi",
@@ -571,6 +572,19 @@ def energy(log_or_v, omega=None, dt: float | None = None, *,
 
 _STATUS_KEYS = tuple(f"n_{s.value}" for s in PlanStatus)
 
+
+def longest_run(flags) -> int:
+    """Length of the longest run of consecutive True values in ``flags`` (0 when none).
+
+    Examples
+    --------
+    >>> longest_run([True, False, True, True, False])
+    2
+    """
+    f = np.concatenate(([False], np.asarray(flags, dtype=bool).reshape(-1), [False]))
+    edges = np.flatnonzero(np.diff(f.astype(np.int8)))   # starts and ends, alternating
+    return int((edges[1::2] - edges[::2]).max(initial=0))
+
 #: Every key of :func:`episode_metrics`, with its meaning and unit, in the order returned.
 METRICS: Mapping[str, str] = MappingProxyType({
     "scenario": "scenario name (str)",
@@ -583,6 +597,8 @@ METRICS: Mapping[str, str] = MappingProxyType({
     "planner_error": "the planner raised or returned a non-finite command (bool)",
     "stuck": "no progress by the simulator's stuck criterion, when one was given (bool)",
     "recoveries": "recovery behaviours a wrapper started (edwa_opt.recovery; int)",
+    "longest_standstill": "longest run of consecutive steps with planner status standstill "
+                          "(at rest short of the goal, edwa_opt.protocol.is_standstill), s",
     "steps": "control steps taken; the paper's running time when success (int)",
     "sim_time": "simulated time, steps·dt, s",
     "final_goal_distance": "distance from the final position to the goal, m",
@@ -744,6 +760,8 @@ def episode_metrics(log: "EpisodeLog | None" = None, *, states=None, commands=No
         "planner_error": log.outcome == "planner_error",
         "stuck": log.outcome == "stuck",
         "recoveries": len(getattr(log, "recoveries", ())),
+        "longest_standstill": longest_run(np.array(statuses) == PlanStatus.STANDSTILL.value)
+        * float(log.dt),
         "steps": int(n),
         "sim_time": float(n * log.dt),
         "final_goal_distance": float(np.hypot(*(log.states[-1, :2] - np.asarray(log.goal)))),

@@ -631,10 +631,25 @@ _ROBUST_REASONS = {
                                      "in place or dithering.",
     "recovery.trigger.progress": "Less than 0.05 m towards the goal in 3 s (a creep at "
                                  "1.7 cm/s or more is left alone).",
+    "recovery.standstill_time": _ISSUE + "\"a planner status for standstill\": 1 s (10 "
+                                "steps) of status standstill (the planner's optimum keeps the "
+                                "robot at rest short of the goal) starts a recovery, 3x sooner "
+                                "than the 3 s progress trigger; the planner has said it will "
+                                "not move, so there is nothing to wait for.",
     "recovery.infeasible_steps": "10 steps (1 s) without an admissible command also start a "
                                  "recovery.",
-    "recovery.rotate_angle": "A quarter turn towards the goal's side: new arcs for the window "
-                             "search, without turning back into the dead end.",
+    "recovery.rotate_angle": "At least a quarter turn: new arcs for the window search (see "
+                             "recovery.rotate_clearance for the side and for turning on).",
+    "recovery.rotate_clearance": _ISSUE + "1 m: the quarter turn goes to the side whose end "
+                                 "heading faces 1 m of clear straight path (the goal's side "
+                                 "when both or neither do) and turns on until the robot faces "
+                                 "one. Measured: dwa with a reversing robot nosed into the "
+                                 "classic fixture's pocket between the discs at (7, 9), "
+                                 "(8, 9), (8, 8), facing the goal; a quarter turn towards the "
+                                 "goal left it facing the pocket's wall, it circled there and "
+                                 "the episode ended stuck (v_min -0.5 and -0.2); with the "
+                                 "clearance it turns until it faces the way out and reaches "
+                                 "the goal (tests/edwa_opt/planners/test_reversing.py).",
     "recovery.rotate_speed": "1 rad/s, saturated to the robot's ω limit.",
     "recovery.backup_distance": "0.3 m: about a robot diameter out of a cup.",
     "recovery.backup_speed": "0.1 m/s: slow, because the robot cannot see behind it better "

@@ -16,7 +16,9 @@ from .errors import InputError
 from .robot import RobotLimits
 from .validation import require_in_workspace
 
-__all__ = ["PlanStatus", "Observation", "PlanResult", "Planner", "safe_braking_command"]
+__all__ = ["PlanStatus", "Observation", "PlanResult", "Planner", "safe_braking_command",
+           "STANDSTILL_SPEED", "STANDSTILL_TURN_RATE", "is_standstill", "standstill_status",
+           "mark_standstill"]
 
 
 class PlanStatus(str, enum.Enum):
@@ -24,6 +26,13 @@ class PlanStatus(str, enum.Enum):
 
     ``OK``
         The planner's own optimum.
+    ``STANDSTILL``
+        The planner's own optimum, but it keeps the robot at rest away from the goal (see
+        :func:`is_standstill`: the command and the measured velocity are both at rest, |v| ≤
+        :data:`STANDSTILL_SPEED` and |ω| ≤ :data:`STANDSTILL_TURN_RATE`, and the goal is not
+        reached). Issued instead of ``OK`` by every built-in planner, through
+        :func:`mark_standstill`; :class:`~edwa_opt.recovery.RecoveryPlanner` starts a recovery
+        after a standstill of ``RecoveryConfig.standstill_time``.
     ``FALLBACK``
         The optimisation did not give a usable answer; a still-valid earlier plan was reused.
     ``INFEASIBLE``
@@ -40,6 +49,16 @@ class PlanStatus(str, enum.Enum):
     INFEASIBLE = "infeasible"
     SOLVER_FAILURE = "solver_failure"
     RECOVERY = "recovery"
+    STANDSTILL = "standstill"
+
+
+#: |v| at or below which a command or the measured velocity counts as at rest, m/s: below
+#: the finest velocity grid of the presets (0.01 m/s) and the NMPC's solver tolerance, so a
+#: crawl the planner chose is never a standstill; 1 mm per second is not motion.
+STANDSTILL_SPEED = 1e-3
+#: |ω| at or below which a command or the measured velocity counts as not turning, rad/s
+#: (a turn in place, as the recovery's rotate or a goal alignment, is not a standstill).
+STANDSTILL_TURN_RATE = 1e-3
 
 
 def _array(name: str, value, shape: tuple) -> np.ndarray:
@@ -123,6 +142,11 @@ class Observation:
     walls : array_like, shape (m, 2, 2)
         Static line-segment walls ``[[ax, ay], [bx, by]]``, m (the scenario's walls, see
         :mod:`formulations.walls`); none by default, as on the paper's map.
+    goal_tolerance : float or None
+        Distance from the goal within which it counts as reached, m (≥ 0; the scenario's
+        ``goal_tolerance``, filled in by :func:`edwa_opt.simulator.observe`). Planners use it
+        only to tell a standstill at the goal from one short of it (:func:`is_standstill`);
+        None (unknown) is read as 0: any rest off the goal point is a standstill.
 
     Raises
     ------
@@ -141,9 +165,18 @@ class Observation:
     time: float = 0.0
     goal_heading: float | None = None
     walls: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 2)))
+    goal_tolerance: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
+        if self.goal_tolerance is not None:
+            tol = self.goal_tolerance
+            ok = isinstance(tol, numbers.Real) and not isinstance(tol, (bool, np.bool_)) \
+                and math.isfinite(float(tol)) and 0.0 <= float(tol) <= 1e6
+            if not ok:
+                raise InputError(f"goal_tolerance must be a distance in [0, 1e6] m or None, "
+                                 f"got {tol!r}")
+            set_(self, "goal_tolerance", float(tol))
         if self.goal_heading is not None:
             try:
                 set_(self, "goal_heading", float(self.goal_heading))
@@ -175,7 +208,8 @@ class Observation:
 
     @classmethod
     def from_arrays(cls, *, state, goal, start=None, centers=None, radii=None,
-                    velocities=None, time=0.0, walls=None) -> "Observation":
+                    velocities=None, time=0.0, walls=None,
+                    goal_tolerance=None) -> "Observation":
         """An observation from arrays of any common layout, for planners run outside
         :func:`edwa_opt.simulate` (another simulator, a robot's own loop).
 
@@ -201,6 +235,8 @@ class Observation:
             Seconds.
         walls : array_like, shape (m, 2, 2), optional
             Line-segment walls, m (none when omitted).
+        goal_tolerance : float, optional
+            Distance within which the goal counts as reached, m (see the class).
 
         Returns
         -------
@@ -241,7 +277,8 @@ class Observation:
         vel = None if velocities is None else _points("velocities", velocities, n)
         return cls(state=state, goal=goal, start=start, obstacle_centers=centers,
                    obstacle_radii=radii, obstacle_velocities=vel, time=time,
-                   walls=np.zeros((0, 2, 2)) if walls is None else walls)
+                   walls=np.zeros((0, 2, 2)) if walls is None else walls,
+                   goal_tolerance=goal_tolerance)
 
     @property
     def pose(self) -> np.ndarray:
@@ -272,6 +309,67 @@ def safe_braking_command(observation, limits, dt: float) -> np.ndarray:
     v = float(np.clip(np.nan_to_num(v, nan=0.0), limits.v_min, limits.v_max))
     w = float(np.clip(np.nan_to_num(w, nan=0.0), -limits.omega_max, limits.omega_max))
     return braking_command(v, w, limits, dt)
+
+
+def is_standstill(observation: Observation, command) -> bool:
+    """Whether ``command`` leaves the robot of ``observation`` standing still short of the goal.
+
+    All three must hold:
+
+    - the command is at rest: |v| ≤ :data:`STANDSTILL_SPEED` and |ω| ≤
+      :data:`STANDSTILL_TURN_RATE`;
+    - the robot is at rest too (its measured v and ω, ``observation.velocity``, within the
+      same bounds): a robot braking to a stop is still moving, and its stop is reported from
+      the next step on;
+    - the goal is not reached: the robot is farther than ``observation.goal_tolerance`` from
+      ``observation.goal`` (0 when the tolerance is None). Only the position counts: a robot
+      turning in place to a goal heading turns, so it is not at rest anyway.
+
+    Parameters
+    ----------
+    observation : Observation
+    command : array_like (2,)
+        ``[v, ω]`` the planner is about to return.
+
+    Returns
+    -------
+    bool
+    """
+    v, w = (float(c) for c in np.asarray(command, dtype=float).reshape(2))
+    v0, w0 = (float(c) for c in observation.state[3:5])
+    if not (abs(v) <= STANDSTILL_SPEED and abs(w) <= STANDSTILL_TURN_RATE
+            and abs(v0) <= STANDSTILL_SPEED and abs(w0) <= STANDSTILL_TURN_RATE):
+        return False
+    tolerance = observation.goal_tolerance or 0.0
+    return float(np.hypot(*(observation.state[:2] - observation.goal))) > tolerance
+
+
+def standstill_status(observation: Observation, command, status) -> PlanStatus:
+    """``status`` with the planner's own optimum (``OK`` or ``STANDSTILL``) re-judged by
+    :func:`is_standstill`; every other status (fallback, infeasible, solver failure,
+    recovery) is returned unchanged: it already says the command is not the optimum."""
+    status = PlanStatus(status)
+    if status not in (PlanStatus.OK, PlanStatus.STANDSTILL):
+        return status
+    return PlanStatus.STANDSTILL if is_standstill(observation, command) else PlanStatus.OK
+
+
+def mark_standstill(result: "PlanResult", observation: Observation) -> "PlanResult":
+    """``result`` with its status from :func:`standstill_status` (the one place every built-in
+    planner family sets ``STANDSTILL``); the message says so when it changes to it."""
+    status = standstill_status(observation, result.command, result.status)
+    if status is result.status:
+        return result
+    from dataclasses import replace
+
+    message = result.message
+    if result.status is PlanStatus.STANDSTILL and message.startswith("standstill "):
+        message = message.split(": ", 1)[1] if ": " in message else ""  # judged again: OK
+    if status is PlanStatus.STANDSTILL:
+        d = float(np.hypot(*(observation.state[:2] - observation.goal)))
+        message = f"standstill {d:.2f} m from the goal: {message}" if message else \
+            f"standstill {d:.2f} m from the goal"
+    return replace(result, status=status, message=message)
 
 
 @dataclass(frozen=True, slots=True)
@@ -338,8 +436,9 @@ class PlanResult:
 
     @property
     def success(self) -> bool:
-        """True when the command is the planner's own optimum (status OK)."""
-        return self.status is PlanStatus.OK
+        """True when the command is the planner's own optimum (status OK, or STANDSTILL: the
+        optimum keeps the robot at rest)."""
+        return self.status in (PlanStatus.OK, PlanStatus.STANDSTILL)
 
     def with_compute_time(self, seconds: float) -> "PlanResult":
         from dataclasses import replace

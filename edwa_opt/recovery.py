@@ -1,15 +1,23 @@
 """Recovery behaviours around any planner, in the manner of Nav2's recovery servers.
 
 :class:`RecoveryPlanner` wraps a planner. While the inner planner makes progress its results
-are passed through unchanged. When it does not -- the robot has not moved by the trigger's
-:class:`~edwa_opt.stuck.StuckCriterion` (a short window, well below the simulator's own stuck
-window), or the inner planner has reported no admissible command (``infeasible`` /
-``solver_failure``) for several steps in a row -- the wrapper runs the next recovery behaviour
-of its list, then hands control back:
+are passed through unchanged. When it does not -- the inner planner has reported
+``standstill`` (its optimum keeps the robot at rest short of the goal,
+:func:`edwa_opt.protocol.is_standstill`) at every step for ``standstill_time`` seconds, or the
+robot has not moved by the trigger's :class:`~edwa_opt.stuck.StuckCriterion` (a short window,
+well below the simulator's own stuck window; it also catches turning or dithering in place),
+or the inner planner has reported no admissible command (``infeasible`` / ``solver_failure``)
+for several steps in a row -- the wrapper runs the next recovery behaviour of its list, then
+hands control back:
 
 ``rotate``
-    Turn in place by ``rotate_angle`` towards the goal's side (new sensor views, and a new
-    heading from which the inner planner's arcs may be clear).
+    Turn in place by ``rotate_angle`` (new sensor views, and a new heading from which the
+    inner planner's arcs may be clear): towards the side whose end heading faces a straight
+    path of ``rotate_clearance`` clear of the observed obstacles (the goal's side when both
+    or neither do), and on, up to a full turn, while the heading reached still faces an
+    obstacle that close. A robot nosed into a dead end that faces the goal (the ``classic``
+    fixture's pocket between the discs at (7, 9), (8, 9), (8, 8)) turns until it faces the way
+    out instead of into the pocket's wall.
 ``back_up``
     Drive straight backwards by ``backup_distance`` at ``backup_speed``; only for a robot that
     can reverse (v_min < 0), and only while the straight backwards path is clear of the
@@ -86,6 +94,11 @@ class RecoveryConfig:
     trigger : StuckCriterion
         No progress by this criterion starts a recovery (default: less than 0.05 m moved and
         less than 0.05 m gained towards the goal in 3 s).
+    standstill_time : float or None
+        A standstill of the inner planner (status ``standstill`` at every step, see
+        :func:`edwa_opt.protocol.is_standstill`) lasting this long starts a recovery, s, in
+        (0, ``trigger.window``]: the planner says it will not move, so there is no need to wait
+        for the progress window. None: only the progress trigger.
     infeasible_steps : int
         Consecutive ``infeasible`` / ``solver_failure`` results of the inner planner that start
         a recovery too (≥ 1).
@@ -93,6 +106,12 @@ class RecoveryConfig:
         Angle turned by ``rotate``, rad, in (0, 2π].
     rotate_speed : float
         Angular speed requested by ``rotate``, rad/s (> 0; saturated to the robot's limits).
+    rotate_clearance : float
+        ``rotate`` turns towards the side whose heading after ``rotate_angle`` faces a straight
+        path of this length clear of the observed obstacles and walls by ``backup_margin``
+        (the goal's side when both or neither do), and, if the heading it reaches still faces
+        an obstacle closer than that, turns on until it does not (at most a full turn), m
+        (≥ 0). 0: a plain ``rotate_angle`` towards the goal's side.
     backup_distance, backup_speed : float
         Distance, m (> 0), and speed, m/s (> 0; saturated to |v_min|), of ``back_up``.
     backup_margin : float
@@ -111,12 +130,14 @@ class RecoveryConfig:
     behaviours: tuple = BEHAVIOURS
     trigger: StuckCriterion = field(
         default_factory=lambda: StuckCriterion(window=3.0, displacement=0.05, progress=0.05))
+    standstill_time: float | None = 1.0
     infeasible_steps: int = 10
     rotate_angle: float = math.pi / 2
     rotate_speed: float = 1.0
     backup_distance: float = 0.3
     backup_speed: float = 0.1
     backup_margin: float = 0.05
+    rotate_clearance: float = 1.0
     wait_time: float = 2.0
     max_cycles: int = 3
     deadline: StuckCriterion | None = None
@@ -130,12 +151,21 @@ class RecoveryConfig:
         object.__setattr__(self, "behaviours", names)
         if not isinstance(self.trigger, StuckCriterion):
             raise ConfigurationError(f"trigger must be a StuckCriterion, got {self.trigger!r}")
+        if self.standstill_time is not None:
+            require_number("standstill_time", self.standstill_time, lo=0.0, lo_open=True,
+                           hi=1e4)
+            if self.standstill_time > self.trigger.window:
+                raise ConfigurationError(
+                    f"standstill_time must be at most trigger.window ({self.trigger.window:g} "
+                    f"s): a standstill is a lack of progress the trigger would see anyway, so "
+                    f"its recovery comes sooner; got {self.standstill_time:g} s")
         require_int("infeasible_steps", self.infeasible_steps, lo=1)
         require_number("rotate_angle", self.rotate_angle, lo=0.0, lo_open=True, hi=2 * math.pi)
         require_number("rotate_speed", self.rotate_speed, lo=0.0, lo_open=True, hi=1e3)
         require_number("backup_distance", self.backup_distance, lo=0.0, lo_open=True, hi=1e3)
         require_number("backup_speed", self.backup_speed, lo=0.0, lo_open=True, hi=1e3)
         require_number("backup_margin", self.backup_margin, lo=0.0, hi=1e3)
+        require_number("rotate_clearance", self.rotate_clearance, lo=0.0, hi=1e3)
         require_number("wait_time", self.wait_time, lo=0.0, lo_open=True, hi=1e4)
         require_int("max_cycles", self.max_cycles, lo=1)
         if isinstance(self.deadline, Mapping):  # from plain data (config.json)
@@ -241,6 +271,7 @@ class RecoveryPlanner:
         self._recent = deque(maxlen=window_steps(c.deadline, self.dt) + 1
                              if c.deadline is not None else 1)
         self._bad = 0            # consecutive infeasible / solver-failure results
+        self._still = 0          # consecutive standstill results
         self._tried = 0          # behaviours started (over all cycles)
         self._active = None      # name of the running behaviour
         self._memo = {}          # its progress (angle turned, start position, steps)
@@ -265,12 +296,16 @@ class RecoveryPlanner:
             result = self.inner.plan(obs)
             bad = result.status in (PlanStatus.INFEASIBLE, PlanStatus.SOLVER_FAILURE)
             self._bad = self._bad + 1 if bad else 0
+            self._still = self._still + 1 if result.status is PlanStatus.STANDSTILL else 0
             if exhausted:
                 return result
             stuck = is_stuck(np.array(self._positions), obs.goal, self.dt, c.trigger) or (
                 self._early is not None
                 and is_stuck(np.array(self._since), obs.goal, self.dt, self._early))
-            if not (stuck or self._bad >= c.infeasible_steps or self._deadline_near(obs, result)):
+            still = c.standstill_time is not None \
+                and self._still * self.dt >= c.standstill_time - 1e-9
+            if not (stuck or still or self._bad >= c.infeasible_steps
+                    or self._deadline_near(obs, result)):
                 return result
             self._start_next(obs)
         while self._active is not None:
@@ -313,6 +348,7 @@ class RecoveryPlanner:
         self._positions.clear()
         self._since.clear()
         self._bad = 0
+        self._still = 0
 
     def _result(self, obs: Observation, command, t0: float, detail: str) -> PlanResult:
         cmd = clip_to_window(command, obs.state[3], obs.state[4], self.robot, self.dt)
@@ -323,19 +359,41 @@ class RecoveryPlanner:
                           info={"recovery": self._active, "recovery_step": self._memo["steps"],
                                 "recoveries": self._tried})
 
-    def _backwards_clear(self, obs: Observation, speed: float, distance: float) -> bool:
+    def _straight_clear(self, obs: Observation, heading: float, distance: float,
+                        forward: bool = True) -> bool:
+        """Whether driving straight from the current position along ``heading`` (forwards,
+        or backwards) for ``distance`` metres keeps ``backup_margin`` from the observed
+        obstacles and walls (and the wrapper's own), in closed form."""
         if distance <= 0:
             return True
-        cmd = [[-speed, 0.0]]
+        pose = np.array([obs.pose[0], obs.pose[1], heading])
+        cmd = [[1.0 if forward else -1.0, 0.0]]
         gap = math.inf
         if obs.n_obstacles:
-            gap = float(arc_clearance(obs.pose, cmd, distance / speed, obs.obstacle_centers,
+            gap = float(arc_clearance(pose, cmd, distance, obs.obstacle_centers,
                                       obs.obstacle_radii, self.robot.radius)[0].min())
         walls = self.walls if not obs.n_walls else np.concatenate((self.walls, obs.walls))
         if len(walls):
-            gap = min(gap, float(arc_segment_clearance(obs.pose, cmd, distance / speed,
-                                                       walls, self.robot.radius)[0].min()))
+            gap = min(gap, float(arc_segment_clearance(pose, cmd, distance, walls,
+                                                       self.robot.radius)[0].min()))
         return gap >= self.recovery.backup_margin
+
+    def _backwards_clear(self, obs: Observation, speed: float, distance: float) -> bool:
+        return self._straight_clear(obs, float(obs.pose[2]), distance, forward=False)
+
+    def _rotate_direction(self, obs: Observation) -> float:
+        """+1 (counter-clockwise) or -1: towards the side whose heading after ``rotate_angle``
+        faces a clear straight path of ``rotate_clearance``; the goal's side when both or
+        neither do."""
+        c, th = self.recovery, float(obs.pose[2])
+        to_goal = obs.goal - obs.pose[:2]
+        err = float(wrap_angle(math.atan2(to_goal[1], to_goal[0]) - th))
+        goal_side = 1.0 if err >= 0 else -1.0
+        if c.rotate_clearance <= 0:
+            return goal_side
+        clear = [self._straight_clear(obs, th + s * c.rotate_angle, c.rotate_clearance)
+                 for s in (goal_side, -goal_side)]
+        return -goal_side if clear[1] and not clear[0] else goal_side
 
     def _step(self, obs: Observation, t0: float) -> PlanResult | None:
         """One step of the active behaviour, or None when it has finished (or is skipped)."""
@@ -347,19 +405,24 @@ class RecoveryPlanner:
             m["turned"] += abs(float(wrap_angle(th - m["theta"])))
             m["theta"] = th
             if "direction" not in m:
-                to_goal = obs.goal - obs.pose[:2]
-                err = float(wrap_angle(math.atan2(to_goal[1], to_goal[0]) - th))
-                m["direction"] = 1.0 if err >= 0 else -1.0
+                m["direction"] = self._rotate_direction(obs)
+                m["angle"] = c.rotate_angle
             speed = min(c.rotate_speed, self.robot.omega_max)
+            if (m["turned"] >= m["angle"] and m["angle"] < 2 * math.pi
+                    and not self._straight_clear(obs, th, c.rotate_clearance)):
+                # still facing an obstacle: turn on (by the braking angle's worth), up to a
+                # full turn, until the straight path ahead is clear
+                m["angle"] = min(2 * math.pi, m["turned"] + speed**2 / self.robot.angular_accel
+                                 + speed * dt)
             # the remaining angle at the speed, plus the time to speed up and down, twice over
-            cap = 2 * (c.rotate_angle / speed + 2 * speed / self.robot.angular_accel) / dt + 10
-            if m["turned"] >= c.rotate_angle or m["steps"] > cap:
+            cap = 2 * (2 * math.pi / speed + 2 * speed / self.robot.angular_accel) / dt + 10
+            if m["turned"] >= m["angle"] or m["steps"] > cap:
                 return None
-            remaining = c.rotate_angle - m["turned"]
+            remaining = m["angle"] - m["turned"]
             # slow down so as not to overshoot: ω² ≤ 2·δ·(remaining angle)
             omega = min(speed, math.sqrt(2 * self.robot.angular_accel * remaining))
             return self._result(obs, (0.0, m["direction"] * omega), t0,
-                                f"{m['turned']:.2f} of {c.rotate_angle:.2f} rad")
+                                f"{m['turned']:.2f} of {m['angle']:.2f} rad")
         if self._active == "back_up":
             speed = min(c.backup_speed, -self.robot.v_min)
             travelled = float(np.hypot(*(obs.pose[:2] - m["start"])))

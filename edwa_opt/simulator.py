@@ -149,7 +149,8 @@ def observe(scenario: Scenario, state: np.ndarray, t: float) -> Observation:
     return Observation(state=state, goal=scenario.goal, start=scenario.start[:2],
                        obstacle_centers=centers[0], obstacle_radii=scenario.obstacles.radii,
                        obstacle_velocities=velocities[0], time=t,
-                       goal_heading=scenario.goal_heading, walls=scenario.wall_array)
+                       goal_heading=scenario.goal_heading, walls=scenario.wall_array,
+                       goal_tolerance=scenario.goal_tolerance)
 
 
 def swept_clearance(pose, command, t0: float, dt: float, scenario: Scenario,

@@ -13,7 +13,7 @@ from formulations.grid_paths import (cumulative_length, point_at_length, project
                                      segments_free)
 
 from ..errors import ConfigurationError, PathPlanningError
-from ..protocol import Observation, PlanResult, PlanStatus
+from ..protocol import Observation, PlanResult, PlanStatus, mark_standstill
 from ..robot import RobotLimits
 from ..validation import require_choice, require_int, require_number
 from .global_path import GlobalPlanner
@@ -304,4 +304,6 @@ class PathFollowingPlanner:
         result = self.local.plan(local_obs)
         self._infeasible = self._infeasible + 1 if result.status in _NO_COMMAND else 0
         info = {**result.info, "subgoal": local_obs.goal.tolist(), "replanned": reason or ""}
-        return replace(result, info=info)
+        # the local planner judged a standstill against the carrot; the follower's is the
+        # episode's goal (with its tolerance): passed on, judged again
+        return mark_standstill(replace(result, info=info), observation)

@@ -172,4 +172,5 @@ class SensorObserver:
         return Observation(state=state, goal=scenario.goal, start=scenario.start[:2],
                            obstacle_centers=pts,
                            obstacle_radii=np.full(len(pts), self.sensor.point_radius),
-                           obstacle_velocities=vel, time=t)
+                           obstacle_velocities=vel, time=t,
+                           goal_tolerance=scenario.goal_tolerance)

@@ -16,7 +16,7 @@ from formulations.window import clip_to_window
 
 from ..config_io import config_view
 from ..errors import ConfigurationError
-from ..protocol import Observation, PlanResult, PlanStatus
+from ..protocol import Observation, PlanResult, PlanStatus, mark_standstill
 from ..robot import RobotLimits
 from ..validation import require_valid_observation, require_int, require_number
 
@@ -105,6 +105,7 @@ class GoalSeekingPlanner:
         terms = trajectory_terms(traj, cmd, float(gaps.min(initial=np.inf)), observation.goal,
                                  observation.start, self.robot.v_max, self.config.objective,
                                  v_min=self.robot.v_min)
-        return PlanResult(command=cmd, status=PlanStatus.OK, message="proportional control",
-                          trajectory=traj, objective=-abs(err), terms=terms,
-                          compute_time=time.perf_counter() - t0, config=self._config_view)
+        result = PlanResult(command=cmd, status=PlanStatus.OK, message="proportional control",
+                            trajectory=traj, objective=-abs(err), terms=terms,
+                            config=self._config_view)
+        return mark_standstill(result, observation).with_compute_time(time.perf_counter() - t0)

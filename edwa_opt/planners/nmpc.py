@@ -36,7 +36,7 @@ from formulations.window import braking_command, clip_to_window, dynamic_window
 from ..config_io import config_view
 from ..errors import ConfigurationError
 from ..presets import SEEDINGS, SearchGrid
-from ..protocol import Observation, PlanResult, PlanStatus
+from ..protocol import Observation, PlanResult, PlanStatus, mark_standstill
 from ..robot import RobotLimits
 from ..validation import require_bool, require_choice, require_valid_observation
 
@@ -161,7 +161,9 @@ class NmpcPlanner:
     better is known: the previous plan if it is still clear by the margin (``fallback``), or
     braking if braking keeps more clearance than the plan (``infeasible``) -- unless the plan
     restores the margin (never closer than the robot is now, clear by the margin at its end),
-    which is preferred to standing still next to the obstacle.
+    which is preferred to standing still next to the obstacle. A plan of the solver's own
+    (``ok``) whose first command keeps the robot at rest short of the goal is reported as
+    ``standstill`` (:func:`edwa_opt.protocol.is_standstill`).
 
     The result's ``terms`` are the shared cost terms (:data:`formulations.costs.TERM_KEYS`) of
     the returned plan, whichever it is; ``n_iterations`` counts the solver iterations of every
@@ -381,13 +383,14 @@ class NmpcPlanner:
             # solve): evaluated when first read, from this step's w and p.
             program, w = self.program, sol.w
             terms = LazyMapping(lambda: program.terms(w, p))
-            return PlanResult(
+            result = PlanResult(
                 command=command, status=PlanStatus.OK, message=message,
-                trajectory=sol.poses, objective=-sol.cost, terms=terms,
-                **counts, compute_time=time.perf_counter() - t0,
+                trajectory=sol.poses, objective=-sol.cost, terms=terms, **counts,
                 info={**info, "commands": sol.commands,
                       "cost_parts": LazyMapping(lambda: program.cost_parts(w, p, terms))},
                 config=self._config_view)
+            # the optimum may keep the robot at rest short of the goal: status standstill
+            return mark_standstill(result, obs).with_compute_time(time.perf_counter() - t0)
         return self._fallback(obs, p, attempts, counts, info, t0)
 
     def _grid_check(self, obs, p, attempts):
@@ -461,13 +464,13 @@ class NmpcPlanner:
                 "solve_kind": "guarded_iterate",
                 "clearance": sol.clearance, "slack": sol.slack,
                 "max_violation": sol.max_violation, **culling, "commands": commands}
-        return PlanResult(
+        result = PlanResult(
             command=command, status=PlanStatus.OK,
             message=f"guarded iterate ({sol.iterations} SQP iteration(s), {sol.status}); "
                     "its rollout meets every constraint",
             trajectory=poses, objective=-sol.cost, terms=terms, n_samples=0,
-            n_iterations=sol.iterations, compute_time=time.perf_counter() - t0,
-            info=info, config=self._config_view), ""
+            n_iterations=sol.iterations, info=info, config=self._config_view)
+        return mark_standstill(result, obs).with_compute_time(time.perf_counter() - t0), ""
 
     def _guesses(self, obs: Observation, p, shifted=None):
         """Initial guesses to try in order, as (label, () -> (w0, lam_x0, lam_g0)); each is

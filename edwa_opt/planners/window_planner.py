@@ -28,7 +28,8 @@ from formulations.walls import end_wall_clearance
 
 from ..config_io import config_view
 from ..errors import ConfigurationError
-from ..protocol import Observation, PlanResult, PlanStatus, safe_braking_command
+from ..protocol import (Observation, PlanResult, PlanStatus, mark_standstill,
+                        safe_braking_command)
 from ..robot import RobotLimits
 from ..validation import require_valid_observation
 
@@ -87,7 +88,8 @@ def _warm_compiled_search() -> None:
 class WindowSearchPlanner:
     """DWA / EDWA: each step, the admissible maximiser of G over a grid of V_c ∩ V_d.
 
-    Status ``ok`` when some sample is admissible; ``infeasible`` with the hardest braking
+    Status ``ok`` when some sample is admissible (``standstill`` when that sample keeps the
+    robot at rest short of the goal, :func:`edwa_opt.protocol.is_standstill`); ``infeasible`` with the hardest braking
     command inside V_c ∩ V_d when none is; ``solver_failure`` with the same braking command if
     the arithmetic fails (it should not). ``n_samples`` is the number of samples scored
     (``n_iterations`` is 0: there is no iterative solver). ``terms`` are the raw terms
@@ -165,10 +167,12 @@ class WindowSearchPlanner:
                 why += f", {n_nan} have a non-finite score"
             message = f"no admissible sample out of {n} ({why}): braking"
         terms = {key: float(res.terms[key][index]) for key in TERM_KEYS}
-        return PlanResult(command=res.command, status=status, message=message,
-                          trajectory=res.trajectory, objective=res.objective, terms=terms,
-                          n_samples=n, n_iterations=0, compute_time=time.perf_counter() - t0,
-                          info={"search": res}, config=self._config_view)
+        result = PlanResult(command=res.command, status=status, message=message,
+                            trajectory=res.trajectory, objective=res.objective, terms=terms,
+                            n_samples=n, n_iterations=0, info={"search": res},
+                            config=self._config_view)
+        # the best sample may keep the robot at rest short of the goal: status standstill
+        return mark_standstill(result, observation).with_compute_time(time.perf_counter() - t0)
 
     def _brake(self, observation: Observation, status: PlanStatus, message: str,
                t0: float) -> PlanResult:

@@ -182,6 +182,26 @@ class OkOnNan(_Wrapper):
         return super().plan(observation)
 
 
+class ClaimsStandstill(_Wrapper):
+    """Reports every plan near an obstacle as a standstill, moving or not."""
+
+    def plan(self, observation):
+        result = super().plan(observation)
+        if observation.n_obstacles and result.status is PlanStatus.OK:
+            return dataclasses.replace(result, status=PlanStatus.STANDSTILL)
+        return result
+
+
+class StandstillOnTheGoal(_Wrapper):
+    """Reports a rest on the goal (reached) as a standstill."""
+
+    def plan(self, observation):
+        result = super().plan(observation)
+        if not np.any(observation.velocity) and result.status is PlanStatus.OK:
+            return dataclasses.replace(result, command=[0.0, 0.0], status=PlanStatus.STANDSTILL)
+        return result
+
+
 class Noisy(_Wrapper):
     def __init__(self):
         super().__init__()
@@ -257,6 +277,8 @@ BROKEN = [
     (ForgetsOneStep, "reset", "reset() twice"),
     (ResetToggles, "determinism", "equal observations"),
     (ResetRaises, "reset", "reset() raised RuntimeError"),
+    (ClaimsStandstill, "standstill", "is_standstill does not hold"),
+    (StandstillOnTheGoal, "standstill", "0 m from the goal"),
 ]
 
 

@@ -91,7 +91,7 @@ def test_walls_are_a_read_only_copy_and_reach_the_planner_from_the_scenario():
 
 def test_plan_status_values():
     assert [s.value for s in PlanStatus] == ["ok", "fallback", "infeasible", "solver_failure",
-                                            "recovery"]
+                                            "recovery", "standstill"]
     assert PlanStatus("infeasible") is PlanStatus.INFEASIBLE
     assert PlanStatus.OK == "ok"
 
@@ -294,3 +294,60 @@ def test_observation_fault_sees_what_validation_did_not():
     object.__setattr__(obs, "obstacle_centers", np.array([[3.0, 3.0]]))
     object.__setattr__(obs, "obstacle_radii", np.array([0.0]))
     assert "obstacle_radii has entries <= 0" in observation_fault(obs)
+
+
+# ---------------------------------------------------------------- standstill (issue 12)
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+from edwa_opt.protocol import (STANDSTILL_SPEED, STANDSTILL_TURN_RATE, is_standstill,  # noqa: E402
+                               mark_standstill, standstill_status)
+
+_speed = st.one_of(st.just(0.0), st.floats(-2e-3, 2e-3), st.floats(-1.0, 1.0))
+
+
+@settings(max_examples=200, deadline=None)
+@given(v=_speed, w=_speed, v0=_speed, w0=_speed, x=st.floats(-3.0, 3.0),
+       tol=st.one_of(st.none(), st.floats(0.0, 2.0)))
+def test_is_standstill_is_its_definition(v, w, v0, w0, x, tol):
+    """At rest (command and measured velocity within the bounds) and farther from the goal
+    than its tolerance (0 when unknown): nothing else counts."""
+    obs = _obs(state=[x, 0.0, 0.3, v0, w0], goal=[0.0, 0.0], goal_tolerance=tol)
+    at_rest = max(abs(v), abs(v0)) <= STANDSTILL_SPEED and max(abs(w), abs(w0)) \
+        <= STANDSTILL_TURN_RATE
+    assert is_standstill(obs, [v, w]) == (at_rest and abs(x) > (tol or 0.0))
+
+
+def test_standstill_status_rejudges_only_the_planners_own_optimum():
+    still = _obs(state=[1.0, 0.0, 0.0, 0.0, 0.0], goal=[5.0, 0.0], goal_tolerance=0.5)
+    reached = _obs(state=[5.2, 0.0, 0.0, 0.0, 0.0], goal=[5.0, 0.0], goal_tolerance=0.5)
+    for status in (PlanStatus.OK, PlanStatus.STANDSTILL):
+        assert standstill_status(still, [0.0, 0.0], status) is PlanStatus.STANDSTILL
+        assert standstill_status(reached, [0.0, 0.0], status) is PlanStatus.OK
+        assert standstill_status(still, [0.02, 0.0], status) is PlanStatus.OK
+    for status in (PlanStatus.FALLBACK, PlanStatus.INFEASIBLE, PlanStatus.SOLVER_FAILURE,
+                   PlanStatus.RECOVERY):
+        assert standstill_status(still, [0.0, 0.0], status) is status
+    r = PlanResult(command=[0.0, 0.0], status=PlanStatus.OK, message="best of 3")
+    marked = mark_standstill(r, still)
+    assert marked.status is PlanStatus.STANDSTILL and marked.success
+    assert marked.message == "standstill 4.00 m from the goal: best of 3"
+    again = mark_standstill(marked, reached)   # judged again (a path follower's goal)
+    assert again.status is PlanStatus.OK and again.message == "best of 3"
+    assert mark_standstill(r, reached) is r
+
+
+@pytest.mark.parametrize("tol", [-0.1, math.nan, math.inf, True, "0.5"])
+def test_goal_tolerance_is_validated(tol):
+    with pytest.raises(InputError, match="goal_tolerance must be a distance"):
+        _obs(goal_tolerance=tol)
+
+
+def test_the_simulator_observes_the_scenarios_goal_tolerance():
+    from edwa_opt import get_fixture
+    from edwa_opt.simulator import observe
+
+    scenario = get_fixture("classic")
+    obs = observe(scenario, scenario.start_state, 0.0)
+    assert obs.goal_tolerance == scenario.goal_tolerance
+    assert Observation.from_arrays(state=[0, 0, 0], goal=[1, 1],
+                                   goal_tolerance=0.2).goal_tolerance == 0.2

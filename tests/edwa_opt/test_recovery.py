@@ -113,6 +113,10 @@ def test_wait_and_replan_report_what_ran():
     (dict(rotate_angle=7.0), "rotate_angle"),
     (dict(backup_speed=0.0), "backup_speed"),
     (dict(max_cycles=0), "max_cycles"),
+    (dict(standstill_time=0.0), "standstill_time must be in"),
+    (dict(standstill_time=3.5), "standstill_time must be at most trigger.window"),
+    (dict(standstill_time=2.0, trigger=StuckCriterion(window=1.5)), "at most trigger.window"),
+    (dict(rotate_clearance=-1.0), "rotate_clearance"),
 ])
 def test_bad_configs_name_the_field(kwargs, match):
     with pytest.raises(ConfigurationError, match=match):
@@ -232,3 +236,85 @@ def test_an_orbit_without_progress_is_caught_by_half_the_deadline():
     log = simulate(wrapped, _OPEN, stuck=deadline)
     assert log.recoveries[0][1] == "wait"
     assert 10.0 <= log.recoveries[0][0] <= 10.0 + 0.2      # half of the 20 s window
+
+
+# ---------------------------------------------------------------- standstill trigger, rotate side
+def test_a_standstill_starts_a_recovery_sooner_than_the_progress_window():
+    """The issue's standstill: a reversing robot under the affine velocity rule stops on
+    paper_scene_1 (status standstill from then on). With standstill_time = 1 s the recovery
+    starts at the 10th consecutive standstill step; with the progress trigger alone (3 s of no
+    progress) later."""
+    from edwa_opt.presets import get_preset
+
+    robot = get_preset("printed-values").robot.replace(v_min=-0.5)
+    firsts = {}
+    for still in (1.0, None):
+        wrapped = RecoveryPlanner(make_planner("dwa", robot, "printed-values"),
+                                  RecoveryConfig(standstill_time=still, max_cycles=1))
+        log = simulate(wrapped, get_fixture("paper_scene_1"), max_steps=110)
+        s = log.statuses
+        k = s.index("standstill")
+        firsts[still] = s.index("recovery")
+        assert all(x == "standstill" for x in s[k:firsts[still]])
+    assert firsts[1.0] == k + 9       # steps k … k+8 standstill, the 10th starts the rotate
+    assert firsts[None] > firsts[1.0]
+
+
+class _Resting:
+    """An inner planner whose optimum is always to stop, as hard as V_c ∩ V_d allows (a
+    standstill by the protocol once at rest)."""
+
+    name, dt = "resting", 0.1
+
+    def __init__(self, robot):
+        self.robot = robot
+
+    def reset(self, observation=None):
+        pass
+
+    def plan(self, observation):
+        from edwa_opt.protocol import PlanResult, PlanStatus, mark_standstill
+        from formulations.window import clip_to_window
+
+        cmd = clip_to_window((0.0, 0.0), *observation.velocity, self.robot, self.dt)
+        return mark_standstill(PlanResult(command=cmd, status=PlanStatus.OK,
+                                          trajectory=observation.pose[None]), observation)
+
+
+def _rotate_once(discs, clearance):
+    from formulations.ray_casting import ray_cast_circles
+
+    robot = _robot(0.0)
+    scene = Scenario("pocket", (-4, 6, -4, 5), (0.0, 0.0, 0.0), (4.0, 0.0),
+                     obstacles=[StaticObstacle(c, 0.1) for c in discs], max_steps=60,
+                     goal_tolerance=0.3)
+    config = RecoveryConfig(behaviours=("rotate",), max_cycles=1, rotate_clearance=clearance,
+                            trigger=StuckCriterion(window=1.0))
+    wrapped = RecoveryPlanner(_Resting(robot), config)
+    log = simulate(wrapped, scene, robot)
+    assert wrapped.history[0][1] == "rotate" and log.n_violations == 0
+    heading = float(log.states[-1, 2])
+    # the free straight path ahead, by ray casting against the discs grown by the robot's
+    # radius and the margin (independent of the wrapper's closed-form arc clearance)
+    free = ray_cast_circles(log.states[-1, :2], [[np.cos(heading), np.sin(heading)]],
+                            np.array(discs), np.full(len(discs), 0.1 + robot.radius
+                                                     + config.backup_margin))[0]
+    return heading, free
+
+
+def test_rotate_turns_to_the_side_that_faces_a_clear_path():
+    # discs ahead and on the left (the goal's side, err = 0 -> counter-clockwise): open to
+    # the right
+    discs = [(0.55, y) for y in (-0.3, 0.0, 0.3)] + [(x, 0.55) for x in (-0.6, -0.3, 0.0, 0.3)]
+    heading, free = _rotate_once(discs, clearance=1.0)
+    assert heading == pytest.approx(-np.pi / 2, abs=0.1) and free >= 1.0
+    heading, free = _rotate_once(discs, clearance=0.0)        # the plain quarter turn
+    assert heading == pytest.approx(np.pi / 2, abs=0.1) and free < 1.0
+
+
+def test_rotate_turns_on_until_a_dead_end_is_behind():
+    # a cup open only behind: both quarter turns face a disc, the rotate goes on
+    discs = [(0.55, y) for y in (-0.3, 0.0, 0.3)] + [(x, s * 0.55) for x in (-0.6, -0.3, 0.0, 0.3)
+                                                     for s in (-1, 1)]
+    heading, free = _rotate_once(discs, clearance=1.0)
+    assert free >= 1.0 and abs(np.cos(heading)) > 0.5 and np.cos(heading) < 0

@@ -144,3 +144,14 @@ def test_line_of_sight_carrot_waits_at_a_corner():
         f.reset(None)
     np.testing.assert_allclose(plain.local_observation(obs).goal,
                                sight.local_observation(obs).goal)
+
+
+def test_the_follower_judges_a_standstill_against_the_episodes_goal(scripted_planner):
+    """The local planner sees the carrot; the follower passes its standstill status on,
+    judged again against the episode's goal and tolerance (edwa_opt.protocol.is_standstill)."""
+    exp = room(sensor=None, stall_time=100.0)
+    res = navigate(scripted_planner([[0.0, 0.0]], dt=0.1), exp, max_steps=5)
+    assert set(res.log.statuses) == {"standstill"}         # at rest, the goal far away
+    moving = scripted_planner([[0.3, 0.0]], dt=0.1, status=PlanStatus.STANDSTILL)
+    res = navigate(moving, exp, max_steps=5)
+    assert set(res.log.statuses) == {"ok"}                 # a wrong claim is corrected

@@ -1,64 +1,88 @@
 """Reversing robots (issue 12, item 1): with ``velocity_rule="forward"`` a robot that can drive
-backwards (v_min = -0.5 m/s) reaches the goal wherever the forward-only robot does. Measured at
-the ``printed-values`` preset, where nothing else (recovery, goal approach) is in the loop."""
+backwards (v_min = -0.5 m/s) reaches the goal wherever the forward-only robot does: the matrix
+planner × {forward-only, reversing} × the five fixtures, under ``printed-values`` (nothing else
+in the loop: no recovery, no goal approach) and under ``robust`` (the user's default: recovery,
+goal approach, constant-velocity prediction and the preset's stuck outcome)."""
 
 from __future__ import annotations
 
 import pytest
 
-from edwa_opt import get_fixture, make_planner, simulate
+from edwa_opt import FIXTURES, get_fixture, make_planner, simulate
 from edwa_opt.presets import get_preset
 
-FIXTURES = ("classic", "paper_scene_1", "paper_scene_2")
-PRESET = "printed-values"
-FORWARD = get_preset(PRESET).robot   # the robot the preset is for
+PRESETS = ("printed-values", "robust")
+# (preset, fixture): robust on all five fixtures; printed-values on the three scenes the paper
+# presets are for. Its static snapshot of the program scenes' moving obstacles ends the
+# forward-only robot's own episodes in contact (dwa, edwa, edwa-error on program_scene_1),
+# which says nothing about reversing (README, "Robustness": prediction is robust's fix).
+MATRIX = [("robust", f) for f in sorted(FIXTURES)] + \
+    [("printed-values", f) for f in ("classic", "paper_scene_1", "paper_scene_2")]
+FORWARD = get_preset("printed-values").robot   # the robot both presets are for
 REVERSING = FORWARD.replace(v_min=-0.5)
+assert get_preset("robust").robot == FORWARD
 
 
-def _outcomes(planner: str, fixture: str):
-    scenario = get_fixture(fixture)
-    out = {}
-    for label, robot in (("forward", FORWARD), ("reversing", REVERSING)):
-        log = simulate(make_planner(planner, robot, PRESET, velocity_rule="forward"), scenario)
-        assert log.n_violations == 0
-        out[label] = log
-    return out
+def _run(planner: str, fixture: str, preset: str, robot):
+    log = simulate(make_planner(planner, robot, preset, velocity_rule="forward"),
+                   get_fixture(fixture), stuck=get_preset(preset).simulation.stuck)
+    assert log.n_violations == 0
+    return log
 
 
-def _check(planner: str, fixture: str) -> None:
-    logs = _outcomes(planner, fixture)
-    if logs["forward"].success:
-        assert logs["reversing"].success, logs["reversing"].message
-    assert logs["reversing"].outcome != "collision"
+def _check(planner: str, fixture: str, preset: str) -> None:
+    forward = _run(planner, fixture, preset, FORWARD)
+    reversing = _run(planner, fixture, preset, REVERSING)
+    if forward.success:
+        assert reversing.success, reversing.message
+    assert reversing.outcome != "collision"
 
 
-@pytest.mark.parametrize("fixture", FIXTURES)
-@pytest.mark.parametrize("planner", ["dwa", "edwa-error"])
-def test_window_search_reversing_reaches_goal(planner, fixture):
-    _check(planner, fixture)
+@pytest.mark.parametrize("preset, fixture", MATRIX)
+@pytest.mark.parametrize("planner", ["dwa", "edwa-error", "edwa"])
+def test_window_search_reversing_reaches_goal(planner, fixture, preset):
+    _check(planner, fixture, preset)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("fixture", FIXTURES)
-def test_nmpc_reversing_reaches_goal(fixture):
-    _check("nmpc", fixture)
+@pytest.mark.parametrize("preset, fixture", MATRIX)
+def test_nmpc_reversing_reaches_goal(fixture, preset):
+    _check("nmpc", fixture, preset)
+
+
+@pytest.mark.parametrize("v_min", [-0.5, -0.2])
+def test_robust_dwa_reverses_out_of_the_classic_pocket(v_min):
+    """The case that failed under robust: dwa's reversing robot noses into the pocket between
+    the discs at (7, 9), (8, 9), (8, 8), which faces the goal. A quarter turn towards the
+    goal's side left it facing the pocket's wall, where it circled until the episode ended
+    stuck; the rotate now turns until it faces a clear path (RecoveryConfig.rotate_clearance)
+    and the robot leaves the pocket the way it came."""
+    log = _run("dwa", "classic", "robust", FORWARD.replace(v_min=v_min))
+    assert log.success, log.message
+    assert [b for _, b in log.recoveries][:1] == ["rotate"]
+    t = log.recoveries[0][0]
+    assert abs(log.states[int(round(t / log.dt)), 0] - 7.5) < 0.3      # inside the pocket
 
 
 def test_forward_only_robot_unchanged_by_the_rule():
     """v_min = 0: the forward rule is eq. 8, so the episode is the paper preset's, step for
     step."""
     scenario = get_fixture("paper_scene_1")
-    a = simulate(make_planner("dwa", FORWARD, PRESET), scenario)
-    b = simulate(make_planner("dwa", FORWARD, PRESET, velocity_rule="forward"), scenario)
+    a = simulate(make_planner("dwa", FORWARD, "printed-values"), scenario)
+    b = simulate(make_planner("dwa", FORWARD, "printed-values", velocity_rule="forward"),
+                 scenario)
     assert a.outcome == b.outcome and a.n_steps == b.n_steps
     assert (a.states == b.states).all()
 
 
 def test_affine_rule_stands_still_when_reversing():
     """The failure the rule fixes: under the affine rule and eq. 12's sum normalisation the
-    reversing dwa robot does not reach paper_scene_1's goal, which the forward rule reaches."""
+    reversing dwa robot does not reach paper_scene_1's goal, which the forward rule reaches;
+    it says so (status standstill, tests/edwa_opt/planners/test_standstill.py)."""
     scenario = get_fixture("paper_scene_1")
-    affine = simulate(make_planner("dwa", REVERSING, PRESET), scenario, max_steps=400)
-    forward = simulate(make_planner("dwa", REVERSING, PRESET, velocity_rule="forward"), scenario,
-                       max_steps=400)
+    affine = simulate(make_planner("dwa", REVERSING, "printed-values"), scenario,
+                      max_steps=400)
+    forward = simulate(make_planner("dwa", REVERSING, "printed-values", velocity_rule="forward"),
+                       scenario, max_steps=400)
     assert not affine.success and forward.success
+    assert affine.statuses[-1] == "standstill"
