@@ -300,7 +300,8 @@ def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: in
         "cpu_p95_ms": float(np.percentile(cpu_ms, 95)),
         "solve_median_ms": float(np.nanmedian(solve) * 1e3),
         "iter_median": float(np.median(iters)), "iter_p95": float(np.percentile(iters, 95)),
-        "iter_max": int(np.max(iters)), "not_converged": len(statuses) - count["ok"],
+        "iter_max": int(np.max(iters)),
+        "not_converged": len(statuses) - count["ok"] - count["standstill"],
         "fallbacks": count["fallback"], "solver_failures": count["solver_failure"],
         "construction_s": construction, "compile_s": compile_time,
     }

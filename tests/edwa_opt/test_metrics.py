@@ -538,3 +538,25 @@ def test_back_off_rejects_malformed_input():
         back_off(_poses([0.0, 1.0]), times=[0.0])
     with pytest.raises(ConfigurationError, match="tolerance"):
         back_off(_poses([0.0, 1.0]), tolerance=-1.0)
+
+
+def test_longest_standstill_is_the_longest_run_of_standstill_steps(make_log):
+    from edwa_opt.metrics import longest_run
+
+    statuses = ["ok"] * 3 + ["standstill"] * 4 + ["recovery"] * 2 + ["standstill"] * 6 + ["ok"]
+    log = make_log(np.zeros((len(statuses), 2)), dt=0.1, statuses=statuses)
+    row = episode_metrics(log)
+    assert row["longest_standstill"] == pytest.approx(0.6) and row["n_standstill"] == 10
+    assert longest_run([]) == 0 and longest_run([False, False]) == 0
+    assert longest_run([True] * 5) == 5
+
+
+@given(st.lists(st.booleans(), max_size=60))
+def test_longest_run_by_brute_force(flags):
+    from edwa_opt.metrics import longest_run
+
+    best = run = 0
+    for f in flags:
+        run = run + 1 if f else 0
+        best = max(best, run)
+    assert longest_run(flags) == best
