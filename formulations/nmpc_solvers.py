@@ -23,6 +23,11 @@ Three CasADi ``nlpsol`` plugins are offered, chosen by name:
 ``fatrop``: the nested dict; ``sqpmethod``: its top level); the key ``"casadi"`` holds options
 for ``nlpsol`` itself (e.g. ``{"casadi": {"expand": False}}``).
 
+Calls: every solve goes through CasADi's ``Function.buffer`` on arrays the solver owns (its
+inputs copied in, its outputs copied out), not through the dict call, whose conversion of the
+arguments and results to and from ``DM`` cost about 0.6 ms a step here (paired, paper_scene_1,
+N = 30); the finiteness check of the guess likewise (0.42 ms as a DM call, 0.04 ms so).
+
 Compiled code: with ``jit=True`` the NLP's functions are generated as C, compiled once with the
 system C compiler and cached on disk in ``cache_dir`` under a hash of the program's expressions,
 options and CasADi version; later builds (tests, the main job) load the cached library.
@@ -114,6 +119,39 @@ def _merge(base: dict, extra: Mapping) -> dict:
         else:
             out[key] = value
     return out
+
+
+class _BufferedCall:
+    """One CasADi Function evaluated through ``Function.buffer`` on numpy arrays it owns.
+
+    ``inputs[name]`` and ``outputs[name]`` are the bound arrays (an input left unset is read
+    as zeros, as the dict call defaults it); :meth:`__call__` evaluates once and raises
+    ``RuntimeError`` when the Function reports a non-zero return code. Not picklable (the
+    buffer holds raw pointers): the owner rebuilds it after unpickling.
+    """
+
+    def __init__(self, function: ca.Function):
+        self.function = function
+        self._buffer, self._evaluate = function.buffer()
+        self.inputs = {name: np.zeros(function.nnz_in(i))
+                       for i, name in enumerate(function.name_in())}
+        self.outputs = {name: np.zeros(function.nnz_out(i))
+                        for i, name in enumerate(function.name_out())}
+        for i, name in enumerate(function.name_in()):
+            self._buffer.set_arg(i, memoryview(self.inputs[name]))
+        for i, name in enumerate(function.name_out()):
+            self._buffer.set_res(i, memoryview(self.outputs[name]))
+
+    def __call__(self) -> None:
+        self._evaluate()
+        code = self._buffer.ret()
+        if code != 0:
+            raise RuntimeError(f"{self.function.name()} returned code {code}")
+
+    def stats(self) -> dict:
+        """The statistics of the last evaluation (the buffer's own memory, not the
+        Function's: ``Function.stats()`` does not see buffered calls)."""
+        return dict(self._buffer.stats())
 
 
 @dataclass(frozen=True)
@@ -224,7 +262,25 @@ class NmpcSolver:
                                                     expr["g"], jac.nz[:])])
         self._solver = ca.nlpsol(f"nmpc_{solver}", solver, nlp, warm_opts)
         self._cold_solver = ca.nlpsol(f"nmpc_{solver}_cold", solver, nlp, cold_opts)
+        self._calls: dict[str, _BufferedCall] = {}   # bound on first use (_call)
         self.construction_time = time.perf_counter() - t0
+
+    def _call(self, key: str) -> _BufferedCall:
+        """The buffered call of the warm (``"warm"``) or cold (``"cold"``) solver or of the
+        guess check (``"check"``), bound on first use with the constant bounds written in."""
+        call = self._calls.get(key)
+        if call is None:
+            function = {"warm": self._solver, "cold": self._cold_solver,
+                        "check": self._guess_check}[key]
+            call = self._calls[key] = _BufferedCall(function)
+            if key != "check":
+                for name in ("lbx", "ubx", "lbg", "ubg"):
+                    call.inputs[name][:] = getattr(self.program, name)
+        return call
+
+    def __getstate__(self):
+        # the buffers hold raw pointers: a copy binds its own on first use
+        return {**self.__dict__, "_calls": {}}
 
     def _options(self, solver: str, plugin_defaults: dict, options: Mapping,
                  casadi_options: Mapping) -> dict:
@@ -306,36 +362,44 @@ class NmpcSolver:
         any multipliers given."""
         prog = self.program
         p = np.asarray(p, dtype=float)
-        args = {"x0": np.asarray(w0, dtype=float), "p": p, "lbx": prog.lbx, "ubx": prog.ubx,
-                "lbg": prog.lbg, "ubg": prog.ubg}
+        call = self._call("cold" if cold else "warm")
+        x0, lam_x_in, lam_g_in = call.inputs["x0"], call.inputs["lam_x0"], call.inputs["lam_g0"]
+        x0[:] = np.asarray(w0, dtype=float).reshape(-1)
+        call.inputs["p"][:] = p.reshape(-1)
         if self.uses_duals and not cold and lam_x0 is not None and lam_g0 is not None:
-            args["lam_x0"], args["lam_g0"] = lam_x0, lam_g0
-        solver = self._cold_solver if cold else self._solver
+            lam_x_in[:], lam_g_in[:] = np.ravel(lam_x0), np.ravel(lam_g0)
+        else:   # what the dict call passes when no multipliers are given
+            lam_x_in.fill(0.0)
+            lam_g_in.fill(0.0)
+        check = self._call("check")
+        check.inputs["i0"][:] = x0
+        check.inputs["i1"][:] = call.inputs["p"]
         t0, c0 = time.perf_counter(), time.process_time()
-        if not np.all(np.isfinite(np.asarray(self._guess_check(args["x0"], p)))):
-            out, error = None, ("non-finite objective or gradient (or constraint Jacobian) at "
-                                "the initial guess; not passed to the solver")
+        check()
+        if not np.isfinite(check.outputs["o0"]).all():
+            ran, error = False, ("non-finite objective or gradient (or constraint Jacobian) at "
+                                 "the initial guess; not passed to the solver")
         else:
             try:
-                out = solver(**args)
-                error = ""
+                call()
+                ran, error = True, ""
             except Exception as exc:  # a numerical failure must not escape the control loop
-                out, error = None, f"{type(exc).__name__}: {str(exc).strip().splitlines()[-1]}"
+                ran, error = False, f"{type(exc).__name__}: {str(exc).strip().splitlines()[-1]}"
         elapsed, cpu = time.perf_counter() - t0, time.process_time() - c0
-        stats = dict(solver.stats()) if out is not None else {}
-        if out is None:
-            w = np.asarray(w0, dtype=float)
+        stats = call.stats() if ran else {}
+        if not ran:
+            w = x0.copy()
             lam_x = np.zeros(prog.n_w)
             lam_g = np.zeros(prog.n_g)
             cost = math.nan
+            g = None
         else:
-            # DM.full() is one copy into a numpy array (np.asarray goes through __array__)
-            w, lam_x, lam_g = (out[k].full().ravel() for k in ("x", "lam_x", "lam_g"))
-            cost = float(out["f"])
+            out = call.outputs
+            w, lam_x, lam_g = out["x"].copy(), out["lam_x"].copy(), out["lam_g"].copy()
+            cost = float(out["f"][0])
+            g = out["g"]   # the solver's own g at w: no second evaluation of the constraints
         iterations = int(stats.get("iter_count", 0) or 0)
         status = str(stats.get("return_status", "exception" if error else "unknown"))
-        # the solver's own g at w: no second evaluation of the constraints
-        g = None if out is None else out["g"].full().ravel()
         violation = prog.violation(w, p, g) if np.all(np.isfinite(w)) else math.inf
         reasons = []
         if error:
