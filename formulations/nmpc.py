@@ -71,7 +71,7 @@ from .nmpc_inputs import (PARAMETER_FIELDS, SLOT_ASSIGNMENTS, ParameterLayout,
                           approach_parameters, obstacle_reach_gaps, obstacle_slots,
                           predict_obstacles, predicted_path, stage_obstacle_slots,
                           stage_wall_rows, wall_reach_gaps)
-from .nmpc_solvers import NmpcSolution, NmpcSolver
+from .nmpc_solvers import BufferedCall, NmpcSolution, NmpcSolver
 from .nmpc_spec import (OBJECTIVE_FORMS, NmpcSettings, NmpcSpec, block_starts,
                         terminal_cost_matrix)
 from .window import braking_command, dynamic_window, window_samples
@@ -291,7 +291,7 @@ class NmpcProgram:
         self._parts = ca.Function("parts", [self.nlp["x"], P], [ca.vertcat(
             *[ca.SX(v) for v in self._cost_parts.values()])])
         self._sequence_cost = self._build_sequence_cost()
-        self._mapped: dict[int, ca.Function] = {}
+        self._mapped: dict[int, BufferedCall] = {}
 
     # ---------------------------------------------------------------- building blocks
     def _split_parameters(self, p):
@@ -521,13 +521,17 @@ class NmpcProgram:
         single = commands.ndim == 2
         commands = commands.reshape(-1, self.spec.n_steps, 2)
         s_count = commands.shape[0]
-        fn = self._mapped.get(s_count)
-        if fn is None:  # one mapped function per batch size, built on first use
-            fn = self._mapped[s_count] = self._sequence_cost.map(s_count)
-        # map takes [U_1, U_2, ...] side by side: column blocks of width N
-        stacked = np.concatenate([c.T for c in commands], axis=1)
-        cost, feasible, lmin = fn(stacked, np.tile(np.asarray(p, float).reshape(-1, 1), s_count))
-        out = tuple(np.asarray(a, dtype=float).reshape(-1) for a in (cost, feasible, lmin))
+        call = self._mapped.get(s_count)
+        if call is None:  # one mapped function per batch size, built on first use
+            # p is the same for every sequence: passed once ("reduced"), not tiled S times
+            call = self._mapped[s_count] = BufferedCall(self._sequence_cost.map(
+                f"sequence_cost_{s_count}", "serial", s_count, [1], []))
+        # map takes [U_1, U_2, ...] side by side, column blocks of width N: its nonzeros in
+        # column-major order are the (S, N, 2) array's in C order
+        call.inputs["i0"][:] = commands.reshape(-1)
+        call.inputs["i1"][:] = np.asarray(p, dtype=float).reshape(-1)
+        call()
+        out = tuple(call.outputs[k].copy() for k in ("o0", "o1", "o2"))
         return tuple(a[:1] if single else a for a in out)
 
     def predicted_obstacles(self, p) -> tuple[np.ndarray, np.ndarray]:

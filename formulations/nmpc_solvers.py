@@ -51,7 +51,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["SOLVERS", "default_options", "cold_start_options", "NmpcSolver", "NmpcSolution",
-           "default_cache_dir"]
+           "default_cache_dir", "BufferedCall"]
 
 from .nmpc_spec import SOLVERS  # noqa: E402  (defined without CasADi)
 
@@ -121,13 +121,13 @@ def _merge(base: dict, extra: Mapping) -> dict:
     return out
 
 
-class _BufferedCall:
+class BufferedCall:
     """One CasADi Function evaluated through ``Function.buffer`` on numpy arrays it owns.
 
     ``inputs[name]`` and ``outputs[name]`` are the bound arrays (an input left unset is read
     as zeros, as the dict call defaults it); :meth:`__call__` evaluates once and raises
-    ``RuntimeError`` when the Function reports a non-zero return code. Not picklable (the
-    buffer holds raw pointers): the owner rebuilds it after unpickling.
+    ``RuntimeError`` when the Function reports a non-zero return code. The buffer holds raw
+    pointers into the arrays: a pickled copy binds arrays of its own.
     """
 
     def __init__(self, function: ca.Function):
@@ -147,6 +147,9 @@ class _BufferedCall:
         code = self._buffer.ret()
         if code != 0:
             raise RuntimeError(f"{self.function.name()} returned code {code}")
+
+    def __reduce__(self):
+        return (type(self), (self.function,))
 
     def stats(self) -> dict:
         """The statistics of the last evaluation (the buffer's own memory, not the
@@ -262,25 +265,21 @@ class NmpcSolver:
                                                     expr["g"], jac.nz[:])])
         self._solver = ca.nlpsol(f"nmpc_{solver}", solver, nlp, warm_opts)
         self._cold_solver = ca.nlpsol(f"nmpc_{solver}_cold", solver, nlp, cold_opts)
-        self._calls: dict[str, _BufferedCall] = {}   # bound on first use (_call)
+        self._calls: dict[str, BufferedCall] = {}   # bound on first use (_call)
         self.construction_time = time.perf_counter() - t0
 
-    def _call(self, key: str) -> _BufferedCall:
+    def _call(self, key: str) -> BufferedCall:
         """The buffered call of the warm (``"warm"``) or cold (``"cold"``) solver or of the
         guess check (``"check"``), bound on first use with the constant bounds written in."""
         call = self._calls.get(key)
         if call is None:
             function = {"warm": self._solver, "cold": self._cold_solver,
                         "check": self._guess_check}[key]
-            call = self._calls[key] = _BufferedCall(function)
+            call = self._calls[key] = BufferedCall(function)
             if key != "check":
                 for name in ("lbx", "ubx", "lbg", "ubg"):
                     call.inputs[name][:] = getattr(self.program, name)
         return call
-
-    def __getstate__(self):
-        # the buffers hold raw pointers: a copy binds its own on first use
-        return {**self.__dict__, "_calls": {}}
 
     def _options(self, solver: str, plugin_defaults: dict, options: Mapping,
                  casadi_options: Mapping) -> dict:
