@@ -3,11 +3,16 @@
 For every solver (``fatrop``, ``ipopt``, ``sqpmethod``) the ``nmpc`` planner
 (:data:`BENCH_PRESET`, ``printed-values``: N = 30, dt = 0.1 s, 10 obstacle slots after exact
 culling) drives ``paper_scene_1`` and
-seeded random scenes with 20 obstacles (15 static, 5 moving), and every ``plan()`` call is timed. A row per (solver,
-scene) gives the wall-clock median / p95 / max of ``plan()``, the same for the process CPU
-time (immune to being descheduled on a shared machine), the solver's own share, the solver
-iterations (median / p95 / max), the steps that did not converge (``fallback`` and
+seeded random scenes with 20 obstacles (15 static, 5 moving), and every ``plan()`` call is
+timed; then the library's default preset (``robust``: per-stage slots, the grid check, the
+recovery wrapper) with Fatrop on the same scenes. A row per (preset, solver, scene) gives the
+wall-clock median / p95 / max of ``plan()``, the same for the process CPU time (immune to
+being descheduled on a shared machine), the solver's own CPU share and the rest (Python around
+the calls), the solver iterations (median / p95 / max) and the CPU time per iteration, the
+steps whose plan was a converged solve's, the steps that did not converge (``fallback`` and
 ``solver_failure``), the outcome of the episode, and the construction and compile times.
+Compiled code is on as in the planner's default (cached on disk; compiling, if the cache is
+cold, happens when the planner is built and is reported as ``compile_s``, never in a step).
 
 The issue's targets on this 2-core machine are a median of at most 2 ms and a p95 of at most
 5 ms with the best solver, without giving up convergence. ``numpy_ref_us`` (one 16,000-element
@@ -29,8 +34,8 @@ count is within 5 % of it. ``load_1min`` is the 1-minute load average when the r
 measured (the machine may be shared: compare the ratios, measured in one run, not the
 absolute times across runs).
 
-Run ``python -m comparisons.bench_nmpc [--quick] [--solvers fatrop ipopt] [--jit]`` or
-``edwa-opt bench``.
+Run ``python -m comparisons.bench_nmpc [--quick] [--solvers fatrop ipopt] [--no-jit]
+[--presets printed-values robust]`` or ``edwa-opt bench``.
 """
 
 from __future__ import annotations
@@ -49,18 +54,22 @@ from edwa_opt import get_fixture, make_planner, random_scene, simulate
 from .progress import progress_line
 from .tables import format_rows
 
-__all__ = ["SOLVERS", "COLUMNS", "VARIANTS", "OUTCOME_SCENES", "closed_loop", "paired",
+__all__ = ["SOLVERS", "PRESETS", "COLUMNS", "VARIANTS", "OUTCOME_SCENES", "closed_loop", "paired",
            "outcomes", "run", "format_table", "main"]
 
 SOLVERS = ("fatrop", "ipopt", "sqpmethod")
 BENCH_PRESET = "printed-values"
 """The preset every benchmarked planner is built with (the bare planner the timings were
 measured on: the library's default, ``robust``, adds a recovery wrapper and the goal approach)."""
-COLUMNS = ("case", "planner", "solver", "reading", "jit", "scene", "obstacles", "horizon_steps",
-           "outcome", "steps", "min_clearance", "median_ms", "p95_ms", "max_ms",
-           "cpu_median_ms", "cpu_p95_ms", "solve_median_ms", "iter_median", "iter_p95",
-           "iter_max", "not_converged", "fallbacks", "solver_failures", "construction_s",
-           "compile_s")
+PRESETS = (BENCH_PRESET, "robust")
+"""The presets whose per-solver rows :func:`run` measures: the bare planner, and the library's
+default (per-stage slots, the grid check and the recovery wrapper: what a user gets)."""
+COLUMNS = ("case", "planner", "solver", "preset", "reading", "jit", "scene", "obstacles",
+           "horizon_steps", "outcome", "steps", "min_clearance", "median_ms", "p95_ms", "max_ms",
+           "cpu_median_ms", "cpu_p95_ms", "solve_median_ms", "solve_cpu_median_ms",
+           "python_cpu_median_ms", "iter_median", "iter_p95", "iter_max", "cpu_ms_per_iter",
+           "converged_steps", "not_converged", "fallbacks", "solver_failures",
+           "construction_s", "compile_s", "load_1min")
 
 
 #: The NMPC variants compared step by step, as (label, make_planner options, read terms):
@@ -258,8 +267,12 @@ def _robot(name: str):
 
 
 def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: int | None = None,
-                **options) -> dict:
-    """One closed-loop episode of ``planner`` with ``solver``, every step timed.
+                preset: str = BENCH_PRESET, **options) -> dict:
+    """One closed-loop episode of ``planner`` (built with ``preset``) with ``solver``, every
+    step timed: wall and CPU time of ``plan()``, the solver's CPU share and the rest
+    (``python_cpu_median_ms``: everything around the solver calls), iterations per step and the
+    solver's CPU time per iteration (each step's solver CPU time over its iterations, the
+    call's fixed cost included), and how many steps used a converged solve's plan.
 
     ``scene`` is a fixture name, ``random_<seed>`` (15 static and 5 moving obstacles) or
     ``cylinder_<seed>`` (a cylinder field, :func:`edwa_opt.cylinder_fields.cylinder_field`,
@@ -268,10 +281,10 @@ def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: in
     """
     t0 = time.perf_counter()
     robot = _robot(scene)
-    nmpc = make_planner(planner, robot=robot, preset=BENCH_PRESET, solver=solver, **options)
+    nmpc = make_planner(planner, robot=robot, preset=preset, solver=solver, **options)
     construction = time.perf_counter() - t0
-    compile_time = float(getattr(nmpc.solver, "compile_time", 0.0))
-    wall, cpu, solve, iters, statuses = [], [], [], [], []
+    compile_time = _compile_time(nmpc)
+    wall, cpu, solve, solve_cpu, iters, statuses, kinds = [], [], [], [], [], [], []
     plan = nmpc.plan
 
     def timed(observation):
@@ -280,17 +293,23 @@ def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: in
         wall.append(time.perf_counter() - w0)
         cpu.append(time.process_time() - c0)
         solve.append(float(result.info.get("solve_time", np.nan)))
+        solve_cpu.append(float(result.info.get("solve_cpu_time", np.nan)))
         iters.append(result.n_iterations)
         statuses.append(result.status.value)
+        kinds.append(result.info.get("solve_kind", "none"))
         return result
 
     nmpc.plan = timed
     sc = _scene(scene)
+    load0 = _load()
     log = simulate(nmpc, sc, robot, max_steps=max_steps)
     wall_ms, cpu_ms = np.array(wall) * 1e3, np.array(cpu) * 1e3
+    solve_cpu_ms = np.array(solve_cpu) * 1e3
+    n_iter = np.array(iters, dtype=float)
+    per_iter = solve_cpu_ms / np.where(n_iter > 0, n_iter, np.nan)
     count = collections.Counter(statuses)
     return {
-        "case": "closed_loop", "planner": planner, "solver": solver,
+        "case": "closed_loop", "planner": planner, "preset": preset, "solver": solver,
         "reading": nmpc.config.objective.reading, "jit": nmpc.solver.jit, "scene": scene,
         "obstacles": len(sc.obstacles), "horizon_steps": nmpc.config.program.horizon_steps,
         "outcome": log.outcome, "steps": log.n_steps,
@@ -299,10 +318,17 @@ def closed_loop(solver: str, scene: str, *, planner: str = "nmpc", max_steps: in
         "max_ms": float(np.max(wall_ms)), "cpu_median_ms": float(np.median(cpu_ms)),
         "cpu_p95_ms": float(np.percentile(cpu_ms, 95)),
         "solve_median_ms": float(np.nanmedian(solve) * 1e3),
+        "solve_cpu_median_ms": float(np.nanmedian(solve_cpu_ms)),
+        "python_cpu_median_ms": float(np.nanmedian(cpu_ms - solve_cpu_ms)),
         "iter_median": float(np.median(iters)), "iter_p95": float(np.percentile(iters, 95)),
-        "iter_max": int(np.max(iters)), "not_converged": len(statuses) - count["ok"],
+        "iter_max": int(np.max(iters)),
+        "cpu_ms_per_iter": float(np.nanmedian(per_iter)) if np.isfinite(per_iter).any()
+        else float("nan"),
+        "converged_steps": sum(k in ("converged", "fallback") for k in kinds),
+        "not_converged": len(statuses) - count["ok"],
         "fallbacks": count["fallback"], "solver_failures": count["solver_failure"],
         "construction_s": construction, "compile_s": compile_time,
+        "load_1min": (load0 + _load()) / 2,
     }
 
 
@@ -319,9 +345,14 @@ def _numpy_reference(repeats: int) -> float:
 def run(quick: bool = False, solvers: Sequence[str] = SOLVERS,
         scenes: Sequence[str] | None = None, planner: str = "nmpc",
         max_steps: int | None = None, progress: bool = True, variants=VARIANTS,
-        **options) -> list[dict]:
-    """Every (solver, scene) closed loop as a table row, then the paired before/after rows
+        presets: Sequence[str] = PRESETS, **options) -> list[dict]:
+    """Every (preset, solver, scene) closed loop as a table row, then the paired rows
     (:func:`paired`) and the outcome rows (:func:`outcomes`) of ``variants`` (none if empty).
+
+    The per-solver rows use the planner's defaults (compiled code on unless ``jit=False`` or
+    ``$EDWA_OPT_JIT=0``; compiling happens when the planner is built, never inside a timed
+    step); presets after the first are measured with their own solver only (Fatrop, when
+    ``solvers`` has it).
 
     ``quick`` keeps ``paper_scene_1`` and one random scene, caps the episodes at 100 steps
     (their outcome then reads ``timeout``), leaves out ``sqpmethod`` (the slowest by far)
@@ -329,9 +360,6 @@ def run(quick: bool = False, solvers: Sequence[str] = SOLVERS,
     ``progress``: a progress line on stderr.
     """
     say = progress_line("nmpc bench", progress)
-    # the per-solver rows run uncompiled unless asked (a cold cache would compile each
-    # solver's functions first, 15-20 s each); the paired rows measure what jit does
-    options.setdefault("jit", False)
     if scenes is None:
         scenes = ("paper_scene_1", "random_1") if quick else \
             ("paper_scene_1", "random_1", "random_2", "random_3")
@@ -339,14 +367,15 @@ def run(quick: bool = False, solvers: Sequence[str] = SOLVERS,
         max_steps = 100
     ref = _numpy_reference(300)
     rows = []
-    for solver in solvers:
-        for scene in scenes:
-            steps = max_steps
-            if quick and solver == "sqpmethod":
-                continue   # a step takes 0.19 s median, 3.4 s p95 (60 steps, load 8-10)
-            if say is not None:
-                say(f"{solver} {scene}")
-            rows.append(closed_loop(solver, scene, planner=planner, max_steps=steps, **options))
+    for k, preset in enumerate(presets):
+        for solver in solvers if k == 0 else [x for x in solvers if x == "fatrop"]:
+            for scene in scenes:
+                if quick and solver == "sqpmethod":
+                    continue   # a step takes 0.19 s median, 3.4 s p95 (60 steps, load 8-10)
+                if say is not None:
+                    say(f"{preset} {solver} {scene}")
+                rows.append(closed_loop(solver, scene, planner=planner, max_steps=max_steps,
+                                        preset=preset, **options))
     if variants:
         rows += paired("paper_scene_1", variants, max_steps=max_steps,
                        progress=say)
@@ -383,8 +412,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                         choices=("nmpc", "nmpc-dwa", "nmpc-seeded"))
     parser.add_argument("--reading", choices=("error", "paper"), default=None)
     parser.add_argument("--max-steps", type=int, default=None)
-    parser.add_argument("--jit", action="store_true",
-                        help="compiled NLP functions (cached) in the per-solver rows")
+    parser.add_argument("--no-jit", action="store_true",
+                        help="no compiled NLP functions in the per-solver rows (default: the "
+                             "planner's, compiled and cached on disk)")
+    parser.add_argument("--presets", nargs="+", default=list(PRESETS),
+                        help="presets of the per-solver rows (the later ones: Fatrop only)")
     parser.add_argument("--no-paired", action="store_true",
                         help="leave out the paired before/after and outcome rows")
     parser.add_argument("--no-progress", action="store_true", help="no progress line")
@@ -393,8 +425,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--max-walls", type=int, default=None,
                         help="wall slots per stage (issue 12 item 6)")
     args = parser.parse_args(argv)
-    # the per-solver rows keep their historical setting (no compiled code) unless --jit
-    options = {"jit": args.jit}
+    options = {"jit": False} if args.no_jit else {}
     if args.reading:
         options["reading"] = args.reading
     if args.slot_assignment:
@@ -403,7 +434,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         options["max_walls"] = args.max_walls
     rows = run(quick=args.quick, solvers=args.solvers, scenes=args.scenes, planner=args.planner,
                max_steps=args.max_steps, progress=not args.no_progress,
-               variants=() if args.no_paired else VARIANTS, **options)
+               variants=() if args.no_paired else VARIANTS, presets=args.presets, **options)
     print(format_table(rows))
     return 0
 

@@ -15,6 +15,16 @@ def test_closed_loop_row_has_every_column_and_counts_the_steps():
     assert row["iter_median"] >= 1 and row["compile_s"] == 0.0
 
 
+def test_closed_loop_rows_of_the_default_preset_split_the_step():
+    row = closed_loop("fatrop", "classic", max_steps=3, preset="robust")
+    assert row["preset"] == "robust" and row["steps"] == 3
+    # every step here is a converged solve (the first one cold), split into the solver's CPU
+    # time and the rest (no timing values asserted: only that each part was measured)
+    assert row["converged_steps"] == 3 and row["not_converged"] == 0
+    assert row["solve_cpu_median_ms"] > 0 and row["cpu_ms_per_iter"] > 0
+    assert row["python_cpu_median_ms"] >= 0 and row["iter_median"] >= 1
+
+
 def test_run_and_table(capsys):
     rows = run(solvers=("ipopt",), scenes=("random_1",), max_steps=3, variants=())
     assert [r["scene"] for r in rows] == ["random_1"] and rows[0]["obstacles"] == 20
