@@ -143,9 +143,11 @@ class _Stats:
 
 
 def _compile_time(planner) -> float:
-    """Seconds the planner spent compiling (its solver's and the RTI's; 0 on cache hits)."""
+    """Seconds the planner spent compiling (its solver's, the RTI's and the program's
+    sequence costs; 0 on cache hits)."""
     rti = getattr(planner, "_rti", None)
-    return float(planner.solver.compile_time) + (float(rti.compile_time) if rti else 0.0)
+    return float(planner.solver.compile_time) + (float(rti.compile_time) if rti else 0.0) \
+        + float(planner.program.helper_compile_time)
 
 
 def _build(options: dict):

@@ -292,6 +292,7 @@ class NmpcProgram:
             *[ca.SX(v) for v in self._cost_parts.values()])])
         self._sequence_cost = self._build_sequence_cost()
         self._mapped: dict[int, BufferedCall] = {}
+        self.helpers_compiled, self.helper_compile_time = False, 0.0
 
     # ---------------------------------------------------------------- building blocks
     def _split_parameters(self, p):
@@ -533,6 +534,22 @@ class NmpcProgram:
         call()
         out = tuple(call.outputs[k].copy() for k in ("o0", "o1", "o2"))
         return tuple(a[:1] if single else a for a in out)
+
+    def compile_helpers(self, cache_dir=None) -> bool:
+        """Run :meth:`sequence_cost` (the cold-start grid and the grid check score ~50
+        sequences a step with it) as compiled C code, cached on disk like the solvers'
+        (:func:`~formulations.nmpc_solvers.compiled_function`); done once per program, True
+        if it is compiled. The compiled code does the virtual machine's operations in the same
+        order (bit-identical costs on paper_scene_1), so the planners that share this program
+        see the same numbers whether it is compiled or not."""
+        if not self.helpers_compiled:
+            from .nmpc_solvers import compiled_function
+
+            function, seconds = compiled_function(self._sequence_cost, cache_dir)
+            if function is not None:
+                self._sequence_cost, self._mapped = function, {}
+                self.helpers_compiled, self.helper_compile_time = True, seconds
+        return self.helpers_compiled
 
     def predicted_obstacles(self, p) -> tuple[np.ndarray, np.ndarray]:
         """Predicted centres (N+1, n, 2) and radii encoded in a parameter vector: (n,) with

@@ -51,7 +51,7 @@ import casadi as ca
 import numpy as np
 
 __all__ = ["SOLVERS", "default_options", "cold_start_options", "NmpcSolver", "NmpcSolution",
-           "default_cache_dir", "BufferedCall"]
+           "default_cache_dir", "BufferedCall", "compiled_function"]
 
 from .nmpc_spec import SOLVERS  # noqa: E402  (defined without CasADi)
 
@@ -109,6 +109,62 @@ def cold_start_options(solver: str) -> dict:
 def default_cache_dir() -> Path:
     """Where compiled NMPC code is cached: ``$EDWA_OPT_CACHE`` or ``~/.cache/edwa-opt``."""
     return Path(os.environ.get("EDWA_OPT_CACHE", Path.home() / ".cache" / "edwa-opt"))
+
+
+def _compiler() -> str | None:
+    return shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+
+
+def _build_library(generate, lib: Path, compiler: str, what: str) -> bool:
+    """Write C source with ``generate(filename)`` (run inside a temporary directory of the
+    cache), compile it to ``lib`` (atomically: a concurrent build never sees half a library);
+    False, with a warning, if that fails."""
+    try:
+        with tempfile.TemporaryDirectory(dir=lib.parent) as tmp:
+            cwd = os.getcwd()
+            try:
+                os.chdir(tmp)
+                generate("source.c")
+            finally:
+                os.chdir(cwd)
+            partial = Path(tmp) / lib.name
+            subprocess.run([compiler, *_CFLAGS, str(Path(tmp) / "source.c"), "-o", str(partial)],
+                           check=True, capture_output=True)
+            os.replace(partial, lib)
+    except (OSError, subprocess.CalledProcessError) as exc:
+        detail = getattr(exc, "stderr", b"") or b""
+        warnings.warn(f"compiling {what} failed ({exc}; "
+                      f"{detail.decode(errors='replace').strip()[:200]}); it runs without "
+                      "compiled code", RuntimeWarning, stacklevel=4)
+        return False
+    return True
+
+
+def compiled_function(function: ca.Function, cache_dir: str | os.PathLike | None = None
+                      ) -> tuple[ca.Function | None, float]:
+    """``function`` as compiled C code, cached on disk like the solvers' (a hash of its
+    serialised expressions, CasADi's version, the compiler and its flags), and the seconds
+    spent compiling (0 on a cache hit); (None, 0) with a warning when there is no C compiler
+    or compiling fails. The compiled function computes the same operations in the same order
+    as CasADi's virtual machine (no -ffast-math, no FMA contraction at these flags)."""
+    compiler = _compiler()
+    if compiler is None:
+        warnings.warn(f"compiling {function.name()} needs a C compiler (gcc or cc, or $CC) on "
+                      "PATH; it runs without compiled code", RuntimeWarning, stacklevel=2)
+        return None, 0.0
+    key = hashlib.sha256()
+    for part in (ca.__version__, compiler, " ".join(_CFLAGS), function.serialize()):
+        key.update(part.encode())
+        key.update(b"\0")
+    cache = Path(cache_dir) if cache_dir else default_cache_dir()
+    cache.mkdir(parents=True, exist_ok=True)
+    lib = cache / f"{function.name()}_{key.hexdigest()[:20]}.so"
+    t0 = time.perf_counter()
+    if not lib.exists() and not _build_library(
+            lambda name: function.generate(name), lib, compiler, function.name()):
+        return None, 0.0
+    elapsed = time.perf_counter() - t0
+    return ca.external(function.name(), str(lib)), elapsed
 
 
 def _merge(base: dict, extra: Mapping) -> dict:

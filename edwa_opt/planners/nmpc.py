@@ -242,6 +242,8 @@ class NmpcPlanner:
             named = [ln for ln in lines if "option" in ln.lower() and "print_options" not in ln]
             raise ConfigurationError(f"solver {s.name!r} rejected its options: "
                                      f"{(named or lines)[-1]}") from exc
+        if solver.jit:
+            program.compile_helpers(s.cache_dir)   # the grid's sequence costs, compiled too
         rti = None
         if s.scheme == "rti":
             rti_options = _merge_options({"max_iter": s.rti_iterations, "qpsol": "hpipm"},

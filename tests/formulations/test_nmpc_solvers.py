@@ -174,3 +174,27 @@ def test_solutions_report_their_cpu_time(program):
     sol = NmpcSolver(program, "fatrop").solve(p, program.braking_guess(p), cold=True)
     assert sol.converged and sol.cpu_time > 0.0
     assert isinstance(sol.w, np.ndarray) and sol.w.shape == (program.n_w,)
+
+
+def test_compiled_sequence_costs_equal_the_virtual_machines(tmp_path):
+    """NmpcProgram.compile_helpers: the compiled sequence costs are the uncompiled ones, bit
+    for bit, on seeded random command sequences; a second program of the same spec loads
+    the cached library instead of compiling again."""
+    from formulations.nmpc import NmpcProgram
+
+    spec = paper.nmpc_spec(horizon_steps=4, max_obstacles=2)
+    plain, compiled, again = NmpcProgram(spec), NmpcProgram(spec), NmpcProgram(spec)
+    assert compiled.compile_helpers(tmp_path) and compiled.helpers_compiled
+    assert len(list(tmp_path.glob("sequence_cost_*.so"))) == 1
+    assert again.compile_helpers(tmp_path)
+    assert len(list(tmp_path.glob("*.so"))) == 1
+    rng = np.random.default_rng(7)
+    p = _parameters(plain, np.array([0.0, 0.0, 0.6, 0.5, 0.0]), OBSTACLES[:2], RADII[:2])
+    commands = np.column_stack((rng.uniform(0, 1, 4 * 9), rng.uniform(-2, 2, 4 * 9)))
+    commands = commands.reshape(9, 4, 2)
+    for a, b, c in zip(plain.sequence_cost(commands, p), compiled.sequence_cost(commands, p),
+                       again.sequence_cost(commands, p)):
+        assert np.array_equal(a, b) and np.array_equal(a, c)
+    # one sequence at a time is the same as the batch
+    single = [plain.sequence_cost(u, p)[0][0] for u in commands]
+    assert np.array_equal(single, plain.sequence_cost(commands, p)[0])
