@@ -291,7 +291,7 @@ class NmpcProgram:
         self._parts = ca.Function("parts", [self.nlp["x"], P], [ca.vertcat(
             *[ca.SX(v) for v in self._cost_parts.values()])])
         self._sequence_cost = self._build_sequence_cost()
-        self._mapped: dict[int, BufferedCall] = {}
+        self._mapped: dict[int | str, BufferedCall] = {}   # buffered calls, built on use
         self.helpers_compiled, self.helper_compile_time = False, 0.0
 
     # ---------------------------------------------------------------- building blocks
@@ -534,6 +534,17 @@ class NmpcProgram:
         call()
         out = tuple(call.outputs[k].copy() for k in ("o0", "o1", "o2"))
         return tuple(a[:1] if single else a for a in out)
+
+    def objective_value(self, w, p) -> float:
+        """J at (w, p): the ``cost`` Function through a buffered call (no DM conversion of
+        p's hundreds of entries: 0.09 against 0.75 ms under load, the grid check's cost)."""
+        call = self._mapped.get("cost")
+        if call is None:
+            call = self._mapped["cost"] = BufferedCall(self.cost)
+        call.inputs["i0"][:] = np.asarray(w, dtype=float).reshape(-1)
+        call.inputs["i1"][:] = np.asarray(p, dtype=float).reshape(-1)
+        call()
+        return float(call.outputs["o0"][0])
 
     def compile_helpers(self, cache_dir=None) -> bool:
         """Run :meth:`sequence_cost` (the cold-start grid and the grid check score ~50

@@ -406,7 +406,7 @@ class NmpcPlanner:
         w0, _, _ = self._cold_guess(p)
         stalled = abs(float(obs.state[3])) < _STALL_SPEED \
             and abs(float(sol.commands[0, 0])) < _STALL_SPEED
-        if not (stalled or float(self.program.cost(w0, p)) < sol.cost - 1e-6):
+        if not (stalled or self.program.objective_value(w0, p) < sol.cost - 1e-6):
             return label, sol
         alt = self.solver.solve(p, w0, cold=True)
         if alt.converged and alt.cost < sol.cost:

@@ -64,6 +64,20 @@ def test_program_layout(program):
     assert shifted[program.u_index[-1]].tolist() == [s.n_steps - 1] * 2
 
 
+def test_objective_value_is_the_cost_function_and_the_sequence_cost(program):
+    """The buffered J(w, p) equals the cost Function's DM call, and at the guess of a command
+    sequence (m and σ at their best values for it) the sequence's own cost."""
+    rng = np.random.default_rng(11)
+    p = _parameters(program, np.array([0.5, 0.2, 0.6, 0.4, 0.1]))
+    for _ in range(3):
+        commands = np.column_stack((rng.uniform(0.1, 0.9, program.spec.n_steps),
+                                    rng.uniform(-1, 1, program.spec.n_steps)))
+        w = program.guess_from_commands(commands, p)
+        assert program.objective_value(w, p) == float(program.cost(w, p))
+        assert program.objective_value(w, p) == pytest.approx(
+            float(program.sequence_cost(commands, p)[0][0]), abs=1e-9)
+
+
 def test_sequence_cost_is_the_objective_built_from_the_shared_terms(program):
     """J(U) recomputed by hand from formulations.costs for one command sequence."""
     s = program.spec
