@@ -73,10 +73,11 @@ COLUMNS = ("case", "planner", "solver", "preset", "reading", "jit", "scene", "ob
 
 
 #: The NMPC variants compared step by step, as (label, make_planner options, read terms):
-#: "before" is the code path before issue 13 (no compiled code, the reported terms and cost
-#: parts evaluated in every step, as they then were); "lazy terms" the same solve with the
-#: terms left unread; "converged" the default now (compiled code too); "rti" the guarded
-#: real-time iteration.
+#: "before" is the reporting of the code before issue 13 (no compiled code, the reported terms
+#: and cost parts evaluated in every step, as they then were; the solver calls themselves are
+#: the buffered ones of every variant now); "lazy terms" the same solve with the terms left
+#: unread; "converged" the default now (compiled code too); "rti" the guarded real-time
+#: iteration.
 VARIANTS: tuple[tuple[str, dict, bool], ...] = (
     ("before", {"jit": False}, True),
     ("lazy terms", {"jit": False}, False),
