@@ -420,7 +420,9 @@ _PRINTED_REASONS = {
                        "paired on paper_scene_1 (python -m comparisons.bench_nmpc): CPU "
                        "median per step 7.84 ms without compiled code, 7.03 ms with it "
                        "(gcc -O1, compiled once per program in 16-18 s and cached on disk; "
-                       "-O2 gained 3 % more for twice the compile time).",
+                       "-O2 gained 3 % more for twice the compile time). Re-measured paired "
+                       "with the buffered solver calls: 5.68 ms against 4.87 (load 8.8); the "
+                       "grid's sequence costs are compiled too (0.96 -> 0.34 ms a step).",
     "nmpc.solver.scheme": "\"converged\": the guarded real-time iteration (\"rti\") took 4.0 ms "
                           "a step against 8.76 on the same states, but in its own closed loop "
                           "one SQP iteration a step settled on slow plans that pass the guard "
