@@ -365,7 +365,7 @@ class NmpcSolver:
         itself (x, p, f and g as one serialised CasADi Function, so every spec field that
         reaches the expressions), the plugin and its options (they decide which derivative
         functions are generated), CasADi's version, the compiler and its flags."""
-        compiler = shutil.which(os.environ.get("CC", "gcc")) or shutil.which("cc")
+        compiler = _compiler()
         if compiler is None:
             warnings.warn("jit=True needs a C compiler (gcc or cc, or $CC) on PATH; the NMPC "
                           "runs without compiled code", RuntimeWarning, stacklevel=3)
@@ -386,24 +386,8 @@ class NmpcSolver:
             return str(lib)
         t0 = time.perf_counter()
         builder = ca.nlpsol("nmpc_codegen", self.solver_name, nlp, opts)
-        try:
-            with tempfile.TemporaryDirectory(dir=cache_dir) as tmp:
-                source = Path(tmp) / "nlp.c"
-                cwd = os.getcwd()
-                try:
-                    os.chdir(tmp)
-                    builder.generate_dependencies("nlp.c")
-                finally:
-                    os.chdir(cwd)
-                partial = Path(tmp) / lib.name
-                subprocess.run([compiler, *_CFLAGS, str(source), "-o", str(partial)],
-                               check=True, capture_output=True)
-                os.replace(partial, lib)  # atomic: a concurrent build never sees half a library
-        except (OSError, subprocess.CalledProcessError) as exc:
-            detail = getattr(exc, "stderr", b"") or b""
-            warnings.warn(f"compiling the NMPC's functions failed ({exc}; "
-                          f"{detail.decode(errors='replace').strip()[:200]}); the NMPC runs "
-                          "without compiled code", RuntimeWarning, stacklevel=3)
+        if not _build_library(builder.generate_dependencies, lib, compiler,
+                              "the NMPC's functions"):
             return None
         self.compile_time = time.perf_counter() - t0
         return str(lib)
