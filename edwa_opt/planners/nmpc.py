@@ -244,6 +244,8 @@ class NmpcPlanner:
             named = [ln for ln in lines if "option" in ln.lower() and "print_options" not in ln]
             raise ConfigurationError(f"solver {s.name!r} rejected its options: "
                                      f"{(named or lines)[-1]}") from exc
+        if solver.jit:
+            program.compile_helpers(s.cache_dir)   # the grid's sequence costs, compiled too
         rti = None
         if s.scheme == "rti":
             rti_options = _merge_options({"max_iter": s.rti_iterations, "qpsol": "hpipm"},
@@ -407,7 +409,7 @@ class NmpcPlanner:
         w0, _, _ = self._cold_guess(p)
         stalled = abs(float(obs.state[3])) < _STALL_SPEED \
             and abs(float(sol.commands[0, 0])) < _STALL_SPEED
-        if not (stalled or float(self.program.cost(w0, p)) < sol.cost - 1e-6):
+        if not (stalled or self.program.objective_value(w0, p) < sol.cost - 1e-6):
             return label, sol
         alt = self.solver.solve(p, w0, cold=True)
         if alt.converged and alt.cost < sol.cost:
