@@ -95,6 +95,8 @@ class SearchGrid:
     n_v: int | None = None
     n_omega: int | None = None
     approach_radius: float | None = None
+    slowdown_distance: float | None = None
+    slowdown_speed: float | None = None
 
     def settings(self, timing: "Timing") -> SearchSettings:
         """The :class:`~formulations.search.SearchSettings` of this grid with ``timing``'s dt,
@@ -107,7 +109,8 @@ class SearchGrid:
             n_v=self.n_v, n_omega=self.n_omega, clearance_rule=self.clearance_rule,
             clearance_cap=self.clearance_cap, admissibility=self.admissibility,
             grid_rule=self.grid_rule, heading_rule=self.heading_rule,
-            approach_radius=self.approach_radius)
+            approach_radius=self.approach_radius, slowdown_distance=self.slowdown_distance,
+            slowdown_speed=self.slowdown_speed)
 
 
 PLANTS: tuple[str, ...] = ("exact", "euler")
@@ -386,6 +389,10 @@ _PRINTED_REASONS = {
                               "3 s arc's end stalls DWA about 0.2 m short of a 0.1 m "
                               "tolerance; 1.0 m (speed scaled by d/R, goal-closeness critic "
                               "instead of the heading) reaches it (issue 12).",
+    "search.slowdown_distance": "None: off, the paper's search. The window's upper speed capped "
+                                "at v_max·d₀/D within D of an obstacle (d₀ the robot's gap now), "
+                                "as Nav2's Regulated Pure Pursuit slows near obstacles (issue 12).",
+    "search.slowdown_speed": "Unused while search.slowdown_distance is off: the cap's floor.",
     "nmpc.progress": "The paper's terms were designed for one constant arc. Over N free "
                      "commands \"heading at the end\" is met by any plan that turns towards "
                      "the goal in its last steps, and vel does not care about direction: "

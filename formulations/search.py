@@ -75,16 +75,16 @@ from .costs import (NORMALISATIONS, PROGRESS_MODES, TERM_KEYS, ObjectiveWeights,
                     normalise, objective, objective_terms, running_progress)
 from .dynamics import INTEGRATORS, PREDICTIONS, arc_pose, rollout
 from .evaluation import SampleEvaluation, frozen, frozen_terms
-from .geometry import Workspace, arc_gap, local_coordinates, polyline_gap
+from .geometry import Workspace, arc_gap, local_coordinates, polyline_gap, surface_distance
 from .program_rules import HEADING_RULES, evaluate_program_samples, program_samples
-from .walls import arc_segment_clearance, as_walls, polyline_segment_gap
+from .walls import arc_segment_clearance, as_walls, end_wall_clearance, polyline_segment_gap
 from .window import (OMEGA_RULES, Limits, braking_admissible, braking_command, braking_length,
                      dynamic_window, window_samples)
 
 __all__ = ["TIE_TOLERANCE", "SCORED_TERMS", "BACKENDS", "CLEARANCE_RULES", "ADMISSIBILITY_RULES",
            "GRID_RULES", "HEADING_RULES", "check_rules", "SearchSettings", "SampleEvaluation",
            "SearchResult", "default_gap_cap", "evaluate_samples", "score_samples", "select_sample", "window_search",
-           "approach_window", "goal_closeness"]
+           "approach_window", "goal_closeness", "current_gap", "clearance_window"]
 
 TIE_TOLERANCE = 1e-12
 """Scores within this fraction of max(1, |best|) of the best count as ties."""
@@ -150,6 +150,23 @@ class SearchSettings:
         speed; a reward for speed near the goal makes the robot circle it). Near the goal the
         heading at a 3 s arc's end (eq. 7, eq. 10) points away from the goal for every arc
         that reaches it, which is what stalls DWA short of a tight tolerance.
+    slowdown_distance : float or None
+        Speed regulation by proximity to obstacles (not in the paper; issue 12), m (> 0), or
+        None (off, the paper's search). With d₀ the robot's current gap to the nearest
+        obstacle or wall (:func:`current_gap`), the window's upper speed is capped at
+        ``max(slowdown_speed, v_max·d₀/slowdown_distance)`` when d₀ < ``slowdown_distance``
+        (:func:`clearance_window`), as Nav2's Regulated Pure Pursuit scales its speed by the
+        proximity of obstacles. Why: under eq. 12-14's sum normalisation a term counts by its
+        value over its mean on the admissible samples, and in a dense field only slow arcs
+        are admissible, so eq. 8's v/v̄ spreads over 0-2 while the heading's h/h̄ spreads
+        over a fraction of that; the fastest admissible arc wins however far it turns away
+        from the goal, into a pocket or around a corner (measured on cylinder fields). Capped,
+        many samples share the top speed and the heading and clearance choose among them;
+        slower arcs are also shorter, so the 3 s horizon check sees the next gap, not the
+        one after it.
+    slowdown_speed : float or None
+        The cap's floor, m/s (≥ 0), used with ``slowdown_distance``: the speed the robot keeps
+        next to obstacles; None is 0 (the cap then stops the robot where it touches them).
     n_v, n_omega : int or None
         Sample counts per axis, with ``grid_rule="window"`` only.
     clearance_rule : {"swept", "end"}
@@ -198,6 +215,8 @@ class SearchSettings:
     n_v: int | None = None
     n_omega: int | None = None
     approach_radius: float | None = None
+    slowdown_distance: float | None = None
+    slowdown_speed: float | None = None
 
     def __post_init__(self) -> None:
         put = lambda name, value: object.__setattr__(self, name, value)  # noqa: E731
@@ -205,6 +224,13 @@ class SearchSettings:
         if self.approach_radius is not None:
             put("approach_radius", require_number("approach_radius", self.approach_radius,
                                                   0.0, 1e3, lo_open=True))
+        if self.slowdown_distance is not None:
+            put("slowdown_distance", require_number("slowdown_distance",
+                                                    self.slowdown_distance, 0.0, 1e3,
+                                                    lo_open=True))
+        if self.slowdown_speed is not None:
+            put("slowdown_speed", require_number("slowdown_speed", self.slowdown_speed, 0.0,
+                                                 1e3))
         put("horizon_steps", require_int("horizon_steps", self.horizon_steps, 1, 10_000))
         for name in ("dv", "domega"):
             put(name, require_number(name, getattr(self, name), 0.0, lo_open=True))
@@ -361,6 +387,49 @@ def approach_window(window, pose, goal, v_max: float, radius: float | None):
         return tuple(window)
     v_lo, v_hi, w_lo, w_hi = window
     return (v_lo, max(v_lo, min(v_hi, v_max * d0 / radius)), w_lo, w_hi)
+
+
+def current_gap(pose, centers, radii, robot_radius: float = 0.0, walls=None) -> float:
+    """The robot's gap now: the smallest surface distance from its disc at ``pose`` to an
+    obstacle disc or a wall, m (``inf`` with neither; negative when overlapping).
+
+    Examples
+    --------
+    >>> current_gap([0.0, 0.0, 0.0], [[1.0, 0.0]], [0.25], robot_radius=0.25)
+    0.5
+    """
+    xy = np.asarray(pose, dtype=float)[:2]
+    c = np.asarray(centers, dtype=float).reshape(-1, 2)
+    gap = float(np.min(surface_distance(xy, c, np.asarray(radii, dtype=float).reshape(-1),
+                                        robot_radius), initial=np.inf))
+    w = _walls(walls)
+    if w is not None:
+        gap = min(gap, float(end_wall_clearance(xy, w, robot_radius)))
+    return gap
+
+
+def clearance_window(window, gap: float, v_max: float, distance: float | None,
+                     min_speed: float = 0.0):
+    """The window with its upper speed capped by the robot's proximity to obstacles
+    (``slowdown_distance``; see :class:`SearchSettings`).
+
+    With d₀ = ``gap`` and D = ``distance``: for d₀ < D,
+    ``v_hi ← max(v_lo, min(v_hi, max(min_speed, v_max·d₀/D)))`` (never below what braking can
+    reach, so the window is never empty, eq. 2); unchanged for d₀ ≥ D or ``distance=None``.
+    Only the upper edge moves: reversing and braking stay as eq. 1-2 allow.
+
+    Examples
+    --------
+    >>> clearance_window((0.0, 0.5, -1.0, 1.0), 0.05, 0.5, 0.25, 0.1)
+    (0.0, 0.1, -1.0, 1.0)
+    >>> clearance_window((0.0, 0.5, -1.0, 1.0), 0.2, 0.5, 0.25, 0.1)
+    (0.0, 0.4, -1.0, 1.0)
+    """
+    if distance is None or not gap < distance:
+        return tuple(window)
+    v_lo, v_hi, w_lo, w_hi = window
+    cap = max(min_speed, v_max * max(gap, 0.0) / distance)
+    return (v_lo, max(v_lo, min(v_hi, cap)), w_lo, w_hi)
 
 
 def goal_closeness(states, goal, radius: float) -> np.ndarray:
@@ -889,16 +958,26 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     ([0.3, 0.0], True)
     """
     kernel = _kernel(backend)
+    v0, w0 = (float(c) for c in np.asarray(velocity, dtype=float).reshape(2))
+    window = approach_window(dynamic_window(v0, w0, limits, settings.dt), pose, goal,
+                             limits.v_max, settings.approach_radius)
+    if settings.slowdown_distance is not None:
+        capped = clearance_window(window, current_gap(pose, centers, radii, robot_radius,
+                                                      walls),
+                                  limits.v_max, settings.slowdown_distance,
+                                  settings.slowdown_speed or 0.0)
+        # the compiled kernel knows no speed cap: a cap that binds takes the numpy assembly
+        slowed, window = capped != window, capped
+    else:
+        slowed = False
     # The whole step in one compiled call; walls need the grid's per-sample caps first
     # (evaluate_samples validates them, once).
-    if kernel is not None and commands is None and (walls is None or np.size(walls) == 0):
+    if (kernel is not None and commands is None and not slowed
+            and (walls is None or np.size(walls) == 0)):
         fused = kernel.fused_search(pose, velocity, goal, start, centers, radii, limits,
                                     weights, settings, velocities, robot_radius, gap_cap)
         if fused is not None:
             return _fused_result(kernel, *fused)
-    v0, w0 = (float(c) for c in np.asarray(velocity, dtype=float).reshape(2))
-    window = approach_window(dynamic_window(v0, w0, limits, settings.dt), pose, goal,
-                             limits.v_max, settings.approach_radius)
     brake = braking_command(v0, w0, limits, settings.dt)
     if commands is None and settings.grid_rule == "program":
         commands = program_samples(window, settings.dv, settings.domega)

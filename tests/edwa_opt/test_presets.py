@@ -31,6 +31,7 @@ BUILTINS = ("dwa", "edwa", "edwa-error", "goal-seeking", "nmpc", "nmpc-dwa", "nm
 # no goal approach, no normalisers in the NMPC parameter vector). (jit None: decided at run
 # time from $EDWA_OPT_JIT; a default so that TOML, which drops None, round-trips it.)
 STRUCTURAL_NONE = {"n_v", "n_omega", "blocks", "terminal_speed", "cache_dir", "approach_radius",
+                   "slowdown_distance", "slowdown_speed",
                    "n_normalisers", "jit", "n_stages", "n_walls", "per_stage"}
 
 
@@ -131,6 +132,7 @@ def test_the_papers_presets_keep_every_behaviour_off():
         assert p.recovery is None and p.simulation.stuck is None
         assert p.timing.prediction == "static" and p.objective.velocity_rule == "affine"
         assert p.search.approach_radius is None and p.nmpc.approach_radius is None
+        assert p.search.slowdown_distance is None
         assert make_planner("dwa", preset=name).name == "dwa"          # no wrapper
 
 
