@@ -597,6 +597,16 @@ _ROBUST_REASONS = {
                               "short (the heading at a 3 s arc's end); within 1.0 m of the "
                               "goal the speed is scaled by d/R and a goal-closeness critic "
                               "replaces the heading: every fixture's goal reached at 0.1 m.",
+    "search.slowdown_distance": _ISSUE + "in cylinder fields with the global path the window "
+                                "planners took the fastest admissible arc however far it turned "
+                                "from the carrot (eq. 12's sum normalisation amplifies v/v̄ when "
+                                "only slow arcs are admissible) and overshot corners into "
+                                "pockets. Within 0.3 m of an obstacle the window's upper speed "
+                                "is capped at v_max·d₀/0.3 (Nav2 Regulated Pure Pursuit's "
+                                "proximity scaling): 20 fields, dwa 25 % -> 65 %, edwa-error "
+                                "20 % -> 55 % (README, 'Dense cylinder fields').",
+    "search.slowdown_speed": _ISSUE + "0.1 m/s, the cap's floor: the robot keeps creeping "
+                             "through a gap at its margin instead of stopping in it.",
     "nmpc.approach_radius": _ISSUE + "without it the NMPC circles 0.13-0.6 m from a 0.1 m goal "
                             "on classic and paper_scene_2; 1.0 m (speed cap v_max·d/R, "
                             "clearance and progress only near the goal) reaches it.",
@@ -666,7 +676,8 @@ ROBUST = Preset(
     robot=PRINTED_VALUES.robot,
     timing=dataclasses.replace(PRINTED_VALUES.timing, prediction="constant_velocity"),
     objective=dataclasses.replace(PRINTED_VALUES.objective, velocity_rule="forward"),
-    search=dataclasses.replace(PRINTED_VALUES.search, approach_radius=1.0),
+    search=dataclasses.replace(PRINTED_VALUES.search, approach_radius=1.0,
+                               slowdown_distance=0.3, slowdown_speed=0.1),
     nmpc=dataclasses.replace(PRINTED_VALUES.nmpc, approach_radius=1.0, slot_assignment="per_stage",
                              max_walls=4, grid_check=True, reading="error"),
     goal_seeking=PRINTED_VALUES.goal_seeking,

@@ -90,6 +90,7 @@ def test_every_value_of_every_preset_has_its_reason():
 # ------------------------------------------------------------------ the users' default
 ROBUST_CHANGES = {"timing.prediction": "constant_velocity", "objective.velocity_rule": "forward",
                   "search.approach_radius": 1.0, "nmpc.approach_radius": 1.0,
+                  "search.slowdown_distance": 0.3, "search.slowdown_speed": 0.1,
                   "nmpc.slot_assignment": "per_stage", "nmpc.max_walls": 4,
                   "nmpc.grid_check": True, "nmpc.reading": "error"}
 
