@@ -601,10 +601,11 @@ _ROBUST_REASONS = {
                                 "planners took the fastest admissible arc however far it turned "
                                 "from the carrot (eq. 12's sum normalisation amplifies v/v̄ when "
                                 "only slow arcs are admissible) and overshot corners into "
-                                "pockets. Within 0.3 m of an obstacle the window's upper speed "
+                                "pockets. Within 0.3 m of a static obstacle the window's upper speed "
                                 "is capped at v_max·d₀/0.3 (Nav2 Regulated Pure Pursuit's "
                                 "proximity scaling): 20 fields, dwa 25 % -> 65 %, edwa-error "
-                                "20 % -> 55 % (README, 'Dense cylinder fields').",
+                                "20 % -> 55 %; 50 fields 66 % and 56 % (README, 'Dense "
+                                "cylinder fields'). Moving scenes: 0 % contact.",
     "search.slowdown_speed": _ISSUE + "0.1 m/s, the cap's floor: the robot keeps creeping "
                              "through a gap at its margin instead of stopping in it.",
     "nmpc.approach_radius": _ISSUE + "without it the NMPC circles 0.13-0.6 m from a 0.1 m goal "

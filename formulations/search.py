@@ -153,7 +153,9 @@ class SearchSettings:
     slowdown_distance : float or None
         Speed regulation by proximity to obstacles (not in the paper; issue 12), m (> 0), or
         None (off, the paper's search). With d₀ the robot's current gap to the nearest
-        obstacle or wall (:func:`current_gap`), the window's upper speed is capped at
+        static obstacle or wall (:func:`current_gap`; obstacles observed to move are left to
+        the prediction: slowed next to one, the robot could not get out of its way, and 1-2 %
+        of seeded moving scenes ended in contact), the window's upper speed is capped at
         ``max(slowdown_speed, v_max·d₀/slowdown_distance)`` when d₀ < ``slowdown_distance``
         (:func:`clearance_window`), as Nav2's Regulated Pure Pursuit scales its speed by the
         proximity of obstacles. Why: under eq. 12-14's sum normalisation a term counts by its
@@ -406,6 +408,16 @@ def current_gap(pose, centers, radii, robot_radius: float = 0.0, walls=None) -> 
     if w is not None:
         gap = min(gap, float(end_wall_clearance(xy, w, robot_radius)))
     return gap
+
+
+def _static_obstacles(centers, radii, velocities):
+    """The obstacles observed not to move (all when no velocities are given)."""
+    c = np.asarray(centers, dtype=float).reshape(-1, 2)
+    r = np.asarray(radii, dtype=float).reshape(-1)
+    if velocities is None or not c.shape[0]:
+        return c, r
+    still = ~np.any(np.asarray(velocities, dtype=float).reshape(-1, 2) != 0.0, axis=1)
+    return c[still], r[still]
 
 
 def clearance_window(window, gap: float, v_max: float, distance: float | None,
@@ -962,7 +974,8 @@ def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,
     window = approach_window(dynamic_window(v0, w0, limits, settings.dt), pose, goal,
                              limits.v_max, settings.approach_radius)
     if settings.slowdown_distance is not None:
-        capped = clearance_window(window, current_gap(pose, centers, radii, robot_radius,
+        still_c, still_r = _static_obstacles(centers, radii, velocities)
+        capped = clearance_window(window, current_gap(pose, still_c, still_r, robot_radius,
                                                       walls),
                                   limits.v_max, settings.slowdown_distance,
                                   settings.slowdown_speed or 0.0)

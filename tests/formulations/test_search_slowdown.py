@@ -97,3 +97,15 @@ def test_both_backends_agree_when_the_cap_binds():
 def test_rejects_bad_values(field, value):
     with pytest.raises(ValueError, match=field):
         settings(**{field: value})
+
+
+def test_a_moving_obstacle_does_not_slow_the_robot():
+    # the same disc beside the path: observed moving, it is left to the prediction (no cap)
+    centers, radii = np.array([[1.0, 0.6]]), np.array([0.5])
+    s = settings(slowdown_distance=2.0, slowdown_speed=0.2)
+    args = ([0.0, 0.0, 0.0], [0.8, 0.0], [5.0, 0.0], [0.0, 0.0], centers, radii, ROBOT,
+            weights(), s)
+    moving = window_search(*args, velocities=[[0.0, 0.1]], backend="numpy")
+    still = window_search(*args, velocities=[[0.0, 0.0]], backend="numpy")
+    assert moving.window[1] == pytest.approx(min(ROBOT.v_max, 0.8 + ROBOT.linear_accel * s.dt))
+    assert still.window[1] < moving.window[1]
