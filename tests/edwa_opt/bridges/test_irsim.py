@@ -81,8 +81,13 @@ def test_same_plant_gives_the_built_in_simulators_episode(planner):
     from edwa_opt.bridges.irsim import run_in_irsim
 
     scene = get_fixture("paper_scene_1")
-    ours = simulate(make_planner(planner), scene)
-    theirs = run_in_irsim(make_planner(planner), scene, plant="exact")
+    # The plants are compared, not the observers: the bridge tells the planner an obstacle's
+    # mean velocity over the step, the simulator its velocity now; at a bounce they differ, and
+    # a constant-velocity prediction (the default preset's) then plans with other obstacle
+    # paths (measured: a 0.08 m/s difference at step 213 flipped a near-tie of edwa-error
+    # once the robust preset's slowdown changed the route). A static snapshot sees the same.
+    ours = simulate(make_planner(planner, prediction="static"), scene)
+    theirs = run_in_irsim(make_planner(planner, prediction="static"), scene, plant="exact")
     assert theirs.outcome == ours.outcome == "goal"                 # IR-SIM judged arrival
     assert "IR-SIM reported arrival" in theirs.message
     assert theirs.n_steps == ours.n_steps
