@@ -95,6 +95,8 @@ class SearchGrid:
     n_v: int | None = None
     n_omega: int | None = None
     approach_radius: float | None = None
+    slowdown_distance: float | None = None
+    slowdown_speed: float | None = None
 
     def settings(self, timing: "Timing") -> SearchSettings:
         """The :class:`~formulations.search.SearchSettings` of this grid with ``timing``'s dt,
@@ -107,7 +109,8 @@ class SearchGrid:
             n_v=self.n_v, n_omega=self.n_omega, clearance_rule=self.clearance_rule,
             clearance_cap=self.clearance_cap, admissibility=self.admissibility,
             grid_rule=self.grid_rule, heading_rule=self.heading_rule,
-            approach_radius=self.approach_radius)
+            approach_radius=self.approach_radius, slowdown_distance=self.slowdown_distance,
+            slowdown_speed=self.slowdown_speed)
 
 
 PLANTS: tuple[str, ...] = ("exact", "euler")
@@ -386,6 +389,10 @@ _PRINTED_REASONS = {
                               "3 s arc's end stalls DWA about 0.2 m short of a 0.1 m "
                               "tolerance; 1.0 m (speed scaled by d/R, goal-closeness critic "
                               "instead of the heading) reaches it (issue 12).",
+    "search.slowdown_distance": "None: off, the paper's search. The window's upper speed capped "
+                                "at v_max·d₀/D within D of an obstacle (d₀ the robot's gap now), "
+                                "as Nav2's Regulated Pure Pursuit slows near obstacles (issue 12).",
+    "search.slowdown_speed": "Unused while search.slowdown_distance is off: the cap's floor.",
     "nmpc.progress": "The paper's terms were designed for one constant arc. Over N free "
                      "commands \"heading at the end\" is met by any plan that turns towards "
                      "the goal in its last steps, and vel does not care about direction: "
@@ -592,6 +599,17 @@ _ROBUST_REASONS = {
                               "short (the heading at a 3 s arc's end); within 1.0 m of the "
                               "goal the speed is scaled by d/R and a goal-closeness critic "
                               "replaces the heading: every fixture's goal reached at 0.1 m.",
+    "search.slowdown_distance": _ISSUE + "in cylinder fields with the global path the window "
+                                "planners took the fastest admissible arc however far it turned "
+                                "from the carrot (eq. 12's sum normalisation amplifies v/v̄ when "
+                                "only slow arcs are admissible) and overshot corners into "
+                                "pockets. Within 0.3 m of a static obstacle the window's upper speed "
+                                "is capped at v_max·d₀/0.3 (Nav2 Regulated Pure Pursuit's "
+                                "proximity scaling): 20 fields, dwa 25 % -> 65 %, edwa-error "
+                                "20 % -> 55 %; 50 fields 66 % and 56 % (README, 'Dense "
+                                "cylinder fields'). Moving scenes: 0 % contact.",
+    "search.slowdown_speed": _ISSUE + "0.1 m/s, the cap's floor: the robot keeps creeping "
+                             "through a gap at its margin instead of stopping in it.",
     "nmpc.approach_radius": _ISSUE + "without it the NMPC circles 0.13-0.6 m from a 0.1 m goal "
                             "on classic and paper_scene_2; 1.0 m (speed cap v_max·d/R, "
                             "clearance and progress only near the goal) reaches it.",
@@ -676,7 +694,8 @@ ROBUST = Preset(
     robot=PRINTED_VALUES.robot,
     timing=dataclasses.replace(PRINTED_VALUES.timing, prediction="constant_velocity"),
     objective=dataclasses.replace(PRINTED_VALUES.objective, velocity_rule="forward"),
-    search=dataclasses.replace(PRINTED_VALUES.search, approach_radius=1.0),
+    search=dataclasses.replace(PRINTED_VALUES.search, approach_radius=1.0,
+                               slowdown_distance=0.3, slowdown_speed=0.1),
     nmpc=dataclasses.replace(PRINTED_VALUES.nmpc, approach_radius=1.0, slot_assignment="per_stage",
                              max_walls=4, grid_check=True, reading="error"),
     goal_seeking=PRINTED_VALUES.goal_seeking,

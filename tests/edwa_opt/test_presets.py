@@ -31,6 +31,7 @@ BUILTINS = ("dwa", "edwa", "edwa-error", "goal-seeking", "nmpc", "nmpc-dwa", "nm
 # no goal approach, no normalisers in the NMPC parameter vector). (jit None: decided at run
 # time from $EDWA_OPT_JIT; a default so that TOML, which drops None, round-trips it.)
 STRUCTURAL_NONE = {"n_v", "n_omega", "blocks", "terminal_speed", "cache_dir", "approach_radius",
+                   "slowdown_distance", "slowdown_speed",
                    "n_normalisers", "jit", "n_stages", "n_walls", "per_stage"}
 
 
@@ -89,6 +90,7 @@ def test_every_value_of_every_preset_has_its_reason():
 # ------------------------------------------------------------------ the users' default
 ROBUST_CHANGES = {"timing.prediction": "constant_velocity", "objective.velocity_rule": "forward",
                   "search.approach_radius": 1.0, "nmpc.approach_radius": 1.0,
+                  "search.slowdown_distance": 0.3, "search.slowdown_speed": 0.1,
                   "nmpc.slot_assignment": "per_stage", "nmpc.max_walls": 4,
                   "nmpc.grid_check": True, "nmpc.reading": "error"}
 
@@ -131,6 +133,7 @@ def test_the_papers_presets_keep_every_behaviour_off():
         assert p.recovery is None and p.simulation.stuck is None
         assert p.timing.prediction == "static" and p.objective.velocity_rule == "affine"
         assert p.search.approach_radius is None and p.nmpc.approach_radius is None
+        assert p.search.slowdown_distance is None
         assert make_planner("dwa", preset=name).name == "dwa"          # no wrapper
 
 
