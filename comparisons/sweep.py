@@ -418,6 +418,9 @@ def run_sweep(config: SweepConfig, out, executor: Executor | None = None, *,
 
 
 # ============================================================== the cylinder-field family
+from edwa_opt.navigation import NavigationConfig as _NavigationConfig  # noqa: E402
+
+_NAV_DEFAULTS = _NavigationConfig()
 CYLINDER_MODES: tuple[str, ...] = ("bare", "global_path")
 """How a planner drives a cylinder field: on its own towards the goal, or following the
 global path (:class:`edwa_opt.navigation.PathFollowingPlanner`) of the field's occupancy grid."""
@@ -476,6 +479,12 @@ class CylinderSweepConfig:
     line_of_sight : bool
         The path follower's line-of-sight carrot
         (:attr:`edwa_opt.navigation.NavigationConfig.line_of_sight`) in ``global_path`` mode.
+    clearance_weight, preferred_clearance : float
+        The global path's cost near obstacles in ``global_path`` mode
+        (:class:`edwa_opt.navigation.NavigationConfig`, whose defaults they are), with the
+        field's exact gaps (:meth:`~edwa_opt.navigation.OccupancyGrid.scenario_gaps`, beyond
+        the robot's radius + the passage margin); ``clearance_weight=0`` is the shortest path
+        on the passage grid (the first version).
     """
 
     planners: tuple[str, ...] = ("dwa", "edwa-error", "nmpc")
@@ -489,6 +498,8 @@ class CylinderSweepConfig:
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     lookahead: float = 1.5
     line_of_sight: bool = False
+    clearance_weight: float = _NAV_DEFAULTS.clearance_weight
+    preferred_clearance: float = _NAV_DEFAULTS.preferred_clearance
 
     def __post_init__(self) -> None:
         from edwa_opt.cylinder_fields import CylinderFieldConfig
@@ -503,6 +514,9 @@ class CylinderSweepConfig:
         require_int("base_seed", self.base_seed, lo=0)
         require_number("reverse_speed", self.reverse_speed, lo=0.0, hi=1e3)
         require_number("lookahead", self.lookahead, lo=0.0, lo_open=True, hi=1e3)
+        require_number("clearance_weight", self.clearance_weight, lo=0.0, hi=1e6)
+        require_number("preferred_clearance", self.preferred_clearance, lo=0.0, lo_open=True,
+                       hi=1e6)
         get_preset(self.preset)                                 # unknown preset: fails here
         if self.cylinders is None:
             object.__setattr__(self, "cylinders", CylinderFieldConfig())
@@ -562,10 +576,18 @@ def cylinder_planner(name: str, mode: str, config: "CylinderSweepConfig", scene,
                            **config.options.get(name, {}))
     if mode == "global_path":
         # the grid that accepted the field (every point of a free cell keeps the robot's
-        # radius + the passage margin), so the global path keeps the planners' margin
-        planner = PathFollowingPlanner(planner, GlobalPlanner(grid, 0.0, margin=0.0),
-                                       NavigationConfig(lookahead=config.lookahead,
-                                                        line_of_sight=config.line_of_sight))
+        # radius + the passage margin), so the global path keeps the planners' margin; its
+        # cost near obstacles from the exact gaps beyond that margin
+        nav = NavigationConfig(lookahead=config.lookahead, line_of_sight=config.line_of_sight,
+                               clearance_weight=config.clearance_weight,
+                               preferred_clearance=config.preferred_clearance)
+        gaps = None
+        if nav.clearance_weight > 0:
+            c = config.cylinders
+            gaps = grid.scenario_gaps(scene, c.robot_radius + c.passage_margin)
+        gp = GlobalPlanner(grid, 0.0, margin=0.0, clearance_weight=nav.clearance_weight,
+                           preferred_clearance=nav.preferred_clearance, gap_field=gaps)
+        planner = PathFollowingPlanner(planner, gp, nav)
     stuck = preset.simulation.stuck or get_preset(DEFAULT_PRESET).simulation.stuck
     if config.recovery:
         planner = RecoveryPlanner(planner, preset.recovery or RecoveryConfig(deadline=stuck),

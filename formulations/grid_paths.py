@@ -26,6 +26,7 @@ __all__ = [
     "shortest_grid_path",
     "traverse_cells",
     "segments_free",
+    "segments_minimum",
     "shortcut_path",
     "distance_to_cells",
     "cumulative_length",
@@ -38,7 +39,8 @@ SQRT2 = math.sqrt(2.0)
 
 
 # -- shortest path ------------------------------------------------------------------------------
-def grid_graph(free: np.ndarray, diagonal: bool = True) -> csr_matrix:
+def grid_graph(free: np.ndarray, diagonal: bool = True, cell_cost: np.ndarray | None = None
+               ) -> csr_matrix:
     """The grid graph of the free cells: node ``row·W + col``, edges between free neighbours.
 
     Parameters
@@ -48,6 +50,11 @@ def grid_graph(free: np.ndarray, diagonal: bool = True) -> csr_matrix:
     diagonal : bool
         8-connected (edge cost √2 for a diagonal step, allowed only when both orthogonal
         neighbours it cuts past are free) when True, 4-connected when False.
+    cell_cost : ndarray (H, W) of float ≥ 0, optional
+        Extra cost per unit length at each cell: an edge of length ℓ between cells a and b
+        costs ``ℓ·(1 + (cell_cost[a] + cell_cost[b]) / 2)`` (the trapezoid rule along the
+        step), e.g. :func:`formulations.clearance_paths.inflation_penalty` times a weight.
+        None (or all zeros) gives the plain lengths.
 
     Returns
     -------
@@ -57,12 +64,20 @@ def grid_graph(free: np.ndarray, diagonal: bool = True) -> csr_matrix:
     free = np.asarray(free, dtype=bool)
     h, w = free.shape
     ids = np.arange(h * w).reshape(h, w)
+    extra = None
+    if cell_cost is not None:
+        extra = np.asarray(cell_cost, dtype=float).reshape(-1)
+        if extra.size != h * w or not np.all(np.isfinite(extra) & (extra >= 0)):
+            raise ValueError(f"cell_cost must be a finite, non-negative {h}×{w} array")
     rows, cols, costs = [], [], []
 
     def add(mask, a, b, cost):
         rows.append(a[mask])
         cols.append(b[mask])
-        costs.append(np.full(int(mask.sum()), cost))
+        c = np.full(int(mask.sum()), cost)
+        if extra is not None:
+            c = c * (1.0 + 0.5 * (extra[a[mask]] + extra[b[mask]]))
+        costs.append(c)
 
     # Right and up neighbours (each undirected edge once; symmetrised below).
     add(free[:, :-1] & free[:, 1:], ids[:, :-1], ids[:, 1:], 1.0)
@@ -76,9 +91,10 @@ def grid_graph(free: np.ndarray, diagonal: bool = True) -> csr_matrix:
                       shape=(h * w, h * w))
 
 
-def shortest_grid_path(free: np.ndarray, start, goal, diagonal: bool = True
-                       ) -> tuple[np.ndarray, float]:
-    """Shortest path between two free cells of an 8-connected (or 4-connected) grid.
+def shortest_grid_path(free: np.ndarray, start, goal, diagonal: bool = True,
+                       cell_cost: np.ndarray | None = None) -> tuple[np.ndarray, float]:
+    """Shortest (or cheapest) path between two free cells of an 8-connected (or 4-connected)
+    grid.
 
     Parameters
     ----------
@@ -87,13 +103,16 @@ def shortest_grid_path(free: np.ndarray, start, goal, diagonal: bool = True
         ``(row, col)`` of free cells.
     diagonal : bool
         See :func:`grid_graph`.
+    cell_cost : ndarray (H, W), optional
+        Extra cost per unit length (see :func:`grid_graph`); the path then minimises the
+        weighted length.
 
     Returns
     -------
     cells : ndarray (k, 2) of int
         ``(row, col)`` from start to goal inclusive; shape (0, 2) when the goal is unreachable.
     length : float
-        Path length in cells (inf when unreachable).
+        Path length in cells, weighted by ``cell_cost`` when given (inf when unreachable).
 
     Raises
     ------
@@ -115,7 +134,8 @@ def shortest_grid_path(free: np.ndarray, start, goal, diagonal: bool = True
         if not free[r, c]:
             raise ValueError(f"{name} cell {(r, c)} is not free")
     s, g = start[0] * w + start[1], goal[0] * w + goal[1]
-    dist, pred = dijkstra(grid_graph(free, diagonal), indices=s, return_predecessors=True)
+    dist, pred = dijkstra(grid_graph(free, diagonal, cell_cost), indices=s,
+                          return_predecessors=True)
     if not np.isfinite(dist[g]):
         return np.zeros((0, 2), dtype=int), math.inf
     chain = [g]
@@ -215,6 +235,19 @@ def _lookup(grid: np.ndarray, cells: np.ndarray, outside: bool) -> np.ndarray:
     r, c = cells[..., 0], cells[..., 1]
     inside = (r >= 0) & (r < h) & (c >= 0) & (c < w)
     return np.where(inside, grid[np.clip(r, 0, h - 1), np.clip(c, 0, w - 1)], outside)
+
+
+def segments_minimum(values: np.ndarray, a: np.ndarray, b: np.ndarray,
+                     outside: float = -math.inf) -> np.ndarray:
+    """The smallest of ``values[cell]`` over the cells each segment ``a[i] → b[i]`` (grid
+    units) passes through (``outside`` for cells off the grid), shape (m,)."""
+    a = np.atleast_2d(np.asarray(a, dtype=float))
+    b = np.atleast_2d(np.asarray(b, dtype=float))
+    values = np.asarray(values, dtype=float)
+    cells, _, valid = _entered_cells(a, b)
+    first = _lookup(values, np.floor(a).astype(int)[:, ::-1], outside=outside)
+    entered = np.where(valid, _lookup(values, cells, outside=outside), math.inf)
+    return np.minimum(first, entered.min(axis=1, initial=math.inf))
 
 
 def segments_free(free: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

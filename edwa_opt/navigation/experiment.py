@@ -65,8 +65,10 @@ class NavigationExperiment:
                             **{**defaults, **options})
 
     def global_planner(self) -> GlobalPlanner:
-        return GlobalPlanner(self.grid, self.robot.radius, margin=self.navigation.inflation_margin,
-                             smooth=self.navigation.smooth)
+        nav = self.navigation
+        return GlobalPlanner(self.grid, self.robot.radius, margin=nav.inflation_margin,
+                             smooth=nav.smooth, clearance_weight=nav.clearance_weight,
+                             preferred_clearance=nav.preferred_clearance)
 
     def observer(self):
         """What the robot observes: the sensor's returns, or the ground truth without one."""

@@ -175,6 +175,41 @@ class OccupancyGrid:
             occ[rc[inside, 0] * w + rc[inside, 1]] = True
         return cls(occ.reshape(h, w), resolution, (xmin, ymin))
 
+    def scenario_gaps(self, scenario, inflation: float = 0.0) -> np.ndarray:
+        """The exact gap at each cell centre to a scenario's static discs and walls, m:
+        distance to the nearest disc's surface or wall minus ``inflation`` (negative inside),
+        shape :attr:`shape`; ``inf`` where the scenario has neither. A
+        :class:`~edwa_opt.navigation.global_path.GlobalPlanner`'s ``gap_field`` with
+        ``inflation`` its robot radius + margin.
+        """
+        from scipy.spatial import cKDTree
+
+        from formulations.geometry import surface_distance
+        from formulations.walls import point_segment_distance
+
+        inflation = require_number("inflation", inflation, lo=0.0, hi=1e6)
+        h, w = self.shape
+        centres = self.cell_centers(np.argwhere(np.ones((h, w), bool)))
+        gaps = np.full(h * w, np.inf)
+        discs = [o for o in scenario.obstacles if isinstance(o, StaticObstacle)]
+        if discs:
+            c = np.array([o.center for o in discs], dtype=float)
+            r = np.array([o.radius for o in discs], dtype=float)
+            # the k nearest centres decide unless a farther disc could be nearer by its
+            # radius (k-th centre distance − r_max < best): those cells take every disc
+            k = min(len(discs), 8)
+            d, idx = cKDTree(c).query(centres, k=k)
+            d, idx = d.reshape(len(centres), k), idx.reshape(len(centres), k)
+            gaps = (d - r[idx]).min(axis=1)
+            if k < len(discs):
+                unsure = np.flatnonzero(d[:, -1] - r.max() < gaps)
+                if unsure.size:
+                    gaps[unsure] = surface_distance(centres[unsure], c, r).min(axis=1)
+        walls = getattr(scenario, "wall_array", np.zeros((0, 2, 2)))
+        if len(walls):
+            gaps = np.minimum(gaps, point_segment_distance(centres, walls).min(axis=1))
+        return (gaps - inflation).reshape(h, w)
+
     @classmethod
     def from_rectangles(cls, bounds, resolution: float, rectangles=(), *,
                         border: float = 0.0) -> "OccupancyGrid":

@@ -16,7 +16,7 @@ from ..errors import ConfigurationError, PathPlanningError
 from ..protocol import Observation, PlanResult, PlanStatus
 from ..robot import RobotLimits
 from ..validation import require_choice, require_int, require_number
-from .global_path import GlobalPlanner
+from .global_path import CLEARANCE_WEIGHT, PREFERRED_CLEARANCE, GlobalPlanner
 
 __all__ = ["NavigationConfig", "ReplanEvent", "PathFollowingPlanner"]
 
@@ -47,7 +47,15 @@ class NavigationConfig:
     inflation_margin : float
         Extra inflation beyond the robot's radius for the global path, m (≥ 0).
     smooth : bool
-        Shortcut the grid path by line of sight on the inflated grid.
+        Shortcut the grid path by line of sight on the inflated grid (keeping its clearance
+        when ``clearance_weight`` > 0).
+    clearance_weight, preferred_clearance : float
+        The global path's cost near obstacles (see
+        :class:`~edwa_opt.navigation.global_path.GlobalPlanner`): a step costs
+        ``length · (1 + clearance_weight · penalty)``, the penalty 1 at the inflation radius and
+        0 from ``preferred_clearance`` m beyond it, so the path runs through the middle of
+        gaps instead of grazing their sides. ``clearance_weight=0`` (≥ 0) is the shortest
+        path, as before; ``preferred_clearance`` > 0.
     max_deviation : float
         Re-plan when the robot is farther than this from the path (an avoidance manoeuvre has
         taken it off the path), m (> 0).
@@ -93,6 +101,8 @@ class NavigationConfig:
     goal_distance: str = "carrot"
     inflation_margin: float = 0.05
     smooth: bool = True
+    clearance_weight: float = CLEARANCE_WEIGHT
+    preferred_clearance: float = PREFERRED_CLEARANCE
     max_deviation: float = 0.5
     stall_time: float = 3.0
     min_progress: float = 0.1
@@ -109,6 +119,9 @@ class NavigationConfig:
         require_number("lookahead", self.lookahead, lo=0.0, lo_open=True)
         require_choice("goal_distance", self.goal_distance, ("carrot", "remaining"))
         require_number("inflation_margin", self.inflation_margin, lo=0.0)
+        require_number("clearance_weight", self.clearance_weight, lo=0.0, hi=1e6)
+        require_number("preferred_clearance", self.preferred_clearance, lo=0.0, lo_open=True,
+                       hi=1e6)
         require_number("max_deviation", self.max_deviation, lo=0.0, lo_open=True)
         require_number("stall_time", self.stall_time, lo=0.0, lo_open=True)
         require_number("min_progress", self.min_progress, lo=0.0)
