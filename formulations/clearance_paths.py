@@ -105,20 +105,39 @@ def clearance_shortcut(free: np.ndarray, gap: np.ndarray, points: np.ndarray,
         Path vertices in grid units (e.g. the cell centres of a grid path).
     preferred : float
     max_length : float, optional
-        Only vertices at most this far along the path (grid units) are tried from each kept
-        vertex, which bounds the work by (path length × max_length) instead of the square of
-        the path length; a straight run longer than that comes out as collinear pieces.
+        A first pass tries only the vertices at most this far along the path (grid units)
+        from each kept vertex, which bounds its work by (path length × max_length) instead of
+        the square of the path length; a second pass over the vertices it kept tries them
+        all.
 
     Returns
     -------
     ndarray (k', 2), k' ≤ k
-        The first and last points kept, never longer than the input, every segment free.
+        The first and last points kept, never longer than the input, every segment free, no
+        interior vertex on a straight line with its neighbours.
     """
     points = np.asarray(points, dtype=float)
     if len(points) <= 2:
         return points.copy()
     # one field for both tests: a segment is free iff it crosses no -inf cell
     field = np.where(np.asarray(free, dtype=bool), np.minimum(gap, preferred), -math.inf)
+    out = _shortcut_pass(field, points, max_length)
+    if max_length is not None:
+        # a second pass over the few vertices left, without the reach limit: long straight
+        # runs and jumps the window could not see (each new segment must keep the clearance
+        # of the segments it replaces, which kept the original path's)
+        out = _shortcut_pass(field, out, None)
+    if len(out) > 2:      # merge collinear pieces
+        d1, d2 = out[1:-1] - out[:-2], out[2:] - out[1:-1]
+        cross = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+        dot = np.sum(d1 * d2, axis=1)
+        bend = (np.abs(cross) > 1e-9 * np.hypot(*d1.T) * np.hypot(*d2.T)) | (dot <= 0)
+        out = out[np.concatenate(([True], bend, [True]))]
+    return out
+
+
+def _shortcut_pass(field: np.ndarray, points: np.ndarray, max_length: float | None
+                   ) -> np.ndarray:
     own = segments_minimum(field, points[:-1], points[1:])
     cum = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(points, axis=0).T))))
     kept = [0]
@@ -132,6 +151,6 @@ def clearance_shortcut(free: np.ndarray, gap: np.ndarray, points: np.ndarray,
         need = np.minimum.accumulate(own[i:i + n])            # run i → j: segments i … j−1
         got = segments_minimum(field, a, points[later])
         ok = (got > -math.inf) & (got >= need - 1e-12)
-        ok[0] = True  # consecutive vertices of a grid path are always connected
+        ok[0] = True  # consecutive vertices are always connected
         kept.append(int(later[np.flatnonzero(ok)[-1]]))
     return points[kept]

@@ -38,7 +38,7 @@ def _fmt(p) -> str:
 SHORTCUT_CELLS = 64
 """How far along the path (cells) a clearance-keeping shortcut may reach: bounds a plan's
 shortcutting to about path length × 64 cell tests (a re-plan stays well under a second on a
-10 m × 6 m map of 0.025 m cells); a longer straight run is kept as collinear pieces."""
+10 m × 6 m map of 0.025 m cells); collinear pieces of a longer straight run are merged."""
 
 
 class GlobalPlanner:

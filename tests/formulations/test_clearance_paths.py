@@ -193,4 +193,11 @@ def test_clearance_shortcut_keeps_the_clearance_it_replaces():
     # with max_length every jump stays within reach along the path
     short = clearance_shortcut(free, gaps, uv, 8.0, max_length=10.0)
     assert segments_free(free, short[:-1], short[1:]).all()
-    assert np.all(np.hypot(*np.diff(short, axis=0).T) <= 10.0 + 1e-9)
+    assert cumulative_length(short)[-1] <= cumulative_length(uv)[-1] + 1e-9
+
+
+def test_a_straight_run_longer_than_max_length_is_one_segment():
+    free = np.ones((5, 100), bool)
+    uv = np.stack((np.arange(100) + 0.5, np.full(100, 2.5)), axis=1)
+    out = clearance_shortcut(free, np.full(free.shape, 9.0), uv, 3.0, max_length=10.0)
+    np.testing.assert_allclose(out, uv[[0, -1]])

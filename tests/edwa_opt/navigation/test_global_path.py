@@ -38,9 +38,10 @@ def test_open_room_path_is_the_straight_segment():
 
 
 def test_path_round_a_wall_is_shortest_and_clear():
+    """With ``clearance_weight=0`` the path is the shortest one."""
     # A wall from the floor to y = 1.2 at x ∈ [2.4, 2.6]: the robot (0.2 m, margin 0) passes
     # over its top; the shortest polygonal route touches the inflated corners.
-    exp = room(rectangles=[(2.4, 2.6, 0.0, 1.2)], inflation_margin=0.0)
+    exp = room(rectangles=[(2.4, 2.6, 0.0, 1.2)], inflation_margin=0.0, clearance_weight=0.0)
     gp = exp.global_planner()
     path = gp.plan((0.5, 0.5), (4.5, 0.5))
     length = cumulative_length(path)[-1]
@@ -69,3 +70,53 @@ def test_start_inside_an_obstacle_raises(scripted_planner):
     exp = room(start=(2.5, 1.0), rectangles=[(2.4, 2.6, 0.0, 2.0)])
     with pytest.raises(PathPlanningError, match="start .* inside an obstacle"):
         navigate(scripted_planner([[0.0, 0.0]], dt=0.1), exp)
+
+
+def test_default_path_crosses_the_gap_over_a_wall_in_its_middle():
+    """The clearance-aware default: between the wall's top (y = 1.2) and the ceiling (y = 1.9)
+    the path runs at the middle, y = 1.55, where the shortest path grazes the inflated top
+    (1.4); both keep the robot's disc off every occupied cell."""
+    from formulations.grid_paths import point_at_length
+
+    exp = room(rectangles=[(2.4, 2.6, 0.0, 1.2)], inflation_margin=0.0)
+    assert exp.navigation.clearance_weight > 0
+    gp = exp.global_planner()
+    path = gp.plan((0.5, 0.5), (4.5, 0.5))
+    over = point_at_length(path, np.linspace(0, cumulative_length(path)[-1], 4000))
+    top = over[np.abs(over[:, 0] - 2.5) < 0.1, 1]
+    assert np.all(np.abs(top - 1.55) <= 0.05)                  # within a cell of the middle
+    assert exp.grid.clearance(over).min() >= exp.robot.radius
+    shortest = room(rectangles=[(2.4, 2.6, 0.0, 1.2)], inflation_margin=0.0,
+                    clearance_weight=0.0).global_planner().plan((0.5, 0.5), (4.5, 0.5))
+    s = point_at_length(shortest, np.linspace(0, cumulative_length(shortest)[-1], 4000))
+    assert s[np.abs(s[:, 0] - 2.5) < 0.1, 1].min() < 1.45
+
+
+def test_sensed_points_are_kept_at_a_distance_too():
+    from formulations.grid_paths import point_at_length
+
+    gp = room().global_planner()
+    point = np.array([[2.5, 1.0]])
+    path = gp.plan((0.5, 1.0), (4.5, 1.0), blocked_points=point)
+    pts = point_at_length(path, np.linspace(0, cumulative_length(path)[-1], 4000))
+    d = np.hypot(*(pts - point[0]).T)
+    # off the straight line, and farther than the inflation (robot radius + margin)
+    assert d.min() >= gp.inflation
+    assert gp.gaps.shape == gp.grid.shape
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"clearance_weight": -1.0}, "clearance_weight"),
+    ({"preferred_clearance": 0.0}, "preferred_clearance"),
+    ({"gap_field": np.zeros((3, 3))}, "gap_field"),
+])
+def test_clearance_options_are_validated(kwargs, match):
+    from edwa_opt.errors import ConfigurationError
+    from edwa_opt.navigation import GlobalPlanner, NavigationConfig
+
+    grid = room().grid
+    with pytest.raises(ConfigurationError, match=match):
+        GlobalPlanner(grid, 0.2, **kwargs)
+    if "gap_field" not in kwargs:
+        with pytest.raises(ConfigurationError, match=match):
+            NavigationConfig(**kwargs)

@@ -145,3 +145,24 @@ def test_with_points_and_nearest_free_cell():
     one = np.ones((3, 3), bool)
     one[0, 2] = False
     assert OccupancyGrid(one, 1.0).nearest_free_cell((2, 2)) == (0, 2)
+
+
+def test_scenario_gaps_are_the_exact_distances_to_discs_and_walls():
+    from formulations.geometry import surface_distance
+    from formulations.walls import point_segment_distance
+
+    rng = np.random.default_rng(5)
+    discs = [StaticObstacle(tuple(c), float(r))
+             for c, r in zip(rng.uniform(0.2, 3.8, (30, 2)), rng.uniform(0.02, 0.3, 30))]
+    walls = [[[0.0, 0.0], [4.0, 0.3]], [[1.0, 3.9], [3.0, 3.0]]]
+    sc = Scenario("g", (0, 4, 0, 4), (0.1, 0.1, 0), (3.9, 3.9), obstacles=discs, walls=walls)
+    grid = OccupancyGrid.from_scenario(sc, 0.05)
+    gaps = grid.scenario_gaps(sc, inflation=0.1)
+    centres = grid.cell_centers(np.argwhere(np.ones(grid.shape, bool)))
+    c = np.array([o.center for o in discs])
+    r = np.array([o.radius for o in discs])
+    truth = np.minimum(surface_distance(centres, c, r).min(axis=1),
+                       point_segment_distance(centres, sc.wall_array).min(axis=1)) - 0.1
+    np.testing.assert_allclose(gaps.ravel(), truth, atol=1e-12)
+    empty = Scenario("e", (0, 1, 0, 1), (0.1, 0.1, 0), (0.9, 0.9))
+    assert np.isinf(OccupancyGrid.from_scenario(empty, 0.25).scenario_gaps(empty)).all()
