@@ -45,7 +45,7 @@ import numpy as np
 
 from edwa_opt.errors import ConfigurationError
 from edwa_opt.registry import make_config, make_planner
-from edwa_opt.validation import require_int, require_number
+from edwa_opt.validation import require_choice, require_int, require_number
 
 from . import stats
 from .episodes import WALL_CLOCK_COLUMNS, EpisodeTask, RandomSceneSpec, run_episode
@@ -485,6 +485,8 @@ class CylinderSweepConfig:
         field's exact gaps (:meth:`~edwa_opt.navigation.OccupancyGrid.scenario_gaps`, beyond
         the robot's radius + the passage margin); ``clearance_weight=0`` is the shortest path
         on the passage grid (the first version).
+    goal_distance : {"carrot", "remaining"}
+        The path follower's local goal (:attr:`edwa_opt.navigation.NavigationConfig.goal_distance`).
     """
 
     planners: tuple[str, ...] = ("dwa", "edwa-error", "nmpc")
@@ -500,6 +502,7 @@ class CylinderSweepConfig:
     line_of_sight: bool = False
     clearance_weight: float = _NAV_DEFAULTS.clearance_weight
     preferred_clearance: float = _NAV_DEFAULTS.preferred_clearance
+    goal_distance: str = _NAV_DEFAULTS.goal_distance
 
     def __post_init__(self) -> None:
         from edwa_opt.cylinder_fields import CylinderFieldConfig
@@ -517,6 +520,7 @@ class CylinderSweepConfig:
         require_number("clearance_weight", self.clearance_weight, lo=0.0, hi=1e6)
         require_number("preferred_clearance", self.preferred_clearance, lo=0.0, lo_open=True,
                        hi=1e6)
+        require_choice("goal_distance", self.goal_distance, ("carrot", "remaining"))
         get_preset(self.preset)                                 # unknown preset: fails here
         if self.cylinders is None:
             object.__setattr__(self, "cylinders", CylinderFieldConfig())
@@ -580,7 +584,8 @@ def cylinder_planner(name: str, mode: str, config: "CylinderSweepConfig", scene,
         # cost near obstacles from the exact gaps beyond that margin
         nav = NavigationConfig(lookahead=config.lookahead, line_of_sight=config.line_of_sight,
                                clearance_weight=config.clearance_weight,
-                               preferred_clearance=config.preferred_clearance)
+                               preferred_clearance=config.preferred_clearance,
+                               goal_distance=config.goal_distance)
         gaps = None
         if nav.clearance_weight > 0:
             c = config.cylinders
