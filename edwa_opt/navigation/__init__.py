@@ -5,7 +5,8 @@ The paper's Section 5 set-up, one module per part, each importing only those bel
 - :mod:`~edwa_opt.navigation.occupancy`: :class:`OccupancyGrid`, the static map;
 - :mod:`~edwa_opt.navigation.sensor`: :class:`RangeSensor` and :class:`SensorObserver`, the
   local planner's only obstacle information in sensor mode;
-- :mod:`~edwa_opt.navigation.global_path`: :class:`GlobalPlanner`, the shortest path;
+- :mod:`~edwa_opt.navigation.global_path`: :class:`GlobalPlanner`, the global path (clearance-aware
+  by default, the shortest with ``clearance_weight=0``);
 - :mod:`~edwa_opt.navigation.path_following`: :class:`NavigationConfig`,
   :class:`PathFollowingPlanner` (the moving sub-goal, re-planning) and :class:`ReplanEvent`;
 - :mod:`~edwa_opt.navigation.experiment`: :class:`NavigationExperiment`;

@@ -1,8 +1,9 @@
 """Global path plus local planner: the paper's Section 5 set-up.
 
-A global planner finds the shortest path on the occupancy grid inflated by the robot's radius
-(Dijkstra on the 8-connected grid, then line-of-sight shortcutting, see
-:mod:`formulations.grid_paths`); any registered local planner follows it through a *moving
+A global planner finds a path on the occupancy grid inflated by the robot's radius (Dijkstra on
+the 8-connected grid with a cost that rises near obstacles, so the path keeps to the middle of
+gaps, then shortcutting that keeps that clearance, see :mod:`formulations.clearance_paths`;
+the shortest path with ``NavigationConfig.clearance_weight=0``); any registered local planner follows it through a *moving
 sub-goal* ``lookahead`` metres ahead of the robot along the path; the global path is planned
 again from where the robot is when it is blocked (no progress, or the local planner reports no
 admissible command for several steps) or when an avoidance manoeuvre has taken it off the path.

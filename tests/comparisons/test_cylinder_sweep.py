@@ -29,6 +29,12 @@ def test_config_validates_and_gives_every_planner_the_forward_velocity_rule():
         CylinderSweepConfig(preset="robustt")
     with pytest.raises(ConfigurationError, match="lookahead"):
         CylinderSweepConfig(lookahead=0.0)
+    with pytest.raises(ConfigurationError, match="clearance_weight"):
+        CylinderSweepConfig(clearance_weight=-0.5)
+    with pytest.raises(ConfigurationError, match="preferred_clearance"):
+        CylinderSweepConfig(preferred_clearance=0.0)
+    with pytest.raises(ConfigurationError, match="goal_distance"):
+        CylinderSweepConfig(goal_distance="far")
 
 
 def test_the_family_runs_the_default_preset_with_one_recovery_wrapper():
@@ -53,6 +59,17 @@ def test_the_family_runs_the_default_preset_with_one_recovery_wrapper():
     assert isinstance(follower, PathFollowingPlanner) and follower.config.line_of_sight
     assert not isinstance(follower.local, RecoveryPlanner)
     assert follower.global_planner.grid is grid
+    # the clearance-aware path, its gaps the field's exact ones beyond radius + margin
+    import numpy as np
+
+    gp = follower.global_planner
+    assert gp.clearance_weight == c.clearance_weight > 0
+    np.testing.assert_array_equal(gp.gaps, grid.scenario_gaps(
+        scene, c.cylinders.robot_radius + c.cylinders.passage_margin))
+    shortest, _ = cylinder_planner("dwa", "global_path",
+                                   CylinderSweepConfig(planners=("dwa",), clearance_weight=0.0),
+                                   scene, grid)
+    assert shortest.inner.global_planner.clearance_weight == 0.0
     bare, _ = cylinder_planner("dwa", "bare", CylinderSweepConfig(planners=("dwa",),
                                                                    recovery=False), scene, grid)
     assert not isinstance(bare, (RecoveryPlanner, PathFollowingPlanner))
