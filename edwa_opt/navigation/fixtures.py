@@ -67,6 +67,9 @@ def corridor_sudden_obstacle(appear_time: float = 3.0, ball_speed: float = 0.5,
     near x = 6.5 m, when the robot is 1-2 m away, and stops at (6.1, 1.8) by the lower wall.
     The robot sees the world through a 360° LiDAR (4 m range, 180 beams); the local planner
     gets its returns only. The goal counts as reached within 0.5 m (Section 4's tolerance).
+
+    The global path is the shortest one (the paper's A*, ``NavigationConfig(clearance_weight=0)``),
+    not the library's clearance-aware default.
     """
     scenario = Scenario(
         name="corridor_sudden_obstacle", bounds=CORRIDOR_BOUNDS, start=(0.8, 2.75, 0.0),
@@ -80,7 +83,10 @@ def corridor_sudden_obstacle(appear_time: float = 3.0, ball_speed: float = 0.5,
         robot=SECTION5_ROBOT.replace(v_min=-float(reverse_speed)),
         sensor=RangeSensor(max_range=4.0, field_of_view=2 * math.pi, n_beams=180,
                            point_radius=0.05),
-        navigation=NavigationConfig(),
+        # the paper's A*-like global path: the shortest one (the library's default path keeps
+        # away from obstacles; clearance_weight=0 keeps this experiment, and the README's
+        # Section 5 measurements, on the path it was built and measured with)
+        navigation=NavigationConfig(clearance_weight=0.0),
         # A scan gives up to 180 point returns, far more than the paper scenes' 20 discs: with
         # the NMPC's default 10 obstacle slots its nearest-first culling dropped wall points
         # that mattered and the robot stalled (1057 of 1200 steps infeasible); 20 reach the goal.

@@ -70,14 +70,6 @@ def test_run_navigation_by_name_returns_the_log():
 
 def test_goal_seeking_hits_the_ball_ground_truth_is_checked():
     """The collision check uses the ground truth: a planner that ignores obstacles meets the
-    ball (which the sensor saw) and the episode ends in a collision. On the shortest global
-    path (``clearance_weight=0``), which the ball meets; the default clearance-aware path
-    climbs more steeply to pass the box in the middle of the gap above it (through (10.1,
-    3.2) instead of (11.0, 3.0)), runs 0.17 m higher where the ball crosses, and the ball
-    misses the robot."""
-    from dataclasses import replace
-
-    exp = corridor_sudden_obstacle()
-    exp = replace(exp, navigation=replace(exp.navigation, clearance_weight=0.0))
-    log = run_navigation("goal-seeking", exp)
+    ball (which the sensor saw) and the episode ends in a collision."""
+    log = run_navigation("goal-seeking", corridor_sudden_obstacle())
     assert log.outcome == "collision"
