@@ -4,9 +4,10 @@ A global planner finds a path on the occupancy grid inflated by the robot's radi
 the 8-connected grid with a cost that rises near obstacles, so the path keeps to the middle of
 gaps, then shortcutting that keeps that clearance, see :mod:`formulations.clearance_paths`;
 the shortest path with ``NavigationConfig.clearance_weight=0``); any registered local planner
-follows it through a *moving sub-goal* ``lookahead`` metres ahead of the robot along the path; the global path is planned
-again from where the robot is when it is blocked (no progress, or the local planner reports no
-admissible command for several steps) or when an avoidance manoeuvre has taken it off the path.
+follows it through a *moving sub-goal* ``lookahead`` metres ahead of the robot along the path;
+the global path is planned again from where the robot is when it is blocked (no progress, or
+the local planner reports no admissible command for several steps) or when an avoidance
+manoeuvre has taken it off the path.
 
 In sensor mode the local planner's only obstacle information is a range sensor's returns
 (:class:`~edwa_opt.navigation.sensor.SensorObserver`), while the simulator checks collisions against the
