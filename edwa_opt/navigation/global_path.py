@@ -10,8 +10,6 @@ import math
 
 import numpy as np
 
-from scipy.spatial import cKDTree
-
 from formulations.clearance_paths import (cell_distance_field, clearance_shortcut,
                                           inflation_penalty)
 from formulations.grid_paths import shortcut_path, shortest_grid_path
@@ -111,6 +109,8 @@ class GlobalPlanner:
     def _gaps_with(self, blocked_points) -> np.ndarray:
         """The gap field with sensed points as extra obstacles (their distance minus the
         inflation, as the points are inflated on the map)."""
+        from scipy.spatial import cKDTree
+
         h, w = self.grid.shape
         centres = self.grid.cell_centers(np.argwhere(np.ones((h, w), bool)))
         d, _ = cKDTree(np.asarray(blocked_points, dtype=float).reshape(-1, 2)).query(centres)
