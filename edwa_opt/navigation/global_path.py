@@ -34,9 +34,10 @@ def _fmt(p) -> str:
 
 
 SHORTCUT_CELLS = 64
-"""How far along the path (cells) a clearance-keeping shortcut may reach: bounds a plan's
-shortcutting to about path length × 64 cell tests (a re-plan stays well under a second on a
-10 m × 6 m map of 0.025 m cells); collinear pieces of a longer straight run are merged."""
+"""How far along the path (cells) the first clearance-keeping shortcut pass reaches
+(``max_length`` of :func:`~formulations.clearance_paths.clearance_shortcut`): it bounds that
+pass to about path length × 64 cell tests, and a second pass over the vertices it kept tries
+them all (a plan took 0.4-0.8 s on a 12 m × 6 m map of 0.025 m cells, on a loaded machine)."""
 
 
 class GlobalPlanner:
