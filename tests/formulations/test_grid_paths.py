@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from formulations.grid_paths import (cumulative_length, distance_to_cells, point_at_length,
@@ -143,17 +143,21 @@ def test_traverse_cells_hand_checked():
 @settings(max_examples=50)
 @given(a=st.tuples(st.floats(0.01, 9.99), st.floats(0.01, 9.99)),
        b=st.tuples(st.floats(0.01, 9.99), st.floats(0.01, 9.99)))
+@example(a=(1.0, 1.0), b=(2.0, 2.0))          # through grid vertices (found by hypothesis)
 def test_traversal_covers_dense_samples(a, b):
-    """Every point sampled along the segment lies in a listed cell (and the list is a chain
-    of 4-neighbours)."""
+    """Every point sampled along the segment lies in a listed cell, and the list is a chain of
+    4-neighbours except through a grid vertex, where it steps to the diagonal cell."""
     a, b = np.array(a), np.array(b)
-    cells, _, valid = traverse_cells(a[None], b[None])
+    cells, t, valid = traverse_cells(a[None], b[None])
     listed = {tuple(c) for c in cells[0][valid[0]]}
     s = np.linspace(0, 1, 2001)[:, None]
     sampled = {tuple(c) for c in np.floor(a + s * (b - a)).astype(int)[:, ::-1]}
     assert sampled <= listed
-    chain = cells[0][valid[0]]
-    assert np.all(np.abs(np.diff(chain, axis=0)).sum(axis=1) <= 1)
+    chain, t_chain = cells[0][valid[0]], t[0][valid[0]]
+    step = np.abs(np.diff(chain, axis=0)).sum(axis=1)
+    at = a + t_chain[1:, None] * (b - a)          # where each later cell is entered
+    on_vertex = np.all(np.isclose(at, np.round(at), atol=1e-9), axis=1)
+    assert np.all((step == 1) | ((step == 2) & on_vertex))
 
 
 def test_segments_free_and_shortcut():
