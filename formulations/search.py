@@ -64,7 +64,7 @@ from __future__ import annotations
 
 import math
 import sys
-from dataclasses import dataclass, field
+from dataclasses import MISSING, dataclass, field, fields
 from collections.abc import Mapping
 
 import numpy as np
@@ -385,24 +385,24 @@ def _near_goal(pose, goal, radius: float | None) -> bool:
                                              float(goal[1]) - float(pose[1])) < radius
 
 
-def _fused_result(kernel, cmds, end, blk, flags, traj, win, brake, chosen,
-                  program: bool) -> SearchResult:
-    """The SearchResult of :func:`formulations.search_kernel.fused_search`'s arrays: the
-    per-sample rows are read-only views of one block (no copies)."""
-    for a in (cmds, end, blk, flags, traj, brake):
-        a.setflags(write=False)
+def _fused_result(kernel, out, blk, flags, chosen, program: bool) -> SearchResult:
+    """The SearchResult of :func:`formulations.search_kernel.fused_search`'s arrays, made
+    without copies: every array is a read-only view of the kernel's three blocks, made when
+    it is first asked for (:class:`_FusedResult`)."""
     if not _FUSED_ROWS:   # the kernel's row layout, once
         _FUSED_ROWS.update({key: kernel._ROWS[key] for key in TERM_KEYS})
         _FUSED_ROWS_PROGRAM.update(_FUSED_ROWS, heading_deg=kernel._ROWS["heading_deg"])
         _FUSED_NORMALISED.update({key: kernel._R_NORM + r for r, key in enumerate(SCORED_TERMS)})
-    terms = _Rows(blk, _FUSED_ROWS_PROGRAM if program else _FUSED_ROWS)
-    normalised = _Rows(blk, _FUSED_NORMALISED)
-    return SearchResult(commands=cmds, window=tuple(win.tolist()), end_poses=end,
-                        min_gap=blk[kernel._R_GAP], contact_length=blk[kernel._R_CONTACT],
-                        terms=terms, normalised=normalised, scores=blk[kernel._R_SCORE],
-                        collision=flags[0], braking=flags[1], chosen=chosen,
-                        command=cmds[chosen] if chosen >= 0 else brake, trajectory=traj,
-                        braking_command=brake)
+        _FUSED_OTHER.extend((kernel._R_GAP, kernel._R_CONTACT, kernel._R_SCORE))
+    out.flags.writeable = False      # the views of read-only blocks are read-only
+    blk.flags.writeable = False
+    flags.flags.writeable = False
+    res = _new_fused(_FusedResult)
+    _set_chosen(res, int(chosen))
+    _set_blocks(res, (out, blk, flags, program))
+    for name, value, factory in _FUSED_PLAIN:
+        _SLOTS[name].__set__(res, value() if factory else value)
+    return res
 
 
 class _Rows(Mapping):
@@ -430,6 +430,7 @@ class _Rows(Mapping):
 _FUSED_ROWS: dict = {}
 _FUSED_ROWS_PROGRAM: dict = {}
 _FUSED_NORMALISED: dict = {}
+_FUSED_OTHER: list = []   # rows of the gap, the contact length and G
 
 
 def default_gap_cap(weights: ObjectiveWeights, settings: SearchSettings) -> float:
@@ -829,6 +830,72 @@ class SearchResult:
         for c, b in zip(self.collision.tolist(), self.braking.tolist()):
             out.append("+".join(r for r, on in (("collision", c), ("braking", b)) if on))
         return tuple(out)
+
+
+class _FusedResult(SearchResult):
+    """A :class:`SearchResult` of the fused compiled step (:func:`_fused_result`) whose
+    fields are made on first access, as read-only views of the kernel's blocks, and then
+    kept in the base class's slots: a step that reads the command and the trajectory pays
+    for those only. It compares, prints, copies and pickles as the SearchResult it stands
+    for (copies and ``dataclasses.replace`` give a plain SearchResult)."""
+
+    __slots__ = ("_blocks",)
+
+    def __new__(cls, *args, **kwargs):   # dataclasses.replace(...) and the like
+        return SearchResult(*args, **kwargs)
+
+    def __reduce__(self):
+        return SearchResult, tuple(getattr(self, f.name) for f in fields(SearchResult))
+
+
+def _lazy_field(name, make):
+    slot = _SLOTS[name]
+
+    def get(self):
+        try:
+            return slot.__get__(self)
+        except AttributeError:
+            value = make(*self._blocks, self.chosen)
+            slot.__set__(self, value)
+            return value
+    return property(get, doc=f"The fused step's ``{name}`` (made on first access).")
+
+
+# Makers of the fused step's fields from its blocks (out: commands (S, 2), end poses (S, 3),
+# trajectory (K + 1, 3), window (4), braking command (2), in this order; see fused_search).
+_FUSED_MAKERS = {
+    "commands": lambda out, blk, flags, program, chosen: out[:2 * blk.shape[1]].reshape(-1, 2),
+    "window": lambda out, blk, flags, program, chosen: tuple(out[-6:-2].tolist()),
+    "end_poses": lambda out, blk, flags, program, chosen: out[2 * blk.shape[1]:
+                                                              5 * blk.shape[1]].reshape(-1, 3),
+    "min_gap": lambda out, blk, flags, program, chosen: blk[_FUSED_OTHER[0]],
+    "contact_length": lambda out, blk, flags, program, chosen: blk[_FUSED_OTHER[1]],
+    "terms": lambda out, blk, flags, program, chosen: _Rows(
+        blk, _FUSED_ROWS_PROGRAM if program else _FUSED_ROWS),
+    "normalised": lambda out, blk, flags, program, chosen: _Rows(blk, _FUSED_NORMALISED),
+    "scores": lambda out, blk, flags, program, chosen: blk[_FUSED_OTHER[2]],
+    "collision": lambda out, blk, flags, program, chosen: flags[0],
+    "braking": lambda out, blk, flags, program, chosen: flags[1],
+    "command": lambda out, blk, flags, program, chosen: (
+        out[2 * chosen:2 * chosen + 2] if chosen >= 0 else out[-2:]),
+    "trajectory": lambda out, blk, flags, program, chosen: out[5 * blk.shape[1]:-6]
+    .reshape(-1, 3),
+    "braking_command": lambda out, blk, flags, program, chosen: out[-2:],
+}
+_SLOTS = {f.name: SearchResult.__dict__[f.name] for f in fields(SearchResult)}
+for _name, _make in _FUSED_MAKERS.items():
+    setattr(_FusedResult, _name, _lazy_field(_name, _make))
+# Fields without a maker (none today) take their defaults, called when a factory's.
+_FUSED_PLAIN = tuple((f.name, f.default_factory, True) if f.default is MISSING else
+                     (f.name, f.default, False) for f in fields(SearchResult)
+                     if f.name not in _FUSED_MAKERS and f.name != "chosen")
+if any(value is MISSING for _, value, _ in _FUSED_PLAIN):
+    raise TypeError("every SearchResult field without a default needs a maker in "
+                    "formulations.search._FUSED_MAKERS (the fused step's results)")
+_new_fused = object.__new__
+_set_chosen = _SLOTS["chosen"].__set__
+_set_blocks = _FusedResult._blocks.__set__
+del _name, _make
 
 
 def window_search(pose, velocity, goal, start, centers, radii, limits: Limits,

@@ -59,6 +59,8 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
     _njit = None
 
 _TWO_PI = 2.0 * np.pi
+_SECTOR = 3.0     # rad: arcs turning less (below π with room for rounding) take arc_pair's
+                  # atan2-free test of the nearest point
 
 
 def available() -> bool:
@@ -86,6 +88,26 @@ def arc_pair(k_in, S, qx, qy, rho, ex, ey, cap):
     # distances, a few 1e-16 of |q|), so skipping it changes no result.
     if d - rho > cap + 1e-9 * (1.0 + abs(qx) + abs(qy)):
         return cap, np.inf
+    if d > rho and abs(k) * S < _SECTOR:
+        # No contact (the circle stays off the disc): only whether the circle's point nearest
+        # the disc lies on the arc matters, here without atan2. That point is at the angle φ
+        # of u = (a, k·q_x) from the start, the end at θ = k·S with (cos θ, sin θ) =
+        # (1 − k·e_y, k·e_x) (the end lies on the circle); with |θ| < π, φ lies in [0, θ]
+        # (k > 0; mirrored for k < 0) when q_x ≥ 0, u × (cos θ, sin θ) has the sign of k
+        # and u points within a right angle of the bisector (1 + cos θ, sin θ) (which
+        # excludes φ = π when θ = 0). It differs from atan2's "ahead ≤ S" only where φ ≈ 0
+        # or θ, where d and the nearer end distance agree to second order (a few ulp).
+        c_end = 1.0 - k * ey
+        s_end = k * ex
+        cross = a * s_end - kqx * c_end
+        if qx >= 0.0 and (cross >= 0.0 if k > 0.0 else cross <= 0.0) and \
+                a * (1.0 + c_end) + kqx * s_end >= 0.0:
+            g2 = d * d
+        else:
+            dx = ex - qx
+            dy = ey - qy
+            g2 = min(dx * dx + dy * dy, q2)
+        return math.sqrt(g2) - rho, np.inf
     s_star = math.atan2(kqx, a) * inv
     period = abs(inv) * _TWO_PI
     ahead = (period if s_star < 0.0 else 0.0) + s_star
@@ -632,8 +654,6 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
         w_lo = w_hi = -om_max if w0 < -om_max else om_max
     bv = min(max(0.0, v_lo), v_hi)
     bw = min(max(0.0, w_lo), w_hi)
-    win = np.array([v_lo, v_hi, w_lo, w_hi])
-    brake = np.array([bv, bw])
     # The grid (step 1): window_samples with the current and the braking command included,
     # or the program's program_samples.
     if grid == 0:
@@ -652,7 +672,21 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
         vs = _program_axis(v_lo, v_hi, dv)
         ws = _program_axis(w_lo, w_hi, dw)
     S = vs.size * ws.size
-    cmds = np.empty((S, 2))
+    # The outputs but the per-sample rows and flags, in one buffer (fewer arrays to hand
+    # back to Python): commands (S, 2), end poses (S, 3), the trajectory (K + 1, 3), the
+    # window (4) and the braking command (2) (fused_search; formulations.search makes the
+    # views).
+    out = np.empty(5 * S + 3 * (K + 1) + 6)
+    cmds = out[0:2 * S].reshape((S, 2))
+    end = out[2 * S:5 * S].reshape((S, 3))
+    traj = out[5 * S:5 * S + 3 * (K + 1)].reshape((1, K + 1, 3))
+    o_win = 5 * S + 3 * (K + 1)
+    out[o_win] = v_lo
+    out[o_win + 1] = v_hi
+    out[o_win + 2] = w_lo
+    out[o_win + 3] = w_hi
+    out[o_win + 4] = bv
+    out[o_win + 5] = bw
     v = np.empty(S)
     om = np.empty(S)
     for a in range(vs.size):
@@ -663,7 +697,6 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             om[a * ws.size + b] = ws[b]
     n = cx.size
     blk = np.empty((_N_ROWS, S))
-    end = np.empty((S, 3))
     flags = np.zeros((2, S), np.bool_)      # collision, braking
     span = max(math.hypot(gx - sx, gy - sy), 1e-9)
     n_moving = 0
@@ -843,7 +876,6 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
         blk[_R_SCORE, i] = scores[i]
     cv = cmds[chosen, 0] if chosen >= 0 else bv
     cw = cmds[chosen, 1] if chosen >= 0 else bw
-    traj = np.empty((1, K + 1, 3))
     if integ == 1:
         _euler(x0, y0, th0, cv, cw, dt, K, traj, 0)
     else:
@@ -852,7 +884,7 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             traj[0, kk, 0] = px
             traj[0, kk, 1] = py
             traj[0, kk, 2] = pt
-    return cmds, end, blk, flags, traj[0], win, brake, chosen
+    return out, blk, flags, chosen
 
 
 _CONFIGS: dict = {}
@@ -907,6 +939,13 @@ def fused_search(pose, velocity, goal, start, centers, radii, limits, weights, s
     """:func:`formulations.search.window_search` in one compiled call, or None when the
     configuration is not covered (then the caller takes the numpy assembly).
 
+    Returns ``(out, blk, flags, chosen, program)``: one buffer of the commands (S, 2), the end
+    poses (S, 3), the trajectory (K + 1, 3), the window (4) and the braking command (2), in
+    this order and each C-ordered, the per-sample rows
+    (:data:`_ROWS`, the normalised terms from ``_R_NORM``, ``_R_GAP``, ``_R_CONTACT``,
+    ``_R_SCORE``), the (2, S) collision and braking flags, the chosen sample (-1: none) and
+    whether the program's rules were applied.
+
     Covered: both grids, both integrators, both predictions, every ω rule, normalisation,
     heading term, reading and velocity rule, the per-sample cap, and the project's rules
     (swept clearance, V_m) or the program's (end clearance and end braking, either heading).
@@ -947,11 +986,11 @@ def fused_search(pose, velocity, goal, start, centers, radii, limits, weights, s
         caps = np.array(gap_cap, dtype=float, ndmin=1)
         if np.isnan(caps).any():
             raise ValueError("gap_cap must not contain NaN")
-    cmds, end, blk, flags, traj, win, brake, chosen = fused_kernel(st, ip, fp, w, obs, caps)
-    if caps.size and np.ndim(gap_cap) and caps.shape != (cmds.shape[0],):
+    out, blk, flags, chosen = fused_kernel(st, ip, fp, w, obs, caps)
+    if caps.size and np.ndim(gap_cap) and caps.shape != (blk.shape[1],):
         raise ValueError(f"gap_cap must be a scalar or one value per sample, shape "
-                         f"({cmds.shape[0]},); got shape {np.shape(gap_cap)}")
-    return cmds, end, blk, flags, traj, win, brake, int(chosen), program
+                         f"({blk.shape[1]},); got shape {np.shape(gap_cap)}")
+    return out, blk, flags, chosen, program
 
 
 def _require():

@@ -220,7 +220,38 @@ def test_ties_break_alike():
     assert b.chosen == 2
 
 
-# -- the time-grid culling is exact, and numpy's summation order is kept ---------------------
+# -- the closed-form pair and the time-grid culling are exact, numpy's summation order kept --
+
+@needs_numba
+@settings(max_examples=60)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_arc_pair_is_arc_gap_pair_by_pair(seed):
+    """The compiled pair (its atan2-free test of the nearest point for arcs turning < 3 rad
+    without contact, atan2 otherwise) gives arc_gap's gap and contact length to 1e-12, for
+    straight, short, long and zero-length arcs and discs ahead, behind, beside, on the arc's
+    start or end ray and around the circle."""
+    from formulations.geometry import arc_gap, arc_point
+    rng = np.random.default_rng(seed)
+    n = 200
+    k = rng.choice([0.0, 1e-201, -1e-201, 1.0], n) * rng.uniform(-4, 4, n)
+    k[: n // 4] = rng.choice([0.0, 1e-201, -1e-250], n // 4)
+    S = rng.uniform(0, 6, n) * (rng.random(n) > 0.1)
+    ex, ey = arc_point(k, S)
+    q = rng.normal(0, 2.0, (n, 2))
+    on_ray = rng.random(n) < 0.2     # on the end's radial line (the nearest point at the end)
+    t = rng.uniform(0.5, 1.5, n)
+    q[on_ray] = np.column_stack((ex, ey))[on_ray] * t[on_ray, None]
+    q[rng.random(n) < 0.1, 0] = 0.0  # abreast of the start
+    rho = rng.uniform(0.05, 1.5, n)
+    gap, contact = arc_gap(k, S, q[:, 0], q[:, 1], rho)
+    for i in range(n):
+        g, c = search_kernel.arc_pair(k[i], S[i], q[i, 0], q[i, 1], rho[i], ex[i], ey[i],
+                                      1e300)
+        assert abs(g - gap[i]) <= 1e-12, (i, g, gap[i])
+        assert np.isinf(c) == np.isinf(contact[i]), (i, c, contact[i])
+        if np.isfinite(c):
+            assert abs(c - contact[i]) <= 1e-12, (i, c, contact[i])
+
 
 @pytest.mark.parametrize("kernel", [False, pytest.param(True, marks=needs_numba)],
                          ids=["numpy", "numba"])
@@ -324,3 +355,32 @@ def test_the_fused_step_covers_the_presets(preset, planner):
     from edwa_opt import make_planner
     p = make_planner(planner, preset=preset)
     assert search_kernel._config(p._weights, p._settings) is not None
+
+
+@needs_numba
+def test_the_fused_result_is_a_full_read_only_search_result():
+    """The fused step's result (fields made on first access) has every field of the numpy
+    path's, read-only, and pickles, copies and replaces into a plain SearchResult with the
+    same contents."""
+    import copy
+    import dataclasses
+    import pickle
+    args, kwargs = _random_case(11, False, "constant_velocity", "exact", "printed", "sum",
+                                False, True)
+    a, b = _both(*args, **kwargs)
+    assert isinstance(b, search.SearchResult) and type(b) is not search.SearchResult
+    _assert_same(a, b)
+    for f in dataclasses.fields(search.SearchResult):
+        value = getattr(b, f.name)
+        assert getattr(b, f.name) is value, f.name       # made once, then kept
+        arrays = value.values() if isinstance(value, search.Mapping) else [value]
+        for arr in arrays:
+            if isinstance(arr, np.ndarray):
+                assert not arr.flags.writeable, f.name
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        b.chosen = 0
+    for c in (pickle.loads(pickle.dumps(b)), copy.copy(b), copy.deepcopy(b),
+              dataclasses.replace(b)):
+        assert type(c) is search.SearchResult
+        _assert_same(a, c)
+    assert dataclasses.replace(b, chosen=-1).chosen == -1
