@@ -69,7 +69,54 @@ def available() -> bool:
 
 
 def _jit(fn):
-    return fn if _njit is None else _njit(cache=True, fastmath=False, nogil=True)(fn)
+    return fn if _njit is None else _njit(cache=True, fastmath=False, nogil=True, error_model="numpy")(fn)
+
+
+# fdlibm's atan (s_atan.c: reduction to |t| < 7/16 and an odd polynomial of degree 23, error
+# below 1 ulp) with its four reduction intervals as selects, so that a loop of it vectorises.
+_AT = (3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+       -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+       6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+       -3.65315727442169155270e-02, 1.62858201153657823623e-02)
+_PI_LO = 1.2246467991473531772e-16
+
+
+@_jit
+def atan2(y, x):
+    """``math.atan2(y, x)`` to 2 ulp (the quotient's rounding and atan's; the libm's result is
+    correctly rounded, 82 % of these are the same bits), branch-free: about a third of the
+    libm's time in a loop that vectorises."""
+    ay = abs(y)
+    ax = abs(x)
+    r = ay / ax if ax > 0.0 else (1e300 if ay > 0.0 else 0.0)
+    r = min(r, 1e300)          # atan(r) = π/2 to the last bit beyond 2^66
+    # t = (A·r − B)/(C·r + D): r, (2r − 1)/(2 + r), (r − 1)/(r + 1), (r − 1.5)/(1 + 1.5r),
+    # −1/r, and atan(r) = hi + atan(t) with hi + lo = atan(0, 1/2, 1, 3/2, ∞).
+    if r < 0.4375:
+        A, B, C, D, hi, lo = 1.0, 0.0, 0.0, 1.0, 0.0, 0.0
+    elif r < 0.6875:
+        A, B, C, D = 2.0, 1.0, 1.0, 2.0
+        hi, lo = 4.63647609000806093515e-01, 2.26987774529616870924e-17
+    elif r < 1.1875:
+        A, B, C, D = 1.0, 1.0, 1.0, 1.0
+        hi, lo = 7.85398163397448278999e-01, 3.06161699786838301793e-17
+    elif r < 2.4375:
+        A, B, C, D = 1.0, 1.5, 1.5, 1.0
+        hi, lo = 9.82793723247329054082e-01, 1.39033110312309984516e-17
+    else:
+        A, B, C, D = 0.0, 1.0, 1.0, 0.0
+        hi, lo = 1.57079632679489655800e+00, 6.12323399573676603587e-17
+    t = (A * r - B) / (C * r + D)
+    z = t * t
+    w = z * z
+    s1 = z * (_AT[0] + w * (_AT[2] + w * (_AT[4] + w * (_AT[6] + w * (_AT[8] + w * _AT[10])))))
+    s2 = w * (_AT[1] + w * (_AT[3] + w * (_AT[5] + w * (_AT[7] + w * _AT[9]))))
+    a = hi - ((t * (s1 + s2) - lo) - t)
+    if math.copysign(1.0, x) < 0.0:      # the left half-plane (e_atan2.c: π − (z − π_lo))
+        a = math.pi - (a - _PI_LO)
+    if x != x or y != y:
+        return x + y
+    return math.copysign(a, y)
 
 
 @_jit
@@ -108,7 +155,7 @@ def arc_pair(k_in, S, qx, qy, rho, ex, ey, cap):
             dy = ey - qy
             g2 = min(dx * dx + dy * dy, q2)
         return math.sqrt(g2) - rho, np.inf
-    s_star = math.atan2(kqx, a) * inv
+    s_star = atan2(kqx, a) * inv
     period = abs(inv) * _TWO_PI
     ahead = (period if s_star < 0.0 else 0.0) + s_star
     if ahead <= S:
@@ -595,20 +642,27 @@ def _program_axis(lo, hi, step):
 
 
 @_jit
-def _terms(blk, i, x, y, th, ce, se, v, l, gx, gy, span, L, v_min, v_max, vel_rule, dh,
-           error):
-    # formulations.costs.objective_terms at the end pose (x, y, θ), cos θ = ce, sin θ = se:
-    # eq. 7's heading (heading_error, the angle between the heading and the goal's bearing in
-    # [0, π], here atan2(|h × g|, h · g) of the two directions: one call instead of three),
-    # eq. 11's Dist, eq. 10's Dh (``reading``), eq. 6's dist = min(max(l/L, 0), 1), eq. 8's
-    # vel (``rule``), the progress 1 − Dist floored at 0 (floored_progress), and aim.
+def _heading_errors(ex, ey, ce, se, gx, gy, out):
+    # Eq. 7's heading error of every sample, atan2(|h × g|, h · g) of the heading h and the
+    # direction g to the goal (heading_error: their angle in [0, π]; one call instead of
+    # three), in one loop that vectorises; _terms takes over where the end is on the goal.
+    for i in range(out.size):
+        dx = gx - ex[i]
+        dy = gy - ey[i]
+        out[i] = atan2(abs(ce[i] * dy - se[i] * dx), ce[i] * dx + se[i] * dy)
+
+
+@_jit
+def _terms(blk, i, x, y, th, err, v, l, gx, gy, span, L, v_min, v_max, vel_rule, dh, error):
+    # formulations.costs.objective_terms at the end pose (x, y, θ) with eq. 7's heading error
+    # ``err`` (_heading_errors): eq. 11's Dist, eq. 10's Dh (``reading``), eq. 6's
+    # dist = min(max(l/L, 0), 1), eq. 8's vel (``rule``), the progress 1 − Dist floored at 0
+    # (floored_progress), and aim.
     dx = gx - x
     dy = gy - y
     if dx == 0.0 and dy == 0.0:   # on the goal: atan2(0, 0) = 0 is the bearing, as numpy's
         a = -th
         err = abs(math.atan2(math.sin(a), math.cos(a)))
-    else:
-        err = math.atan2(abs(ce * dy - se * dx), ce * dx + se * dy)
     h = 1 - err / math.pi
     d = math.sqrt(dx * dx + dy * dy) / span
     blk[_R_HEAD, i] = h
@@ -710,6 +764,8 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
     c0 = math.cos(th0)
     s0 = math.sin(th0)
     ce = np.empty(S)     # cos / sin of the end headings
+    ex = np.empty(S)     # the end positions, contiguous (for the loops that vectorise)
+    ey = np.empty(S)
     se = np.empty(S)
     # What depends on ω alone, once per grid column (v-major grid: sample a·n_ω + b).
     nw = ws.size
@@ -731,8 +787,11 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             end[i, 0] = x0 + step * col[0, b]
             end[i, 1] = y0 + step * col[1, b]
             end[i, 2] = th0 + om[i] * T
+        ex[i] = end[i, 0]
+        ey[i] = end[i, 1]
         ce[i] = col[3, b]
         se[i] = col[4, b]
+    _heading_errors(ex, ey, ce, se, gx, gy, blk[_R_DEG])    # read by _terms, then replaced
     if rules == 0:
         # Steps 2-3 by the project's rules (formulations.search._evaluate_project): the
         # per-sample cap, the closed-form arcs for static discs, the time grid for the rest.
@@ -746,8 +805,6 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             kk_ = np.empty(S)
             length = np.empty(S)
             decide = np.empty(S)
-            ex = np.empty(S)
-            ey = np.empty(S)
             for i in range(S):
                 speed = abs(v[i])
                 go = speed > _STILL
@@ -760,8 +817,6 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
                 elif omega_rule == 1:
                     bl = max(bl, speed * wa / (2.0 * alpha))
                 decide[i] = bl
-                ex[i] = end[i, 0]
-                ey[i] = end[i, 1]
             # The arcs' midpoints (at T/2), per grid column as the end poses.
             mxw = np.empty(S)
             myw = np.empty(S)
@@ -821,7 +876,7 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             l = min(gap[i], cap[i]) + margin      # l of eq. 6, saturated at L
             blk[_R_GAP, i] = l
             blk[_R_CONTACT, i] = contact[i]
-            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], ce[i], se[i], v[i], l, gx, gy,
+            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], blk[_R_DEG, i], v[i], l, gx, gy,
                    span, L, v_min, v_max, vel_rule, dh, error)
     else:
         # The program's rules (formulations.program_rules.evaluate_program_samples): the end
@@ -854,7 +909,7 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             flags[1, i] = (not flags[0, i]) and not (c > bd)
             blk[_R_GAP, i] = c
             blk[_R_CONTACT, i] = np.inf
-            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], ce[i], se[i], v[i], c, gx, gy,
+            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], blk[_R_DEG, i], v[i], c, gx, gy,
                    span, L, v_min, v_max, vel_rule, dh, error)
             if head_prog:   # heading := degrees; Dh and aim from it (eq. 10)
                 hd = blk[_R_DEG, i]

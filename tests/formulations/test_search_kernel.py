@@ -285,6 +285,27 @@ def test_time_grid_culling_changes_nothing(kernel, seed):
 
 
 @needs_numba
+def test_the_compiled_atan2_is_within_two_ulp_of_the_libms():
+    """atan2 (fdlibm's atan, branch-free) against the correctly rounded libm: 2 ulp at most
+    over every quadrant and scale, signed zeros, infinite ratios and NaN."""
+    rng = np.random.default_rng(5)
+    n = 200_000
+    y = rng.normal(size=n) * 10.0 ** rng.uniform(-30, 30, n)
+    x = rng.normal(size=n) * 10.0 ** rng.uniform(-30, 30, n)
+    y[: n // 2], x[: n // 2] = rng.uniform(-3, 3, n // 2), rng.uniform(-3, 3, n // 2)
+    special = np.array([0.0, -0.0, 1.0, -1.0, 1e-300, -1e-300, 5e-324, 1e300, np.nan])
+    y = np.concatenate((y, np.repeat(special, special.size)))
+    x = np.concatenate((x, np.tile(special, special.size)))
+    got = np.array([search_kernel.atan2(a, b) for a, b in zip(y, x)])
+    want = np.arctan2(y, x)
+    np.testing.assert_array_equal(np.isnan(got), np.isnan(want))
+    fin = ~np.isnan(want)
+    ulp = np.spacing(np.abs(want[fin]))
+    assert np.all(np.abs(got[fin] - want[fin]) <= 2 * ulp)
+    assert np.array_equal(np.signbit(got[fin]), np.signbit(want[fin]))
+
+
+@needs_numba
 def test_pairwise_sum_is_numpys_bit_for_bit():
     """Every block shape (below 8, up to 128, the halvings above) and a reduction numpy
     buffers (> 8192): the same bits as numpy's sum over the sample axis."""
