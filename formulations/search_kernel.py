@@ -435,10 +435,17 @@ def pairwise_sum(a, lo, n):
     """
     if n <= _PW_BLOCK:
         return _block_sum(a, lo, n)
-    f_lo = np.empty(64, np.int64)     # frames: (start, length, children pushed); depth < 64
-    f_n = np.empty(64, np.int64)
-    f_state = np.empty(64, np.int64)
-    vals = np.empty(64)
+    return _pairwise(a, lo, n, np.empty((3, 64), np.int64), np.empty(64))
+
+
+@_jit
+def _pairwise(a, lo, n, frames, vals):
+    # pairwise_sum with its stack given: frames (start, length, children pushed), depth < 64.
+    if n <= _PW_BLOCK:
+        return _block_sum(a, lo, n)
+    f_lo = frames[0]
+    f_n = frames[1]
+    f_state = frames[2]
     top, nv = 0, 0
     f_lo[0], f_n[0], f_state[0] = lo, n, 0
     while top >= 0:
@@ -469,11 +476,13 @@ def pairwise_sum(a, lo, n):
 def score_kernel(raw, mask, v, omega, w, use_sum, normalised, scores):
     # Rows 0 … w.size-1 enter G; every row is normalised (the result reports them all).
     n_terms, S = raw.shape
+    frames = np.empty((3, 64), np.int64)    # pairwise_sum's stack, once
+    vals = np.empty(64)
     for r in range(n_terms):
         for i in range(S):
             normalised[r, i] = raw[r, i] if mask[i] else 0.0
         if use_sum:
-            total = pairwise_sum(normalised[r], 0, S)
+            total = _pairwise(normalised[r], 0, S, frames, vals)
             for i in range(S):
                 normalised[r, i] = 0.0 if total == 0.0 else normalised[r, i] / total
     best = np.nan
@@ -645,11 +654,15 @@ def _program_axis(lo, hi, step):
 def _heading_errors(ex, ey, ce, se, gx, gy, out):
     # Eq. 7's heading error of every sample, atan2(|h × g|, h · g) of the heading h and the
     # direction g to the goal (heading_error: their angle in [0, π]; one call instead of
-    # three), in one loop that vectorises; _terms takes over where the end is on the goal.
-    for i in range(out.size):
-        dx = gx - ex[i]
-        dy = gy - ey[i]
-        out[i] = atan2(abs(ce[i] * dy - se[i] * dx), ce[i] * dx + se[i] * dy)
+    # three), in loops that vectorise; _terms takes over where the end is on the goal.
+    # cos / sin of the end heading per grid column (ce, se), the samples v-major.
+    nw = ce.size
+    for a in range(out.size // nw):
+        for b in range(nw):
+            i = a * nw + b
+            dx = gx - ex[i]
+            dy = gy - ey[i]
+            out[i] = atan2(abs(ce[b] * dy - se[b] * dx), ce[b] * dx + se[b] * dy)
 
 
 @_jit
@@ -763,10 +776,8 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
     pos = np.empty((S if need_pos else 0, K + 1, 3))
     c0 = math.cos(th0)
     s0 = math.sin(th0)
-    ce = np.empty(S)     # cos / sin of the end headings
     ex = np.empty(S)     # the end positions, contiguous (for the loops that vectorise)
     ey = np.empty(S)
-    se = np.empty(S)
     # What depends on ω alone, once per grid column (v-major grid: sample a·n_ω + b).
     nw = ws.size
     col = np.empty((5, nw))
@@ -789,9 +800,7 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             end[i, 2] = th0 + om[i] * T
         ex[i] = end[i, 0]
         ey[i] = end[i, 1]
-        ce[i] = col[3, b]
-        se[i] = col[4, b]
-    _heading_errors(ex, ey, ce, se, gx, gy, blk[_R_DEG])    # read by _terms, then replaced
+    _heading_errors(ex, ey, col[3], col[4], gx, gy, blk[_R_DEG])    # read by _terms, then replaced
     if rules == 0:
         # Steps 2-3 by the project's rules (formulations.search._evaluate_project): the
         # per-sample cap, the closed-form arcs for static discs, the time grid for the rest.
@@ -799,8 +808,8 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
         m = gap_cap.size    # 0: none, 1: a scalar, S: one per sample (else refused outside)
         for i in range(S):
             cap[i] = cap0 if (m != 1 and m != S) else min(cap0, gap_cap[0 if m == 1 else i])
-        gap = np.empty(S)
-        contact = np.empty(S)
+        gap = blk[_R_GAP]          # the gap until l replaces it below
+        contact = blk[_R_CONTACT]
         if n > n_moving and integ == 0:
             kk_ = np.empty(S)
             length = np.empty(S)
@@ -875,7 +884,6 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             flags[1, i] = not ok
             l = min(gap[i], cap[i]) + margin      # l of eq. 6, saturated at L
             blk[_R_GAP, i] = l
-            blk[_R_CONTACT, i] = contact[i]
             _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], blk[_R_DEG, i], v[i], l, gx, gy,
                    span, L, v_min, v_max, vel_rule, dh, error)
     else:
@@ -921,14 +929,8 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
     mask = np.empty(S, np.bool_)
     for i in range(S):
         mask[i] = not (flags[0, i] or flags[1, i])
-    norm = np.empty((4, S))
-    scores = np.empty(S)
-    chosen = score_kernel(blk[0:4], mask, v, om, w, use_sum != 0, norm, scores)
-    for r in range(4):
-        for i in range(S):
-            blk[_R_NORM + r, i] = norm[r, i]
-    for i in range(S):
-        blk[_R_SCORE, i] = scores[i]
+    chosen = score_kernel(blk[0:4], mask, v, om, w, use_sum != 0,
+                          blk[_R_NORM:_R_NORM + 4], blk[_R_SCORE])
     cv = cmds[chosen, 0] if chosen >= 0 else bv
     cw = cmds[chosen, 1] if chosen >= 0 else bw
     if integ == 1:
