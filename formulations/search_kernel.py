@@ -10,7 +10,10 @@ of floating-point operations (except where noted for :func:`fused_search`):
   (checked before any trigonometry), then
   the closed-form arc clearance and contact length of :func:`formulations.geometry.arc_gap`
   (``_arc_gap_kernel``, the module docstring of :mod:`formulations.geometry`) on the others,
-  and the minimum over them (what ``formulations.search._static_gaps`` computes).
+  and the minimum over them (what ``formulations.search._static_gaps`` computes). Where the
+  circle stays off the disc and the arc turns less than 3 rad, whether the circle's nearest
+  point lies on the arc is decided by two cross products instead of atan2 (:func:`arc_pair`);
+  the contact angle takes this module's :func:`atan2`.
 - :func:`sampled_gaps`: the time-grid check of :func:`formulations.geometry.polyline_gap` for
   the Euler rollout and for moving obstacles (``formulations.search._sampled_gaps``), with the
   pairs skipped whose gap cannot fall below the cap within the horizon (see there).
@@ -23,17 +26,21 @@ of floating-point operations (except where noted for :func:`fused_search`):
   the program's ``program_samples``), the end poses (what depends on ω alone once per grid
   column: the exact arc's chord, the Euler sum in closed form), the gaps above (the project's
   rules) or the program's end clearance and braking distance, eq. 3's V_m, the raw terms of
-  ``objective_terms`` (eq. 6-8, 10, 11; eq. 7 as one atan2 of the two directions), the
+  ``objective_terms`` (eq. 6-8, 10, 11; eq. 7 as one atan2 of the two directions, all
+  samples in one loop that vectorises), the
   scoring and choice, and the chosen command's trajectory. The per-sample arrays are filled
   as a by-product of the scoring (they cost a few stores) and handed out as read-only views
-  of one block, with no copy. Here the trigonometric identities change the rounding (a few
-  ulp, ~1e-15 of the poses): the tests compare with the numpy path to 1e-12, identical
-  commands and choices.
+  of three blocks, with no copy (made when first asked for, ``formulations.search``). Here
+  the trigonometric identities and :func:`atan2` (2 ulp) change the rounding (a few ulp,
+  ~1e-15 of the poses): the tests compare with the numpy path to 1e-12, identical commands
+  and choices.
 
 numba is imported with this module, which :mod:`formulations.search` imports only when a
 backend other than ``"numpy"`` is asked for; :func:`available` tells whether it is installed. The kernels are
 compiled with ``cache=True`` (to ``__pycache__`` or numba's user cache) and
-``fastmath=False`` (no reassociation: the results must equal the numpy path's);
+``fastmath=False`` (no reassociation: the results must equal the numpy path's) and
+``error_model="numpy"`` (a division by zero gives inf or NaN as in numpy instead of raising;
+without the checks the loops vectorise; every division here is guarded or cannot meet 0);
 :func:`warmup` compiles or loads them with tiny inputs, which a planner calls when it is built so
 that no timed step pays for it.
 """
@@ -44,7 +51,7 @@ import math
 
 import numpy as np
 
-__all__ = ["available", "warmup", "static_gaps", "sampled_gaps", "score_select",
+__all__ = ["available", "warmup", "static_gaps", "sampled_gaps", "score_select", "atan2",
            "fused_search"]
 
 # Constants of the numpy path, imported where they are defined (frozen into the kernels).
