@@ -76,7 +76,8 @@ def available() -> bool:
 
 
 def _jit(fn):
-    return fn if _njit is None else _njit(cache=True, fastmath=False, nogil=True, error_model="numpy")(fn)
+    return fn if _njit is None else _njit(cache=True, fastmath=False, nogil=True,
+                                          error_model="numpy")(fn)
 
 
 # fdlibm's atan (s_atan.c: reduction to |t| < 7/16 and an odd polynomial of degree 23, error
