@@ -10,7 +10,10 @@ of floating-point operations (except where noted for :func:`fused_search`):
   (checked before any trigonometry), then
   the closed-form arc clearance and contact length of :func:`formulations.geometry.arc_gap`
   (``_arc_gap_kernel``, the module docstring of :mod:`formulations.geometry`) on the others,
-  and the minimum over them (what ``formulations.search._static_gaps`` computes).
+  and the minimum over them (what ``formulations.search._static_gaps`` computes). Where the
+  circle stays off the disc and the arc turns less than 3 rad, whether the circle's nearest
+  point lies on the arc is decided by two cross products instead of atan2 (:func:`arc_pair`);
+  the contact angle takes this module's :func:`atan2`.
 - :func:`sampled_gaps`: the time-grid check of :func:`formulations.geometry.polyline_gap` for
   the Euler rollout and for moving obstacles (``formulations.search._sampled_gaps``), with the
   pairs skipped whose gap cannot fall below the cap within the horizon (see there).
@@ -23,17 +26,21 @@ of floating-point operations (except where noted for :func:`fused_search`):
   the program's ``program_samples``), the end poses (what depends on ω alone once per grid
   column: the exact arc's chord, the Euler sum in closed form), the gaps above (the project's
   rules) or the program's end clearance and braking distance, eq. 3's V_m, the raw terms of
-  ``objective_terms`` (eq. 6-8, 10, 11; eq. 7 as one atan2 of the two directions), the
+  ``objective_terms`` (eq. 6-8, 10, 11; eq. 7 as one atan2 of the two directions, all
+  samples in one loop that vectorises), the
   scoring and choice, and the chosen command's trajectory. The per-sample arrays are filled
   as a by-product of the scoring (they cost a few stores) and handed out as read-only views
-  of one block, with no copy. Here the trigonometric identities change the rounding (a few
-  ulp, ~1e-15 of the poses): the tests compare with the numpy path to 1e-12, identical
-  commands and choices.
+  of three blocks, with no copy (made when first asked for, ``formulations.search``). Here
+  the trigonometric identities and :func:`atan2` (2 ulp) change the rounding (a few ulp,
+  ~1e-15 of the poses): the tests compare with the numpy path to 1e-12, identical commands
+  and choices.
 
 numba is imported with this module, which :mod:`formulations.search` imports only when a
 backend other than ``"numpy"`` is asked for; :func:`available` tells whether it is installed. The kernels are
 compiled with ``cache=True`` (to ``__pycache__`` or numba's user cache) and
-``fastmath=False`` (no reassociation: the results must equal the numpy path's);
+``fastmath=False`` (no reassociation: the results must equal the numpy path's) and
+``error_model="numpy"`` (a division by zero gives inf or NaN as in numpy instead of raising;
+without the checks the loops vectorise; every division here is guarded or cannot meet 0);
 :func:`warmup` compiles or loads them with tiny inputs, which a planner calls when it is built so
 that no timed step pays for it.
 """
@@ -44,7 +51,7 @@ import math
 
 import numpy as np
 
-__all__ = ["available", "warmup", "static_gaps", "sampled_gaps", "score_select",
+__all__ = ["available", "warmup", "static_gaps", "sampled_gaps", "score_select", "atan2",
            "fused_search"]
 
 # Constants of the numpy path, imported where they are defined (frozen into the kernels).
@@ -59,6 +66,8 @@ except ImportError:  # pragma: no cover - exercised where numba is absent
     _njit = None
 
 _TWO_PI = 2.0 * np.pi
+_SECTOR = 3.0     # rad: arcs turning less (below π with room for rounding) take arc_pair's
+                  # atan2-free test of the nearest point
 
 
 def available() -> bool:
@@ -67,7 +76,55 @@ def available() -> bool:
 
 
 def _jit(fn):
-    return fn if _njit is None else _njit(cache=True, fastmath=False, nogil=True)(fn)
+    return fn if _njit is None else _njit(cache=True, fastmath=False, nogil=True,
+                                          error_model="numpy")(fn)
+
+
+# fdlibm's atan (s_atan.c: reduction to |t| < 7/16 and an odd polynomial of degree 23, error
+# below 1 ulp) with its four reduction intervals as selects, so that a loop of it vectorises.
+_AT = (3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+       -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+       6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+       -3.65315727442169155270e-02, 1.62858201153657823623e-02)
+_PI_LO = 1.2246467991473531772e-16
+
+
+@_jit
+def atan2(y, x):
+    """``math.atan2(y, x)`` to 2 ulp (the quotient's rounding and atan's; the libm's result is
+    correctly rounded, 82 % of these are the same bits), branch-free: about a third of the
+    libm's time in a loop that vectorises."""
+    ay = abs(y)
+    ax = abs(x)
+    r = ay / ax if ax > 0.0 else (1e300 if ay > 0.0 else 0.0)
+    r = min(r, 1e300)          # atan(r) = π/2 to the last bit beyond 2^66
+    # t = (A·r − B)/(C·r + D): r, (2r − 1)/(2 + r), (r − 1)/(r + 1), (r − 1.5)/(1 + 1.5r),
+    # −1/r, and atan(r) = hi + atan(t) with hi + lo = atan(0, 1/2, 1, 3/2, ∞).
+    if r < 0.4375:
+        A, B, C, D, hi, lo = 1.0, 0.0, 0.0, 1.0, 0.0, 0.0
+    elif r < 0.6875:
+        A, B, C, D = 2.0, 1.0, 1.0, 2.0
+        hi, lo = 4.63647609000806093515e-01, 2.26987774529616870924e-17
+    elif r < 1.1875:
+        A, B, C, D = 1.0, 1.0, 1.0, 1.0
+        hi, lo = 7.85398163397448278999e-01, 3.06161699786838301793e-17
+    elif r < 2.4375:
+        A, B, C, D = 1.0, 1.5, 1.5, 1.0
+        hi, lo = 9.82793723247329054082e-01, 1.39033110312309984516e-17
+    else:
+        A, B, C, D = 0.0, 1.0, 1.0, 0.0
+        hi, lo = 1.57079632679489655800e+00, 6.12323399573676603587e-17
+    t = (A * r - B) / (C * r + D)
+    z = t * t
+    w = z * z
+    s1 = z * (_AT[0] + w * (_AT[2] + w * (_AT[4] + w * (_AT[6] + w * (_AT[8] + w * _AT[10])))))
+    s2 = w * (_AT[1] + w * (_AT[3] + w * (_AT[5] + w * (_AT[7] + w * _AT[9]))))
+    a = hi - ((t * (s1 + s2) - lo) - t)
+    if math.copysign(1.0, x) < 0.0:      # the left half-plane (e_atan2.c: π − (z − π_lo))
+        a = math.pi - (a - _PI_LO)
+    if x != x or y != y:
+        return x + y
+    return math.copysign(a, y)
 
 
 @_jit
@@ -86,7 +143,27 @@ def arc_pair(k_in, S, qx, qy, rho, ex, ey, cap):
     # distances, a few 1e-16 of |q|), so skipping it changes no result.
     if d - rho > cap + 1e-9 * (1.0 + abs(qx) + abs(qy)):
         return cap, np.inf
-    s_star = math.atan2(kqx, a) * inv
+    if d > rho and abs(k) * S < _SECTOR:
+        # No contact (the circle stays off the disc): only whether the circle's point nearest
+        # the disc lies on the arc matters, here without atan2. That point is at the angle φ
+        # of u = (a, k·q_x) from the start, the end at θ = k·S with (cos θ, sin θ) =
+        # (1 − k·e_y, k·e_x) (the end lies on the circle); with |θ| < π, φ lies in [0, θ]
+        # (k > 0; mirrored for k < 0) when q_x ≥ 0, u × (cos θ, sin θ) has the sign of k
+        # and u points within a right angle of the bisector (1 + cos θ, sin θ) (which
+        # excludes φ = π when θ = 0). It differs from atan2's "ahead ≤ S" only where φ ≈ 0
+        # or θ, where d and the nearer end distance agree to second order (a few ulp).
+        c_end = 1.0 - k * ey
+        s_end = k * ex
+        cross = a * s_end - kqx * c_end
+        if qx >= 0.0 and (cross >= 0.0 if k > 0.0 else cross <= 0.0) and \
+                a * (1.0 + c_end) + kqx * s_end >= 0.0:
+            g2 = d * d
+        else:
+            dx = ex - qx
+            dy = ey - qy
+            g2 = min(dx * dx + dy * dy, q2)
+        return math.sqrt(g2) - rho, np.inf
+    s_star = atan2(kqx, a) * inv
     period = abs(inv) * _TWO_PI
     ahead = (period if s_star < 0.0 else 0.0) + s_star
     if ahead <= S:
@@ -366,10 +443,17 @@ def pairwise_sum(a, lo, n):
     """
     if n <= _PW_BLOCK:
         return _block_sum(a, lo, n)
-    f_lo = np.empty(64, np.int64)     # frames: (start, length, children pushed); depth < 64
-    f_n = np.empty(64, np.int64)
-    f_state = np.empty(64, np.int64)
-    vals = np.empty(64)
+    return _pairwise(a, lo, n, np.empty((3, 64), np.int64), np.empty(64))
+
+
+@_jit
+def _pairwise(a, lo, n, frames, vals):
+    # pairwise_sum with its stack given: frames (start, length, children pushed), depth < 64.
+    if n <= _PW_BLOCK:
+        return _block_sum(a, lo, n)
+    f_lo = frames[0]
+    f_n = frames[1]
+    f_state = frames[2]
     top, nv = 0, 0
     f_lo[0], f_n[0], f_state[0] = lo, n, 0
     while top >= 0:
@@ -400,11 +484,13 @@ def pairwise_sum(a, lo, n):
 def score_kernel(raw, mask, v, omega, w, use_sum, normalised, scores):
     # Rows 0 … w.size-1 enter G; every row is normalised (the result reports them all).
     n_terms, S = raw.shape
+    frames = np.empty((3, 64), np.int64)    # pairwise_sum's stack, once
+    vals = np.empty(64)
     for r in range(n_terms):
         for i in range(S):
             normalised[r, i] = raw[r, i] if mask[i] else 0.0
         if use_sum:
-            total = pairwise_sum(normalised[r], 0, S)
+            total = _pairwise(normalised[r], 0, S, frames, vals)
             for i in range(S):
                 normalised[r, i] = 0.0 if total == 0.0 else normalised[r, i] / total
     best = np.nan
@@ -573,20 +659,31 @@ def _program_axis(lo, hi, step):
 
 
 @_jit
-def _terms(blk, i, x, y, th, ce, se, v, l, gx, gy, span, L, v_min, v_max, vel_rule, dh,
-           error):
-    # formulations.costs.objective_terms at the end pose (x, y, θ), cos θ = ce, sin θ = se:
-    # eq. 7's heading (heading_error, the angle between the heading and the goal's bearing in
-    # [0, π], here atan2(|h × g|, h · g) of the two directions: one call instead of three),
-    # eq. 11's Dist, eq. 10's Dh (``reading``), eq. 6's dist = min(max(l/L, 0), 1), eq. 8's
-    # vel (``rule``), the progress 1 − Dist floored at 0 (floored_progress), and aim.
+def _heading_errors(ex, ey, ce, se, gx, gy, out):
+    # Eq. 7's heading error of every sample, atan2(|h × g|, h · g) of the heading h and the
+    # direction g to the goal (heading_error: their angle in [0, π]; one call instead of
+    # three), in loops that vectorise; _terms takes over where the end is on the goal.
+    # cos / sin of the end heading per grid column (ce, se), the samples v-major.
+    nw = ce.size
+    for a in range(out.size // nw):
+        for b in range(nw):
+            i = a * nw + b
+            dx = gx - ex[i]
+            dy = gy - ey[i]
+            out[i] = atan2(abs(ce[b] * dy - se[b] * dx), ce[b] * dx + se[b] * dy)
+
+
+@_jit
+def _terms(blk, i, x, y, th, err, v, l, gx, gy, span, L, v_min, v_max, vel_rule, dh, error):
+    # formulations.costs.objective_terms at the end pose (x, y, θ) with eq. 7's heading error
+    # ``err`` (_heading_errors): eq. 11's Dist, eq. 10's Dh (``reading``), eq. 6's
+    # dist = min(max(l/L, 0), 1), eq. 8's vel (``rule``), the progress 1 − Dist floored at 0
+    # (floored_progress), and aim.
     dx = gx - x
     dy = gy - y
     if dx == 0.0 and dy == 0.0:   # on the goal: atan2(0, 0) = 0 is the bearing, as numpy's
         a = -th
         err = abs(math.atan2(math.sin(a), math.cos(a)))
-    else:
-        err = math.atan2(abs(ce * dy - se * dx), ce * dx + se * dy)
     h = 1 - err / math.pi
     d = math.sqrt(dx * dx + dy * dy) / span
     blk[_R_HEAD, i] = h
@@ -632,8 +729,6 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
         w_lo = w_hi = -om_max if w0 < -om_max else om_max
     bv = min(max(0.0, v_lo), v_hi)
     bw = min(max(0.0, w_lo), w_hi)
-    win = np.array([v_lo, v_hi, w_lo, w_hi])
-    brake = np.array([bv, bw])
     # The grid (step 1): window_samples with the current and the braking command included,
     # or the program's program_samples.
     if grid == 0:
@@ -652,7 +747,21 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
         vs = _program_axis(v_lo, v_hi, dv)
         ws = _program_axis(w_lo, w_hi, dw)
     S = vs.size * ws.size
-    cmds = np.empty((S, 2))
+    # The outputs but the per-sample rows and flags, in one buffer (fewer arrays to hand
+    # back to Python): commands (S, 2), end poses (S, 3), the trajectory (K + 1, 3), the
+    # window (4) and the braking command (2) (fused_search; formulations.search makes the
+    # views).
+    out = np.empty(5 * S + 3 * (K + 1) + 6)
+    cmds = out[0:2 * S].reshape((S, 2))
+    end = out[2 * S:5 * S].reshape((S, 3))
+    traj = out[5 * S:5 * S + 3 * (K + 1)].reshape((1, K + 1, 3))
+    o_win = 5 * S + 3 * (K + 1)
+    out[o_win] = v_lo
+    out[o_win + 1] = v_hi
+    out[o_win + 2] = w_lo
+    out[o_win + 3] = w_hi
+    out[o_win + 4] = bv
+    out[o_win + 5] = bw
     v = np.empty(S)
     om = np.empty(S)
     for a in range(vs.size):
@@ -663,7 +772,6 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             om[a * ws.size + b] = ws[b]
     n = cx.size
     blk = np.empty((_N_ROWS, S))
-    end = np.empty((S, 3))
     flags = np.zeros((2, S), np.bool_)      # collision, braking
     span = max(math.hypot(gx - sx, gy - sy), 1e-9)
     n_moving = 0
@@ -676,8 +784,8 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
     pos = np.empty((S if need_pos else 0, K + 1, 3))
     c0 = math.cos(th0)
     s0 = math.sin(th0)
-    ce = np.empty(S)     # cos / sin of the end headings
-    se = np.empty(S)
+    ex = np.empty(S)     # the end positions, contiguous (for the loops that vectorise)
+    ey = np.empty(S)
     # What depends on ω alone, once per grid column (v-major grid: sample a·n_ω + b).
     nw = ws.size
     col = np.empty((5, nw))
@@ -698,8 +806,9 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             end[i, 0] = x0 + step * col[0, b]
             end[i, 1] = y0 + step * col[1, b]
             end[i, 2] = th0 + om[i] * T
-        ce[i] = col[3, b]
-        se[i] = col[4, b]
+        ex[i] = end[i, 0]
+        ey[i] = end[i, 1]
+    _heading_errors(ex, ey, col[3], col[4], gx, gy, blk[_R_DEG])    # read by _terms, then replaced
     if rules == 0:
         # Steps 2-3 by the project's rules (formulations.search._evaluate_project): the
         # per-sample cap, the closed-form arcs for static discs, the time grid for the rest.
@@ -707,14 +816,12 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
         m = gap_cap.size    # 0: none, 1: a scalar, S: one per sample (else refused outside)
         for i in range(S):
             cap[i] = cap0 if (m != 1 and m != S) else min(cap0, gap_cap[0 if m == 1 else i])
-        gap = np.empty(S)
-        contact = np.empty(S)
+        gap = blk[_R_GAP]          # the gap until l replaces it below
+        contact = blk[_R_CONTACT]
         if n > n_moving and integ == 0:
             kk_ = np.empty(S)
             length = np.empty(S)
             decide = np.empty(S)
-            ex = np.empty(S)
-            ey = np.empty(S)
             for i in range(S):
                 speed = abs(v[i])
                 go = speed > _STILL
@@ -727,8 +834,6 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
                 elif omega_rule == 1:
                     bl = max(bl, speed * wa / (2.0 * alpha))
                 decide[i] = bl
-                ex[i] = end[i, 0]
-                ey[i] = end[i, 1]
             # The arcs' midpoints (at T/2), per grid column as the end poses.
             mxw = np.empty(S)
             myw = np.empty(S)
@@ -787,8 +892,7 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             flags[1, i] = not ok
             l = min(gap[i], cap[i]) + margin      # l of eq. 6, saturated at L
             blk[_R_GAP, i] = l
-            blk[_R_CONTACT, i] = contact[i]
-            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], ce[i], se[i], v[i], l, gx, gy,
+            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], blk[_R_DEG, i], v[i], l, gx, gy,
                    span, L, v_min, v_max, vel_rule, dh, error)
     else:
         # The program's rules (formulations.program_rules.evaluate_program_samples): the end
@@ -821,7 +925,7 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             flags[1, i] = (not flags[0, i]) and not (c > bd)
             blk[_R_GAP, i] = c
             blk[_R_CONTACT, i] = np.inf
-            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], ce[i], se[i], v[i], c, gx, gy,
+            _terms(blk, i, end[i, 0], end[i, 1], end[i, 2], blk[_R_DEG, i], v[i], c, gx, gy,
                    span, L, v_min, v_max, vel_rule, dh, error)
             if head_prog:   # heading := degrees; Dh and aim from it (eq. 10)
                 hd = blk[_R_DEG, i]
@@ -833,17 +937,10 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
     mask = np.empty(S, np.bool_)
     for i in range(S):
         mask[i] = not (flags[0, i] or flags[1, i])
-    norm = np.empty((4, S))
-    scores = np.empty(S)
-    chosen = score_kernel(blk[0:4], mask, v, om, w, use_sum != 0, norm, scores)
-    for r in range(4):
-        for i in range(S):
-            blk[_R_NORM + r, i] = norm[r, i]
-    for i in range(S):
-        blk[_R_SCORE, i] = scores[i]
+    chosen = score_kernel(blk[0:4], mask, v, om, w, use_sum != 0,
+                          blk[_R_NORM:_R_NORM + 4], blk[_R_SCORE])
     cv = cmds[chosen, 0] if chosen >= 0 else bv
     cw = cmds[chosen, 1] if chosen >= 0 else bw
-    traj = np.empty((1, K + 1, 3))
     if integ == 1:
         _euler(x0, y0, th0, cv, cw, dt, K, traj, 0)
     else:
@@ -852,7 +949,7 @@ def fused_kernel(st, ip, fp, w, obs, gap_cap):
             traj[0, kk, 0] = px
             traj[0, kk, 1] = py
             traj[0, kk, 2] = pt
-    return cmds, end, blk, flags, traj[0], win, brake, chosen
+    return out, blk, flags, chosen
 
 
 _CONFIGS: dict = {}
@@ -907,6 +1004,13 @@ def fused_search(pose, velocity, goal, start, centers, radii, limits, weights, s
     """:func:`formulations.search.window_search` in one compiled call, or None when the
     configuration is not covered (then the caller takes the numpy assembly).
 
+    Returns ``(out, blk, flags, chosen, program)``: one buffer of the commands (S, 2), the end
+    poses (S, 3), the trajectory (K + 1, 3), the window (4) and the braking command (2), in
+    this order and each C-ordered, the per-sample rows
+    (:data:`_ROWS`, the normalised terms from ``_R_NORM``, ``_R_GAP``, ``_R_CONTACT``,
+    ``_R_SCORE``), the (2, S) collision and braking flags, the chosen sample (-1: none) and
+    whether the program's rules were applied.
+
     Covered: both grids, both integrators, both predictions, every ω rule, normalisation,
     heading term, reading and velocity rule, the per-sample cap, and the project's rules
     (swept clearance, V_m) or the program's (end clearance and end braking, either heading).
@@ -947,11 +1051,11 @@ def fused_search(pose, velocity, goal, start, centers, radii, limits, weights, s
         caps = np.array(gap_cap, dtype=float, ndmin=1)
         if np.isnan(caps).any():
             raise ValueError("gap_cap must not contain NaN")
-    cmds, end, blk, flags, traj, win, brake, chosen = fused_kernel(st, ip, fp, w, obs, caps)
-    if caps.size and np.ndim(gap_cap) and caps.shape != (cmds.shape[0],):
+    out, blk, flags, chosen = fused_kernel(st, ip, fp, w, obs, caps)
+    if caps.size and np.ndim(gap_cap) and caps.shape != (blk.shape[1],):
         raise ValueError(f"gap_cap must be a scalar or one value per sample, shape "
-                         f"({cmds.shape[0]},); got shape {np.shape(gap_cap)}")
-    return cmds, end, blk, flags, traj, win, brake, int(chosen), program
+                         f"({blk.shape[1]},); got shape {np.shape(gap_cap)}")
+    return out, blk, flags, chosen, program
 
 
 def _require():
