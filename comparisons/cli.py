@@ -203,6 +203,16 @@ def _add_wide(p: argparse.ArgumentParser) -> None:
                    f"fit {TEXT_WIDTH} characters by default; the files hold every column)")
 
 
+def _add_planners(p: argparse.ArgumentParser, default: Sequence[str]) -> None:
+    p.add_argument("--planners", type=_names, default=",".join(default),
+                   help="comma-separated planner names")
+
+
+def _add_set(p: argparse.ArgumentParser, metavar: str = "PLANNER.OPTION=VALUE") -> None:
+    p.add_argument("--set", action="append", default=[], metavar=metavar,
+                   help="planner option (repeatable)")
+
+
 def _width(args) -> int | None:
     return None if getattr(args, "wide", False) else TEXT_WIDTH
 
@@ -548,8 +558,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "and edwa-error on K seeded scenes of the program's population, with the "
                        "paper's claims tested paired per scene. Writes CSV, Markdown and "
                        "Figures 4-7.")
-    p.add_argument("--planners", type=_names, default=",".join(PAPER_DEFAULT_PLANNERS),
-                   help="comma-separated planner names")
+    _add_planners(p, PAPER_DEFAULT_PLANNERS)
     p.add_argument("--scenes", type=_names, default=",".join(PAPER_DEFAULT_SCENES),
                    help="comma-separated fixture names")
     p.add_argument("--preset", type=_names, default=",".join(PAPER_PRESETS),
@@ -564,8 +573,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="σ1 of eq. 15 (default dwa if run, else the first planner)")
     p.add_argument("--max-steps", type=_positive_int, default=None,
                    help="step cap per episode (default: the fixtures' own, 1500)")
-    p.add_argument("--set", action="append", default=[], metavar="PLANNER.OPTION=VALUE",
-                   help="planner option (repeatable)")
+    _add_set(p)
     p.add_argument("--no-figures", action="store_true", help="skip Figures 4-7")
     p.add_argument("--out", type=_out_dir, default="results/paper", help="output directory")
     _add_wide(p)
@@ -584,8 +592,7 @@ def build_parser() -> argparse.ArgumentParser:
                         "scenario file (.toml or .json)")
     p.add_argument("--max-steps", type=_positive_int, default=None,
                    help="step cap (default: the scenario's own)")
-    p.add_argument("--set", action="append", default=[], metavar="OPTION=VALUE",
-                   help="planner option (repeatable)")
+    _add_set(p, "OPTION=VALUE")
     p.add_argument("--frames", type=_positive_int, default=60, help="frames of the GIF")
     p.add_argument("--no-gif", action="store_true", help="skip the animated GIF")
     p.add_argument("--no-plots", action="store_true", help="write no file at all")
@@ -601,8 +608,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "planner on every scene; one CSV row per episode, per-planner means with "
                        "95% t intervals, Wilson intervals for outcome rates, paired Wilcoxon "
                        "tests. Resumable: rerun the same command after an interrupt.")
-    p.add_argument("--planners", type=_names, default=",".join(d["planners"].default),
-                   help="comma-separated planner names")
+    _add_planners(p, d["planners"].default)
     p.add_argument("-K", "--n-scenes", type=_positive_int, default=d["n_scenes"].default,
                    help="scenes per family")
     p.add_argument("--densities", type=_ints, default=",".join(map(str, d["densities"].default)),
@@ -615,8 +621,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="base seed of every scene")
     p.add_argument("--max-steps", type=_positive_int, default=None,
                    help="step cap per episode (default: the scenes' own, 1500)")
-    p.add_argument("--set", action="append", default=[], metavar="PLANNER.OPTION=VALUE",
-                   help="planner option (repeatable)")
+    _add_set(p)
     p.add_argument("--preset", default=DEFAULT_PRESET, help="preset of every planner's "
                    "defaults, their recovery, the plant and the stuck criterion (default: the "
                    "library's, robust)")
@@ -640,8 +645,7 @@ def build_parser() -> argparse.ArgumentParser:
                        "about 10 m apart), every planner bare and following the global path, "
                        "under a preset with its recovery and stuck criterion. Writes "
                        "cylinder_episodes.csv and cylinder_summary.md.")
-    p.add_argument("--planners", type=_names, default=",".join(d["planners"].default),
-                   help="comma-separated planner names")
+    _add_planners(p, d["planners"].default)
     p.add_argument("-K", "--n-fields", type=_positive_int, default=d["n_fields"].default,
                    help="fields (seeds SEED … SEED + K − 1)")
     p.add_argument("--modes", type=_names, default=",".join(CYLINDER_MODES),
@@ -657,8 +661,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the path follower's carrot distance in global_path mode, m")
     p.add_argument("--no-recovery", action="store_true",
                    help="no recovery wrapper (the stuck criterion still ends episodes)")
-    p.add_argument("--set", action="append", default=[], metavar="PLANNER.OPTION=VALUE",
-                   help="planner option (repeatable)")
+    _add_set(p)
     p.add_argument("--out", type=_out_dir, default="results/cylinders",
                    help="output directory")
     _add_wide(p)

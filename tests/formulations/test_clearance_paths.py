@@ -5,7 +5,6 @@ plain heapq one; the clearance-keeping shortcut's guarantees."""
 
 from __future__ import annotations
 
-import heapq
 import math
 
 import numpy as np
@@ -17,6 +16,8 @@ from formulations.clearance_paths import (cell_distance_field, clearance_shortcu
                                           inflation_penalty)
 from formulations.grid_paths import (cumulative_length, point_at_length, segments_free,
                                      shortcut_path, shortest_grid_path)
+
+from .reference_dijkstra import reference_length
 
 SQ2 = math.sqrt(2.0)
 
@@ -30,31 +31,6 @@ def _disc_gaps(h, w, discs):
     """Exact distance from every cell centre to the nearest disc's surface, grid units."""
     c = _centres(h, w)
     return np.min([np.hypot(*(c - (u, v)).transpose(2, 0, 1)) - r for u, v, r in discs], axis=0)
-
-
-def _weighted_reference(free, cost, start, goal):
-    """Plain heapq Dijkstra with edge cost ℓ·(1 + (c_a + c_b)/2), no corner cutting."""
-    h, w = free.shape
-    best = {start: 0.0}
-    queue = [(0.0, start)]
-    while queue:
-        d, (r, c) = heapq.heappop(queue)
-        if (r, c) == goal:
-            return d
-        if d > best[(r, c)]:
-            continue
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                rr, cc = r + dr, c + dc
-                if (dr, dc) == (0, 0) or not (0 <= rr < h and 0 <= cc < w) or not free[rr, cc]:
-                    continue
-                if dr and dc and not (free[r + dr, c] and free[r, c + dc]):
-                    continue
-                step = (SQ2 if dr and dc else 1.0) * (1 + 0.5 * (cost[r, c] + cost[rr, cc]))
-                if d + step < best.get((rr, cc), math.inf):
-                    best[(rr, cc)] = d + step
-                    heapq.heappush(queue, (d + step, (rr, cc)))
-    return math.inf
 
 
 # -- the penalty and the distance field ----------------------------------------------------------
@@ -122,7 +98,7 @@ def test_weighted_dijkstra_matches_an_independent_one():
         free[0, 0] = free[-1, -1] = True
         cost = rng.uniform(0, 3, free.shape)
         cells, length = shortest_grid_path(free, (0, 0), (11, 14), cell_cost=cost)
-        ref = _weighted_reference(free, cost, (0, 0), (11, 14))
+        ref = reference_length(free, (0, 0), (11, 14), cost)
         assert length == pytest.approx(ref) if math.isfinite(ref) else math.isinf(length)
         if len(cells):   # the returned cells realise the returned cost
             d = np.diff(cells, axis=0)

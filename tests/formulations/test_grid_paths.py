@@ -3,7 +3,6 @@ exact cell traversal, line-of-sight shortcutting."""
 
 from __future__ import annotations
 
-import heapq
 import math
 
 import numpy as np
@@ -15,32 +14,9 @@ from formulations.grid_paths import (cumulative_length, distance_to_cells, point
                                      project_onto_polyline, segments_free, shortcut_path,
                                      shortest_grid_path, traverse_cells)
 
+from .reference_dijkstra import reference_length
+
 SQ2 = math.sqrt(2.0)
-
-
-def _reference_length(free, start, goal):
-    """A plain heapq Dijkstra over the same move rules (independent of scipy)."""
-    h, w = free.shape
-    best = {start: 0.0}
-    queue = [(0.0, start)]
-    while queue:
-        d, (r, c) = heapq.heappop(queue)
-        if (r, c) == goal:
-            return d
-        if d > best[(r, c)]:
-            continue
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                rr, cc = r + dr, c + dc
-                if (dr, dc) == (0, 0) or not (0 <= rr < h and 0 <= cc < w) or not free[rr, cc]:
-                    continue
-                if dr and dc and not (free[r + dr, c] and free[r, c + dc]):
-                    continue  # no corner cutting
-                nd = d + (SQ2 if dr and dc else 1.0)
-                if nd < best.get((rr, cc), math.inf):
-                    best[(rr, cc)] = nd
-                    heapq.heappush(queue, (nd, (rr, cc)))
-    return math.inf
 
 
 def _valid_path(free, cells):
@@ -124,7 +100,7 @@ def test_random_grids_match_reference_dijkstra(seed, density):
     free = rng.random((8, 9)) >= density
     free[0, 0] = free[7, 8] = True
     cells, length = shortest_grid_path(free, (0, 0), (7, 8))
-    assert length == pytest.approx(_reference_length(free, (0, 0), (7, 8)))
+    assert length == pytest.approx(reference_length(free, (0, 0), (7, 8)))
     if math.isfinite(length):
         _valid_path(free, cells)
         steps = np.abs(np.diff(cells, axis=0)).sum(axis=1)
