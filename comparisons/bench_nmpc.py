@@ -359,10 +359,16 @@ def run(quick: bool = False, solvers: Sequence[str] = SOLVERS,
 
     ``quick`` keeps ``paper_scene_1`` and one random scene, caps the episodes at 100 steps
     (their outcome then reads ``timeout``), leaves out ``sqpmethod`` (the slowest by far)
-    and the outcome rows, and pairs the variants on 100 steps of paper_scene_1.
+    and the outcome rows, pairs the variants on 100 steps of paper_scene_1, and runs every
+    planner uncompiled (``jit=False`` unless given): on a machine whose cache is cold,
+    compiling the solvers alone takes over a minute (IPOPT ~65 s, Fatrop 15-20 s), and
+    ``--quick`` is a smoke test that must finish in under one.
     ``progress``: a progress line on stderr.
     """
     say = progress_line("nmpc bench", progress)
+    if quick:
+        options = {"jit": False, **options}
+        variants = tuple((label, {**opts, "jit": False}, read) for label, opts, read in variants)
     if scenes is None:
         scenes = ("paper_scene_1", "random_1") if quick else \
             ("paper_scene_1", "random_1", "random_2", "random_3")
@@ -407,7 +413,8 @@ def format_table(rows: Sequence[dict]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--quick", action="store_true", help="two scenes, 100-step episodes, no sqpmethod")
+    parser.add_argument("--quick", action="store_true", help="two scenes, 100-step episodes, "
+                        "no sqpmethod, uncompiled (a smoke test in under a minute)")
     parser.add_argument("--solvers", nargs="+", default=list(SOLVERS), choices=SOLVERS)
     parser.add_argument("--scenes", nargs="+", default=None,
                         help="fixture names or random_<seed>")

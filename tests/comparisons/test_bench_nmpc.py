@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from comparisons.bench_nmpc import (COLUMNS, PAIRED_COLUMNS, closed_loop, format_table, main,
-                                    outcomes, paired, run)
+from comparisons.bench_nmpc import (COLUMNS, PAIRED_COLUMNS, VARIANTS, closed_loop, format_table,
+                                    main, outcomes, paired, run)
 
 
 def test_closed_loop_row_has_every_column_and_counts_the_steps():
@@ -34,6 +34,15 @@ def test_run_and_table(capsys):
                  "--no-paired", "--no-progress"]) == 0
     assert "classic" in capsys.readouterr().out
 
+
+
+def test_quick_runs_uncompiled_even_where_compiled_code_is_the_default(monkeypatch):
+    # --quick must finish in under a minute on a cold cache: nothing is compiled
+    monkeypatch.delenv("EDWA_OPT_JIT", raising=False)
+    rows = run(quick=True, solvers=("fatrop",), scenes=("random_1",), max_steps=2,
+               presets=("printed-values",), variants=VARIANTS[2:3], progress=False)
+    assert [r["case"] for r in rows] == ["closed_loop", "paired"]
+    assert all(r["jit"] is False for r in rows)
 
 
 def test_a_cylinder_field_with_per_stage_slots_and_walls(capsys):
