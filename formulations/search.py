@@ -393,20 +393,25 @@ def approach_window(window, pose, goal, v_max: float, radius: float | None):
 
 def current_gap(pose, centers, radii, robot_radius: float = 0.0, walls=None) -> float:
     """The robot's gap now: the smallest surface distance from its disc at ``pose`` to an
-    obstacle disc or a wall, m (``inf`` with neither; negative when overlapping).
+    obstacle disc or a wall, m (``inf`` with neither; negative when overlapping). ``pose``
+    may also be a sequence of poses or positions (k, ≥ 2), e.g. a trajectory: then the
+    smallest gap over all of them.
 
     Examples
     --------
     >>> current_gap([0.0, 0.0, 0.0], [[1.0, 0.0]], [0.25], robot_radius=0.25)
     0.5
+    >>> current_gap([[0.0, 0.0], [0.5, 0.0]], [[1.0, 0.0]], [0.25], robot_radius=0.25)
+    0.0
     """
-    xy = np.asarray(pose, dtype=float)[:2]
+    xy = np.asarray(pose, dtype=float)
+    xy = xy[:2] if xy.ndim == 1 else xy[:, :2]
     c = np.asarray(centers, dtype=float).reshape(-1, 2)
     gap = float(np.min(surface_distance(xy, c, np.asarray(radii, dtype=float).reshape(-1),
                                         robot_radius), initial=np.inf))
     w = _walls(walls)
     if w is not None:
-        gap = min(gap, float(end_wall_clearance(xy, w, robot_radius)))
+        gap = min(gap, float(np.min(end_wall_clearance(xy, w, robot_radius))))
     return gap
 
 

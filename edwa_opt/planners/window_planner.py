@@ -22,9 +22,9 @@ import numpy as np
 
 from formulations.costs import TERM_KEYS, ObjectiveWeights, floored_progress, trajectory_terms
 from formulations.dynamics import rollout
-from formulations.geometry import Workspace, surface_distance
-from formulations.search import SearchResult, SearchSettings, check_rules, window_search
-from formulations.walls import end_wall_clearance
+from formulations.geometry import Workspace
+from formulations.search import (SearchResult, SearchSettings, check_rules, current_gap,
+                                  window_search)
 
 from ..config_io import config_view
 from ..errors import ConfigurationError
@@ -180,12 +180,8 @@ class WindowSearchPlanner:
         cmd = safe_braking_command(observation, self.robot, s.dt)
         traj = rollout(observation.pose, cmd[None], s.dt, s.horizon_steps, s.integrator)[0]
         try:  # the braking plan's terms, as the search would score them (progress floored)
-            gaps = surface_distance(traj[1:, :2], observation.obstacle_centers,
-                                    observation.obstacle_radii, self.robot.radius)
-            gap = float(gaps.min(initial=np.inf))
-            if observation.n_walls:
-                gap = min(gap, float(end_wall_clearance(traj[1:, :2], observation.walls,
-                                                        self.robot.radius).min()))
+            gap = current_gap(traj[1:], observation.obstacle_centers,
+                              observation.obstacle_radii, self.robot.radius, observation.walls)
             terms = trajectory_terms(traj, cmd, gap,
                                      observation.goal, observation.start, self.robot.v_max,
                                      self._weights, v_min=self.robot.v_min,
