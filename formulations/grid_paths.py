@@ -146,19 +146,26 @@ def shortest_grid_path(free: np.ndarray, start, goal, diagonal: bool = True,
 
 
 # -- cell traversal, line of sight, shortcutting ------------------------------------------------
-def traverse_cells(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def traverse_cells(a: np.ndarray, b: np.ndarray, *, vertex_cells: bool = False
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every cell each segment ``a[i] → b[i]`` passes through, in order (exact grid traversal).
 
     A segment changes cell each time it crosses a grid line ``u = k`` or ``v = k``; the crossing
     parameters are computed in closed form for all segments at once and merged by sorting, so
     the sequence is exact (no sampling). A crossing exactly through a grid vertex goes
     straight to the diagonal cell: the cells that touch the segment only at that vertex hold
-    none of its length and are not listed (the start cell, ``floor(a)``, always is).
+    none of its length and are not listed (the start cell, ``floor(a)``, always is). With
+    ``vertex_cells=True`` one of them is listed there, so that the cells form a chain of
+    4-neighbours: what rasterising a wall of no thickness needs, so that no segment or
+    8-connected move slips through the chain at a vertex.
 
     Parameters
     ----------
     a, b : ndarray (m, 2)
         Segment ends in grid units.
+    vertex_cells : bool
+        At a crossing through a grid vertex, also list one of the cells touching the segment
+        only there (a 4-connected chain; see above).
 
     Returns
     -------
@@ -198,7 +205,8 @@ def traverse_cells(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray
     valid = np.isfinite(t_enter)
     # A cell entered and left at the same parameter (two crossings through one vertex) is
     # touched at that vertex only: drop it, as _entered_cells never lists it.
-    valid[:, 1:-1] &= t_enter[:, 1:-1] != t_enter[:, 2:]
+    if not vertex_cells:
+        valid[:, 1:-1] &= t_enter[:, 1:-1] != t_enter[:, 2:]
     cells = uv[..., ::-1]                                                  # (u, v) -> (row, col)
     return cells, np.where(valid, t_enter, np.inf), valid
 

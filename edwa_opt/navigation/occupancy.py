@@ -169,7 +169,9 @@ class OccupancyGrid:
         if len(walls):
             if inflation > 0:
                 occ |= (point_segment_distance(centres, walls) <= inflation).any(axis=1)
-            crossed, _, valid = traverse_cells(grid.to_grid(walls[:, 0]), grid.to_grid(walls[:, 1]))
+            # a 4-connected chain of cells: a wall crossing a grid vertex stays watertight
+            crossed, _, valid = traverse_cells(grid.to_grid(walls[:, 0]),
+                                               grid.to_grid(walls[:, 1]), vertex_cells=True)
             rc = crossed[valid]
             inside = (rc[:, 0] >= 0) & (rc[:, 0] < h) & (rc[:, 1] >= 0) & (rc[:, 1] < w)
             occ[rc[inside, 0] * w + rc[inside, 1]] = True

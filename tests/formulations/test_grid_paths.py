@@ -136,6 +136,15 @@ def test_traversal_covers_dense_samples(a, b):
     assert np.all((step == 1) | ((step == 2) & on_vertex))
 
 
+def test_vertex_cells_make_a_four_connected_chain():
+    a, b = np.array([[0.5, 0.5]]), np.array([[2.5, 2.5]])       # through vertices (1, 1), (2, 2)
+    cells, _, valid = traverse_cells(a, b)
+    assert cells[0][valid[0]].tolist() == [[0, 0], [1, 1], [2, 2]]
+    cells, _, valid = traverse_cells(a, b, vertex_cells=True)
+    chain = cells[0][valid[0]]
+    assert len(chain) == 5 and np.all(np.abs(np.diff(chain, axis=0)).sum(axis=1) == 1)
+
+
 def test_segments_free_and_shortcut():
     free = np.ones((5, 5), bool)
     free[2, :4] = False

@@ -97,9 +97,15 @@ def test_walls_are_rasterised_even_without_inflation():
                   walls=[[[0.0, 0.0], [2.0, 2.0]]])
     from formulations.grid_paths import shortest_grid_path
 
+    from formulations.grid_paths import segments_free
+
     grid = OccupancyGrid.from_scenario(sc, 0.25)
     _, length = shortest_grid_path(grid.free, (0, 7), (7, 0))      # across the diagonal wall
     assert np.diag(grid.occupied).all() and length == np.inf
+    # nor does a line of sight slip through the wall where it crosses a grid vertex
+    a, b = np.array([[k + 1.5, k + 0.5] for k in range(6)]), np.array([[k + 0.5, k + 1.5]
+                                                                      for k in range(6)])
+    assert not segments_free(grid.free, a, b).any()
 
 
 def test_inflate_is_exact_for_a_single_cell():
