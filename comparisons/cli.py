@@ -131,6 +131,15 @@ def _ints(text: str) -> tuple[int, ...]:
     return tuple(_positive_int(s) for s in _names(text))
 
 
+def _optional_float(text: str) -> float | None:
+    if text.strip().lower() == "none":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number or 'none', got {text!r}") from None
+
+
 def _value(text: str):
     try:
         return ast.literal_eval(text)
@@ -425,7 +434,9 @@ def _cmd_cylinders(args) -> int:
                                  recovery=not args.no_recovery,
                                  reverse_speed=args.reverse_speed,
                                  options=parse_options(args.set, args.planners),
-                                 lookahead=args.lookahead)
+                                 lookahead=args.lookahead, lookahead_time=args.lookahead_time,
+                                 min_lookahead=args.min_lookahead,
+                                 extend_past_goal=args.extend_past_goal)
     t0 = time.perf_counter()
     with _executor(args) as ex:
         _say(f"cylinders: {config.n_fields} fields × {len(config.planners)} planners × "
@@ -658,7 +669,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--reverse-speed", type=float, default=d["reverse_speed"].default,
                    help="the robot's |v_min|, m/s (0: forward-only)")
     p.add_argument("--lookahead", type=float, default=d["lookahead"].default,
-                   help="the path follower's carrot distance in global_path mode, m")
+                   help="the path follower's carrot distance in global_path mode, m (the "
+                   "longest, with --lookahead-time)")
+    p.add_argument("--lookahead-time", type=_optional_float,
+                   default=d["lookahead_time"].default, metavar="T",
+                   help="velocity-scaled carrot: clip(|v|·T, --min-lookahead, --lookahead) "
+                   "ahead; 'none': the fixed --lookahead")
+    p.add_argument("--min-lookahead", type=float, default=d["min_lookahead"].default,
+                   help="the shortest velocity-scaled carrot distance, m")
+    p.add_argument("--extend-past-goal", action=argparse.BooleanOptionalAction,
+                   default=d["extend_past_goal"].default,
+                   help="the carrot continues straight past the goal (else it stops there and "
+                   "the planner's goal approach takes over)")
     p.add_argument("--no-recovery", action="store_true",
                    help="no recovery wrapper (the stuck criterion still ends episodes)")
     _add_set(p)

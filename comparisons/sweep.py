@@ -475,7 +475,21 @@ class CylinderSweepConfig:
         (the reversing robot's velocity term, see :func:`formulations.costs.velocity`; the
         robust preset's value already).
     lookahead : float
-        The path follower's carrot distance in ``global_path`` mode, m (> 0).
+        The path follower's carrot distance in ``global_path`` mode, m (> 0); the longest one
+        with ``lookahead_time``.
+    lookahead_time, min_lookahead : float or None, float
+        The path follower's velocity-scaled carrot
+        (:attr:`edwa_opt.navigation.NavigationConfig.lookahead_time`):
+        ``clip(|v|·lookahead_time, min_lookahead, lookahead)`` ahead; None is the fixed
+        ``lookahead``. Defaults 3 s and 0.75 m: 1.5 m ahead at v_max in the open, 0.75 m
+        when the speed regulation near obstacles has slowed the robot in a gap, where a
+        carrot 1.5 m along the path often lies behind the next sharp corner.
+    extend_past_goal : bool
+        The path follower's carrot continues straight past the goal
+        (:attr:`edwa_opt.navigation.NavigationConfig.extend_past_goal`). Off: the carrot stops
+        at the goal, so that near it the local planner is given the goal itself and its goal
+        approach (``approach_radius``, on in ``robust``) brings the robot into the tolerance;
+        a carrot beyond the goal leads a robot that passes the goal off-centre away from it.
     line_of_sight : bool
         The path follower's line-of-sight carrot
         (:attr:`edwa_opt.navigation.NavigationConfig.line_of_sight`) in ``global_path`` mode.
@@ -499,6 +513,9 @@ class CylinderSweepConfig:
     cylinders: Any = None
     options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     lookahead: float = 1.5
+    lookahead_time: float | None = 3.0
+    min_lookahead: float = 0.75
+    extend_past_goal: bool = False
     line_of_sight: bool = False
     clearance_weight: float = _NAV_DEFAULTS.clearance_weight
     preferred_clearance: float = _NAV_DEFAULTS.preferred_clearance
@@ -517,6 +534,9 @@ class CylinderSweepConfig:
         require_int("base_seed", self.base_seed, lo=0)
         require_number("reverse_speed", self.reverse_speed, lo=0.0, hi=1e3)
         require_number("lookahead", self.lookahead, lo=0.0, lo_open=True, hi=1e3)
+        from edwa_opt.navigation import NavigationConfig   # validates the carrot's options
+        NavigationConfig(lookahead=self.lookahead, lookahead_time=self.lookahead_time,
+                         min_lookahead=self.min_lookahead)
         require_number("clearance_weight", self.clearance_weight, lo=0.0, hi=1e6)
         require_number("preferred_clearance", self.preferred_clearance, lo=0.0, lo_open=True,
                        hi=1e6)
@@ -582,7 +602,10 @@ def cylinder_planner(name: str, mode: str, config: "CylinderSweepConfig", scene,
         # the grid that accepted the field (every point of a free cell keeps the robot's
         # radius + the passage margin), so the global path keeps the planners' margin; its
         # cost near obstacles from the exact gaps beyond that margin
-        nav = NavigationConfig(lookahead=config.lookahead, line_of_sight=config.line_of_sight,
+        nav = NavigationConfig(lookahead=config.lookahead, lookahead_time=config.lookahead_time,
+                               min_lookahead=config.min_lookahead,
+                               extend_past_goal=config.extend_past_goal,
+                               line_of_sight=config.line_of_sight,
                                clearance_weight=config.clearance_weight,
                                preferred_clearance=config.preferred_clearance,
                                goal_distance=config.goal_distance)

@@ -30,7 +30,14 @@ class NavigationConfig:
     lookahead : float
         Distance along the path, ahead of the robot's projection on it, of the point the robot
         steers for (the "carrot"), m (> 0); longer than the window planners' predicted arcs
-        (v_max·T).
+        (v_max·T). With ``lookahead_time`` set, the longest carrot distance.
+    lookahead_time, min_lookahead : float or None, float
+        Velocity-scaled carrot (as Nav2's Regulated Pure Pursuit, ``lookahead_time``): the
+        carrot distance is ``clip(|v|·lookahead_time, min_lookahead, lookahead)``, with v the
+        robot's measured speed, so that a robot slowed down in a tight passage steers for a
+        point just ahead instead of one beyond the next corner, and a fast robot in the open
+        looks far ahead. ``lookahead_time`` in s (> 0), or None: the fixed ``lookahead``
+        (``min_lookahead`` unused); ``min_lookahead`` in m, in (0, ``lookahead``].
     extend_past_goal : bool
         Continue the path straight beyond the goal, so that the carrot stays ``lookahead``
         ahead to the end and the robot drives through the goal tolerance. Without it the
@@ -97,6 +104,8 @@ class NavigationConfig:
     """
 
     lookahead: float = 3.0
+    lookahead_time: float | None = None
+    min_lookahead: float = 0.5
     extend_past_goal: bool = True
     goal_distance: str = "carrot"
     inflation_margin: float = 0.05
@@ -117,6 +126,13 @@ class NavigationConfig:
 
     def __post_init__(self) -> None:
         require_number("lookahead", self.lookahead, lo=0.0, lo_open=True)
+        if self.lookahead_time is not None:
+            require_number("lookahead_time", self.lookahead_time, lo=0.0, lo_open=True, hi=1e4)
+        require_number("min_lookahead", self.min_lookahead, lo=0.0, lo_open=True)
+        if self.lookahead_time is not None and self.min_lookahead > self.lookahead:
+            raise ConfigurationError(
+                f"min_lookahead must be in (0, lookahead = {self.lookahead:g}] m, got "
+                f"{self.min_lookahead:g}")
         require_choice("goal_distance", self.goal_distance, ("carrot", "remaining"))
         require_number("inflation_margin", self.inflation_margin, lo=0.0)
         require_number("clearance_weight", self.clearance_weight, lo=0.0, hi=1e6)
@@ -252,6 +268,16 @@ class PathFollowingPlanner:
         blocked = np.flatnonzero(~seen)
         return float(ss[-1] if len(blocked) == 0 else ss[blocked[0] - 1])
 
+    def carrot_distance(self, obs: Observation) -> float:
+        """The carrot's distance along the path ahead of the robot's projection, m:
+        ``lookahead``, or with ``lookahead_time`` the velocity-scaled
+        ``clip(|v|·lookahead_time, min_lookahead, lookahead)`` (see :class:`NavigationConfig`)."""
+        cfg = self.config
+        if cfg.lookahead_time is None:
+            return cfg.lookahead
+        return min(max(abs(float(obs.state[3])) * cfg.lookahead_time, cfg.min_lookahead),
+                   cfg.lookahead)
+
     def local_observation(self, obs: Observation, s: float | None = None) -> Observation:
         """The observation the local planner is given: the local goal and start (see
         :class:`NavigationConfig`), the same obstacles (plus the map's, if configured).
@@ -261,11 +287,12 @@ class PathFollowingPlanner:
         if s is None:
             s, _ = project_onto_polyline(self.path, pos)
         total = float(self._cum[-1])
-        s_sub = s + cfg.lookahead if cfg.extend_past_goal else min(s + cfg.lookahead, total)
+        lookahead = self.carrot_distance(obs)
+        s_sub = s + lookahead if cfg.extend_past_goal else min(s + lookahead, total)
         if cfg.line_of_sight:
             s_sub = self._visible_arc_length(pos, s, s_sub)
         goal = self._point_at(s_sub)                        # the carrot
-        start = self._point_at(s_sub - cfg.lookahead)
+        start = self._point_at(s_sub - lookahead)
         if cfg.goal_distance == "remaining":
             reach = float(np.hypot(*(goal - pos)))
             th = obs.state[2]

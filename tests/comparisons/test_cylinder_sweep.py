@@ -35,6 +35,10 @@ def test_config_validates_and_gives_every_planner_the_forward_velocity_rule():
         CylinderSweepConfig(preferred_clearance=0.0)
     with pytest.raises(ConfigurationError, match="goal_distance"):
         CylinderSweepConfig(goal_distance="far")
+    with pytest.raises(ConfigurationError, match="min_lookahead"):
+        CylinderSweepConfig(lookahead=1.0, lookahead_time=3.0, min_lookahead=1.2)
+    with pytest.raises(ConfigurationError, match="lookahead_time"):
+        CylinderSweepConfig(lookahead_time=-1.0)
 
 
 def test_the_family_runs_the_default_preset_with_one_recovery_wrapper():
@@ -48,7 +52,8 @@ def test_the_family_runs_the_default_preset_with_one_recovery_wrapper():
     from edwa_opt.scenario import Scenario
 
     assert CYLINDER_PRESET == DEFAULT_PRESET == CylinderSweepConfig().preset
-    c = CylinderSweepConfig(planners=("dwa",), line_of_sight=True)
+    c = CylinderSweepConfig(planners=("dwa",), line_of_sight=True, lookahead_time=2.5,
+                            min_lookahead=0.6, extend_past_goal=False)
     scene = Scenario("open", c.cylinders.bounds, (0, 0, 0), (10, 0), walls=c.cylinders.walls)
     grid = passage_grid(scene, c.cylinders)
     planner, stuck = cylinder_planner("dwa", "global_path", c, scene, grid)
@@ -57,6 +62,8 @@ def test_the_family_runs_the_default_preset_with_one_recovery_wrapper():
     assert stuck == get_preset(DEFAULT_PRESET).simulation.stuck
     follower = planner.inner
     assert isinstance(follower, PathFollowingPlanner) and follower.config.line_of_sight
+    assert (follower.config.lookahead_time, follower.config.min_lookahead,
+            follower.config.extend_past_goal) == (2.5, 0.6, False)
     assert not isinstance(follower.local, RecoveryPlanner)
     assert follower.global_planner.grid is grid
     # the clearance-aware path, its gaps the field's exact ones beyond radius + margin

@@ -52,6 +52,32 @@ def test_subgoal_runs_lookahead_ahead_along_the_path(scripted_planner):
     np.testing.assert_allclose(res.subgoals, [o.goal for o in planner.observations])
 
 
+@pytest.mark.parametrize("command, expected_after_start", [(0.3, 0.6), (0.1, 0.4), (0.8, 1.0)])
+def test_velocity_scaled_carrot(scripted_planner, command, expected_after_start):
+    """lookahead_time: the carrot is clip(|v|·lookahead_time, min_lookahead, lookahead) ahead
+    along the path, v the measured speed (RPP's velocity-scaled lookahead), and the start the
+    same distance behind it."""
+    exp = room(sensor=None, lookahead=1.0, lookahead_time=2.0, min_lookahead=0.4)
+    planner = scripted_planner([[command, 0.0]], dt=0.1)
+    navigate(planner, exp, max_steps=10)
+    seen = []
+    for obs in planner.observations:
+        ahead = min(max(abs(obs.state[3]) * 2.0, 0.4), 1.0)
+        assert obs.goal[0] == pytest.approx(obs.state[0] + ahead)
+        assert obs.start[0] == pytest.approx(obs.state[0])
+        seen.append(obs.goal[0] - obs.state[0])
+    assert seen[0] == pytest.approx(0.4)                    # at rest: the shortest carrot
+    assert seen[-1] == pytest.approx(expected_after_start)
+
+
+def test_velocity_scaled_carrot_is_validated():
+    with pytest.raises(ConfigurationError, match="min_lookahead"):
+        NavigationConfig(lookahead=1.0, lookahead_time=2.0, min_lookahead=1.5)
+    with pytest.raises(ConfigurationError, match="lookahead_time"):
+        NavigationConfig(lookahead_time=0.0)
+    NavigationConfig(lookahead=1.0, min_lookahead=1.5)      # unused without lookahead_time
+
+
 def test_remaining_goal_distance_keeps_the_trip_scale(scripted_planner):
     """goal_distance="remaining": the goal lies towards the carrot at the distance still to go
     along the path, and start-to-goal is the trip's length (EDWA's max dist, eq. 11)."""
