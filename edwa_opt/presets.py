@@ -668,13 +668,27 @@ _ROBUST_REASONS = {
                                  "(8, 9), (8, 8), facing the goal; a quarter turn towards the "
                                  "goal left it facing the pocket's wall, it circled there and "
                                  "the episode ended stuck (v_min -0.5 and -0.2); with the "
-                                 "clearance it turns until it faces the way out and reaches "
-                                 "the goal (tests/edwa_opt/planners/test_reversing.py).",
+                                 "clearance it turns until it faces the way out (see "
+                                 "recovery.drive_on_heading for a robot wedged in it).",
+    "recovery.drive_on_heading": _ISSUE + "0.3 m (Nav2's DriveOnHeading, = backup_distance): "
+                                 "a robot wedged closer than backup_margin to an obstacle is "
+                                 "driven on along the clear heading the rotate reached, at "
+                                 "backup_speed. Measured: with robust's speed regulation dwa "
+                                 "crept into the classic fixture's pocket until 0.018-0.039 m "
+                                 "from the discs; turned to face the way out it turned back in "
+                                 "place (at the capped speed the heading term dominates) and "
+                                 "the episode ended stuck; put 0.2 m or more out along that "
+                                 "heading, bare dwa reached the goal (0.1 m: stuck again). With "
+                                 "the drive both robots reach it (tests/edwa_opt/planners/"
+                                 "test_reversing.py). Only when wedged: driving on after every "
+                                 "rotate cost dwa one of 10 cylinder fields (seed 5).",
     "recovery.rotate_speed": "1 rad/s, saturated to the robot's ω limit.",
     "recovery.backup_distance": "0.3 m: about a robot diameter out of a cup.",
     "recovery.backup_speed": "0.1 m/s: slow, because the robot cannot see behind it better "
                              "than the observed obstacles tell.",
-    "recovery.backup_margin": "5 cm clearance along the straight backwards path.",
+    "recovery.backup_margin": "5 cm clearance along the straight backwards path (and the "
+                              "rotate's and its drive's straight paths); a robot already "
+                              "closer than that may take a path that gets no closer.",
     "recovery.wait_time": "2 s: a moving obstacle at 0.5 m/s moves 1 m.",
     "recovery.max_cycles": "Three tries of the whole list, then the planner is left alone (the "
                            "episode may end stuck).",

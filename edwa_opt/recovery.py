@@ -17,13 +17,26 @@ hands control back:
     or neither do), and on, up to a full turn, while the heading reached still faces an
     obstacle that close. A robot nosed into a dead end that faces the goal (the ``classic``
     fixture's pocket between the discs at (7, 9), (8, 9), (8, 8)) turns until it faces the way
-    out instead of into the pocket's wall.
+    out instead of into the pocket's wall. A robot *wedged* (closer than ``backup_margin`` to
+    an obstacle or wall when the turn ends) then drives on, straight along the clear heading,
+    by ``drive_on_heading`` at ``backup_speed`` (Nav2's DriveOnHeading), checked like
+    ``back_up`` before every step: left there, a window planner whose speed is capped near
+    obstacles turns back in place into the dead end (measured on ``classic`` under
+    ``robust``).
 ``back_up``
     Drive straight backwards by ``backup_distance`` at ``backup_speed``; only for a robot that
     can reverse (v_min < 0), and only while the straight backwards path is clear of the
-    observed obstacles and walls (and of the wrapper's own walls) by ``backup_margin`` -- checked in closed
-    form before every step (:func:`formulations.geometry.arc_clearance`,
+    observed obstacles and walls (and of the wrapper's own walls) by ``backup_margin`` --
+    checked in closed form before every step (:func:`formulations.geometry.arc_clearance`,
     :func:`formulations.walls.arc_segment_clearance`); otherwise it is skipped or cut short.
+
+**Clearance of a recovery path.** Every straight path a behaviour judges (the rotate's
+headings, its drive, the backwards path) must keep a gap of min(``backup_margin``, d₀) along
+its whole length, d₀ the robot's gap now (:func:`formulations.search.current_gap`): a robot
+already closer than the margin -- wedged in a cusp between touching discs -- may leave by any
+path that brings it no closer to anything than it is (the minimum gap of a straight path from
+its start is at most d₀, so with the margin alone nothing would be clear and the robot could
+only turn on the spot).
 ``wait``
     Brake and stand for ``wait_time`` (moving obstacles may clear the way).
 ``replan``
@@ -69,6 +82,7 @@ import numpy as np
 from formulations.backend import wrap_angle
 from formulations.dynamics import rollout
 from formulations.geometry import arc_clearance
+from formulations.search import current_gap
 from formulations.walls import arc_segment_clearance, as_walls
 from formulations.window import clip_to_window
 
@@ -80,6 +94,8 @@ from .validation import require_int, require_number
 __all__ = ["BEHAVIOURS", "RecoveryConfig", "RecoveryPlanner"]
 
 BEHAVIOURS = ("rotate", "back_up", "wait", "replan")
+# rounding allowance when a path's closed-form minimum gap is compared with the gap now, m
+_GAP_TOLERANCE = 1e-9
 
 
 @dataclass(frozen=True, slots=True)
@@ -113,9 +129,17 @@ class RecoveryConfig:
         an obstacle closer than that, turns on until it does not (at most a full turn), m
         (≥ 0). 0: a plain ``rotate_angle`` towards the goal's side.
     backup_distance, backup_speed : float
-        Distance, m (> 0), and speed, m/s (> 0; saturated to |v_min|), of ``back_up``.
+        Distance, m (> 0), and speed, m/s (> 0; saturated to |v_min|), of ``back_up``; the
+        speed is also that of the rotate's drive (saturated to v_max).
     backup_margin : float
-        Clearance the backwards path must keep from obstacles and walls, m (≥ 0).
+        Clearance the backwards path (and the rotate's straight paths) must keep from
+        obstacles and walls, m (≥ 0); a robot already closer than this may take a path that
+        brings it no closer (see the module docstring).
+    drive_on_heading : float
+        When ``rotate`` ends with the robot wedged (closer than ``backup_margin`` to an
+        obstacle or wall) and facing a clear straight path of ``rotate_clearance``, it drives
+        on straight ahead by this distance at ``backup_speed`` (Nav2's DriveOnHeading), cut
+        short where the path ahead stops being clear, m (≥ 0). 0: turn only.
     wait_time : float
         Duration of ``wait``, s (> 0).
     max_cycles : int
@@ -138,6 +162,7 @@ class RecoveryConfig:
     backup_speed: float = 0.1
     backup_margin: float = 0.05
     rotate_clearance: float = 1.0
+    drive_on_heading: float = 0.3
     wait_time: float = 2.0
     max_cycles: int = 3
     deadline: StuckCriterion | None = None
@@ -166,6 +191,7 @@ class RecoveryConfig:
         require_number("backup_speed", self.backup_speed, lo=0.0, lo_open=True, hi=1e3)
         require_number("backup_margin", self.backup_margin, lo=0.0, hi=1e3)
         require_number("rotate_clearance", self.rotate_clearance, lo=0.0, hi=1e3)
+        require_number("drive_on_heading", self.drive_on_heading, lo=0.0, hi=1e3)
         require_number("wait_time", self.wait_time, lo=0.0, lo_open=True, hi=1e4)
         require_int("max_cycles", self.max_cycles, lo=1)
         if isinstance(self.deadline, Mapping):  # from plain data (config.json)
@@ -359,10 +385,24 @@ class RecoveryPlanner:
                           info={"recovery": self._active, "recovery_step": self._memo["steps"],
                                 "recoveries": self._tried})
 
+    def _walls(self, obs: Observation) -> np.ndarray:
+        return self.walls if not obs.n_walls else np.concatenate((self.walls, obs.walls))
+
+    def _required_gap(self, obs: Observation) -> float:
+        """The clearance a recovery path must keep: ``backup_margin``, or the robot's gap now
+        when it is already closer than that (a wedged robot may leave by any path that brings
+        it no closer to anything than it is)."""
+        return min(self.recovery.backup_margin, self._gap_now(obs) - _GAP_TOLERANCE)
+
+    def _gap_now(self, obs: Observation) -> float:
+        """The robot's smallest gap to the observed obstacles and the walls now, m."""
+        return current_gap(obs.pose, obs.obstacle_centers, obs.obstacle_radii,
+                           self.robot.radius, self._walls(obs))
+
     def _straight_clear(self, obs: Observation, heading: float, distance: float,
                         forward: bool = True) -> bool:
         """Whether driving straight from the current position along ``heading`` (forwards,
-        or backwards) for ``distance`` metres keeps ``backup_margin`` from the observed
+        or backwards) for ``distance`` metres keeps :meth:`_required_gap` from the observed
         obstacles and walls (and the wrapper's own), in closed form."""
         if distance <= 0:
             return True
@@ -372,11 +412,11 @@ class RecoveryPlanner:
         if obs.n_obstacles:
             gap = float(arc_clearance(pose, cmd, distance, obs.obstacle_centers,
                                       obs.obstacle_radii, self.robot.radius)[0].min())
-        walls = self.walls if not obs.n_walls else np.concatenate((self.walls, obs.walls))
+        walls = self._walls(obs)
         if len(walls):
             gap = min(gap, float(arc_segment_clearance(pose, cmd, distance, walls,
                                                        self.robot.radius)[0].min()))
-        return gap >= self.recovery.backup_margin
+        return gap >= self._required_gap(obs)
 
     def _backwards_clear(self, obs: Observation, speed: float, distance: float) -> bool:
         return self._straight_clear(obs, float(obs.pose[2]), distance, forward=False)
@@ -395,6 +435,22 @@ class RecoveryPlanner:
                  for s in (goal_side, -goal_side)]
         return -goal_side if clear[1] and not clear[0] else goal_side
 
+    def _drive_on(self, obs: Observation, t0: float) -> PlanResult | None:
+        """One step of rotate's drive forwards along the heading it reached, or None when it
+        has gone ``drive_on_heading`` metres or the straight path left is no longer clear."""
+        c, m = self.recovery, self._memo
+        m["drive_steps"] += 1
+        speed = min(c.backup_speed, self.robot.v_max)
+        travelled = float(np.hypot(*(obs.pose[:2] - m["drive_from"])))
+        remaining = c.drive_on_heading - travelled
+        # time to cover the distance at the speed, plus speeding up and braking, twice over
+        cap = 2 * (c.drive_on_heading / speed + 2 * speed / self.robot.linear_accel) / self.dt
+        if (remaining <= 0 or m["drive_steps"] > cap + 10
+                or not self._straight_clear(obs, float(obs.pose[2]), remaining)):
+            return None
+        return self._result(obs, (speed, 0.0), t0,
+                            f"driving on, {travelled:.2f} of {c.drive_on_heading:.2f} m")
+
     def _step(self, obs: Observation, t0: float) -> PlanResult | None:
         """One step of the active behaviour, or None when it has finished (or is skipped)."""
         c, m = self.recovery, self._memo
@@ -402,6 +458,8 @@ class RecoveryPlanner:
         m["steps"] += 1
         if self._active == "rotate":
             th = float(obs.pose[2])
+            if "drive_from" in m:       # the turn is done: driving on along its heading
+                return self._drive_on(obs, t0)
             m["turned"] += abs(float(wrap_angle(th - m["theta"])))
             m["theta"] = th
             if "direction" not in m:
@@ -417,6 +475,11 @@ class RecoveryPlanner:
             # the remaining angle at the speed, plus the time to speed up and down, twice over
             cap = 2 * (2 * math.pi / speed + 2 * speed / self.robot.angular_accel) / dt + 10
             if m["turned"] >= m["angle"] or m["steps"] > cap:
+                if (c.drive_on_heading > 0 and self._gap_now(obs) < c.backup_margin
+                        and self._straight_clear(obs, th, c.rotate_clearance)):
+                    m["drive_from"] = np.array(obs.pose[:2])   # then leave along it
+                    m["drive_steps"] = 0
+                    return self._drive_on(obs, t0)
                 return None
             remaining = m["angle"] - m["turned"]
             # slow down so as not to overshoot: ω² ≤ 2·δ·(remaining angle)

@@ -318,3 +318,88 @@ def test_rotate_turns_on_until_a_dead_end_is_behind():
                                                      for s in (-1, 1)]
     heading, free = _rotate_once(discs, clearance=1.0)
     assert free >= 1.0 and abs(np.cos(heading)) > 0.5 and np.cos(heading) < 0
+
+
+# ---------------------------------------------------------------- a robot wedged below the margin
+# Two discs of radius 0.3 touching at (x_c, 0), the robot's disc (radius 0.2) at the origin
+# facing the cusp, 0.02 m from both: closer than the 0.05 m backup_margin.
+_WEDGE_GAP = 0.02
+_XC = float(np.sqrt((0.3 + 0.2 + _WEDGE_GAP) ** 2 - 0.3 ** 2))
+_CUSP = [(_XC, 0.3), (_XC, -0.3)]
+
+
+def _wedged(config, robot, discs=_CUSP, heading=0.0, steps=120):
+    scene = Scenario("wedge", (-4, 6, -4, 5), (0.0, 0.0, heading), (4.0, 0.0),
+                     obstacles=[StaticObstacle(c, 0.3) for c in discs], max_steps=steps,
+                     goal_tolerance=0.3)
+    wrapped = RecoveryPlanner(_Resting(robot), config)
+    log = simulate(wrapped, scene, robot)
+    assert log.clearance[0] == pytest.approx(_WEDGE_GAP, abs=1e-9) and log.n_violations == 0
+    return wrapped, log
+
+
+def test_a_wedged_robot_turns_out_of_a_cusp_and_drives_on_along_the_clear_heading():
+    """Every path ahead first gets closer to a disc, so no heading is clear by the 0.05 m
+    margin; a path that never brings the robot closer than its 0.02 m now is allowed. The
+    rotate turns (counter-clockwise, the goal's side) until the heading u points away from
+    both centres c (u·c ≤ 0, the closed-form condition for the gap not to shrink), then drives
+    ``drive_on_heading`` straight along it."""
+    config = RecoveryConfig(behaviours=("rotate",), max_cycles=1, rotate_clearance=1.0,
+                            drive_on_heading=0.3)
+    wrapped, log = _wedged(config, _robot(0.0))
+    assert [b for _, b in wrapped.history] == ["rotate"]
+    rec = np.flatnonzero([s == "recovery" for s in log.statuses])
+    driving = rec[log.commands[rec, 0] > 0]
+    assert driving.size                                       # it drove, not only turned
+    for heading in (log.states[driving[0], 2], log.states[-1, 2]):
+        u = np.array([np.cos(heading), np.sin(heading)])
+        assert np.all(np.array(_CUSP) @ u <= 1e-6)             # facing away from both discs
+    xy = log.states[-1, :2]
+    assert 0.3 <= float(np.hypot(*xy)) <= 0.33                 # 0.3 m, plus braking
+    # straight on (the turn's last braking ω dies out in its first steps)
+    assert float(np.arctan2(xy[1], xy[0])) == pytest.approx(log.states[-1, 2], abs=0.05)
+    _never_closer(log)
+    gap = np.hypot(*(np.array(_CUSP) - xy).T).min() - 0.5
+    assert log.clearance[-1] == pytest.approx(gap, abs=1e-9) and gap > 0.15   # out of it
+
+
+def _never_closer(log):
+    """The true gap at every logged position, in closed form: never below the 0.02 m the
+    robot started with."""
+    d = np.hypot(*(log.states[:, None, :2] - np.array(_CUSP)[None]).transpose(2, 0, 1))
+    assert (d - 0.5).min() >= _WEDGE_GAP - 1e-9
+
+
+def test_without_drive_on_heading_the_rotate_only_turns():
+    config = RecoveryConfig(behaviours=("rotate",), max_cycles=1, rotate_clearance=1.0,
+                            drive_on_heading=0.0)
+    wrapped, log = _wedged(config, _robot(0.0))
+    assert wrapped.history and np.abs(log.states[:, :2]).max() < 1e-12
+    heading = float(log.states[-1, 2])
+    assert np.all(np.array(_CUSP) @ [np.cos(heading), np.sin(heading)] <= 1e-6)
+
+
+@pytest.mark.parametrize("behind", [False, True])
+def test_a_wedged_robot_backs_out_only_along_a_path_that_gets_no_closer(behind):
+    """Backing away from the cusp (the discs ahead) increases the gap from 0.02 m: allowed
+    below the margin, 0.3 m straight back. With the cusp behind it (heading π, the same
+    discs), backing up would close the gap: skipped, the robot does not move."""
+    robot = _robot(-0.3)
+    config = RecoveryConfig(behaviours=("back_up",), max_cycles=1, backup_distance=0.3)
+    wrapped, log = _wedged(config, robot, heading=np.pi if behind else 0.0, steps=80)
+    assert [b for _, b in wrapped.history] == ["back_up"]
+    if behind:
+        assert np.abs(log.states[:, :2]).max() < 1e-12
+        assert np.all(log.commands[:, 0] >= -1e-12)
+    else:
+        x = log.states[-1, 0]
+        assert -0.33 <= x <= -0.3 and abs(log.states[-1, 1]) < 1e-9
+        # straight back: the gap is |c − (x, 0)| − 0.5 in closed form, never below 0.02 m
+        gap = np.hypot(*(np.array(_CUSP) - [x, 0.0]).T).min() - 0.5
+        assert log.clearance[-1] == pytest.approx(gap, abs=1e-9)
+        _never_closer(log)
+
+
+def test_drive_on_heading_is_validated():
+    with pytest.raises(ConfigurationError, match="drive_on_heading"):
+        RecoveryConfig(drive_on_heading=-0.1)

@@ -6,6 +6,7 @@ goal approach, constant-velocity prediction and the preset's stuck outcome)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from edwa_opt import FIXTURES, get_fixture, make_planner, simulate
@@ -50,26 +51,32 @@ def test_nmpc_reversing_reaches_goal(fixture, preset):
     _check("nmpc", fixture, preset)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known regression: with robust's speed regulation near obstacles (slowdown_distance "
-    "0.3 m) dwa creeps into the pocket at 0.04-0.05 m/s, which the progress trigger does not "
-    "catch, until it is wedged closer than the recovery's 0.05 m margin to the discs; the "
-    "rotate then finds no clear heading, dwa steers back into the pocket (heading dominates "
-    "once the speeds are capped) and the episode ends stuck, for the forward-only robot too "
-    "(so the reversing matrix, which asks the reversing robot to reach what the forward-only "
-    "one reaches, still passes)"))
-@pytest.mark.parametrize("v_min", [-0.5, -0.2])
-def test_robust_dwa_reverses_out_of_the_classic_pocket(v_min):
-    """The case that failed under robust: dwa's reversing robot noses into the pocket between
-    the discs at (7, 9), (8, 9), (8, 8), which faces the goal. A quarter turn towards the
-    goal's side left it facing the pocket's wall, where it circled until the episode ended
-    stuck; the rotate now turns until it faces a clear path (RecoveryConfig.rotate_clearance)
-    and the robot leaves the pocket the way it came."""
+POCKET = np.array([(7.0, 9.0), (8.0, 9.0), (8.0, 8.0)])    # the discs' centres, radius 0.5
+
+
+@pytest.mark.parametrize("v_min", [0.0, -0.5, -0.2])
+def test_robust_dwa_leaves_the_classic_pocket(v_min):
+    """The case that failed under robust (a strict xfail until the wedge escape): dwa noses
+    into the pocket between the discs at (7, 9), (8, 9), (8, 8), which faces the goal, with the
+    forward-only robot and the reversing ones. With robust's speed regulation near obstacles
+    (search.slowdown_distance) it creeps in at 0.04-0.05 m/s, too fast for the progress
+    trigger, until it is wedged closer than the recovery's 0.05 m backup_margin to the discs
+    (0.018-0.039 m). There no straight path keeps the margin, so the rotate found no clear
+    heading, turned a full turn, and dwa steered back in until the episode ended stuck. Now a
+    wedged robot may take any path that brings it no closer than it is: the rotate turns until
+    it faces the way out, drives on along it (RecoveryConfig.drive_on_heading) and dwa, put
+    outside the cusp, reaches the goal."""
     log = _run("dwa", "classic", "robust", FORWARD.replace(v_min=v_min))
     assert log.success, log.message
-    assert [b for _, b in log.recoveries][:1] == ["rotate"]
-    t = log.recoveries[0][0]
-    assert abs(log.states[int(round(t / log.dt)), 0] - 7.5) < 0.3      # inside the pocket
+    assert [b for _, b in log.recoveries] == ["rotate"]
+    k = int(round(log.recoveries[0][0] / log.dt))
+    x, y = log.states[k, :2]
+    assert x <= 8.0 and y <= 9.0 and x + y >= 16.0            # inside the centres' triangle
+    gap = np.hypot(*(POCKET - (x, y)).T).min() - 0.5           # the robot is a point
+    assert gap < get_preset("robust").recovery.backup_margin   # wedged
+    rec = np.flatnonzero([s == "recovery" for s in log.statuses])
+    assert np.any(log.commands[rec, 0] > 0)                    # the rotate drove on
+    assert log.clearance.min() > 0.0
 
 
 def test_forward_only_robot_unchanged_by_the_rule():
