@@ -29,6 +29,10 @@ hands control back:
     observed obstacles and walls (and of the wrapper's own walls) by ``backup_margin`` --
     checked in closed form before every step (:func:`formulations.geometry.arc_clearance`,
     :func:`formulations.walls.arc_segment_clearance`); otherwise it is skipped or cut short.
+``wait``
+    Brake and stand for ``wait_time`` (moving obstacles may clear the way).
+``replan``
+    Reset the inner planner (warm starts, previous plans, global paths) and plan afresh.
 
 **Clearance of a recovery path.** Every straight path a behaviour judges (the rotate's
 headings, its drive, the backwards path) must keep a gap of min(``backup_margin``, d₀) along
@@ -37,10 +41,6 @@ already closer than the margin -- wedged in a cusp between touching discs -- may
 path that brings it no closer to anything than it is (the minimum gap of a straight path from
 its start is at most d₀, so with the margin alone nothing would be clear and the robot could
 only turn on the spot).
-``wait``
-    Brake and stand for ``wait_time`` (moving obstacles may clear the way).
-``replan``
-    Reset the inner planner (warm starts, previous plans, global paths) and plan afresh.
 
 Every command the wrapper issues itself is saturated to V_c ∩ V_d (eq. 1-2) from the current
 velocity and reported with status ``recovery``; ``info["recovery"]`` names the behaviour, and
