@@ -403,3 +403,22 @@ def test_a_wedged_robot_backs_out_only_along_a_path_that_gets_no_closer(behind):
 def test_drive_on_heading_is_validated():
     with pytest.raises(ConfigurationError, match="drive_on_heading"):
         RecoveryConfig(drive_on_heading=-0.1)
+
+
+def test_a_robot_with_room_is_left_to_the_planner_after_the_turn():
+    """The same cusp 0.1 m further ahead (a gap of |(x_c + 0.1, 0.3)| − 0.5 ≈ 0.104 m, above the
+    0.05 m margin): the rotate turns to a clear heading and hands back without driving on (the
+    robot has not moved)."""
+    robot = _robot(0.0)
+    discs = [(x + 0.1, y) for x, y in _CUSP]
+    scene = Scenario("room", (-4, 6, -4, 5), (0.0, 0.0, 0.0), (4.0, 0.0),
+                     obstacles=[StaticObstacle(c, 0.3) for c in discs], max_steps=120,
+                     goal_tolerance=0.3)
+    wrapped = RecoveryPlanner(_Resting(robot), RecoveryConfig(behaviours=("rotate",),
+                                                              max_cycles=1))
+    log = simulate(wrapped, scene, robot)
+    gap = float(np.hypot(_XC + 0.1, 0.3)) - 0.5
+    assert gap > 0.05 and log.clearance[0] == pytest.approx(gap, abs=1e-9)
+    assert wrapped.history and np.abs(log.states[:, :2]).max() < 1e-12
+    heading = float(log.states[-1, 2])
+    assert abs(heading) > 1.0                                  # it did turn away
