@@ -15,7 +15,7 @@ from typing import Protocol
 import numpy as np
 
 __all__ = ["Limits", "OMEGA_RULES", "velocity_box", "dynamic_window", "clip_to_window",
-           "braking_command", "axis_count", "grid_axis", "window_samples", "braking_admissible",
+           "braking_command", "braking_sequence", "axis_count", "grid_axis", "window_samples", "braking_admissible",
            "braking_length"]
 
 
@@ -61,6 +61,29 @@ def braking_command(v: float, omega: float, limits: Limits, dt: float) -> np.nda
     """The hardest braking command inside V_c ∩ V_d: v and ω each driven towards 0 as far as
     the accelerations allow in one period (the safe command when nothing else is admissible)."""
     return clip_to_window((0.0, 0.0), v, omega, limits, dt)
+
+
+def braking_sequence(v: float, omega: float, limits: Limits, dt: float, n_steps: int) -> np.ndarray:
+    """The commands of braking to rest as hard as V_d allows: ``n_steps`` rows ``[v_k, ω_k]``,
+    each the :func:`braking_command` from the one before (v and ω each moved towards 0 by
+    ``accel·dt`` per period, never past it, inside V_c), so the robot stops after
+    ``ceil(|v|/(a·dt))`` periods and then stays at rest. Holding the first braking command
+    instead would keep the robot moving at ``v − a·dt`` for ever.
+
+    >>> from types import SimpleNamespace as L
+    >>> lim = L(v_min=0.0, v_max=1.0, omega_max=1.0, linear_accel=2.0, angular_accel=5.0)
+    >>> braking_sequence(0.5, -0.6, lim, 0.1, 4).round(3).tolist()
+    [[0.3, -0.1], [0.1, 0.0], [0.0, 0.0], [0.0, 0.0]]
+    """
+    k = np.arange(1, int(n_steps) + 1, dtype=float)
+    lo, hi, w_lo, w_hi = velocity_box(limits)
+    # first period as braking_command (it also handles a velocity outside V_c), then on
+    v0, w0 = braking_command(v, omega, limits, dt)
+    vs = np.sign(v0) * np.maximum(abs(v0) - (k - 1) * limits.linear_accel * dt, 0.0)
+    ws = np.sign(w0) * np.maximum(abs(w0) - (k - 1) * limits.angular_accel * dt, 0.0)
+    out = np.stack((np.clip(vs, min(lo, 0.0), max(hi, 0.0)),
+                    np.clip(ws, min(w_lo, 0.0), max(w_hi, 0.0))), axis=1)
+    return out + 0.0      # -0.0 → 0.0
 
 
 # --------------------------------------------------------------------------------------------

@@ -31,7 +31,7 @@ import numpy as np
 from formulations.costs import ObjectiveWeights
 from formulations.nmpc_spec import NmpcSettings, SolverSettings
 from formulations.search import SearchSettings
-from formulations.window import braking_command, clip_to_window, dynamic_window
+from formulations.window import braking_sequence, clip_to_window, dynamic_window
 
 from ..config_io import config_view
 from ..errors import ConfigurationError
@@ -369,7 +369,7 @@ class NmpcPlanner:
                 self._warm = (sol.w, sol.lam_x, sol.lam_g)
                 self._plan = None
                 return self._result(
-                    braking, p, counts, t0, command=braking[0], status=PlanStatus.INFEASIBLE,
+                    braking, p, counts, t0, command=braking[0][0], status=PlanStatus.INFEASIBLE,
                     message=f"no plan keeps the margin (the best violates it by "
                             f"{sol.slack:.3g} m) and braking keeps more clearance than it",
                     info={**info, "iterate": _iterate(sol)})
@@ -560,13 +560,16 @@ class NmpcPlanner:
                             status=PlanStatus.FALLBACK, message=message, info=info)
 
     def _braking(self, obs):
-        """The hardest braking command inside V_d, and the poses of holding it."""
+        """Braking to rest at the limits: the commands (N, 2), the first the hardest braking
+        command inside V_d (:func:`formulations.window.braking_sequence`), and their poses. Holding the first braking
+        command instead predicts a robot that never stops, which the margin check then finds
+        in collision more often than the plan it is compared with."""
         from formulations.dynamics import rollout_sequence
 
-        command = braking_command(obs.state[3], obs.state[4], self.robot, self.dt)
-        poses = rollout_sequence(obs.pose, np.tile(command, (self.spec.n_steps, 1)), self.dt,
-                                 self.spec.integrator)
-        return command, poses
+        commands = braking_sequence(obs.state[3], obs.state[4], self.robot, self.dt,
+                                    self.spec.n_steps)
+        poses = rollout_sequence(obs.pose, commands, self.dt, self.spec.integrator)
+        return commands, poses
 
     def _fallback(self, obs, p, attempts, counts, info, t0) -> PlanResult:
         """The shifted previous plan if still collision-free (FALLBACK), else braking
@@ -581,7 +584,7 @@ class NmpcPlanner:
                                        f"{self._plan_age + 1} step(s)")
         self._plan = None
         braking = self._braking(obs)
-        return self._result(braking, p, counts, t0, command=braking[0],
+        return self._result(braking, p, counts, t0, command=braking[0][0],
                             status=PlanStatus.SOLVER_FAILURE,
                             message=f"solver failed ({why}); no valid previous plan, braking",
                             info=info)

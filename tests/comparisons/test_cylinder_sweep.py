@@ -111,3 +111,23 @@ def test_summary_rates():
     assert (s["success"], s["collision"], s["stuck"]) == (0.5, 0.25, 0.25)
     assert s["time_success"] == 50.0 and s["score"] == pytest.approx(0.225)
     assert s["stuck_with_recovery"] == 1
+
+
+def test_bare_nmpc_does_not_drive_into_a_cylinder_after_a_replan():
+    """Field 24, bare, under robust: after a ``replan`` recovery reset it (44.2 s), the
+    NMPC's cold solve cut through a cylinder (slack 0.097 m) and was used because braking,
+    predicted as the first braking command held for the whole horizon (a robot that never
+    stops), looked even worse; its first step touched the cylinder (-0.004 m). Braking is
+    now predicted to rest (formulations.window.braking_sequence) and wins there."""
+    from comparisons.sweep import _cylinder_field, cylinder_planner
+    from edwa_opt.presets import get_preset
+    from edwa_opt.simulator import simulate
+
+    c = CylinderSweepConfig(planners=("nmpc",), n_fields=1, modes=("bare",))
+    scene, _, grid = _cylinder_field(24, c.cylinders)
+    planner, stuck = cylinder_planner("nmpc", "bare", c, scene, grid)
+    log = simulate(planner, scene, c.robot(), plant=get_preset(c.preset).simulation.plant,
+                   stuck=stuck, max_steps=460)
+    assert log.outcome != "collision", log.message
+    assert log.clearance.min() > 0
+    assert any(b == "replan" and t < 46.0 for t, b in log.recoveries)

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from formulations.window import (axis_count, braking_admissible, braking_command, braking_length,
-                                 clip_to_window, dynamic_window, grid_axis, velocity_box,
-                                 window_samples)
+                                 braking_sequence, clip_to_window, dynamic_window, grid_axis,
+                                 velocity_box, window_samples)
 
 PAPER = SimpleNamespace(v_min=0.0, v_max=1.0, omega_max=2.0, linear_accel=3.0, angular_accel=4.0)
 
@@ -30,6 +30,26 @@ def test_braking_command_drives_towards_rest_as_hard_as_allowed():
     np.testing.assert_allclose(braking_command(0.9, -1.0, PAPER, 0.1), [0.6, -0.6])
     np.testing.assert_allclose(braking_command(0.1, 0.2, PAPER, 0.1), [0.0, 0.0])
     np.testing.assert_allclose(clip_to_window([5.0, -5.0], 0.5, 0.0, PAPER, 0.1), [0.8, -0.4])
+
+
+@settings(max_examples=200, deadline=None)
+@given(v=st.floats(-0.5, 1.0), w=st.floats(-2.0, 2.0), n=st.integers(1, 40))
+def test_braking_sequence_brakes_to_rest_one_window_at_a_time(v, w, n):
+    """Each command is the braking command from the one before (so every step is inside
+    V_d of the last), the speeds never grow, and the robot is at rest after
+    ceil(|v|/(a·dt)) periods."""
+    lim = SimpleNamespace(v_min=-0.5, v_max=1.0, omega_max=2.0, linear_accel=3.0,
+                          angular_accel=4.0)
+    seq = braking_sequence(v, w, lim, 0.1, n)
+    assert seq.shape == (n, 2)
+    prev = (v, w)
+    for row in seq:
+        np.testing.assert_allclose(row, braking_command(*prev, lim, 0.1), atol=1e-12)
+        assert abs(row[0]) <= abs(prev[0]) + 1e-12 and abs(row[1]) <= abs(prev[1]) + 1e-12
+        prev = tuple(row)
+    stop = max(math.ceil(abs(v) / 0.3 - 1e-9), math.ceil(abs(w) / 0.4 - 1e-9))
+    if stop < n:
+        assert not seq[stop:].any()
 
 
 @pytest.mark.parametrize("lo, hi, res, expected", [

@@ -17,7 +17,7 @@ from edwa_opt.robot import PAPER_ROBOT
 from formulations.costs import TERM_KEYS, objective
 from formulations.dynamics import rollout
 from formulations.search import evaluate_samples
-from formulations.window import braking_command, dynamic_window
+from formulations.window import braking_command, braking_sequence, dynamic_window
 from tests import paper
 
 
@@ -227,11 +227,18 @@ def test_forced_solver_failure_brakes_with_a_status_and_never_raises(scene):
     assert "Maximum_Iterations_Exceeded" in result.message
     assert np.allclose(result.command, braking_command(0.8, 0.5, PAPER_ROBOT, 0.1))
     assert result.info["iterate"]["commands"].shape == (30, 2)
-    # the reported plan is the braking one: its commands and its terms
+    # the reported plan is braking to rest: its commands, its poses and its terms
     np.testing.assert_allclose(result.info["commands"],
-                               np.tile(braking_command(0.8, 0.5, PAPER_ROBOT, 0.1), (30, 1)))
+                               braking_sequence(0.8, 0.5, PAPER_ROBOT, 0.1, 30))
+    assert not result.info["commands"][-1].any()
+    traj = result.trajectory
+    np.testing.assert_allclose(traj[-1], traj[-2])                 # at rest at the end
+    travelled = np.hypot(*np.diff(traj[:, :2], axis=0).T).sum()
+    # closed form: 0.8 m/s braking at 3 m/s² in 0.1 s periods: 0.5, 0.2, 0 m/s
+    assert travelled == pytest.approx((0.5 + 0.2) * 0.1, rel=1e-3)
     assert tuple(result.terms) == TERM_KEYS
-    assert result.terms["velocity"] == pytest.approx(result.command[0])
+    # the velocity term of the sequence: the mean planned speed over v_max (1 m/s)
+    assert result.terms["velocity"] == pytest.approx(result.info["commands"][:, 0].mean())
     assert result.n_iterations == sum(a[2] for a in result.info["attempts"]) >= 1
     log = simulate(planner, scene, max_steps=5)
     assert log.outcome != "planner_error" and set(log.statuses) <= {"solver_failure",
