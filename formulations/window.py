@@ -15,8 +15,8 @@ from typing import Protocol
 import numpy as np
 
 __all__ = ["Limits", "OMEGA_RULES", "velocity_box", "dynamic_window", "clip_to_window",
-           "braking_command", "braking_sequence", "axis_count", "grid_axis", "window_samples", "braking_admissible",
-           "braking_length"]
+           "braking_command", "braking_sequence", "axis_count", "grid_axis", "window_samples",
+           "braking_admissible", "braking_length"]
 
 
 class Limits(Protocol):
@@ -63,7 +63,8 @@ def braking_command(v: float, omega: float, limits: Limits, dt: float) -> np.nda
     return clip_to_window((0.0, 0.0), v, omega, limits, dt)
 
 
-def braking_sequence(v: float, omega: float, limits: Limits, dt: float, n_steps: int) -> np.ndarray:
+def braking_sequence(v: float, omega: float, limits: Limits, dt: float,
+                     n_steps: int) -> np.ndarray:
     """The commands of braking to rest as hard as V_d allows: ``n_steps`` rows ``[v_k, ω_k]``,
     each the :func:`braking_command` from the one before (v and ω each moved towards 0 by
     ``accel·dt`` per period, never past it, inside V_c), so the robot stops after

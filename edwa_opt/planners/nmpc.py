@@ -561,9 +561,10 @@ class NmpcPlanner:
 
     def _braking(self, obs):
         """Braking to rest at the limits: the commands (N, 2), the first the hardest braking
-        command inside V_d (:func:`formulations.window.braking_sequence`), and their poses. Holding the first braking
-        command instead predicts a robot that never stops, which the margin check then finds
-        in collision more often than the plan it is compared with."""
+        command inside V_d (:func:`formulations.window.braking_sequence`), and their poses.
+        Holding the first braking command instead predicts a robot that never stops, which
+        the margin check then finds in collision more often than the plan it is compared
+        with."""
         from formulations.dynamics import rollout_sequence
 
         commands = braking_sequence(obs.state[3], obs.state[4], self.robot, self.dt,
