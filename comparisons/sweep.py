@@ -534,13 +534,11 @@ class CylinderSweepConfig:
         require_int("base_seed", self.base_seed, lo=0)
         require_number("reverse_speed", self.reverse_speed, lo=0.0, hi=1e3)
         require_number("lookahead", self.lookahead, lo=0.0, lo_open=True, hi=1e3)
-        from edwa_opt.navigation import NavigationConfig   # validates the carrot's options
-        NavigationConfig(lookahead=self.lookahead, lookahead_time=self.lookahead_time,
-                         min_lookahead=self.min_lookahead)
         require_number("clearance_weight", self.clearance_weight, lo=0.0, hi=1e6)
         require_number("preferred_clearance", self.preferred_clearance, lo=0.0, lo_open=True,
                        hi=1e6)
         require_choice("goal_distance", self.goal_distance, ("carrot", "remaining"))
+        self.navigation()                        # the carrot's options: fail here, by name
         get_preset(self.preset)                                 # unknown preset: fails here
         if self.cylinders is None:
             object.__setattr__(self, "cylinders", CylinderFieldConfig())
@@ -560,6 +558,16 @@ class CylinderSweepConfig:
             opts[name] = {**rule, **given.get(name, {})}
             make_config(name, self.preset, **opts[name])   # unknown name/option: fail now
         object.__setattr__(self, "options", opts)
+
+    def navigation(self) -> "_NavigationConfig":
+        """The path follower's configuration in ``global_path`` mode, from this sweep's carrot
+        and global-path fields (the rest :class:`~edwa_opt.navigation.NavigationConfig`'s
+        defaults)."""
+        return _NavigationConfig(
+            lookahead=self.lookahead, lookahead_time=self.lookahead_time,
+            min_lookahead=self.min_lookahead, extend_past_goal=self.extend_past_goal,
+            line_of_sight=self.line_of_sight, clearance_weight=self.clearance_weight,
+            preferred_clearance=self.preferred_clearance, goal_distance=self.goal_distance)
 
     def robot(self):
         """The field's robot: the preset's turn rate and accelerations, the field's radius and
@@ -589,7 +597,7 @@ def cylinder_planner(name: str, mode: str, config: "CylinderSweepConfig", scene,
     field's :func:`~edwa_opt.cylinder_fields.passage_grid`), and with ``config.recovery``
     wrapped once, outermost, in the preset's recovery (the default one, its deadline the
     stuck criterion, for a preset without recovery). Returns (planner, stuck criterion)."""
-    from edwa_opt.navigation import GlobalPlanner, NavigationConfig
+    from edwa_opt.navigation import GlobalPlanner
     from edwa_opt.navigation import PathFollowingPlanner
     from edwa_opt.recovery import RecoveryConfig, RecoveryPlanner
 
@@ -602,13 +610,7 @@ def cylinder_planner(name: str, mode: str, config: "CylinderSweepConfig", scene,
         # the grid that accepted the field (every point of a free cell keeps the robot's
         # radius + the passage margin), so the global path keeps the planners' margin; its
         # cost near obstacles from the exact gaps beyond that margin
-        nav = NavigationConfig(lookahead=config.lookahead, lookahead_time=config.lookahead_time,
-                               min_lookahead=config.min_lookahead,
-                               extend_past_goal=config.extend_past_goal,
-                               line_of_sight=config.line_of_sight,
-                               clearance_weight=config.clearance_weight,
-                               preferred_clearance=config.preferred_clearance,
-                               goal_distance=config.goal_distance)
+        nav = config.navigation()
         gaps = None
         if nav.clearance_weight > 0:
             c = config.cylinders
